@@ -1,0 +1,7 @@
+"""Geometry of point clouds: Delaunay complexes, their duals, and the simplex order."""
+
+from ._order import (edge_radii, simplex_order, tetrahedron_radii, triangle_order,
+                     triangle_radii)
+
+__all__ = ["edge_radii", "triangle_radii", "tetrahedron_radii", "simplex_order",
+           "triangle_order"]
