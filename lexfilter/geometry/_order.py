@@ -241,26 +241,14 @@ def tetrahedron_radii(points, tetrahedra):
     return rb, rc
 
 
-def _sorted_tuple_order(simp):
-    """Permutation sorting rows of `simp` by their sorted vertex tuple."""
-    s = np.sort(simp, axis=1)
-    n_bits = max(int(s.max()).bit_length(), 1) if s.size else 1
-    if n_bits * s.shape[1] <= 63:
-        code = np.zeros(s.shape[0], dtype=np.int64)
-        for col in range(s.shape[1]):
-            code <<= n_bits
-            code |= s[:, col]
-        if code.size < 2 or np.all(code[1:] > code[:-1]):
-            return np.arange(code.size)  # already sorted: the usual case from our builders
-        return np.argsort(code, kind="stable")
-    return np.lexsort(s.T[::-1])
-
-
 def order_from_keys(r_b, r_c, simplices):
-    """Indices sorting simplices by ``(r_b asc, r_c desc, sorted vertex tuple)``."""
-    pre = _sorted_tuple_order(simplices)
-    perm = pre[np.argsort(r_b[pre], kind="stable")]
-    # resolve exact R_B ties by R_C descending, stably (keeps the tuple order)
+    """Indices sorting simplices by ``(r_b asc, r_c desc, sorted vertex tuple asc)``.
+
+    One full sort on ``r_b``; only the (few) exact ``r_b`` ties are then
+    sorted by the remaining keys, so the result does not depend on the order
+    in which the simplices were given.
+    """
+    perm = np.argsort(r_b)
     rbs = r_b[perm]
     tie = np.zeros(perm.size, dtype=bool)
     if perm.size > 1:
@@ -269,9 +257,13 @@ def order_from_keys(r_b, r_c, simplices):
         tie[:-1] |= eq
     if tie.any():
         pos = np.flatnonzero(tie)
-        group = np.cumsum(np.r_[True, ~((rbs[pos[1:]] == rbs[pos[:-1]]) & (pos[1:] == pos[:-1] + 1))])
-        sub = np.lexsort((-r_c[perm[pos]], group))
-        perm[pos] = perm[pos][sub]
+        starts = np.r_[True, ~((rbs[pos[1:]] == rbs[pos[:-1]]) & (pos[1:] == pos[:-1] + 1))]
+        group = np.cumsum(starts)
+        tied = perm[pos]
+        tup = np.sort(simplices[tied], axis=1)
+        # np.lexsort: last key is primary
+        keys = tuple(tup[:, c] for c in range(tup.shape[1] - 1, -1, -1)) + (-r_c[tied], group)
+        perm[pos] = tied[np.lexsort(keys)]
     return perm
 
 

@@ -1,0 +1,134 @@
+"""The Delaunay complex completed to a 3-sphere, seen through its dual graph.
+
+Dual vertices are the finite tetrahedra ``0 .. t-1`` plus one infinite vertex
+``t`` standing for everything outside the convex hull. Dual edges are the
+triangles: an interior triangle joins its two tetrahedra, a hull triangle
+joins its tetrahedron to ``t``. A tetrahedron with two or three hull faces
+therefore has parallel dual edges to ``t`` — the graph is a multigraph and
+every consumer must treat edges by index, never by endpoint pair.
+"""
+
+import dataclasses
+
+import numba
+import numpy as np
+
+from .._errors import InvalidInputError
+
+__all__ = ["DualGraph", "delaunay_dual_graph"]
+
+
+@dataclasses.dataclass(frozen=True)
+class DualGraph:
+    """Triangles of a tetrahedralised 3-ball and their dual edges.
+
+    Attributes
+    ----------
+    triangles : (f, 3) int64
+        Vertex indices, each row sorted ascending.
+    dual_edges : (f, 2) int64
+        ``dual_edges[e] = (u, v)`` with ``u < v``: the two tetrahedra on
+        either side of triangle ``e``; ``v == n_tets`` (the infinite vertex)
+        for a hull triangle.
+    opposite : (f, 2) int64
+        The vertex of tetrahedron ``u`` (resp. ``v``) not on the triangle;
+        ``-1`` for the infinite side.
+    n_tets : int
+        Number of finite tetrahedra; the infinite dual vertex is ``n_tets``.
+    """
+
+    triangles: np.ndarray
+    dual_edges: np.ndarray
+    opposite: np.ndarray
+    n_tets: int
+
+    @property
+    def n_dual_vertices(self):
+        return self.n_tets + 1
+
+    @property
+    def infinite(self):
+        return self.n_tets
+
+
+@numba.njit(cache=True)
+def _dual_kernel(tets, nbrs):
+    t = tets.shape[0]
+    n_faces = 0
+    for i in range(t):
+        for k in range(4):
+            j = nbrs[i, k]
+            if j < 0 or j > i:
+                n_faces += 1
+    tri = np.empty((n_faces, 3), dtype=np.int64)
+    edges = np.empty((n_faces, 2), dtype=np.int64)
+    opp = np.empty((n_faces, 2), dtype=np.int64)
+    f = 0
+    bad = -1
+    for i in range(t):
+        for k in range(4):
+            j = nbrs[i, k]
+            if not (j < 0 or j > i):
+                continue
+            c = 0
+            for m in range(4):
+                if m != k:
+                    tri[f, c] = tets[i, m]
+                    c += 1
+            # sort the three vertices
+            a, b, d = tri[f, 0], tri[f, 1], tri[f, 2]
+            if a > b:
+                a, b = b, a
+            if b > d:
+                b, d = d, b
+            if a > b:
+                a, b = b, a
+            tri[f, 0], tri[f, 1], tri[f, 2] = a, b, d
+            edges[f, 0] = i
+            opp[f, 0] = tets[i, k]
+            if j < 0:
+                edges[f, 1] = t
+                opp[f, 1] = -1
+            else:
+                edges[f, 1] = j
+                back = -1
+                for m in range(4):
+                    if nbrs[j, m] == i:
+                        back = m
+                if back < 0:
+                    bad = i
+                opp[f, 1] = tets[j, back]
+            f += 1
+    return tri, edges, opp, bad
+
+
+def delaunay_dual_graph(tetrahedra, neighbors):
+    """Triangles and dual edges of a tetrahedralisation completed by one vertex at infinity.
+
+    Parameters
+    ----------
+    tetrahedra : (t, 4) int64
+    neighbors : (t, 4) int64
+        ``neighbors[i, k]`` opposite vertex ``k`` of tetrahedron ``i``, ``-1``
+        across the hull (the convention of :class:`Tetrahedralization`).
+
+    Returns
+    -------
+    DualGraph
+        Triangles listed tetrahedron by tetrahedron, face ``k`` of ``i``
+        kept when ``i`` is the smaller tetrahedron or the face is on the hull.
+    """
+    tets = np.ascontiguousarray(tetrahedra, dtype=np.int64)
+    nbrs = np.ascontiguousarray(neighbors, dtype=np.int64)
+    if tets.ndim != 2 or tets.shape[1] != 4 or nbrs.shape != tets.shape:
+        raise InvalidInputError(
+            f"`tetrahedra` and `neighbors` must both have shape (t, 4), got "
+            f"{tets.shape} and {nbrs.shape}")
+    if nbrs.size and (nbrs.min() < -1 or nbrs.max() >= tets.shape[0]):
+        raise InvalidInputError("`neighbors` has an index out of range [-1, t)")
+    tri, edges, opp, bad = _dual_kernel(tets, nbrs)
+    if bad >= 0:
+        raise InvalidInputError(
+            f"`neighbors` is not symmetric: tetrahedron {bad} lists a neighbour that "
+            f"does not list it back")
+    return DualGraph(tri, edges, opp, tets.shape[0])
