@@ -1,0 +1,113 @@
+"""Locate query points in a tetrahedralisation without SciPy's ``find_simplex``.
+
+SciPy's ``Delaunay.find_simplex`` first builds the barycentric transform of
+every tetrahedron (13.6 s for 112k tetrahedra here, DESIGN §3), so we walk
+instead: start at a tetrahedron of the nearest input vertex (``cKDTree``) and
+cross any face that separates the query from the opposite vertex, until none
+does (found) or the walk leaves the hull (outside, ``-1``). A walk that runs
+too long falls back to an exhaustive barycentric test for that query only.
+"""
+
+import numba
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..core._validation import as_points
+
+__all__ = ["locate_points"]
+
+
+@numba.njit(cache=True, inline="always")
+def _orient(p, a, b, c, q):
+    ax, ay, az = p[a, 0] - q[0], p[a, 1] - q[1], p[a, 2] - q[2]
+    bx, by, bz = p[b, 0] - q[0], p[b, 1] - q[1], p[b, 2] - q[2]
+    cx, cy, cz = p[c, 0] - q[0], p[c, 1] - q[1], p[c, 2] - q[2]
+    return ax * (by * cz - bz * cy) - ay * (bx * cz - bz * cx) + az * (bx * cy - by * cx)
+
+
+_FACES = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]], dtype=np.int64)
+
+
+@numba.njit(cache=True)
+def _walk(p, tets, nbrs, queries, starts, max_steps, faces, out):
+    for i in range(queries.shape[0]):
+        q = queries[i]
+        t = starts[i]
+        found = -2  # -2: walk gave up
+        for _ in range(max_steps):
+            moved = False
+            # rotate the starting face with the step count to avoid cycling
+            for kk in range(4):
+                k = (kk + t + _) % 4
+                a = tets[t, faces[k, 0]]
+                b = tets[t, faces[k, 1]]
+                c = tets[t, faces[k, 2]]
+                sv = _orient(p, a, b, c, p[tets[t, k]])
+                sq = _orient(p, a, b, c, q)
+                if sv == 0.0:
+                    continue  # flat tetrahedron: this face tells nothing
+                if (sv > 0.0 and sq < 0.0) or (sv < 0.0 and sq > 0.0):
+                    t = nbrs[t, k]
+                    moved = True
+                    break
+            if not moved:
+                found = t
+                break
+            if t < 0:
+                found = -1
+                break
+        out[i] = found
+
+
+def _exhaustive(points, tets, q):
+    # barycentric test over every tetrahedron, in chunks to bound memory
+    best, best_margin = -1, -np.inf
+    for s in range(0, tets.shape[0], 200_000):
+        T = tets[s:s + 200_000]
+        a = points[T[:, 0]]
+        m = np.stack([points[T[:, 1]] - a, points[T[:, 2]] - a, points[T[:, 3]] - a], axis=2)
+        ok = np.abs(np.linalg.det(m)) > 0
+        lam = np.full((T.shape[0], 3), -np.inf)
+        lam[ok] = np.linalg.solve(m[ok], (q - a[ok])[:, :, None])[:, :, 0]
+        margin = np.minimum(lam.min(axis=1), 1 - lam.sum(axis=1))
+        j = int(np.argmax(margin))
+        if margin[j] > best_margin:
+            best, best_margin = s + j, margin[j]
+    return best if best_margin >= -1e-12 else -1
+
+
+def locate_points(points, tetrahedra, neighbors, queries):
+    """Index of the tetrahedron containing each query point, ``-1`` outside the hull.
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+        The triangulated points.
+    tetrahedra, neighbors : (t, 4) int64
+        As in :class:`Tetrahedralization`.
+    queries : (q, 3) float64
+
+    Returns
+    -------
+    (q,) int64
+        A query on a shared face or vertex gets one of the tetrahedra
+        containing it, deterministically.
+    """
+    pts = as_points(points)
+    qs = as_points(queries, "queries", min_points=0)
+    tets = np.ascontiguousarray(tetrahedra, dtype=np.int64)
+    nbrs = np.ascontiguousarray(neighbors, dtype=np.int64)
+    if qs.shape[0] == 0:
+        return np.zeros(0, dtype=np.int64)
+    used = np.unique(tets)
+    tree = cKDTree(pts[used])
+    _, nearest = tree.query(qs)
+    incident = np.full(pts.shape[0], -1, dtype=np.int64)
+    incident[tets.ravel()] = np.repeat(np.arange(tets.shape[0]), 4)
+    starts = incident[used[nearest]]
+    out = np.empty(qs.shape[0], dtype=np.int64)
+    max_steps = int(20 * tets.shape[0] ** (1 / 3)) + 1000
+    _walk(pts, tets, nbrs, qs, starts, max_steps, _FACES, out)
+    for i in np.flatnonzero(out == -2):
+        out[i] = _exhaustive(pts, tets, qs[i])
+    return out

@@ -1,0 +1,409 @@
+"""Watertight reconstruction: lexicographic min cut of the completed Delaunay complex.
+
+Pipeline (DESIGN §3): Delaunay → dual graph with one infinite vertex →
+triangle order → seeds → lexicographic min cut (union-find, §4 Fact 1) →
+the cut triangles, each oriented from its inside tetrahedron outwards.
+"""
+
+import dataclasses
+import time
+import warnings
+
+import numpy as np
+
+from .._errors import InvalidInputError, LexfilterWarning, SeedError
+from ..core._lexmincut import lexicographic_partition
+from ..core._validation import as_points
+from ..geometry._orientation import outward_faces
+from ._topology import SurfaceTopology, surface_topology
+
+__all__ = ["SeedReport", "ReconstructionInfo", "ClosedReconstruction", "reconstruct_closed",
+           "SEED_SOURCES"]
+
+SEED_SOURCES = ("auto", "explicit", "normals", "persistence")
+
+
+@dataclasses.dataclass(frozen=True)
+class SeedReport:
+    """Which seeds were used and where they came from.
+
+    Attributes
+    ----------
+    source : str
+        ``"explicit"`` (points given), ``"normals"`` (points offset along
+        oriented normals), ``"persistence"`` (automatic voids) or
+        ``"regions"`` (k-label partition).
+    tetrahedra : (s,) int64
+        Seed dual vertices; ``n_tetrahedra`` stands for the infinite vertex.
+    labels : (s,) int64
+        Label of each seed: 0 outside, 1 inside (or the region label + 1).
+    voids : tuple of Void
+        With ``source="persistence"``: the voids used, then the next few
+        that did not stand out, for the record.
+    n_conflicts : int
+        Normal-offset seeds dropped because inside and outside seeds fell
+        in the same tetrahedron.
+    message : str
+        One line for people.
+    """
+
+    source: str
+    tetrahedra: np.ndarray
+    labels: np.ndarray
+    voids: tuple = ()
+    n_conflicts: int = 0
+    message: str = ""
+
+
+@dataclasses.dataclass(frozen=True)
+class ReconstructionInfo:
+    """Measures of a reconstruction run.
+
+    Attributes
+    ----------
+    backend : str
+        Delaunay backend that ran.
+    n_points, n_tetrahedra, n_triangles : int
+    dropped_points : (k,) int64
+        Input points that are not Delaunay vertices (duplicates, or qhull's
+        numerically coplanar points); they cannot be on the surface.
+    points_used : int
+        Input points that are vertices of the output.
+    point_share : float
+        ``points_used / n_points``.
+    timings : dict
+        Seconds per stage (``delaunay``, ``dual_graph``, ``order``, ...).
+    translation : (3,) float64
+        The centroid subtracted before triangulating.
+    repair : dict or None
+        What ``make_manifold=True`` changed.
+    warnings : tuple of str
+    """
+
+    backend: str
+    n_points: int
+    n_tetrahedra: int
+    n_triangles: int
+    dropped_points: np.ndarray
+    points_used: int
+    point_share: float
+    timings: dict
+    translation: np.ndarray
+    repair: "dict | None" = None
+    warnings: tuple = ()
+
+
+@dataclasses.dataclass(frozen=True)
+class ClosedReconstruction:
+    """Result of :func:`reconstruct_closed`.
+
+    Attributes
+    ----------
+    faces : (m, 3) int64
+        Triangles indexing the input points, normals pointing outwards
+        (from a higher label towards a lower one for k labels), listed in
+        increasing triangle order.
+    tet_labels : (t,) int64
+        Label of every Delaunay tetrahedron (0 outside, 1 inside, or
+        region labels).
+    seeds : SeedReport
+    topology : SurfaceTopology
+    info : ReconstructionInfo
+    """
+
+    faces: np.ndarray
+    tet_labels: np.ndarray
+    seeds: SeedReport
+    topology: SurfaceTopology
+    info: ReconstructionInfo
+
+    def measures(self):
+        """Flat dict of scalar measures (what the PyMeshLab filter returns)."""
+        d = {f"topology_{k}": v for k, v in self.topology.as_dict().items()}
+        d.update(points_used=self.info.points_used, point_share=self.info.point_share,
+                 n_dropped_points=int(self.info.dropped_points.size), backend=self.info.backend,
+                 seed_source=self.seeds.source, n_seeds=int(self.seeds.tetrahedra.size),
+                 seed_message=self.seeds.message,
+                 total_seconds=float(sum(self.info.timings.values())))
+        d.update({f"seconds_{k}": v for k, v in self.info.timings.items()})
+        return d
+
+
+def _points_or_none(value, name):
+    if value is None:
+        return None
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 1 and arr.size == 3:
+        arr = arr.reshape(1, 3)
+    return as_points(arr, name, min_points=0)
+
+
+def _located(rec, pts, name, *, outside_ok):
+    tets = rec.locate(pts)
+    miss = np.flatnonzero(tets < 0)
+    if miss.size and not outside_ok:
+        i = int(miss[0])
+        raise SeedError(
+            f"`{name}` seed {i} at {pts[i].tolist()} lies outside the convex hull of the "
+            f"cloud, so it cannot be inside the object; move it inside or drop it")
+    tets[miss] = rec.dual.infinite  # outside the hull means the outside vertex
+    return tets
+
+
+def _normal_seeds(rec, normals, max_seeds):
+    from scipy.spatial import cKDTree
+
+    n = rec.n_points
+    nrm = as_points(normals, "normals")
+    if nrm.shape[0] != n:
+        raise InvalidInputError(
+            f"`normals` must have one row per point ({n}), got {nrm.shape[0]}")
+    length = np.linalg.norm(nrm, axis=1)
+    ok = length > 0
+    if not ok.any():
+        raise SeedError("`normals` are all zero; cannot derive inside/outside seeds")
+    idx = np.flatnonzero(ok)
+    idx = idx[np.linspace(0, idx.size - 1, min(max_seeds, idx.size)).astype(np.int64)]
+    # offset by half the distance to the nearest other point: stays in the
+    # first tetrahedron layer on each side of the sample
+    dist, _ = cKDTree(rec.local_points).query(rec.local_points[idx], k=2)
+    eps = 0.5 * dist[:, 1]
+    unit = nrm[idx] / length[idx, None]
+    inside = rec.points[idx] - eps[:, None] * unit
+    outside = rec.points[idx] + eps[:, None] * unit
+    t_in = rec.locate(inside)
+    t_out = rec.locate(outside)
+    t_out[t_out < 0] = rec.dual.infinite
+    t_in = t_in[t_in >= 0]
+    clash = np.intersect1d(t_in, t_out)
+    t_in = np.setdiff1d(t_in, clash)
+    t_out = np.union1d(np.setdiff1d(t_out, clash), [rec.dual.infinite])
+    return t_in, t_out, int(clash.size)
+
+
+def _resolve_seeds(rec, inside, outside, normals, regions, seeds, min_persistence,
+                   max_normal_seeds):
+    inf = rec.dual.infinite
+    if seeds not in SEED_SOURCES:
+        raise InvalidInputError(f"`seeds` must be one of {SEED_SOURCES}, got {seeds!r}")
+    inside = _points_or_none(inside, "inside")
+    outside = _points_or_none(outside, "outside")
+    out_tets = np.array([inf], dtype=np.int64)
+    if outside is not None and outside.shape[0]:
+        out_tets = np.union1d(out_tets, _located(rec, outside, "outside", outside_ok=True))
+
+    if regions is not None:
+        if inside is not None:
+            raise InvalidInputError("give either `inside` or `regions`, not both")
+        regions = list(regions)
+        if not regions:
+            raise SeedError("`regions` is empty: give at least one group of seed points")
+        tets, labels = [out_tets], [np.zeros(out_tets.size, dtype=np.int64)]
+        for k, group in enumerate(regions):
+            g = _points_or_none(group, f"regions[{k}]")
+            if g is None or g.shape[0] == 0:
+                raise SeedError(f"`regions[{k}]` has no points")
+            t = np.unique(_located(rec, g, f"regions[{k}]", outside_ok=False))
+            tets.append(t)
+            labels.append(np.full(t.size, k + 1, dtype=np.int64))
+        tets, labels = np.concatenate(tets), np.concatenate(labels)
+        _check_disjoint(tets, labels, inf)
+        return SeedReport("regions", tets, labels,
+                          message=f"{len(regions)} regions plus the outside")
+
+    if seeds == "auto":
+        seeds = "explicit" if inside is not None else ("normals" if normals is not None
+                                                        else "persistence")
+    if seeds == "explicit":
+        if inside is None or inside.shape[0] == 0:
+            raise SeedError("`seeds='explicit'` needs at least one `inside` point")
+        in_tets = np.unique(_located(rec, inside, "inside", outside_ok=False))
+        tets = np.concatenate([in_tets, out_tets])
+        labels = np.r_[np.ones(in_tets.size, dtype=np.int64), np.zeros(out_tets.size, dtype=np.int64)]
+        _check_disjoint(tets, labels, inf)
+        return SeedReport("explicit", tets, labels,
+                          message=f"{inside.shape[0]} inside point(s) in {in_tets.size} "
+                                  f"tetrahedra; outside = infinity + {out_tets.size - 1}")
+    if seeds == "normals":
+        if normals is None:
+            raise SeedError("`seeds='normals'` needs `normals` (one oriented normal per point)")
+        in_tets, n_out, clash = _normal_seeds(rec, normals, max_normal_seeds)
+        if in_tets.size == 0:
+            raise SeedError("no inside seed survived from the normals (all offsets fell "
+                            "outside the hull or clashed); are the normals oriented outwards?")
+        tets = np.concatenate([in_tets, np.union1d(n_out, out_tets)])
+        labels = np.r_[np.ones(in_tets.size, dtype=np.int64),
+                       np.zeros(tets.size - in_tets.size, dtype=np.int64)]
+        return SeedReport("normals", tets, labels, n_conflicts=clash,
+                          message=f"{in_tets.size} inside / {tets.size - in_tets.size} outside "
+                                  f"tetrahedra from normal offsets; {clash} conflicting dropped")
+    # persistence
+    voids = rec.voids()
+    chosen = [v for v in voids if v.persistence >= min_persistence]
+    if not chosen:
+        best = voids[0].persistence if voids else 1.0
+        raise SeedError(
+            f"no enclosed volume found: the most persistent void has persistence "
+            f"{best:.3g} (< min_persistence={min_persistence:g}); the cloud is probably an "
+            f"open surface — use the open patch (reconstruct_open / 'Lexicographic open "
+            f"patch') or give inside seeds")
+    in_tets = np.unique([v.tetrahedron for v in chosen]).astype(np.int64)
+    in_tets = np.setdiff1d(in_tets, out_tets)
+    tets = np.concatenate([in_tets, out_tets])
+    labels = np.r_[np.ones(in_tets.size, dtype=np.int64), np.zeros(out_tets.size, dtype=np.int64)]
+    shown = ", ".join(f"{v.persistence:.3g}" for v in voids[:len(chosen) + 2])
+    return SeedReport("persistence", tets, labels, voids=tuple(voids[:len(chosen) + 3]),
+                      message=f"{len(chosen)} void(s) with persistence >= {min_persistence:g} "
+                              f"used as inside seeds (top persistences: {shown})")
+
+
+def _check_disjoint(tets, labels, inf):
+    order = np.lexsort((labels, tets))
+    t, l = tets[order], labels[order]
+    clash = np.flatnonzero((t[1:] == t[:-1]) & (l[1:] != l[:-1]))
+    if clash.size:
+        where = "the outside (beyond the hull)" if t[clash[0]] == inf else \
+            f"tetrahedron {int(t[clash[0]])}"
+        raise SeedError(
+            f"seeds with different labels ({int(l[clash[0]])} and {int(l[clash[0] + 1])}) "
+            f"fall in the same place, {where}; move one of them")
+
+
+def _cut_faces(rec, partition):
+    dual = rec.dual
+    order = rec.order
+    cut = order[partition.cut[order]]  # cut triangles in increasing order
+    u, v = dual.dual_edges[cut, 0], dual.dual_edges[cut, 1]
+    lab = partition.labels
+    lu = lab[u]
+    lv = lab[v]
+    hi_is_u = lu > lv  # the higher label is always a finite tetrahedron
+    tet = np.where(hi_is_u, u, v)
+    opp = np.where(hi_is_u, dual.opposite[cut, 0], dual.opposite[cut, 1])
+    return outward_faces(rec.tetrahedralization.tetrahedra, rec.signs, tet, opp)
+
+
+def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, regions=None,
+                              seeds="auto", min_persistence=2.0, make_manifold=False,
+                              min_point_share=0.5, max_normal_seeds=4096):
+    t_start = dict(rec.timings)
+    tt = rec.tetrahedralization
+    dual, order = rec.dual, rec.order
+    timings = {}
+    t0 = time.perf_counter()
+    report = _resolve_seeds(rec, inside, outside, normals, regions, seeds, min_persistence,
+                            max_normal_seeds)
+    timings["seeds"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    part = lexicographic_partition(dual.n_dual_vertices, dual.dual_edges, order,
+                                   report.tetrahedra, report.labels)
+    timings["cut"] = time.perf_counter() - t0
+    labels = part.labels
+    repair = None
+    if make_manifold:
+        from ._manifold import make_manifold_labels
+        t0 = time.perf_counter()
+        labels, repair = make_manifold_labels(rec, labels)
+        part = type(part)(labels, labels[dual.dual_edges[:, 0]] != labels[dual.dual_edges[:, 1]],
+                          0)
+        timings["repair"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    faces = _cut_faces(rec, part)
+    timings["output"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    topo = surface_topology(faces, rec.n_points)
+    timings["topology"] = time.perf_counter() - t0
+    # stages computed for this call (cached ones cost nothing now)
+    stage = {k: v for k, v in rec.timings.items() if k not in t_start}
+    stage.update(timings)
+    used = int(np.unique(faces).size)
+    share = used / rec.n_points
+    notes = []
+    if share < min_point_share:
+        msg = (f"only {used} of {rec.n_points} points ({100 * share:.1f}%) lie on the "
+               f"reconstructed surface: the seeds probably do not match the object (an open "
+               f"scan closed into a blob?); try the open patch or better inside seeds")
+        warnings.warn(msg, LexfilterWarning, stacklevel=3)
+        notes.append(msg)
+    info = ReconstructionInfo(tt.backend, rec.n_points, int(tt.tetrahedra.shape[0]),
+                              int(dual.triangles.shape[0]), tt.dropped, used, share, stage,
+                              rec.centroid.copy(), repair, tuple(notes))
+    return ClosedReconstruction(faces, labels[:dual.n_tets].copy(), report, topo, info)
+
+
+def reconstruct_closed(points, *, inside=None, outside=None, normals=None, seeds="auto",
+                       regions=None, backend="auto", min_persistence=2.0, make_manifold=False,
+                       min_point_share=0.5):
+    """Watertight triangle mesh through the points: lexicographic min cut (paper §6.1).
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+        The cloud. Output faces index its rows.
+    inside : (a, 3) float64, optional
+        Points inside the object; each selects the tetrahedron containing it.
+    outside : (b, 3) float64, optional
+        Points outside the object, in addition to everything beyond the
+        convex hull (always outside).
+    normals : (n, 3) float64, optional
+        Outward normals; with ``seeds="normals"`` (or ``"auto"`` and no
+        `inside`) points offset by half the local spacing along ``-n`` and
+        ``+n`` become inside and outside seeds (at most 4096 of each); a
+        tetrahedron receiving both is dropped and counted.
+    seeds : {"auto", "explicit", "normals", "persistence"}
+        ``"auto"`` (default): `inside` if given, else `normals` if given,
+        else ``"persistence"``: the enclosed voids of the Delaunay filtration
+        whose persistence ratio is at least `min_persistence` (no input
+        needed, DESIGN §5).
+    regions : sequence of (k_i, 3) float64, optional
+        k-label partition: region ``i`` gets label ``i + 1``, the outside 0;
+        one surface separates every pair of differently labelled regions.
+    backend : {"auto", "cgal", "qhull"}
+    min_persistence : float
+        Threshold of the automatic seeds (birth / death ratio).
+    make_manifold : bool
+        Relabel tetrahedra around non-manifold edges and vertices until the
+        surface is a 2-manifold (reported in ``info.repair``). Off by default
+        so that the lexicographic optimum stays visible.
+    min_point_share : float
+        Warn when fewer than this share of the points end up on the surface.
+
+    Returns
+    -------
+    ClosedReconstruction
+
+    Raises
+    ------
+    InvalidInputError
+        Bad shapes, NaN/inf coordinates.
+    DegenerateInputError
+        Fewer than 4 points, or coplanar cloud.
+    SeedError
+        Inside seed outside the hull or in the same tetrahedron as an outside
+        seed; no enclosed void found with ``seeds="persistence"``.
+
+    Warns
+    -----
+    LexfilterWarning
+        Points left out of the triangulation (duplicates); few points used.
+
+    Notes
+    -----
+    The cut is the lexicographically minimal set of triangles separating the
+    inside from the outside seeds for the order ``(R_B asc, R_C desc, sorted
+    vertex triple)``; it equals the lex-minimal 2-chain homologous to the
+    boundary of the inside seeds in the completed Delaunay complex minus the
+    seeds (paper Alg. 5), computed by one union-find pass.
+
+    References
+    ----------
+    D. Cohen-Steiner, A. Lieutier, J. Vuillamy, *Lexicographic optimal
+    homologous chains and applications to point cloud triangulations*,
+    SoCG 2020.
+    """
+    from ._reconstructor import Reconstructor
+
+    rec = Reconstructor(points, backend=backend)
+    return rec.closed(inside=inside, outside=outside, normals=normals, seeds=seeds,
+                      regions=regions, min_persistence=min_persistence,
+                      make_manifold=make_manifold, min_point_share=min_point_share)

@@ -1,0 +1,121 @@
+"""One cloud, triangulated and ordered once, answering many reconstructions.
+
+Everything that depends only on the points (Delaunay, dual graph, triangle
+order, tetrahedron orientation, filtration values) is computed lazily and
+kept; a new set of seeds or a new boundary reruns only the union-find or the
+peeling (issue 6: interactive seeding).
+"""
+
+import time
+
+import numpy as np
+
+from ..core._validation import as_points
+from ..geometry._delaunay import delaunay_3d
+from ..geometry._dual import delaunay_dual_graph
+from ..geometry._order import triangle_order
+from ..geometry._orientation import tetrahedron_signs
+
+__all__ = ["Reconstructor"]
+
+
+class Reconstructor:
+    """Delaunay complex of a point cloud, with its triangle order, kept for reuse.
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+        Finite coordinates. They are copied and translated to their centroid
+        before triangulating (numerical robustness for scans far from the
+        origin); output faces index the original rows.
+    backend : {"auto", "cgal", "qhull"}
+        Delaunay backend, see :func:`lexfilter.geometry.delaunay_3d`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> p = rng.normal(size=(500, 3))
+    >>> p /= np.linalg.norm(p, axis=1, keepdims=True)
+    >>> rec = Reconstructor(p, backend="qhull")
+    >>> r = rec.closed(inside=[[0, 0, 0]])
+    >>> r.topology.watertight, r.topology.genus
+    (True, 0)
+    """
+
+    def __init__(self, points, *, backend="auto"):
+        pts = as_points(points, "points")
+        self.points = pts
+        self.centroid = pts.mean(axis=0)
+        self._local = pts - self.centroid
+        self.backend_requested = backend
+        self.timings = {}
+        self._cache = {}
+
+    def _stage(self, name, fn):
+        if name not in self._cache:
+            t0 = time.perf_counter()
+            self._cache[name] = fn()
+            self.timings[name] = time.perf_counter() - t0
+        return self._cache[name]
+
+    @property
+    def n_points(self):
+        return self.points.shape[0]
+
+    @property
+    def local_points(self):
+        """The points translated to their centroid (what the geometry sees)."""
+        return self._local
+
+    @property
+    def tetrahedralization(self):
+        return self._stage("delaunay", lambda: delaunay_3d(self._local, backend=self.backend_requested))
+
+    @property
+    def dual(self):
+        def build():
+            t = self.tetrahedralization
+            return delaunay_dual_graph(t.tetrahedra, t.neighbors)
+        return self._stage("dual_graph", build)
+
+    @property
+    def order(self):
+        """Triangle order (indices into ``dual.triangles``, smallest first)."""
+        return self._stage("order", lambda: triangle_order(self._local, self.dual.triangles))
+
+    @property
+    def signs(self):
+        def build():
+            t = self.tetrahedralization
+            return tetrahedron_signs(self._local, t.tetrahedra, t.neighbors)
+        return self._stage("orientation", build)
+
+    @property
+    def filtration_values(self):
+        from ._autoseeds import delaunay_radius_values
+        return self._stage("filtration_values", lambda: delaunay_radius_values(
+            self._local, self.tetrahedralization.tetrahedra, self.dual))
+
+    def voids(self, top=16):
+        from ._autoseeds import persistent_voids
+        return self._stage(f"voids_{top}", lambda: persistent_voids(
+            self._local, self.tetrahedralization.tetrahedra, self.dual,
+            values=self.filtration_values, top=top))
+
+    def locate(self, queries):
+        """Tetrahedron containing each query point (original coordinates); -1 outside."""
+        from ..geometry._locate import locate_points
+        q = as_points(queries, "queries", min_points=0)
+        t = self.tetrahedralization
+        return locate_points(self._local, t.tetrahedra, t.neighbors, q - self.centroid)
+
+    def closed(self, inside=None, outside=None, **kwargs):
+        """Watertight reconstruction; see :func:`lexfilter.reconstruct_closed`."""
+        from ._closed import closed_from_reconstructor
+        return closed_from_reconstructor(self, inside=inside, outside=outside, **kwargs)
+
+    def open(self, boundary, **kwargs):
+        """Open patch spanning `boundary`; see :func:`lexfilter.reconstruct_open`."""
+        from ._open import open_from_reconstructor
+        return open_from_reconstructor(self, boundary, **kwargs)
