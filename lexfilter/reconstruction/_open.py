@@ -1,0 +1,398 @@
+"""Open patch: the lexicographically minimal surface spanning a given boundary.
+
+Delaunay variant (default): the lex-min 2-chain Γ with ∂Γ = A in the
+Delaunay complex, which is a triangulated 3-ball, so every 1-cycle bounds;
+computed by co-tree filling (DESIGN §4 Fact 2) in O(F log F).
+Čech variant (paper §6.2): triangles whose smallest enclosing ball has radius
+at most `radius`, solved exactly by Alg 4 then Alg 3.
+"""
+
+import dataclasses
+import time
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components, dijkstra
+from scipy.spatial import cKDTree
+
+from .._errors import BoundaryError, InvalidInputError, NotABoundaryError
+from ..core._validation import as_index_array, as_points
+from ._closed import ReconstructionInfo
+from ._topology import SurfaceTopology, surface_topology
+
+__all__ = ["OpenReconstruction", "reconstruct_open", "order_boundary_vertices", "COMPLEXES"]
+
+COMPLEXES = ("delaunay", "cech")
+
+
+@dataclasses.dataclass(frozen=True)
+class OpenReconstruction:
+    """Result of :func:`reconstruct_open`.
+
+    Attributes
+    ----------
+    faces : (m, 3) int64
+        Triangles indexing the input points, oriented so that the patch's
+        boundary runs in the direction of the given polyline(s).
+    boundary_edges : (r, 2) int64
+        The boundary cycle actually used (after routing), as directed edges.
+    routed_segments : tuple of (int, int, tuple)
+        Polyline segments ``(a, b)`` that were not edges of the complex, with
+        the vertex path through its 1-skeleton that replaced each.
+    topology : SurfaceTopology
+    info : ReconstructionInfo
+    complex : str
+    """
+
+    faces: np.ndarray
+    boundary_edges: np.ndarray
+    routed_segments: tuple
+    topology: SurfaceTopology
+    info: ReconstructionInfo
+    complex: str
+
+    def measures(self):
+        d = {f"topology_{k}": v for k, v in self.topology.as_dict().items()}
+        d.update(points_used=self.info.points_used, point_share=self.info.point_share,
+                 backend=self.info.backend, complex=self.complex,
+                 boundary_edges=int(self.boundary_edges.shape[0]),
+                 routed_segments=len(self.routed_segments),
+                 total_seconds=float(sum(self.info.timings.values())))
+        d.update({f"seconds_{k}": v for k, v in self.info.timings.items()})
+        return d
+
+
+def order_boundary_vertices(points, vertices):
+    """Order an unordered set of vertex indices into closed polylines.
+
+    Each vertex is joined to its two nearest neighbours within the set, and
+    only mutual choices are kept; the set is accepted when every vertex then
+    has exactly two neighbours, i.e. the graph is a union of simple cycles.
+    Anything else is ambiguous and refused: give an ordered polyline instead.
+
+    Returns
+    -------
+    list of (k,) int64
+        Closed polylines, first vertex repeated at the end.
+    """
+    v = np.unique(as_index_array(vertices, "boundary_vertices", upper=points.shape[0]))
+    if v.size < 3:
+        raise BoundaryError(f"the boundary needs at least 3 vertices, got {v.size}")
+    _, nn = cKDTree(points[v]).query(points[v], k=3)
+    a = np.repeat(np.arange(v.size), 2)
+    b = nn[:, 1:].ravel()
+    key = np.minimum(a, b) * v.size + np.maximum(a, b)
+    uniq, cnt = np.unique(key, return_counts=True)
+    mutual = uniq[cnt == 2]
+    ea, eb = mutual // v.size, mutual % v.size
+    deg = np.bincount(np.r_[ea, eb], minlength=v.size)
+    bad = np.flatnonzero(deg != 2)
+    if bad.size:
+        raise BoundaryError(
+            f"the {v.size} boundary vertices cannot be ordered into a cycle unambiguously: "
+            f"vertex {int(v[bad[0]])} has {int(deg[bad[0]])} mutual nearest neighbours in the "
+            f"set instead of 2; give an ordered polyline (boundary=[...]) or a PickPoints file")
+    adj = [[] for _ in range(v.size)]
+    for x, y in zip(ea.tolist(), eb.tolist()):
+        adj[x].append(y)
+        adj[y].append(x)
+    seen = np.zeros(v.size, dtype=bool)
+    loops = []
+    for s in range(v.size):
+        if seen[s]:
+            continue
+        loop, prev, cur = [s], -1, s
+        seen[s] = True
+        while True:
+            nxt = adj[cur][0] if adj[cur][0] != prev else adj[cur][1]
+            if nxt == s:
+                break
+            loop.append(nxt)
+            seen[nxt] = True
+            prev, cur = cur, nxt
+        loops.append(np.r_[v[loop], v[loop[0]]].astype(np.int64))
+    return loops
+
+
+def _polylines(points, boundary, boundary_vertices, boundary_edges):
+    given = [x is not None for x in (boundary, boundary_vertices, boundary_edges)]
+    if sum(given) != 1:
+        raise InvalidInputError(
+            "give exactly one of `boundary` (ordered closed polyline(s)), `boundary_vertices` "
+            "(unordered set) or `boundary_edges` ((r, 2) edges)")
+    n = points.shape[0]
+    if boundary_edges is not None:
+        e = as_index_array(boundary_edges, "boundary_edges", ndim=2, width=2, upper=n,
+                           allow_empty=False)
+        if np.any(e[:, 0] == e[:, 1]):
+            raise BoundaryError("`boundary_edges` has an edge from a vertex to itself")
+        return [e]
+    if boundary_vertices is not None:
+        lines = order_boundary_vertices(points, boundary_vertices)
+    else:
+        seq = boundary
+        if isinstance(seq, np.ndarray) and seq.ndim == 1 or (
+                len(seq) and np.ndim(seq[0]) == 0):
+            seq = [seq]
+        lines = []
+        for k, line in enumerate(seq):
+            arr = as_index_array(line, f"boundary[{k}]", upper=n)
+            if arr.size < 4 or arr[0] != arr[-1]:
+                if arr.size and arr[0] != arr[-1]:
+                    raise BoundaryError(
+                        f"boundary polyline {k} is not closed: it starts at {int(arr[0])} and "
+                        f"ends at {int(arr[-1])}; repeat the first vertex at the end")
+                raise BoundaryError(
+                    f"boundary polyline {k} needs at least 3 distinct vertices, got "
+                    f"{max(arr.size - 1, 0)}")
+            body = arr[:-1]
+            if np.unique(body).size != body.size:
+                dup = body[np.flatnonzero(np.bincount(body) > 1)[0]] if body.size else -1
+                raise BoundaryError(
+                    f"boundary polyline {k} visits vertex {int(dup)} twice; a boundary must be "
+                    f"a simple closed polyline (split it into several)")
+            lines.append(arr)
+    return [np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines]
+
+
+def _edge_graph(points, edges):
+    n = points.shape[0]
+    w = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
+    g = coo_matrix((w, (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
+    return g + g.T
+
+
+def _route(points, segs, edge_codes, graph):
+    """Replace segments that are not complex edges by shortest paths."""
+    n = points.shape[0]
+    code = np.minimum(segs[:, 0], segs[:, 1]) * n + np.maximum(segs[:, 0], segs[:, 1])
+    present = np.isin(code, edge_codes)
+    out, routed = [], []
+    for (a, b), ok in zip(segs.tolist(), present.tolist()):
+        if ok:
+            out.append((a, b))
+            continue
+        # a detour longer than a few times the segment is not what the user drew
+        reach = 4.0 * float(np.linalg.norm(points[a] - points[b]))
+        dist, pred = dijkstra(graph, indices=a, return_predecessors=True, limit=reach)
+        if not np.isfinite(dist[b]):
+            raise NotABoundaryError(
+                f"boundary segment ({a}, {b}) is not an edge of the complex and no path through "
+                f"its edges is shorter than 4x the segment; add intermediate boundary vertices "
+                f"(or increase the radius)")
+        path = [b]
+        while path[-1] != a:
+            path.append(int(pred[path[-1]]))
+        path.reverse()
+        routed.append((a, b, tuple(path)))
+        out.extend(zip(path[:-1], path[1:]))
+    return np.array(out, dtype=np.int64).reshape(-1, 2), tuple(routed)
+
+
+def _cycle_mod2(edges, n):
+    """Undirected edges with odd multiplicity (the Z/2 chain of the polyline)."""
+    code = np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1])
+    uniq, cnt = np.unique(code, return_counts=True)
+    odd = uniq[cnt % 2 == 1]
+    return np.stack([odd // n, odd % n], axis=1)
+
+
+def _orient_patch(faces, directed_boundary, n):
+    """Orient each face-connected component coherently, matching the boundary direction."""
+    f = faces.shape[0]
+    if f == 0:
+        return faces
+    und = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    face_of = np.tile(np.arange(f), 3)
+    code = np.minimum(und[:, 0], und[:, 1]) * n + np.maximum(und[:, 0], und[:, 1])
+    order = np.argsort(code, kind="stable")
+    cs = code[order]
+    # manifold interior edges: exactly two faces
+    start = np.r_[True, cs[1:] != cs[:-1]]
+    grp = np.cumsum(start) - 1
+    cnt = np.bincount(grp)
+    pair = np.flatnonzero(cnt[grp] == 2)
+    first = pair[start[pair]]
+    fa, fb = face_of[order][first], face_of[order][first + 1]
+    same_dir = und[order][first, 0] == und[order][first + 1, 0]
+    # BFS with parity: neighbours across an edge traversed the same way must flip
+    adj = coo_matrix((np.r_[same_dir, same_dir].astype(np.int8) + 1,
+                      (np.r_[fa, fb], np.r_[fb, fa])), shape=(f, f)).tocsr()
+    flip = np.full(f, -1, dtype=np.int8)
+    ncomp, comp = connected_components(adj, directed=False)
+    for c in range(ncomp):
+        seed = int(np.flatnonzero(comp == c)[0])
+        flip[seed] = 0
+        stack = [seed]
+        while stack:
+            x = stack.pop()
+            for y, w in zip(adj.indices[adj.indptr[x]:adj.indptr[x + 1]],
+                            adj.data[adj.indptr[x]:adj.indptr[x + 1]]):
+                want = flip[x] ^ (1 if w == 2 else 0)
+                if flip[y] < 0:
+                    flip[y] = want
+                    stack.append(y)
+    out = faces.copy()
+    out[flip == 1] = out[flip == 1][:, ::-1]
+    # per component: agree with the requested boundary direction (majority)
+    und = np.concatenate([out[:, [0, 1]], out[:, [1, 2]], out[:, [2, 0]]])
+    dcode = und[:, 0] * n + und[:, 1]
+    want = directed_boundary[:, 0] * n + directed_boundary[:, 1]
+    rev = directed_boundary[:, 1] * n + directed_boundary[:, 0]
+    agree = np.bincount(comp[face_of[np.isin(dcode, want)]], minlength=ncomp)
+    disagree = np.bincount(comp[face_of[np.isin(dcode, rev)]], minlength=ncomp)
+    flipc = disagree > agree
+    out[flipc[comp]] = out[flipc[comp]][:, ::-1]
+    return out
+
+
+def _cech_complex(points, radius):
+    from ..geometry._order import triangle_radii
+
+    tree = cKDTree(points)
+    pairs = tree.query_pairs(2 * radius, output_type="ndarray").astype(np.int64)
+    if pairs.size == 0:
+        raise NotABoundaryError(
+            f"the Cech complex of radius {radius:.4g} has no edge; increase the radius")
+    n = points.shape[0]
+    # triangles: a < b < c with all three pairs present
+    nbr = coo_matrix((np.ones(pairs.shape[0], dtype=bool), (pairs[:, 0], pairs[:, 1])),
+                     shape=(n, n)).tocsr()
+    tris = []
+    for a in range(n):
+        nb = nbr.indices[nbr.indptr[a]:nbr.indptr[a + 1]]
+        if nb.size < 2:
+            continue
+        sub = nbr[nb][:, nb].tocoo()
+        if sub.nnz:
+            tris.append(np.stack([np.full(sub.nnz, a), nb[sub.row], nb[sub.col]], axis=1))
+    tri = np.concatenate(tris) if tris else np.zeros((0, 3), dtype=np.int64)
+    if tri.shape[0]:
+        r_b, _ = triangle_radii(points, tri)
+        tri = tri[r_b <= radius]
+    return np.sort(tri, axis=1), pairs
+
+
+def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, boundary_edges=None,
+                            complex="delaunay", radius=None):
+    from ..core._cotree import cotree_filling
+
+    if complex not in COMPLEXES:
+        raise InvalidInputError(f"`complex` must be one of {COMPLEXES}, got {complex!r}")
+    t_before = dict(rec.timings)
+    timings = {}
+    pts = rec.local_points
+    n = rec.n_points
+    segs = np.concatenate(_polylines(rec.points, boundary, boundary_vertices, boundary_edges))
+    if complex == "cech":
+        if radius is None or not np.isfinite(radius) or radius <= 0:
+            raise InvalidInputError(f"`radius` must be a positive length for complex='cech', "
+                                    f"got {radius!r}")
+        t0 = time.perf_counter()
+        tri, pairs = _cech_complex(pts, radius)
+        timings["cech_complex"] = time.perf_counter() - t0
+        edge_list = pairs
+    else:
+        tri = rec.dual.triangles
+        rec.order  # noqa: B018 - computed (and timed) before the filling
+        edge_list = np.concatenate([tri[:, [0, 1]], tri[:, [0, 2]], tri[:, [1, 2]]])
+    t0 = time.perf_counter()
+    codes = np.unique(edge_list[:, 0] * n + edge_list[:, 1])
+    graph = None
+    code_seg = np.minimum(segs[:, 0], segs[:, 1]) * n + np.maximum(segs[:, 0], segs[:, 1])
+    if not np.isin(code_seg, codes).all():
+        uniq = np.stack([codes // n, codes % n], axis=1)
+        graph = _edge_graph(pts, uniq)
+    directed, routed = _route(pts, segs, codes, graph) if graph is not None else (segs, ())
+    cycle = _cycle_mod2(directed, n)
+    timings["boundary"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    if complex == "cech":
+        from ..core._chains import lexicographic_minimal_filling
+        from ..geometry._order import triangle_order
+
+        if tri.shape[0] == 0:
+            raise NotABoundaryError(f"the Cech complex of radius {radius:.4g} has no triangle; "
+                                    f"increase the radius")
+        order = triangle_order(pts, tri)
+        try:
+            mask = lexicographic_minimal_filling(tri, order, cycle)
+        except NotABoundaryError as exc:
+            raise NotABoundaryError(
+                f"the boundary does not bound in the Cech complex of radius {radius:.4g}: "
+                f"{exc}; increase the radius") from None
+        chosen = np.flatnonzero(mask)
+        chosen = chosen[np.argsort(np.argsort(order)[chosen])]
+    else:
+        mask = cotree_filling(rec.dual.n_dual_vertices, rec.dual.dual_edges, tri, rec.order,
+                              cycle)
+        mask = getattr(mask, "mask", mask)
+        chosen = rec.order[mask[rec.order]]
+    timings["filling"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    faces = _orient_patch(tri[chosen], directed, n)
+    timings["output"] = time.perf_counter() - t0
+    topo = surface_topology(faces, n)
+    stage = {k: v for k, v in rec.timings.items() if k not in t_before}
+    stage.update(timings)
+    used = int(np.unique(faces).size)
+    tt = rec.tetrahedralization
+    info = ReconstructionInfo(tt.backend, n, int(tt.tetrahedra.shape[0]), int(tri.shape[0]),
+                              tt.dropped, used, used / n, stage, rec.centroid.copy())
+    return OpenReconstruction(faces, directed, routed, topo, info, complex)
+
+
+def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_edges=None,
+                     complex="delaunay", radius=None, backend="auto"):
+    """Triangulated patch through the points, bounded exactly by a given cycle.
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+    boundary : (k,) int64 or list of (k_i,) int64, optional
+        Ordered closed polyline(s) of point indices, first vertex repeated
+        at the end (``[a, b, c, a]``).
+    boundary_vertices : (k,) int64, optional
+        Unordered set of point indices, ordered into cycles by
+        :func:`order_boundary_vertices` (refused when ambiguous).
+    boundary_edges : (r, 2) int64, optional
+        Boundary as edges (e.g. an edge layer); must form cycles.
+    complex : {"delaunay", "cech"}
+        ``"delaunay"``: co-tree filling in the Delaunay complex (always
+        bounded). ``"cech"``: the paper's §6.2 variant, triangles of
+        smallest-enclosing-ball radius at most `radius`, Alg 4 + Alg 3.
+    radius : float, optional
+        Čech radius (absolute length), required with ``complex="cech"``.
+    backend : {"auto", "cgal", "qhull"}
+
+    Returns
+    -------
+    OpenReconstruction
+
+    Raises
+    ------
+    BoundaryError
+        Polyline not closed, repeated vertex, fewer than 3 vertices,
+        ambiguous vertex set.
+    NotACycleError
+        `boundary_edges` do not form cycles (a vertex of odd degree).
+    NotABoundaryError
+        Čech variant: the cycle does not bound at this radius.
+
+    Notes
+    -----
+    Polyline segments that are not edges of the complex are replaced by the
+    shortest path (Euclidean length) through its edges; they are listed in
+    ``routed_segments``. The output is the unique lexicographically minimal
+    2-chain with that boundary for the order ``(R_B asc, R_C desc, sorted
+    vertex triple)``.
+
+    References
+    ----------
+    D. Cohen-Steiner, A. Lieutier, J. Vuillamy, SoCG 2020, §6.2.
+    """
+    from ._reconstructor import Reconstructor
+
+    rec = Reconstructor(points, backend=backend)
+    return rec.open(boundary, boundary_vertices=boundary_vertices,
+                    boundary_edges=boundary_edges, complex=complex, radius=radius)
