@@ -21,7 +21,13 @@ SKIP_REASON = ("CGAL extension lexfilter.geometry._cgal_delaunay not built "
 
 @pytest.fixture(scope="module")
 def ext():
-    return pytest.importorskip("lexfilter.geometry._cgal_delaunay", reason=SKIP_REASON)
+    # importorskip-style, but also for a built module that fails to import
+    # (pytest >= 8.2 importorskip only skips on ModuleNotFoundError)
+    try:
+        from lexfilter.geometry import _cgal_delaunay
+    except ImportError as exc:
+        pytest.skip(f"{SKIP_REASON}: {exc}")
+    return _cgal_delaunay
 
 
 # ---------------------------------------------------------------- helpers
