@@ -1,0 +1,458 @@
+"""Lexicographic minimal filling of a 1-cycle in a triangulated 3-ball by the co-tree.
+
+The open-patch problem of the paper (§6.3, Alg 4 + Alg 3 on the Delaunay
+2-skeleton) in O(F α(F)) after the order, by shared/DESIGN.md §4 Fact 2:
+
+Let the 3-ball D be given through its dual graph — one dual vertex per
+tetrahedron plus a single outside vertex, one dual edge per triangle — and
+let T* be the maximum spanning tree of that graph for the decreasing order
+of the triangles, N the triangles not in T*. Then ∂ restricted to chains on
+N is a bijection onto the 1-cycles of D, and the lex-minimal 2-chain Γ with
+∂Γ = A is the unique chain on N with boundary A. It is found by *peeling*:
+an edge lying in exactly one remaining N-triangle fixes that triangle's
+coefficient (the current value of A on the edge); add its boundary to A if
+the coefficient is 1, remove it, repeat.
+
+References
+----------
+D. Cohen-Steiner, A. Lieutier, J. Vuillamy, *Lexicographic optimal homologous
+chains and applications to point cloud triangulations*, SoCG 2020.
+"""
+
+import dataclasses
+import operator
+
+import numba
+import numpy as np
+
+from .._errors import InvalidInputError, NotABoundaryError, NotACycleError
+from ._unionfind import packed_find, packed_link, packed_sets
+from ._validation import as_index_array, as_order
+
+__all__ = ["CotreeInfo", "cotree_filling"]
+
+
+@dataclasses.dataclass(frozen=True)
+class CotreeInfo:
+    """What :func:`cotree_filling` did (returned with ``return_info=True``).
+
+    Attributes
+    ----------
+    n_edges : int
+        Distinct edges of the triangles.
+    n_tree : int
+        Triangles in the maximum spanning tree T* of the dual graph.
+    n_cotree : int
+        Triangles not in T* (the set N); ``n_edges - n_vertices + 1`` for a
+        3-ball.
+    n_peeled : int
+        N-triangles decided by peeling.
+    n_core : int
+        N-triangles left when peeling stalled (a non-collapsible core, or
+        the ``_max_peel_steps`` limit), decided by the exact reduction.
+    fallback : bool
+        Whether the exact Z/2 reduction (Alg 4) ran on the core.
+    """
+
+    n_edges: int
+    n_tree: int
+    n_cotree: int
+    n_peeled: int
+    n_core: int
+    fallback: bool
+
+
+# --------------------------------------------------------------------------
+# kernels
+
+
+@numba.njit(cache=True, inline="always")
+def _sort3(a, b, c):
+    if a > b:
+        a, b = b, a
+    if b > c:
+        b, c = c, b
+    if a > b:
+        a, b = b, a
+    return a, b, c
+
+
+@numba.njit(cache=True)
+def _edge_ids_kernel(tri, n_points, cyc):
+    """Edge ids of the triangles (slot k: (a,b), (a,c), (b,c) of the sorted row).
+
+    One counting sort of the 3f slots (plus the r cycle edges) by their lower
+    vertex, then one pass per bucket that numbers the distinct upper
+    vertices. Returns ``(eid (f, 3) int32, n_edges, cycle_ids (r,) int64
+    with -1 for a pair that is no triangle edge, bad)`` where ``bad`` is the
+    first triangle with a repeated vertex, or -1.
+    """
+    f = tri.shape[0]
+    r = cyc.shape[0]
+    start = np.zeros(n_points + 1, dtype=np.int64)
+    for t in range(f):
+        a, b, c = _sort3(tri[t, 0], tri[t, 1], tri[t, 2])
+        if a == b or b == c:
+            return np.empty((0, 3), np.int32), 0, np.empty(0, np.int64), t
+        start[a + 1] += 2
+        start[b + 1] += 1
+    for j in range(r):
+        start[cyc[j, 0] + 1] += 1
+    for v in range(n_points):
+        start[v + 1] += start[v]
+    pos = start[:-1].copy()
+    # entry = (upper vertex << 32) | slot; triangles' slots first, then cycle edges
+    entry = np.empty(3 * f + r, dtype=np.int64)
+    for t in range(f):
+        a, b, c = _sort3(tri[t, 0], tri[t, 1], tri[t, 2])
+        s = 3 * t
+        p = pos[a]
+        entry[p] = (np.int64(b) << 32) | s
+        entry[p + 1] = (np.int64(c) << 32) | (s + 1)
+        pos[a] = p + 2
+        p = pos[b]
+        entry[p] = (np.int64(c) << 32) | (s + 2)
+        pos[b] = p + 1
+    for j in range(r):
+        p = pos[cyc[j, 0]]
+        entry[p] = (np.int64(cyc[j, 1]) << 32) | (3 * f + j)
+        pos[cyc[j, 0]] = p + 1
+    eid = np.empty(3 * f, dtype=np.int32)
+    cycle_ids = np.full(r, -1, dtype=np.int64)
+    mark = np.full(n_points, -1, dtype=np.int32)
+    idof = np.empty(n_points, dtype=np.int32)
+    low32 = np.int64(0xFFFFFFFF)
+    n_edges = 0
+    for a in range(n_points):
+        for p in range(start[a], start[a + 1]):
+            x = entry[p]
+            hi = x >> 32
+            s = x & low32
+            if s < 3 * f:
+                if mark[hi] != a:
+                    mark[hi] = a
+                    idof[hi] = n_edges
+                    n_edges += 1
+                eid[s] = idof[hi]
+            elif mark[hi] == a:
+                cycle_ids[s - 3 * f] = idof[hi]
+    return eid.reshape(f, 3), n_edges, cycle_ids, -1
+
+
+_BLOCK = 512
+
+
+@numba.njit(cache=True)
+def _cotree_kernel(n, edges, order, cotree):
+    """Maximum spanning tree for the decreasing order; ``cotree[e]`` = e not in it.
+
+    ``cotree`` comes in all True. Returns the number of tree edges. Same
+    blocked, packed union-find as the lexicographic min cut.
+    """
+    parent = packed_sets(n)
+    m = order.shape[0]
+    bu = np.empty(_BLOCK, dtype=np.int32)
+    bv = np.empty(_BLOCK, dtype=np.int32)
+    pu = np.empty(_BLOCK, dtype=np.int32)
+    pv = np.empty(_BLOCK, dtype=np.int32)
+    be = np.empty(_BLOCK, dtype=np.int64)
+    n_tree = 0
+    hi = m
+    while hi > 0:
+        lo = max(hi - _BLOCK, 0)
+        cnt = hi - lo
+        for j in range(cnt):
+            e = order[hi - 1 - j]
+            be[j] = e
+            bu[j] = edges[e, 0]
+            bv[j] = edges[e, 1]
+        for j in range(cnt):
+            pu[j] = parent[bu[j]]
+            pv[j] = parent[bv[j]]
+        for j in range(cnt):
+            a = pu[j]
+            if a >= 0:
+                pu[j] = parent[a]
+            b = pv[j]
+            if b >= 0:
+                pv[j] = parent[b]
+        for j in range(cnt):
+            ru = packed_find(parent, bu[j])
+            rv = packed_find(parent, bv[j])
+            if ru != rv:
+                packed_link(parent, ru, rv, -1)
+                cotree[be[j]] = False
+                n_tree += 1
+        hi = lo
+    return n_tree
+
+
+@numba.njit(cache=True)
+def _peel_kernel(eid, alive, n_edges, cyc, max_steps):
+    """Peel the triangles flagged in ``alive``; returns (chain, n_peeled).
+
+    Per edge: the number of alive triangles on it and the XOR of their ids,
+    so a free edge (count 1) names its triangle without adjacency lists.
+    ``cyc`` (per edge, uint8) is updated in place to the part of the cycle
+    not yet explained; ``alive`` is cleared for every peeled triangle.
+    """
+    f = eid.shape[0]
+    count = np.zeros(n_edges, dtype=np.int32)
+    xr = np.zeros(n_edges, dtype=np.int32)
+    for t in range(f):
+        if alive[t]:
+            for k in range(3):
+                e = eid[t, k]
+                count[e] += 1
+                xr[e] ^= t
+    stack = np.empty(n_edges, dtype=np.int32)  # an edge is pushed at most once
+    sp = 0
+    for e in range(n_edges):
+        if count[e] == 1:
+            stack[sp] = e
+            sp += 1
+    chain = np.zeros(f, dtype=np.bool_)
+    steps = 0
+    while sp > 0 and steps < max_steps:
+        sp -= 1
+        e = stack[sp]
+        if count[e] != 1:
+            continue
+        t = xr[e]
+        steps += 1
+        c = cyc[e]
+        if c:
+            chain[t] = True
+        alive[t] = False
+        for k in range(3):
+            e2 = eid[t, k]
+            if c:
+                cyc[e2] ^= 1
+            xr[e2] ^= t
+            k2 = count[e2] - 1
+            count[e2] = k2
+            if k2 == 1:
+                stack[sp] = e2
+                sp += 1
+    return chain, steps
+
+
+@numba.njit(cache=True)
+def _scatter_cycle(cycle_ids, n_edges):
+    cyc = np.zeros(n_edges, dtype=np.uint8)
+    dup = -1
+    for j in range(cycle_ids.shape[0]):
+        e = cycle_ids[j]
+        if cyc[e]:
+            dup = j
+        cyc[e] = 1
+    return cyc, dup
+
+
+# --------------------------------------------------------------------------
+# validation
+
+
+def _validate(n_dual_vertices, dual_edges, triangles, order, cycle_edges):
+    try:
+        n = operator.index(n_dual_vertices)
+    except TypeError:
+        raise InvalidInputError(
+            f"`n_dual_vertices` must be an integer, got {type(n_dual_vertices).__name__}") from None
+    if n < 1:
+        raise InvalidInputError(f"`n_dual_vertices` must be at least 1, got {n}")
+    if n >= 2**31 - 1:
+        raise InvalidInputError(f"`n_dual_vertices` = {n} exceeds the int32 index range")
+    de = np.asarray(dual_edges)
+    if de.ndim != 2 or de.shape[1] != 2:
+        raise InvalidInputError(f"`dual_edges` must have shape (f, 2), got shape {de.shape}")
+    tri = np.asarray(triangles)
+    if tri.ndim != 2 or tri.shape[1] != 3:
+        raise InvalidInputError(f"`triangles` must have shape (f, 3), got shape {tri.shape}")
+    if tri.shape[0] != de.shape[0]:
+        raise InvalidInputError(
+            f"`triangles` (shape {tri.shape}) and `dual_edges` (shape {de.shape}) must "
+            f"have one row per triangle")
+    if tri.shape[0] == 0:
+        raise InvalidInputError("`triangles` is empty")
+    if tri.shape[0] >= 2**31 // 3:
+        raise InvalidInputError(f"{tri.shape[0]} triangles exceed the int32 index range")
+    de = as_index_array(de, "dual_edges", ndim=2, width=2, upper=n)
+    tri = as_index_array(tri, "triangles", ndim=2, width=3, upper=2**31 - 1)
+    o = as_order(order, tri.shape[0], "order")
+    cy = np.asarray(cycle_edges)
+    if cy.size == 0:
+        cy = np.zeros((0, 2), dtype=np.int64)
+    if cy.ndim != 2 or cy.shape[1] != 2:
+        raise InvalidInputError(
+            f"`cycle_edges` must have shape (r, 2) (vertex pairs), got shape {cy.shape}")
+    cy = as_index_array(cy, "cycle_edges", ndim=2, width=2)
+    cy = np.sort(cy, axis=1)
+    loops = np.flatnonzero(cy[:, 0] == cy[:, 1])
+    if loops.size:
+        raise InvalidInputError(
+            f"`cycle_edges` row {int(loops[0])} {cy[loops[0]].tolist()} is not an edge "
+            f"(repeated vertex)")
+    if cy.shape[0]:
+        code = cy[:, 0] * (int(cy[:, 1].max()) + 1) + cy[:, 1]
+        srt = np.argsort(code, kind="stable")
+        dup = np.flatnonzero(code[srt][1:] == code[srt][:-1])
+        if dup.size:
+            i, j = sorted((int(srt[dup[0]]), int(srt[dup[0] + 1])))
+            raise InvalidInputError(
+                f"`cycle_edges` lists the edge {cy[i].tolist()} twice (rows {i} and {j}); "
+                f"over Z/2 it would cancel")
+        deg = np.bincount(cy.ravel())
+        odd = np.flatnonzero(deg & 1)
+        if odd.size:
+            raise NotACycleError(
+                f"`cycle_edges` is not a cycle: {odd.size} vertex/vertices have odd degree "
+                f"(first: vertex {int(odd[0])}, degree {int(deg[odd[0]])}); every vertex "
+                f"of a 1-cycle must have even degree")
+    return n, de, tri, o, cy
+
+
+# --------------------------------------------------------------------------
+# public entry point
+
+
+def cotree_filling(n_dual_vertices, dual_edges, triangles, order, cycle_edges, *,
+                   return_info=False, _max_peel_steps=None):
+    """Lex-minimal 2-chain with boundary `cycle_edges` in a triangulated 3-ball.
+
+    Parameters
+    ----------
+    n_dual_vertices : int
+        Tetrahedra plus one outside vertex (``DualGraph.n_dual_vertices``).
+    dual_edges : (f, 2) int64
+        The two dual vertices (tetrahedra, or the outside vertex) on either
+        side of each triangle (``DualGraph.dual_edges``; parallel edges
+        allowed).
+    triangles : (f, 3) int64
+        Vertex indices of the triangles, row ``e`` dual to ``dual_edges[e]``;
+        these are *all* the triangles of the ball.
+    order : (f,) int64
+        Indices of the triangles from smallest to largest (e.g.
+        :func:`lexfilter.geometry.triangle_order`).
+    cycle_edges : (r, 2) int64
+        The 1-cycle as vertex pairs, each edge once, in any order and
+        orientation. May be empty (the filling is then empty).
+    return_info : bool, default False
+        Also return a :class:`CotreeInfo`.
+
+    Returns
+    -------
+    chain : (f,) bool
+        Mask over `triangles` of the lexicographically minimal 2-chain Γ
+        with ∂Γ = the cycle.
+    info : CotreeInfo
+        Only when ``return_info=True``: ``(chain, info)``.
+
+    Raises
+    ------
+    InvalidInputError
+        Bad shapes or dtypes, out-of-range indices, a triangle with a
+        repeated vertex, ``order`` not a permutation, a cycle edge that is a
+        loop or is listed twice.
+    NotACycleError
+        Some vertex of the cycle has odd degree, or (for a complex that is
+        not a 3-ball) the cycle does not bound.
+    NotABoundaryError
+        A cycle edge is not an edge of any triangle.
+
+    Notes
+    -----
+    Fact 2 of shared/DESIGN.md §4: T* is the maximum spanning tree of the
+    dual graph for the decreasing order (union-find: an edge joining two
+    components is a tree edge); on N = triangles ∖ T* the boundary map is a
+    bijection onto the 1-cycles of the ball (χ = 1 gives |N| = E − V + 1;
+    a 2-cycle is ∂ of a set of tetrahedra and its dual cut meets T*), and a
+    greedy argument in decreasing order shows the lex-minimal filling avoids
+    T*. So Γ is the unique chain on N with boundary A, found by peeling free
+    edges (an edge in exactly one remaining N-triangle). If peeling stalls
+    with triangles left, the exact Z/2 reduction (Alg 4 on the boundary
+    matrix restricted to those triangles, where the chain is still unique)
+    finishes the job; ``info.fallback`` says so.
+
+    Edge ids come from one counting sort of the 3f triangle edges by their
+    smaller vertex. The consistency of `dual_edges` with `triangles` (and
+    that they form a 3-ball) is trusted, not checked.
+
+    Complexity: O(f + n_points) for the edges, one union-find pass, one
+    peeling pass; no sort beyond the given order.
+
+    References
+    ----------
+    Cohen-Steiner, Lieutier, Vuillamy, SoCG 2020, Algorithms 3 and 4 (the
+    exact route this replaces).
+
+    Examples
+    --------
+    A single tetrahedron (dual vertex 0) and the outside (dual vertex 1),
+    triangles ranked by index. The cycle 0-1-2 bounds triangle 0 alone or
+    the three others; those contain the largest triangle, so triangle 0
+    wins.
+
+    >>> import numpy as np
+    >>> tri = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]])
+    >>> dual = np.array([[0, 1]] * 4)
+    >>> cotree_filling(2, dual, tri, [0, 1, 2, 3], [[0, 1], [1, 2], [0, 2]]).tolist()
+    [True, False, False, False]
+    """
+    n, de, tri, o, cy = _validate(n_dual_vertices, dual_edges, triangles, order, cycle_edges)
+    f = tri.shape[0]
+    n_points = int(max(tri.max(), cy.max() if cy.size else 0)) + 1
+    eid, n_edges, cycle_ids, bad = _edge_ids_kernel(tri, n_points, cy)
+    if bad >= 0:
+        raise InvalidInputError(
+            f"`triangles` is not simplicial: triangle {bad} {tri[bad].tolist()} repeats a vertex")
+    missing = np.flatnonzero(cycle_ids < 0)
+    if missing.size:
+        raise NotABoundaryError(
+            f"`cycle_edges` has {missing.size} edge(s) that are not edges of any triangle "
+            f"(first: {cy[missing[0]].tolist()}, row {int(missing[0])}); the cycle cannot "
+            f"bound in this complex")
+    cyc, _ = _scatter_cycle(cycle_ids, n_edges)
+    alive = np.ones(f, dtype=bool)
+    n_tree = int(_cotree_kernel(n, de, o, alive))
+    n_cotree = f - n_tree
+    max_steps = n_cotree if _max_peel_steps is None else int(_max_peel_steps)
+    chain, n_peeled = _peel_kernel(eid, alive, n_edges, cyc, max_steps)
+    n_peeled = int(n_peeled)
+    n_core = n_cotree - n_peeled
+    if n_core:
+        _fill_core(eid, alive, cyc, chain)
+    else:
+        left = int(np.count_nonzero(cyc))
+        if left:
+            raise NotACycleError(
+                f"`cycle_edges` does not bound: after filling, {left} edge(s) of the cycle "
+                f"are left over (is the complex a 3-ball, and the input a cycle?)")
+    if return_info:
+        return chain, CotreeInfo(int(n_edges), n_tree, n_cotree, n_peeled, n_core, n_core > 0)
+    return chain
+
+
+def _fill_core(eid, alive, cyc, chain):
+    """Exact finish on the triangles left by peeling (Alg 4; the chain is unique there)."""
+    from ._reduction import find_chain_with_boundary, reduce_boundary_matrix
+    from ._z2 import boundary_from_facets
+
+    core = np.flatnonzero(alive)
+    core_eid = eid[core].astype(np.int64)
+    rows, local = np.unique(core_eid, return_inverse=True)
+    outside = np.count_nonzero(cyc) - np.count_nonzero(cyc[rows])
+    if outside:
+        raise NotACycleError(
+            f"`cycle_edges` does not bound: {outside} edge(s) of the cycle are left over "
+            f"outside the unpeeled core (is the complex a 3-ball, and the input a cycle?)")
+    red = reduce_boundary_matrix(boundary_from_facets(local.reshape(-1, 3), rows.size),
+                                 track_v=True)
+    try:
+        gamma = find_chain_with_boundary(cyc[rows].astype(bool), red)
+    except NotABoundaryError:
+        raise NotACycleError(
+            f"`cycle_edges` does not bound: the {int(np.count_nonzero(cyc[rows]))} cycle "
+            f"edge(s) left on the unpeeled core of {core.size} triangles bound no chain "
+            f"there (is the complex a 3-ball, and the input a cycle?)") from None
+    chain[core[gamma]] = True
