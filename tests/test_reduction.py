@@ -189,6 +189,8 @@ def test_reduction_is_deterministic_and_frozen(octahedron):
         a.low = None
     with pytest.raises(ValueError):
         a.R.indices[0] = 7  # read-only storage
+    with pytest.raises(ValueError):
+        a.low[0] = 3
 
 
 def test_empty_matrix():

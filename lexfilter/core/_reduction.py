@@ -62,6 +62,10 @@ class Reduction:
     low: np.ndarray
     pivot_of_row: np.ndarray
 
+    def __post_init__(self):
+        self.low.setflags(write=False)
+        self.pivot_of_row.setflags(write=False)
+
     @property
     def n_rows(self):
         return self.R.n_rows
