@@ -393,7 +393,7 @@ def spanning_forest_labelling(n_vertices, edges, order, seeds, labels):
     # among parallel edges keep the largest (the only possible tree edge)
     k = np.lexsort((-r, v, u))
     u, v, r = u[k], v[k], r[k]
-    first = np.r_[True, (u[1:] != u[:-1]) | (v[1:] != v[:-1])]
+    first = np.r_[True, (u[1:] != u[:-1]) | (v[1:] != v[:-1])][:u.size]
     u, v, r = u[first], v[first], r[first]
     # minimum spanning tree of weights decreasing in rank: 2 .. m+1; root edges 1
     w = (m + 1 - r).astype(np.float64)
