@@ -21,8 +21,9 @@ def as_index_array(value, name, *, ndim=1, width=None, upper=None, allow_empty=T
     except Exception as exc:  # ragged lists and the like
         raise InvalidInputError(f"`{name}` could not be read as an array: {exc}") from None
     if arr.size == 0:
-        arr = arr.reshape((0,) * (ndim - 1) + ((0,) if width is None else (width,))) \
-            if ndim > 1 else arr.reshape(0)
+        if arr.ndim != ndim:  # e.g. [] for an (m, k) argument: keep the known width
+            arr = arr.reshape((0,) * (ndim - 1) + ((0,) if width is None else (width,))) \
+                if ndim > 1 else arr.reshape(0)
         if not allow_empty:
             raise InvalidInputError(f"`{name}` is empty")
     if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.integer) or arr.size == 0):

@@ -1,0 +1,144 @@
+"""Optional repair: relabel tetrahedra until the closed surface is a 2-manifold.
+
+The lexicographic optimum is closed (it bounds the inside tetrahedra) but on
+noisy clouds it can pinch: an edge in four cut triangles, or a vertex whose
+triangles form two fans. Around each such edge or vertex the finite
+tetrahedra carry both labels; relabelling the minority (fewer tetrahedra to
+change, never the infinite vertex) removes the pinch. Rounds repeat until no
+pinch is left or nothing changes; everything changed is reported.
+"""
+
+import numpy as np
+
+from .._errors import InvalidInputError
+
+__all__ = ["make_manifold_labels"]
+
+
+def _pinches(faces):
+    """Non-manifold edges (as vertex pairs) and vertices of a triangle set."""
+    if faces.shape[0] == 0:
+        return np.zeros((0, 2), dtype=np.int64), np.zeros(0, dtype=np.int64)
+    n = int(faces.max()) + 1
+    und = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    code = np.minimum(und[:, 0], und[:, 1]) * n + np.maximum(und[:, 0], und[:, 1])
+    uniq, cnt = np.unique(code, return_counts=True)
+    bad = uniq[cnt > 2]
+    edges = np.stack([bad // n, bad % n], axis=1)
+    verts = _pinched_vertices(faces, n)
+    return edges, np.setdiff1d(verts, edges.ravel())
+
+
+def _pinched_vertices(faces, n):
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    f = faces.shape[0]
+    und = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    face_of = np.tile(np.arange(f), 3)
+    code = np.minimum(und[:, 0], und[:, 1]) * n + np.maximum(und[:, 0], und[:, 1])
+    order = np.argsort(code, kind="stable")
+    cs = code[order]
+    start = np.r_[True, cs[1:] != cs[:-1]]
+    grp = np.cumsum(start) - 1
+    cnt = np.bincount(grp)[grp]
+    first = np.flatnonzero(start & (cnt == 2))
+    fa, fb = face_of[order][first], face_of[order][first + 1]
+    ends = und[order][first]
+    rows, cols = [], []
+    for k in (0, 1):
+        v = ends[:, k]
+        rows.append(3 * fa + np.argmax(faces[fa] == v[:, None], axis=1))
+        cols.append(3 * fb + np.argmax(faces[fb] == v[:, None], axis=1))
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    g = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(3 * f, 3 * f))
+    _, fan = connected_components(g, directed=False)
+    pairs = np.unique(np.stack([faces.ravel(), fan], axis=1), axis=0)
+    fans = np.bincount(pairs[:, 0], minlength=n)
+    return np.flatnonzero(fans > 1)
+
+
+def make_manifold_labels(rec, labels, *, max_rounds=50):
+    """Relabel tetrahedra around pinched edges and vertices.
+
+    Parameters
+    ----------
+    rec : Reconstructor
+    labels : (t + 1,) int64
+        0 outside, 1 inside; the last entry is the infinite vertex.
+
+    Returns
+    -------
+    labels : (t + 1,) int64
+        A new array (the input is not changed).
+    report : dict
+        ``rounds``, ``tetrahedra_relabelled``, ``nonmanifold_edges_before``,
+        ``nonmanifold_vertices_before``, ``nonmanifold_edges_after``,
+        ``nonmanifold_vertices_after``.
+    """
+    from ._closed import _cut_faces
+    from ..core._lexmincut import Partition
+
+    if np.setdiff1d(np.unique(labels), [0, 1]).size:
+        raise InvalidInputError("make_manifold supports two labels (inside/outside) only, "
+                                "not a k-label partition")
+    dual = rec.dual
+    tets = rec.tetrahedralization.tetrahedra
+    t = tets.shape[0]
+    flat = tets.ravel()
+    by_vertex = np.argsort(flat, kind="stable")
+    starts = np.searchsorted(flat[by_vertex], np.arange(rec.n_points + 1))
+
+    def around(v):
+        return by_vertex[starts[v]:starts[v + 1]] // 4
+
+    lab = labels.copy()
+    changed = np.zeros(t, dtype=bool)
+
+    def faces_of(lab_):
+        cut = lab_[dual.dual_edges[:, 0]] != lab_[dual.dual_edges[:, 1]]
+        return _cut_faces(rec, Partition(lab_, cut, int(cut.sum())))
+
+    faces = faces_of(lab)
+    e0, v0 = _pinches(faces)
+    before = (int(e0.shape[0]), int(v0.size))
+    edges, verts = e0, v0
+    best = (before[0] + before[1], lab.copy(), edges, verts)
+    rounds = 0
+    while (edges.shape[0] or verts.size) and rounds < max_rounds:
+        rounds += 1
+        flip = []
+        for a, b in edges.tolist():
+            ring = np.intersect1d(around(a), around(b), assume_unique=True)
+            flip.append(_minority(ring, lab, changed))
+        for v in verts.tolist():
+            flip.append(_minority(around(v), lab, changed))
+        flip = np.unique(np.concatenate(flip)) if flip else np.zeros(0, dtype=np.int64)
+        if flip.size == 0:
+            break
+        lab[flip] = 1 - lab[flip]
+        changed[flip] = True
+        faces = faces_of(lab)
+        edges, verts = _pinches(faces)
+        if edges.shape[0] + verts.size < best[0]:
+            best = (edges.shape[0] + verts.size, lab.copy(), edges, verts)
+    # keep the labelling with the fewest pinches seen (a round can make things worse)
+    _, lab, edges, verts = best
+    changed = lab[:t] != labels[:t]
+    report = dict(rounds=rounds, tetrahedra_relabelled=int(changed.sum()),
+                  nonmanifold_edges_before=before[0], nonmanifold_vertices_before=before[1],
+                  nonmanifold_edges_after=int(edges.shape[0]),
+                  nonmanifold_vertices_after=int(verts.size))
+    return lab, report
+
+
+def _minority(ring, lab, changed):
+    """Tetrahedra to relabel around one pinch: the smaller label group.
+
+    A tetrahedron is relabelled at most once, which bounds the rounds and
+    rules out oscillation.
+    """
+    inside = ring[lab[ring] == 1]
+    outside = ring[lab[ring] == 0]
+    small = inside if inside.size < outside.size else outside
+    return small[~changed[small]]
