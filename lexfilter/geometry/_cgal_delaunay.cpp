@@ -50,7 +50,25 @@
 #include <vector>
 
 #ifdef CGAL_LINKED_WITH_TBB
-#include <tbb/parallel_sort.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#endif
+
+// -DLEXFILTER_PROFILE prints the time of each phase to stderr.
+#ifdef LEXFILTER_PROFILE
+#include <chrono>
+#include <cstdio>
+#define LEXFILTER_TIC auto lexfilter_t0 = std::chrono::steady_clock::now()
+#define LEXFILTER_TOC(what)                                                  \
+  do {                                                                       \
+    auto t1 = std::chrono::steady_clock::now();                              \
+    std::fprintf(stderr, "lexfilter profile: %-24s %8.3f s\n", what,          \
+                 std::chrono::duration<double>(t1 - lexfilter_t0).count());  \
+    lexfilter_t0 = t1;                                                       \
+  } while (0)
+#else
+#define LEXFILTER_TIC
+#define LEXFILTER_TOC(what)
 #endif
 
 namespace py = pybind11;
@@ -182,70 +200,84 @@ void export_cells(DT& dt, Result& out) {
   }
 }
 
-// Sort rows by their sorted vertex tuple and renumber the neighbours.
-void canonical_order(Result& out, Index n, bool parallel) {
-  const std::size_t t = out.tetrahedra.size() / 4;
-  struct Key {
-    std::uint64_t hi, lo;  // sorted tuple, 32 bits per label
-    Index row;
-  };
-  std::vector<Key> keys(t);
-  const Index* tet = out.tetrahedra.data();
-  for (std::size_t r = 0; r < t; ++r, tet += 4) {
-    // rows are (a, b, c, d) or (a, b, d, c) with a < b < c < d
-    std::uint64_t c = std::uint64_t(std::min(tet[2], tet[3]));
-    std::uint64_t d = std::uint64_t(std::max(tet[2], tet[3]));
-    keys[r] = {(std::uint64_t(tet[0]) << 32) | std::uint64_t(tet[1]),
-               (c << 32) | d, Index(r)};
-  }
-  (void)n;
-  auto less = [](const Key& a, const Key& b) {
-    return a.hi != b.hi ? a.hi < b.hi : a.lo < b.lo;
-  };
+// f(i) for i in [0, n), on TBB's threads when `parallel` (f must be
+// independent across i).
+template <class F>
+void for_each_index(bool parallel, std::size_t n, const F& f) {
 #ifdef CGAL_LINKED_WITH_TBB
-  if (parallel)
-    tbb::parallel_sort(keys.begin(), keys.end(), less);
-  else
-#endif
-    std::sort(keys.begin(), keys.end(), less);
-  (void)parallel;
-
-  std::vector<Index> order(t), rank(t);
-  for (std::size_t r = 0; r < t; ++r) {
-    order[r] = keys[r].row;
-    rank[keys[r].row] = Index(r);
+  if (parallel) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
+                      [&f](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
+                      });
+    return;
   }
-  std::vector<Key>().swap(keys);
-  for (Index& v : out.neighbors)
-    if (v >= 0) v = rank[v];
-  std::vector<Index>().swap(rank);
-  // new row r = old row order[r], permuted in place along the cycles
-  Index* T = out.tetrahedra.data();
-  Index* N = out.neighbors.data();
-  for (std::size_t i = 0; i < t; ++i) {
-    if (order[i] == Index(i)) continue;
-    Index tmp_t[4], tmp_n[4];
-    std::copy(T + 4 * i, T + 4 * i + 4, tmp_t);
-    std::copy(N + 4 * i, N + 4 * i + 4, tmp_n);
-    std::size_t j = i;
-    for (;;) {
-      std::size_t k = std::size_t(order[j]);
-      order[j] = Index(j);
-      if (k == i) {
-        std::copy(tmp_t, tmp_t + 4, T + 4 * j);
-        std::copy(tmp_n, tmp_n + 4, N + 4 * j);
-        break;
-      }
-      std::copy(T + 4 * k, T + 4 * k + 4, T + 4 * j);
-      std::copy(N + 4 * k, N + 4 * k + 4, N + 4 * j);
-      j = k;
+#endif
+  (void)parallel;
+  for (std::size_t i = 0; i < n; ++i) f(i);
+}
+
+// Sort rows by their sorted vertex tuple and renumber the neighbours.
+// Rows are (a, b, c, d) or (a, b, d, c) with a < b < c < d, so the first
+// column is the smallest label: a counting sort on it (O(n + t)), then a
+// small comparison sort inside each bucket (about t/n rows each), then the
+// rows are gathered into new arrays one array at a time (independent loads;
+// an in-place cycle walk was 8x slower at 10^6 points).
+void canonical_order(Result& out, Index n, bool parallel) {
+  using U = std::uint32_t;  // labels and rows: n, t < 2^32 is checked
+  const std::size_t t = out.tetrahedra.size() / 4;
+  if (t >= (std::size_t(1) << 32))
+    throw std::runtime_error("more than 2**32 tetrahedra are not supported");
+  const Index* T = out.tetrahedra.data();
+  std::vector<U> start(static_cast<std::size_t>(n) + 1, 0);
+  for (std::size_t r = 0; r < t; ++r) ++start[T[4 * r] + 1];
+  for (Index v = 0; v < n; ++v) start[v + 1] += start[v];
+  struct Rest {
+    U b, c, d, row;
+  };
+  std::vector<Rest> rest(t);
+  {
+    std::vector<U> fill(start.begin(), start.end() - 1);
+    for (std::size_t r = 0; r < t; ++r) {
+      const Index* p = T + 4 * r;
+      rest[fill[p[0]]++] = {U(p[1]), U(std::min(p[2], p[3])),
+                            U(std::max(p[2], p[3])), U(r)};
     }
   }
+  auto less = [](const Rest& x, const Rest& y) {
+    if (x.b != y.b) return x.b < y.b;
+    if (x.c != y.c) return x.c < y.c;
+    return x.d < y.d;
+  };
+  for_each_index(parallel, std::size_t(n), [&](std::size_t v) {
+    if (start[v + 1] - start[v] > 1)
+      std::sort(rest.begin() + start[v], rest.begin() + start[v + 1], less);
+  });
+  std::vector<U>().swap(start);
+  std::vector<U> order(t), rank(t);
+  for (std::size_t r = 0; r < t; ++r) {
+    order[r] = rest[r].row;
+    rank[rest[r].row] = U(r);
+  }
+  std::vector<Rest>().swap(rest);
+
+  std::vector<Index> sorted(4 * t);
+  for_each_index(parallel, t, [&](std::size_t r) {
+    std::copy_n(T + 4 * std::size_t(order[r]), 4, sorted.data() + 4 * r);
+  });
+  out.tetrahedra.swap(sorted);
+  const Index* N = out.neighbors.data();
+  for_each_index(parallel, t, [&](std::size_t r) {
+    const Index* q = N + 4 * std::size_t(order[r]);
+    for (int k = 0; k < 4; ++k) sorted[4 * r + k] = q[k] < 0 ? Index(-1) : Index(rank[q[k]]);
+  });
+  out.neighbors.swap(sorted);
 }
 
 template <class DT, class... LockArgs>
 Result build(const double* xyz, Index n, bool parallel, LockArgs... lock) {
   Result out;
+  LEXFILTER_TIC;
   {
     auto make = MakePair{xyz};
     auto first = boost::make_transform_iterator(
@@ -254,6 +286,7 @@ Result build(const double* xyz, Index n, bool parallel, LockArgs... lock) {
         boost::counting_iterator<Index>(n), make);
     DT dt(lock...);
     dt.insert(first, last);
+    LEXFILTER_TOC("insert");
     if (dt.dimension() < 3) {
       const int dim = dt.dimension();
       throw Degenerate(
@@ -265,9 +298,13 @@ Result build(const double* xyz, Index n, bool parallel, LockArgs... lock) {
           "); a 3D Delaunay triangulation needs 4 affinely independent points");
     }
     out.vertex_of_point = resolve_duplicates(dt, xyz, n);
+    LEXFILTER_TOC("duplicates");
     export_cells(dt, out);
+    LEXFILTER_TOC("export");
   }  // the triangulation is freed here, before the sort
+  LEXFILTER_TOC("free");
   canonical_order(out, n, parallel);
+  LEXFILTER_TOC("canonical order");
   return out;
 }
 
