@@ -9,7 +9,8 @@ All metadata lives in setup.cfg. This file only adds
   package installs without it (the qhull backend is used). TBB (parallel
   insertion) is linked only when its headers are found.
 * a copy of the repository-root ``plugin_manifest.json`` (when present) into
-  the package as ``lexfilter/plugin_manifest.json``.
+  the package as ``lexfilter/plugin_manifest.json`` (wheels and plain
+  installs; an editable install reads the root file from the source tree).
 
 Environment switches: ``LEXFILTER_NO_CGAL=1`` skips the extension,
 ``LEXFILTER_NO_TBB=1`` builds it without TBB, ``LEXFILTER_CGAL_INCLUDE`` adds
@@ -143,17 +144,13 @@ class build_py(_build_py):
     def run(self):
         super().run()
         src = HERE / MANIFEST
-        if not src.is_file():
+        # editable installs import the source tree, where lexfilter reads the
+        # root file itself; a copy there would only go stale
+        if not src.is_file() or getattr(self, "editable_mode", False):
             return
-        if getattr(self, "editable_mode", False):
-            # editable installs import the source tree, so the copy goes there
-            # (as build_ext puts the extension there)
-            dst = HERE / "lexfilter" / MANIFEST
-        else:
-            dst = Path(self.build_lib) / "lexfilter" / MANIFEST
+        dst = Path(self.build_lib) / "lexfilter" / MANIFEST
         dst.parent.mkdir(parents=True, exist_ok=True)
-        if not dst.exists() or dst.read_bytes() != src.read_bytes():
-            shutil.copyfile(src, dst)
+        shutil.copyfile(src, dst)
 
     def get_outputs(self, *args, **kwargs):
         outputs = list(super().get_outputs(*args, **kwargs))
