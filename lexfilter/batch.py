@@ -1,0 +1,682 @@
+"""Run a filter (ours, or a ``.mlx`` script) over many scans, the way unattended batches need.
+
+Semantics
+---------
+- **Isolation.** Files are processed by worker processes (``spawn``), one
+  file at a time per worker; a worker that dies (segfault in native code,
+  out-of-memory kill, ``--timeout``) fails exactly the file it was holding
+  and is replaced. ``jobs=0`` runs in this process (no isolation; debugging).
+- **Atomic outputs.** A result is saved to ``.<name>.tmp-<pid><ext>`` in the
+  output folder (PyMeshLab picks the format from the extension) and renamed
+  onto ``<name><ext>`` with :func:`os.replace`; a killed batch leaves at
+  most such a temp file, which the next batch on that folder removes
+  (when its pid is no longer alive). Workers die with the batch
+  (``PR_SET_PDEATHSIG`` on Linux).
+- **Never overwrite** an input (any input of the batch), nor an existing
+  output unless ``overwrite=True``.
+- **Complete** (what ``resume`` skips): the output exists *and* its record
+  ``<outdir>/.lexfilter/<output name>.json`` says ``ok`` for the same input
+  (size and mtime), the same filter settings and an output whose SHA-256 is
+  the recorded one. The record is written before the rename, so an output
+  that was renamed is always recorded and a record whose output never
+  appeared does not match. A file whose record says ``failed`` with the same
+  input and settings is not retried by ``resume`` (it is reported as failed
+  again, without work) unless ``retry_failed=True``.
+"""
+
+import collections
+import contextlib
+import dataclasses
+import glob
+import hashlib
+import json
+import os
+import re
+import signal
+import sys
+import time
+import traceback
+import warnings
+
+from ._errors import FileFormatError, FilterScriptError, LexfilterError
+
+__all__ = ["Task", "FileResult", "BatchReport", "MESH_EXTENSIONS", "discover_inputs",
+           "plan_outputs", "process_file", "run_batch", "write_report", "clean_stale_temps"]
+
+#: Extensions taken from a folder (PyMeshLab loads more; name files explicitly or by glob).
+MESH_EXTENSIONS = ("ply", "obj", "off", "stl", "xyz", "pts", "ptx", "e57", "asc", "3ds", "dae",
+                   "gts", "tri", "vmi", "wrl", "x3d", "x3dv", "ctm", "apts", "nxs", "nxz")
+
+RECORD_DIR = ".lexfilter"
+_TEMP_RE = re.compile(r"^\..+\.tmp-(\d+)(\.[^.]+)?$")
+
+
+# ----------------------------------------------------------------------------- jobs
+
+@dataclasses.dataclass(frozen=True)
+class Task:
+    """What to do with each file.
+
+    Attributes
+    ----------
+    kind : {"closed", "open", "script"}
+    params : dict
+        Parameters of our filter (manifest names, not yet coerced); for
+        ``"script"`` unused.
+    script : str or None
+        Path of the ``.mlx`` for ``kind="script"``.
+    boundary_mesh : str or None
+        ``kind="open"``: a mesh file whose edges are the boundary polyline;
+        loaded as a second layer (``boundarysource="edgelayer"``).
+    """
+
+    kind: str
+    params: dict = dataclasses.field(default_factory=dict)
+    script: "str | None" = None
+    boundary_mesh: "str | None" = None
+
+    def python_name(self):
+        return f"generate_surface_reconstruction_lexicographic_{self.kind}"
+
+    def validate(self):
+        """Check parameters or script before any file is touched; return a settings key."""
+        if self.kind == "script":
+            from .io._mlx import validate_filter_script
+            validate_filter_script(self.script)
+            with open(self.script, "rb") as fh:
+                digest = hashlib.sha256(fh.read()).hexdigest()
+            return f"script:{digest}"
+        if self.kind not in ("closed", "open"):
+            raise FilterScriptError(f"unknown filter {self.kind!r}; use closed, open or a .mlx")
+        from .meshlab._manifest import coerce_parameters, filter_spec
+        params = coerce_parameters(filter_spec(self.python_name()), self.params)
+        return f"{self.kind}:" + json.dumps(params, sort_keys=True, default=str)
+
+    def describe(self):
+        return self.script if self.kind == "script" else self.kind
+
+
+@dataclasses.dataclass
+class FileResult:
+    """One file of a batch (a row of the report)."""
+
+    input: str
+    output: str
+    status: str = "pending"          # ok | failed | skipped
+    error: "str | None" = None
+    seconds: float = 0.0
+    measures: dict = dataclasses.field(default_factory=dict)
+    warnings: list = dataclasses.field(default_factory=list)
+    project: "str | None" = None
+    detail: "str | None" = None      # traceback of unexpected errors, or why skipped
+
+    def as_dict(self):
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass
+class BatchReport:
+    """All rows and the counts; ``exit_code`` is the command line's."""
+
+    files: list
+    seconds: float
+    task: str
+
+    @property
+    def counts(self):
+        c = collections.Counter(f.status for f in self.files)
+        return {k: c.get(k, 0) for k in ("ok", "failed", "skipped")}
+
+    @property
+    def exit_code(self):
+        """0 nothing failed, 2 some failed, 3 every attempted file failed."""
+        c = self.counts
+        if c["failed"] == 0:
+            return 0
+        return 3 if c["ok"] == 0 and c["skipped"] == 0 else 2
+
+    def as_dict(self):
+        return {"lexfilter_report": 1, "task": self.task, "seconds": self.seconds,
+                "counts": self.counts, "exit_code": self.exit_code,
+                "files": [f.as_dict() for f in self.files]}
+
+
+def _jsonable(x):
+    import numpy as np
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, float) and x != x:
+        return None
+    if x is None or isinstance(x, (bool, int, float, str)):
+        return x
+    return str(x)
+
+
+def _atomic_json(path, data):
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(_jsonable(data), fh, indent=1, sort_keys=False)
+        fh.write("\n")
+    os.replace(tmp, path)
+
+
+def write_report(report, path):
+    """The JSON report (atomically)."""
+    _atomic_json(os.fspath(path), report.as_dict())
+
+
+# ----------------------------------------------------------------------------- inputs/outputs
+
+def discover_inputs(specs):
+    """Files named by `specs`: files, folders (mesh extensions, not recursive) or globs.
+
+    Raises FileFormatError when a spec matches nothing. Order: sorted per
+    spec, duplicates removed.
+    """
+    out, seen = [], set()
+    for spec in ([specs] if isinstance(specs, (str, os.PathLike)) else specs):
+        spec = os.fspath(spec)
+        if os.path.isdir(spec):
+            found = sorted(os.path.join(spec, f) for f in os.listdir(spec)
+                           if not f.startswith(".") and os.path.isfile(os.path.join(spec, f))
+                           and f.rsplit(".", 1)[-1].lower() in MESH_EXTENSIONS and "." in f)
+        elif os.path.isfile(spec):
+            found = [spec]
+        elif glob.has_magic(spec):
+            found = sorted(f for f in glob.glob(spec, recursive=True) if os.path.isfile(f))
+        else:
+            raise FileFormatError(f"input {spec!r} does not exist")
+        if not found:
+            raise FileFormatError(f"input {spec!r} matches no mesh file "
+                                  f"(extensions: {', '.join(MESH_EXTENSIONS)})")
+        for f in found:
+            key = os.path.realpath(f)
+            if key not in seen:
+                seen.add(key)
+                out.append(f)
+    return out
+
+
+def plan_outputs(inputs, outdir, *, ext="ply", suffix=""):
+    """Output path of every input: ``<outdir>/<stem><suffix>.<ext>``.
+
+    Raises FileFormatError when two inputs would write the same output.
+    """
+    ext = ext.lstrip(".")
+    outs, taken = [], {}
+    for f in inputs:
+        stem = os.path.splitext(os.path.basename(f))[0]
+        o = os.path.join(outdir, f"{stem}{suffix}.{ext}")
+        if o in taken:
+            raise FileFormatError(f"inputs {taken[o]!r} and {f!r} would both write {o!r}; "
+                                  f"rename one or batch them separately")
+        taken[o] = f
+        outs.append(o)
+    return outs
+
+
+def _pid_alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def clean_stale_temps(outdir):
+    """Remove ``.<name>.tmp-<pid>.<ext>`` files left by killed batches; return their names."""
+    removed = []
+    with contextlib.suppress(FileNotFoundError):
+        for f in os.listdir(outdir):
+            m = _TEMP_RE.match(f)
+            if m and not _pid_alive(int(m.group(1))):
+                with contextlib.suppress(OSError):
+                    os.remove(os.path.join(outdir, f))
+                    removed.append(f)
+    return removed
+
+
+def _temp_path(output):
+    d, name = os.path.split(output)
+    stem, ext = os.path.splitext(name)
+    return os.path.join(d, f".{stem}.tmp-{os.getpid()}{ext}")
+
+
+def _record_path(output):
+    d, name = os.path.split(output)
+    return os.path.join(d, RECORD_DIR, name + ".json")
+
+
+def _fingerprint(path):
+    st = os.stat(path)
+    return {"size": st.st_size, "mtime_ns": st.st_mtime_ns}
+
+
+def _sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def read_record(output):
+    """The record of a previous run for `output`, or None."""
+    try:
+        with open(_record_path(output), encoding="utf-8") as fh:
+            return json.load(fh)
+    except (OSError, ValueError):
+        return None
+
+
+def previous_outcome(input, output, key):
+    """``"ok"`` if `output` is complete (see module docstring), ``"failed"`` if it failed
+    before with the same input and settings, else None; plus the record."""
+    rec = read_record(output)
+    if not rec or rec.get("settings") != key:
+        return None, rec
+    try:
+        if rec.get("input_fingerprint") != _fingerprint(input):
+            return None, rec
+    except OSError:
+        return None, rec
+    if rec.get("status") == "ok":
+        try:
+            if os.path.isfile(output) and _sha256(output) == rec.get("output_sha256"):
+                return "ok", rec
+        except OSError:
+            pass
+        return None, rec
+    if rec.get("status") == "failed":
+        return "failed", rec
+    return None, rec
+
+
+# ----------------------------------------------------------------------------- one file
+
+_TEXT_POINT_FORMATS = (".xyz", ".asc", ".pts", ".txt", ".obj", ".off", ".apts")
+_NONFINITE = re.compile(rb"(?<![A-Za-z_])[+-]?(nan|inf)(inity)?(?![A-Za-z_])", re.I)
+
+
+def _ply_vertex_count(path):
+    with open(path, "rb") as fh:
+        head = fh.read(64 * 1024)
+    if not head.startswith(b"ply"):
+        return None
+    m = re.search(rb"^element\s+vertex\s+(\d+)\s*$", head.split(b"end_header")[0], re.M)
+    return int(m.group(1)) if m else None
+
+
+def _check_nothing_dropped(ms, path):
+    """PyMeshLab silently drops vertices with NaN/inf coordinates; refuse such files."""
+    ext = os.path.splitext(path)[1].lower()
+    n = ms.current_mesh().vertex_number()
+    if ext == ".ply":
+        declared = _ply_vertex_count(path)
+        if declared is not None and declared != n:
+            raise FileFormatError(
+                f"{path!r} declares {declared} vertices but {n} were loaded: PyMeshLab drops "
+                f"vertices with NaN or infinite coordinates; fix or remove them first")
+    elif ext in _TEXT_POINT_FORMATS:
+        with open(path, "rb") as fh:
+            for lineno, line in enumerate(fh, 1):
+                if _NONFINITE.search(line):
+                    raise FileFormatError(
+                        f"{path!r} line {lineno}: non-finite coordinate "
+                        f"({line.strip()[:60].decode('utf-8', 'replace')!r}); PyMeshLab would "
+                        f"drop the vertex silently; fix or remove it first")
+
+
+def _one_line(text):
+    return " ".join(str(text).split())
+
+
+def _load(ms, path):
+    """Load `path` as a new current layer; PyMeshLab's messages silenced, cwd kept."""
+    from .io._mlx import captured_native_stdout
+    path = os.path.abspath(os.fspath(path))
+    cwd = os.getcwd()
+    try:
+        with captured_native_stdout():
+            ms.load_new_mesh(path)
+    except Exception as exc:  # PyMeshLabException
+        raise FileFormatError(f"cannot load {path!r}: {_one_line(exc)}") from None
+    finally:
+        if os.getcwd() != cwd:   # MeshLab's loaders change directory (and not back on errors)
+            os.chdir(cwd)
+    if ms.current_mesh().vertex_number() == 0:
+        raise FileFormatError(f"{path!r} has no vertex")
+    _check_nothing_dropped(ms, path)
+
+
+def _save(ms, path):
+    from .io._mlx import captured_native_stdout
+    cwd = os.getcwd()
+    try:
+        with captured_native_stdout():
+            ms.save_current_mesh(os.fspath(path))
+    except Exception as exc:
+        raise FileFormatError(f"cannot save {os.fspath(path)!r}: {_one_line(exc)}") from None
+    finally:
+        if os.getcwd() != cwd:
+            os.chdir(cwd)
+
+
+def process_file(input, output, task, *, key=None, project=False, overwrite=False,
+                 forbidden=(), record=True):
+    """Load `input`, apply `task`, save `output` atomically; return a FileResult.
+
+    Never raises for a problem with the file: it is reported in the result.
+    With `record`, the outcome is kept in ``<outdir>/.lexfilter/`` for resume.
+    """
+    import pymeshlab
+
+    import lexfilter  # noqa: F401  (registers our filters)
+    from .meshlab._filters import FILTERS
+    from .meshlab._manifest import coerce_parameters, filter_spec
+
+    res = FileResult(os.fspath(input), os.fspath(output))
+    input, output = os.path.abspath(input), os.path.abspath(output)
+    t0 = time.perf_counter()
+    tmp = _temp_path(output)
+    keep = record
+    record = dict(input=os.path.abspath(input), output=os.path.abspath(output), settings=key)
+    try:
+        real_out = os.path.realpath(output)
+        if real_out == os.path.realpath(input) or real_out in forbidden:
+            raise FileFormatError(f"refusing to write {output!r}: it is an input of this batch")
+        if os.path.exists(output) and not overwrite:
+            raise FileFormatError(f"output {output!r} exists; pass --overwrite to replace it "
+                                  f"(or --resume to skip complete outputs)")
+        record["input_fingerprint"] = _fingerprint(input)
+        ms = pymeshlab.MeshSet()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            _load(ms, input)
+            if task.kind == "script":
+                from .io._mlx import apply_filter_script
+                steps = apply_filter_script(ms, task.script, loaded_from=input)
+                measures = {}
+                for i, s in enumerate(steps):
+                    if s["result"]:
+                        measures.update({f"{k}" if len(steps) == 1 else f"step{i}_{k}": v
+                                         for k, v in s["result"].items()})
+            else:
+                spec = filter_spec(task.python_name())
+                kw = dict(task.params)
+                if task.boundary_mesh:
+                    cloud_id = ms.current_mesh_id()
+                    _load(ms, task.boundary_mesh)
+                    kw.update(boundarysource="edgelayer", boundarymesh=ms.current_mesh_id())
+                    ms.set_current_mesh(cloud_id)
+                params = coerce_parameters(spec, kw)
+                measures = FILTERS[spec["python_name"]](ms, params, loaded_from=input)
+        res.warnings = [str(w.message) for w in caught]
+        res.measures = _jsonable(measures)
+        os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
+        _save(ms, tmp)
+        record.update(status="ok", output_sha256=_sha256(tmp), measures=res.measures,
+                      warnings=res.warnings)
+        if keep:
+            os.makedirs(os.path.dirname(_record_path(output)), exist_ok=True)
+            _atomic_json(_record_path(output), record)
+        os.replace(tmp, output)
+        if project:
+            from .io._project import write_project
+            root = os.path.splitext(output)[0]
+            res.project = write_project(
+                root + ".mlp", [(os.path.basename(input), input),
+                                (os.path.basename(output), output)])
+        res.status = "ok"
+    except Exception as exc:  # reported per file; the batch goes on
+        res.status = "failed"
+        res.error = _one_line(exc) if isinstance(exc, LexfilterError) else \
+            f"{type(exc).__name__}: {_one_line(exc)}"
+        if not isinstance(exc, LexfilterError):
+            res.detail = traceback.format_exc()
+        if keep and "input_fingerprint" in record:
+            record.update(status="failed", error=res.error)
+            with contextlib.suppress(OSError):
+                os.makedirs(os.path.dirname(_record_path(output)), exist_ok=True)
+                _atomic_json(_record_path(output), record)
+    finally:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        res.seconds = time.perf_counter() - t0
+    return res
+
+
+# ----------------------------------------------------------------------------- workers
+
+def _die_with_parent():
+    """Ask Linux to SIGKILL this worker when the batch process dies."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    except Exception:
+        pass
+
+
+def _worker_main(conn, parent_pid):
+    _die_with_parent()
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        os._exit(1)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    import lexfilter  # noqa: F401  (import cost paid once per worker)
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):
+            return
+        if msg is None:
+            return
+        idx, args, kwargs = msg
+        conn.send((idx, process_file(*args, **kwargs)))
+
+
+class _Worker:
+    def __init__(self, ctx):
+        parent, child = ctx.Pipe()
+        self.conn = parent
+        self.proc = ctx.Process(target=_worker_main, args=(child, os.getpid()), daemon=True)
+        self.proc.start()
+        child.close()
+        self.idx = None
+        self.started = 0.0
+
+    def stop(self, kill=False):
+        with contextlib.suppress(Exception):
+            if kill:
+                self.proc.kill()
+            else:
+                self.conn.send(None)
+        self.proc.join(timeout=5)
+        if self.proc.is_alive():
+            self.proc.kill()
+            self.proc.join()
+        with contextlib.suppress(Exception):
+            self.conn.close()
+
+
+def _crash_message(exitcode, timeout):
+    if timeout:
+        return f"timed out after {timeout:g} s (worker killed)"
+    if exitcode is not None and exitcode < 0:
+        try:
+            name = signal.Signals(-exitcode).name
+        except ValueError:
+            name = f"signal {-exitcode}"
+        return f"worker process died with {name} while processing this file (native crash or " \
+               f"out of memory)"
+    return f"worker process exited with code {exitcode} while processing this file"
+
+
+def _run_pool(todo, jobs, kwargs_of, results, on_done, timeout=None):
+    """Dispatch `todo` (indices) to `jobs` spawn workers; fill `results` in place."""
+    import multiprocessing
+    from multiprocessing.connection import wait
+
+    ctx = multiprocessing.get_context("spawn")
+    pending = collections.deque(todo)
+    workers = [_Worker(ctx) for _ in range(min(jobs, len(pending)))]
+    try:
+        while pending or any(w.idx is not None for w in workers):
+            for w in workers:
+                if w.idx is None and pending:
+                    i = pending.popleft()
+                    args, kw = kwargs_of(i)
+                    w.conn.send((i, args, kw))
+                    w.idx, w.started = i, time.monotonic()
+            busy = [w for w in workers if w.idx is not None]
+            wait([w.conn for w in busy] + [w.proc.sentinel for w in busy],
+                 timeout=1.0 if timeout else None)
+            for k, w in enumerate(workers):
+                if w.idx is None:
+                    continue
+                got = None
+                try:
+                    if w.conn.poll():
+                        got = w.conn.recv()
+                except (EOFError, OSError):
+                    got = None
+                if got is not None:
+                    results[got[0]] = got[1]
+                    w.idx = None
+                    on_done(got[1])
+                    continue
+                late = timeout and time.monotonic() - w.started > timeout
+                if w.proc.is_alive() and not late:
+                    continue
+                w.stop(kill=True)
+                r = results[w.idx]
+                r.status, r.error = "failed", _crash_message(w.proc.exitcode, timeout if late else None)
+                r.seconds = time.monotonic() - w.started
+                with contextlib.suppress(OSError):  # the dead worker's temp file
+                    d = os.path.dirname(os.path.abspath(r.output)) or "."
+                    clean_stale_temps(d)
+                on_done(r)
+                workers[k] = _Worker(ctx) if pending else w
+                if not pending:
+                    w.idx = None
+    finally:
+        for w in workers:
+            w.stop(kill=w.idx is not None)
+
+
+# ----------------------------------------------------------------------------- the batch
+
+def run_batch(inputs, outdir, task, *, jobs=1, resume=False, retry_failed=False,
+              overwrite=False, project=False, ext="ply", suffix="", progress=True,
+              timeout=None, report=None):
+    """Apply `task` to every input; never raises for a per-file problem.
+
+    Parameters
+    ----------
+    inputs : list of path
+        Already discovered (see :func:`discover_inputs`).
+    outdir : path
+        Created if missing.
+    task : Task
+    jobs : int
+        Worker processes; 0 runs in this process.
+    resume, retry_failed, overwrite, project : bool
+        See the module docstring.
+    ext, suffix : str
+        Output names are ``<stem><suffix>.<ext>``.
+    progress : bool
+        tqdm bar over files (also needs a TTY on stderr).
+    timeout : float, optional
+        Seconds per file; a worker over it is killed and the file failed.
+    report : path, optional
+        Where to write the JSON report.
+
+    Returns
+    -------
+    BatchReport
+
+    Raises
+    ------
+    FilterScriptError, FileFormatError
+        Bad task settings or script, or two inputs mapping to one output —
+        before any file is processed.
+    """
+    t0 = time.perf_counter()
+    key = task.validate()
+    os.makedirs(outdir, exist_ok=True)
+    clean_stale_temps(outdir)
+    outputs = plan_outputs(inputs, outdir, ext=ext, suffix=suffix)
+    forbidden = frozenset(os.path.realpath(f) for f in inputs)
+    results = [FileResult(os.fspath(i), o) for i, o in zip(inputs, outputs)]
+    todo = []
+    for i, (inp, out) in enumerate(zip(inputs, outputs)):
+        if resume:
+            state, rec = previous_outcome(inp, out, key)
+            if state == "ok":
+                results[i].status, results[i].detail = "skipped", "complete (resume)"
+                results[i].measures = rec.get("measures", {})
+                continue
+            if state == "failed" and not retry_failed:
+                results[i].status = "failed"
+                results[i].error = rec.get("error")
+                results[i].detail = "failed in a previous run with the same input and " \
+                                    "settings; not retried (--retry-failed)"
+                continue
+        todo.append(i)
+
+    from tqdm.auto import tqdm
+    bar = tqdm(total=len(inputs), initial=len(inputs) - len(todo), unit="file",
+               disable=not (progress and sys.stderr.isatty()), file=sys.stderr)
+
+    def on_done(r):
+        bar.update(1)
+        bar.set_postfix_str(f"{os.path.basename(r.input)}: {r.status}", refresh=False)
+
+    def kwargs_of(i):
+        return ((inputs[i], outputs[i], task),
+                dict(key=key, project=project, overwrite=overwrite, forbidden=forbidden))
+
+    try:
+        if jobs <= 0:
+            for i in todo:
+                args, kw = kwargs_of(i)
+                results[i] = process_file(*args, **kw)
+                on_done(results[i])
+        elif todo:
+            _run_pool(todo, jobs, kwargs_of, results, on_done, timeout=timeout)
+    except KeyboardInterrupt:
+        for r in results:
+            if r.status == "pending":
+                r.status, r.error = "failed", "interrupted"
+        raise
+    finally:
+        bar.close()
+        rep = BatchReport(results, time.perf_counter() - t0, task.describe())
+        if report:
+            write_report(rep, report)
+    return rep
+
+
+def summary_table(report, *, width=None):
+    """The end-of-batch table, as text."""
+    rows = [("status", "seconds", "input", "output / error")]
+    for f in report.files:
+        what = f.error if f.status == "failed" else (f.output if f.status == "ok"
+                                                      else f"{f.output} ({f.detail})")
+        rows.append((f.status, f"{f.seconds:.2f}", f.input, what or ""))
+    w = [max(len(r[k]) for r in rows) for k in range(3)]
+    lines = [f"{r[0]:<{w[0]}}  {r[1]:>{w[1]}}  {r[2]:<{w[2]}}  {r[3]}" for r in rows]
+    c = report.counts
+    lines.append(f"{c['ok']} ok, {c['failed']} failed, {c['skipped']} skipped "
+                 f"in {report.seconds:.1f} s")
+    return "\n".join(lines)

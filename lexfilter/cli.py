@@ -1,0 +1,496 @@
+"""The ``lexfilter`` command line: one scan, a filter script, or whole folders of scans.
+
+Subcommands: ``closed``, ``open``, ``script``, ``batch``, ``info``; see
+``lexfilter --help`` and ``lexfilter SUBCOMMAND --help``. Defaults of the
+filter options come from ``plugin_manifest.json``, like the PyMeshLab filters.
+"""
+
+import argparse
+import json
+import os
+import sys
+import traceback
+import warnings
+
+from . import __version__
+from ._errors import LexfilterError
+
+__all__ = ["main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_PARTIAL", "EXIT_FAILED"]
+
+EXIT_OK, EXIT_USAGE, EXIT_PARTIAL, EXIT_FAILED = 0, 1, 2, 3
+
+EPILOG = """\
+exit codes:
+  0  success: every file ok (or skipped by --resume)
+  1  usage error: bad arguments, an invalid filter script, no input found;
+     nothing was processed
+  2  partial failure: some files failed, the others were written (see the
+     summary table and --report)
+  3  failure: every file that was processed failed (for closed/open/info:
+     the one file failed)
+
+errors print one line; add --verbose or --debug for the traceback.
+"""
+
+_SEEDS = {"auto": "automatic", "selection": "selection", "pickpoints": "pickpoints",
+          "normals": "normals"}
+
+
+def _default(filter_kind, name):
+    from .meshlab._manifest import filter_spec
+    spec = filter_spec(f"generate_surface_reconstruction_lexicographic_{filter_kind}")
+    return next(p["default"] for p in spec["parameters"] if p["name"] == name)
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse exits with 2 on bad arguments; our documented code for that is 1."""
+
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _common(p):
+    g = p.add_argument_group("messages")
+    g.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar, no summary; only errors")
+    g.add_argument("-v", "--verbose", action="store_true",
+                   help="more detail: all measures, warnings, tracebacks of errors")
+    g.add_argument("--debug", action="store_true", help="like --verbose, and let errors raise")
+
+
+def _backend_option(g):
+    g.add_argument("--backend", choices=["auto", "cgal", "qhull"], default=None,
+                   help=f"3D Delaunay backend (default: {_default('closed', 'backend')})")
+
+
+def _closed_options(p, *, backend=True):
+    g = p.add_argument_group("closed reconstruction")
+    g.add_argument("--seeds", choices=list(_SEEDS), default=None,
+                   help="where inside/outside seeds come from: auto (most persistent voids), "
+                        "selection (selected vertices), pickpoints (a .pp file, default "
+                        "'<scan>_picked_points.pp' next to the scan), normals (offsets along "
+                        "vertex normals) (default: auto)")
+    g.add_argument("--selection-side", choices=["inside", "outside"], default=None,
+                   help="with --seeds selection: the selected vertices mark this side "
+                        "(default: inside)")
+    g.add_argument("--pp", metavar="FILE", default=None,
+                   help="PickPoints file for --seeds pickpoints (implies it)")
+    g.add_argument("--min-persistence", type=float, metavar="X", default=None,
+                   help="automatic seeds: minimal persistence ratio of a void "
+                        f"(default: {_default('closed', 'minpersistence')})")
+    g.add_argument("--make-manifold", action="store_true", default=None,
+                   help="repair non-manifold edges/vertices of the optimum")
+    g.add_argument("--min-point-share", type=float, metavar="X", default=None,
+                   help="warn when fewer than this share of the points are on the surface "
+                        f"(default: {_default('closed', 'minpointshare')})")
+    if backend:
+        _backend_option(g)
+    return g
+
+
+def _open_options(p, *, required, backend=True):
+    g = p.add_argument_group("open patch")
+    g.add_argument("--boundary", metavar="selection|pickpoints|FILE", required=required,
+                   help="the boundary cycle: selection (selected vertices, ordered into a "
+                        "cycle), pickpoints ('<scan>_picked_points.pp'), a .pp FILE (points in "
+                        "order), or a mesh FILE whose edges are the polyline"
+                        + ("" if required else " (default: selection)"))
+    g.add_argument("--snap-distance", type=float, metavar="D", default=None,
+                   help="farthest a boundary point may be from the cloud, absolute; "
+                        "0 = automatic, 1%% of the bounding box diagonal (default: 0)")
+    g.add_argument("--complex", choices=["delaunay", "cech"], default=None,
+                   help="complex of the patch (default: delaunay)")
+    g.add_argument("--radius", type=float, metavar="R", default=None,
+                   help="Cech radius, absolute; 0 = automatic (default: 0)")
+    if backend:
+        _backend_option(g)
+    return g
+
+
+def _batch_options(p):
+    g = p.add_argument_group("batch")
+    g.add_argument("-o", "--output", metavar="OUTDIR", required=True,
+                   help="output folder (created if missing)")
+    g.add_argument("-j", "--jobs", type=int, default=1, metavar="N",
+                   help="worker processes, one file each at a time; a crash fails only its "
+                        "file. 0 = in this process, no isolation (default: 1)")
+    g.add_argument("--resume", action="store_true",
+                   help="skip files whose output is complete: it exists and its record "
+                        "OUTDIR/.lexfilter/<output>.json says ok for the same input (size, "
+                        "mtime), settings and output checksum; files that failed before with "
+                        "the same input and settings are reported, not retried")
+    g.add_argument("--retry-failed", action="store_true",
+                   help="with --resume, retry files that failed before")
+    g.add_argument("--overwrite", action="store_true",
+                   help="replace existing outputs (inputs are never overwritten)")
+    g.add_argument("--report", metavar="FILE.json",
+                   help="write a JSON report: per file input, output, status, error, "
+                        "seconds, measures")
+    g.add_argument("--project", action="store_true",
+                   help="also write OUTDIR/<stem>.mlp, a MeshLab project with the cloud "
+                        "and the result as layers")
+    g.add_argument("--ext", default="ply", metavar="EXT",
+                   help="output format by extension: ply, obj, off, stl, ... (default: ply)")
+    g.add_argument("--suffix", default="", metavar="S",
+                   help="output names are <stem><S>.<EXT> (default: none)")
+    g.add_argument("--timeout", type=float, metavar="SECONDS", default=None,
+                   help="fail a file (and kill its worker) after this many seconds")
+
+
+def build_parser():
+    """The argparse parser of ``lexfilter``."""
+    top = _Parser(
+        prog="lexfilter", formatter_class=_Formatter, epilog=EPILOG,
+        description="Surface reconstruction from point clouds by lexicographic optimal chains "
+                    "(Cohen-Steiner, Lieutier, Vuillamy, SoCG 2020), as MeshLab filters, "
+                    "filter scripts and batches.")
+    top.add_argument("--version", action="version", version=f"lexfilter {__version__}")
+    sub = top.add_subparsers(dest="command", metavar="COMMAND")
+
+    def add(name, help_, desc):
+        p = sub.add_parser(name, help=help_, description=desc, epilog=EPILOG,
+                           formatter_class=_Formatter)
+        return p
+
+    p = add("closed", "watertight reconstruction of one scan",
+            "Lexicographic closed reconstruction of INPUT (any format PyMeshLab loads) into "
+            "OUTPUT (format from its extension).\n\nexample:\n  lexfilter closed scan.ply "
+            "-o mesh.ply --seeds pickpoints")
+    p.add_argument("input", metavar="INPUT")
+    p.add_argument("-o", "--output", metavar="OUTPUT", required=True)
+    p.add_argument("--overwrite", action="store_true", help="replace OUTPUT if it exists")
+    p.add_argument("--project", action="store_true",
+                   help="also write OUTPUT's name with .mlp: a MeshLab project with both layers")
+    _closed_options(p)
+    _common(p)
+
+    p = add("open", "patch bounded by a given cycle, for one scan",
+            "Lexicographic open patch of INPUT bounded by the --boundary cycle.\n\nexample:\n"
+            "  lexfilter open scan.ply -o patch.ply --boundary scan_picked_points.pp")
+    p.add_argument("input", metavar="INPUT")
+    p.add_argument("-o", "--output", metavar="OUTPUT", required=True)
+    p.add_argument("--overwrite", action="store_true", help="replace OUTPUT if it exists")
+    p.add_argument("--project", action="store_true",
+                   help="also write OUTPUT's name with .mlp: a MeshLab project with both layers")
+    _open_options(p, required=True)
+    _common(p)
+
+    p = add("script", "run a MeshLab filter script (.mlx) on scans",
+            "Run SCRIPT.mlx, mixing native MeshLab filters and ours, on every INPUT (files, "
+            "folders or globs); the current layer at the end is saved in OUTDIR. The script "
+            "is checked completely before any file is touched.\n\nexample:\n"
+            "  lexfilter script clean_and_close.mlx scans/*.ply -o meshes -j 4")
+    p.add_argument("script", metavar="SCRIPT.mlx")
+    p.add_argument("inputs", metavar="INPUT", nargs="+")
+    _batch_options(p)
+    _common(p)
+
+    p = add("batch", "run a filter over a folder or glob of scans",
+            "Apply --filter to every scan of INPUT_DIR_OR_GLOB: parallel workers, one failing "
+            "file does not stop the batch, atomic outputs, a summary table and an optional "
+            "JSON report.\n\nexamples:\n  lexfilter batch scans/ -o meshes --filter closed "
+            "-j 4 --report report.json\n  lexfilter batch 'scans/**/*.ply' -o meshes --filter "
+            "clean.mlx --resume")
+    p.add_argument("inputs", metavar="INPUT_DIR_OR_GLOB", nargs="+")
+    p.add_argument("--filter", required=True, metavar="closed|open|SCRIPT.mlx",
+                   help="our closed reconstruction, our open patch, or a filter script")
+    _batch_options(p)
+    _closed_options(p, backend=True)
+    _open_options(p, required=False, backend=False)
+    _common(p)
+
+    p = add("info", "what a scan holds: size, normals, selection, picked points",
+            "Statistics of INPUT and which seed / boundary sources it can use.")
+    p.add_argument("input", metavar="INPUT")
+    p.add_argument("--pp", metavar="FILE", help="PickPoints file (default: "
+                                                "'<scan>_picked_points.pp' when it exists)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    _common(p)
+    return top
+
+
+# ----------------------------------------------------------------------------- options → tasks
+
+def _closed_params(a):
+    out = {}
+    if a.pp:
+        out.update(seedsource="pickpoints", ppfile=a.pp)
+    if a.seeds:
+        if a.pp and a.seeds != "pickpoints":
+            raise _Usage("--pp goes with --seeds pickpoints")
+        out["seedsource"] = _SEEDS[a.seeds]
+    for opt, name in (("selection_side", "selectionside"), ("min_persistence", "minpersistence"),
+                      ("make_manifold", "makemanifold"), ("min_point_share", "minpointshare"),
+                      ("backend", "backend")):
+        v = getattr(a, opt, None)
+        if v is not None:
+            out[name] = v
+    return out
+
+
+def _open_params(a, *, allow_mesh):
+    out, mesh = {}, None
+    b = a.boundary
+    if b in (None, "selection"):
+        out["boundarysource"] = "selection"
+    elif b == "pickpoints":
+        out["boundarysource"] = "pickpoints"
+    elif b.lower().endswith(".pp"):
+        if not os.path.isfile(b):
+            raise _Usage(f"--boundary: PickPoints file {b!r} does not exist")
+        out.update(boundarysource="pickpoints", ppfile=b)
+    elif allow_mesh and os.path.isfile(b):
+        mesh = b
+    else:
+        raise _Usage(f"--boundary must be selection, pickpoints, a .pp file"
+                     + (" or a mesh file with edges" if allow_mesh else "") + f"; got {b!r}")
+    for opt, name in (("complex", "complex"), ("backend", "backend")):
+        v = getattr(a, opt, None)
+        if v is not None:
+            out[name] = v
+    for opt, name in (("snap_distance", "snapdistance"), ("radius", "radius")):
+        v = getattr(a, opt, None)
+        if v is not None:
+            if v < 0:
+                raise _Usage(f"--{opt.replace('_', '-')} must be >= 0, got {v}")
+            out[name] = ("absolute", float(v))
+    return out, mesh
+
+
+class _Usage(Exception):
+    """A usage error found after parsing (exit code 1)."""
+
+
+def _say(a, *lines, err=False):
+    if not a.quiet:
+        print(*lines, sep="\n", file=sys.stderr if err else sys.stdout)
+
+
+def _describe_measures(m):
+    bits = []
+    if "n_faces" in m:
+        bits.append(f"{m['n_faces']} faces")
+    if m.get("topology_watertight") is not None:
+        bits.append("watertight" if m["topology_watertight"] else "not watertight")
+    if "topology_genus" in m and m.get("topology_genus") is not None:
+        bits.append(f"genus {m['topology_genus']}")
+    if "topology_boundary_loops" in m and not m.get("topology_watertight"):
+        bits.append(f"{m['topology_boundary_loops']} boundary loop(s)")
+    return ", ".join(bits)
+
+
+# ----------------------------------------------------------------------------- commands
+
+def _cmd_single(a, kind):
+    from .batch import Task, process_file
+
+    if kind == "closed":
+        task = Task("closed", _closed_params(a))
+    else:
+        params, mesh = _open_params(a, allow_mesh=True)
+        task = Task("open", params, boundary_mesh=mesh)
+    if not os.path.isfile(a.input):
+        raise _Usage(f"input {a.input!r} does not exist")
+    key = task.validate()
+    out_dir = os.path.dirname(os.path.abspath(a.output))
+    if not os.path.isdir(out_dir):
+        raise _Usage(f"output folder {out_dir!r} does not exist")
+    r = process_file(a.input, a.output, task, key=key, project=a.project,
+                     overwrite=a.overwrite, record=False)
+    if a.verbose or a.debug:
+        for w in r.warnings:
+            print(f"lexfilter: warning: {w}", file=sys.stderr)
+    elif not a.quiet and r.warnings:
+        print(f"lexfilter: warning: {r.warnings[0]}", file=sys.stderr)
+    if r.status != "ok":
+        print(f"lexfilter: error: {r.input}: {r.error}", file=sys.stderr)
+        if (a.verbose or a.debug) and r.detail:
+            print(r.detail, file=sys.stderr)
+        return EXIT_FAILED
+    _say(a, f"wrote {r.output}: {_describe_measures(r.measures)} ({r.seconds:.1f} s)"
+         + (f"; project {r.project}" if r.project else ""))
+    if a.verbose:
+        _say(a, json.dumps(r.measures, indent=1))
+    return EXIT_OK
+
+
+def _cmd_batch(a, task, specs):
+    from .batch import discover_inputs, run_batch, summary_table
+
+    if a.jobs < 0:
+        raise _Usage(f"-j must be >= 0, got {a.jobs}")
+    if a.retry_failed and not a.resume:
+        raise _Usage("--retry-failed goes with --resume")
+    if a.resume and a.overwrite:
+        raise _Usage("--resume and --overwrite exclude each other")
+    inputs = discover_inputs(specs)
+    rep = run_batch(inputs, a.output, task, jobs=a.jobs, resume=a.resume,
+                    retry_failed=a.retry_failed, overwrite=a.overwrite, project=a.project,
+                    ext=a.ext, suffix=a.suffix, progress=not a.quiet, timeout=a.timeout,
+                    report=a.report)
+    if a.quiet:
+        for f in rep.files:
+            if f.status == "failed":
+                print(f"lexfilter: failed: {f.input}: {f.error}", file=sys.stderr)
+    else:
+        print(summary_table(rep))
+        if a.report:
+            print(f"report: {a.report}")
+        if a.verbose or a.debug:
+            for f in rep.files:
+                for w in f.warnings:
+                    print(f"lexfilter: warning: {f.input}: {w}", file=sys.stderr)
+                if f.detail and f.status == "failed":
+                    print(f"{f.input}:\n{f.detail}", file=sys.stderr)
+    return rep.exit_code
+
+
+def _cmd_script(a):
+    from .batch import Task
+
+    if not os.path.isfile(a.script):
+        raise _Usage(f"filter script {a.script!r} does not exist")
+    return _cmd_batch(a, Task("script", script=a.script), a.inputs)
+
+
+def _cmd_batchfilter(a):
+    from .batch import Task
+
+    f = a.filter
+    if a.pp:
+        raise _Usage("batch: --pp names one file for every scan; use --seeds pickpoints, "
+                     "which reads each scan's '<scan>_picked_points.pp'")
+    if f == "closed":
+        task = Task("closed", _closed_params(a))
+    elif f == "open":
+        params, _ = _open_params(a, allow_mesh=False)
+        if params.get("ppfile"):
+            raise _Usage("batch --boundary takes selection or pickpoints (each scan's "
+                         "'<scan>_picked_points.pp'), not one .pp file for all scans")
+        task = Task("open", params)
+    elif f.lower().endswith(".mlx"):
+        if not os.path.isfile(f):
+            raise _Usage(f"filter script {f!r} does not exist")
+        task = Task("script", script=f)
+    else:
+        raise _Usage(f"--filter must be closed, open or a .mlx filter script; got {f!r}")
+    return _cmd_batch(a, task, a.inputs)
+
+
+def scan_info(path, pp=None):
+    """What `path` holds and which seed / boundary sources it can use (a dict)."""
+    import numpy as np
+    import pymeshlab
+
+    from .batch import _load
+    from .io._pickpoints import default_pp_path, read_pickpoints, split_seeds
+
+    ms = pymeshlab.MeshSet()
+    _load(ms, path)
+    m = ms.current_mesh()
+    v = np.asarray(m.vertex_matrix(), dtype=np.float64)
+    finite = np.isfinite(v).all(axis=1)
+    lo, hi = (v[finite].min(axis=0), v[finite].max(axis=0)) if finite.any() else (None, None)
+    sel = int(np.count_nonzero(m.vertex_selection_array())) if m.vertex_number() else 0
+    try:
+        nrm = np.asarray(m.vertex_normal_matrix())
+        has_normals = bool(nrm.shape == v.shape and np.any(np.abs(nrm) > 0))
+    except Exception:
+        has_normals = False
+    info = dict(file=os.fspath(path), vertices=int(m.vertex_number()), faces=int(m.face_number()),
+                edges=int(m.edge_number()), non_finite_vertices=int((~finite).sum()),
+                bbox_min=None if lo is None else lo.tolist(),
+                bbox_max=None if hi is None else hi.tolist(),
+                bbox_diagonal=None if lo is None else float(np.linalg.norm(hi - lo)),
+                vertex_normals=has_normals, vertex_colors=bool(m.has_vertex_color()),
+                selected_vertices=sel)
+    pp_path = pp or default_pp_path(path)
+    info["pickpoints_file"] = pp_path if os.path.isfile(pp_path) else None
+    if info["pickpoints_file"]:
+        try:
+            picked = read_pickpoints(pp_path, require_points=False)
+            inside, outside = split_seeds(picked)
+            info.update(picked_points=len(picked.names), picked_inside=int(len(inside)),
+                        picked_outside=int(len(outside)))
+        except LexfilterError as exc:
+            info["pickpoints_error"] = str(exc)
+    seeds = ["auto"]
+    if sel:
+        seeds.append("selection")
+    if info.get("picked_inside"):
+        seeds.append("pickpoints")
+    if has_normals:
+        seeds.append("normals")
+    boundary = []
+    if sel >= 3:
+        boundary.append("selection")
+    if info.get("picked_points", 0) >= 3:
+        boundary.append("pickpoints")
+    info["seed_sources"], info["boundary_sources"] = seeds, boundary
+    return info
+
+
+def _cmd_info(a):
+    if not os.path.isfile(a.input):
+        raise _Usage(f"input {a.input!r} does not exist")
+    if a.pp and not os.path.isfile(a.pp):
+        raise _Usage(f"PickPoints file {a.pp!r} does not exist")
+    info = scan_info(a.input, a.pp)
+    if a.json:
+        print(json.dumps(info, indent=1))
+        return EXIT_OK
+    rows = [("file", info["file"]),
+            ("vertices", info["vertices"]), ("faces", info["faces"]), ("edges", info["edges"])]
+    if info["non_finite_vertices"]:
+        rows.append(("non-finite vertices", info["non_finite_vertices"]))
+    if info["bbox_min"] is not None:
+        fmt = lambda x: " ".join(f"{c:.6g}" for c in x)  # noqa: E731
+        rows += [("bbox min", fmt(info["bbox_min"])), ("bbox max", fmt(info["bbox_max"])),
+                 ("bbox diagonal", f"{info['bbox_diagonal']:.6g}")]
+    rows += [("vertex normals", "yes" if info["vertex_normals"] else "no"),
+             ("vertex colors", "yes" if info["vertex_colors"] else "no"),
+             ("selected vertices", info["selected_vertices"]),
+             ("picked points", "none" if not info["pickpoints_file"] else
+              f"{info.get('picked_points', 0)} ({info.get('picked_inside', 0)} inside, "
+              f"{info.get('picked_outside', 0)} outside) in {info['pickpoints_file']}"
+              + (f" -- unreadable: {info['pickpoints_error']}" if 'pickpoints_error' in info
+                 else "")),
+             ("seeds usable (closed)", ", ".join(info["seed_sources"])),
+             ("boundary usable (open)", ", ".join(info["boundary_sources"]) or "none")]
+    w = max(len(k) for k, _ in rows)
+    print("\n".join(f"{k:<{w}}  {v}" for k, v in rows))
+    return EXIT_OK
+
+
+_COMMANDS = {"closed": lambda a: _cmd_single(a, "closed"), "open": lambda a: _cmd_single(a, "open"),
+             "script": _cmd_script, "batch": _cmd_batchfilter, "info": _cmd_info}
+
+
+def main(argv=None):
+    """Entry point of the ``lexfilter`` console script; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)  # exits with 1 on a usage error
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    warnings.simplefilter("default")
+    try:
+        return _COMMANDS[args.command](args)
+    except _Usage as exc:
+        print(f"lexfilter {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except LexfilterError as exc:  # invalid script / settings, found before any file ran
+        if args.debug:
+            raise
+        print(f"lexfilter {args.command}: error: {exc}", file=sys.stderr)
+        if args.verbose:
+            traceback.print_exc()
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("lexfilter: interrupted", file=sys.stderr)
+        return 130
