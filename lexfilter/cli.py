@@ -127,7 +127,8 @@ def _batch_options(p):
     g.add_argument("--retry-failed", action="store_true",
                    help="with --resume, retry files that failed before")
     g.add_argument("--overwrite", action="store_true",
-                   help="replace existing outputs (inputs are never overwritten)")
+                   help="replace existing outputs (inputs are never overwritten); with "
+                        "--resume: replace only outputs that are not complete")
     g.add_argument("--report", metavar="FILE.json",
                    help="write a JSON report: per file input, output, status, error, "
                         "seconds, measures")
@@ -326,8 +327,6 @@ def _cmd_batch(a, task, specs):
         raise _Usage(f"-j must be >= 0, got {a.jobs}")
     if a.retry_failed and not a.resume:
         raise _Usage("--retry-failed goes with --resume")
-    if a.resume and a.overwrite:
-        raise _Usage("--resume and --overwrite exclude each other")
     inputs = discover_inputs(specs)
     rep = run_batch(inputs, a.output, task, jobs=a.jobs, resume=a.resume,
                     retry_failed=a.retry_failed, overwrite=a.overwrite, project=a.project,
