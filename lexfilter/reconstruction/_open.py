@@ -326,7 +326,6 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
     else:
         mask = cotree_filling(rec.dual.n_dual_vertices, rec.dual.dual_edges, tri, rec.order,
                               cycle)
-        mask = getattr(mask, "mask", mask)
         chosen = rec.order[mask[rec.order]]
     timings["filling"] = time.perf_counter() - t0
     t0 = time.perf_counter()
