@@ -39,7 +39,7 @@ class CotreeInfo:
     Attributes
     ----------
     n_edges : int
-        Distinct edges of the triangles.
+        Distinct edges of the co-tree triangles N (in a 3-ball: all edges).
     n_tree : int
         Triangles in the maximum spanning tree T* of the dual graph.
     n_cotree : int
@@ -78,8 +78,8 @@ def _sort3(a, b, c):
 
 
 @numba.njit(cache=True)
-def _edge_ids_kernel(tri, n_points, cyc):
-    """Edge ids of the triangles (slot k: (a,b), (a,c), (b,c) of the rank-sorted row).
+def _edge_ids_kernel(tri, rows, n_points, cyc):
+    """Edge ids of the triangles ``tri[rows]`` (slot k: (a,b), (a,c), (b,c) of the rank-sorted row).
 
     Vertices are renumbered by their first appearance in `tri`, in the same
     pass that counts the slots per lower vertex: triangles listed
@@ -89,21 +89,19 @@ def _edge_ids_kernel(tri, n_points, cyc):
     counting sort of the 3f slots (plus the r cycle edges) by their lower
     vertex, and one pass per bucket that numbers the distinct upper vertices.
 
-    Returns ``(eid (f, 3) int32, n_edges, cycle_ids (r,) int64 with -1 for a
-    pair that is no triangle edge, bad)`` where ``bad`` is the first triangle
-    with a repeated vertex, or -1.
+    Returns ``(eid (k, 3) int32 over rows, n_edges, cycle_ids (r,) int64
+    with -1 for a pair that is no edge of these triangles)``. Rows must not
+    repeat a vertex (see :func:`_first_bad_triangle`).
     """
-    f = tri.shape[0]
+    f = rows.shape[0]
     r = cyc.shape[0]
     rank = np.full(n_points, -1, dtype=np.int32)
     nr = 0
     start = np.zeros(n_points + 1, dtype=np.int64)  # by rank; nr + 1 used
     for t in range(f):
-        a = tri[t, 0]
-        b = tri[t, 1]
-        c = tri[t, 2]
-        if a == b or b == c or a == c:
-            return np.empty((0, 3), np.int32), 0, np.empty(0, np.int64), t
+        a = tri[rows[t], 0]
+        b = tri[rows[t], 1]
+        c = tri[rows[t], 2]
         if rank[a] < 0:
             rank[a] = nr
             nr += 1
@@ -131,7 +129,8 @@ def _edge_ids_kernel(tri, n_points, cyc):
     # entry = (upper vertex << 32) | slot; triangles' slots first, then cycle edges
     entry = np.empty(start[nr], dtype=np.int64)
     for t in range(f):
-        a, b, c = _sort3(rank[tri[t, 0]], rank[tri[t, 1]], rank[tri[t, 2]])
+        i = rows[t]
+        a, b, c = _sort3(rank[tri[i, 0]], rank[tri[i, 1]], rank[tri[i, 2]])
         s = 3 * t
         p = pos[a]
         entry[p] = (np.int64(b) << 32) | s
@@ -168,7 +167,19 @@ def _edge_ids_kernel(tri, n_points, cyc):
                 eid[s] = idof[hi]
             elif mark[hi] == a:
                 cycle_ids[s - 3 * f] = idof[hi]
-    return eid.reshape(f, 3), n_edges, cycle_ids, -1
+    return eid.reshape(f, 3), n_edges, cycle_ids
+
+
+@numba.njit(cache=True)
+def _first_bad_triangle(tri):
+    """Index of the first triangle with a repeated vertex, or -1."""
+    for t in range(tri.shape[0]):
+        a = tri[t, 0]
+        b = tri[t, 1]
+        c = tri[t, 2]
+        if a == b or b == c or a == c:
+            return t
+    return -1
 
 
 _BLOCK = 512
@@ -411,8 +422,8 @@ def cotree_filling(n_dual_vertices, dual_edges, triangles, order, cycle_edges, *
     matrix restricted to those triangles, where the chain is still unique)
     finishes the job; ``info.fallback`` says so.
 
-    Edge ids come from one counting sort of the 3f triangle edges by their
-    smaller vertex. The consistency of `dual_edges` with `triangles` (and
+    Edge ids are only needed on N (about half the triangles) and come from
+    one counting sort of their edges by the smaller vertex. The consistency of `dual_edges` with `triangles` (and
     that they form a 3-ball) is trusted, not checked.
 
     Complexity: O(f + n_points) for the edges, one union-find pass, one
@@ -439,32 +450,47 @@ def cotree_filling(n_dual_vertices, dual_edges, triangles, order, cycle_edges, *
     n, de, tri, o, cy = _validate(n_dual_vertices, dual_edges, triangles, order, cycle_edges)
     f = tri.shape[0]
     n_points = int(tri.max()) + 1
-    eid, n_edges, cycle_ids, bad = _edge_ids_kernel(tri, n_points, cy)
+    bad = _first_bad_triangle(tri)
     if bad >= 0:
         raise InvalidInputError(
             f"`triangles` is not simplicial: triangle {bad} {tri[bad].tolist()} repeats a vertex")
+    cotree = np.ones(f, dtype=bool)
+    n_tree = int(_cotree_kernel(n, de, o, cotree))
+    # only the co-tree triangles N carry the chain: number the edges of those
+    # (in a 3-ball every edge lies on some N-triangle, or cycles through it
+    # could not bound on N)
+    rows = np.flatnonzero(cotree)
+    n_cotree = rows.size
+    eid, n_edges, cycle_ids = _edge_ids_kernel(tri, rows, n_points, cy)
     missing = np.flatnonzero(cycle_ids < 0)
     if missing.size:
-        raise NotABoundaryError(
-            f"`cycle_edges` has {missing.size} edge(s) that are not edges of any triangle "
-            f"(first: {cy[missing[0]].tolist()}, row {int(missing[0])}); the cycle cannot "
-            f"bound in this complex")
+        _, _, all_ids = _edge_ids_kernel(tri, np.arange(f), n_points, cy[missing])
+        absent = missing[all_ids < 0]
+        if absent.size:
+            raise NotABoundaryError(
+                f"`cycle_edges` has {absent.size} edge(s) that are not edges of any triangle "
+                f"(first: {cy[absent[0]].tolist()}, row {int(absent[0])}); the cycle cannot "
+                f"bound in this complex")
+        raise NotACycleError(
+            f"`cycle_edges` does not bound: {missing.size} of its edges lie only on "
+            f"triangles of the spanning tree (first: {cy[missing[0]].tolist()}); the "
+            f"complex is not a 3-ball")
     cyc, _ = _scatter_cycle(cycle_ids, n_edges)
-    alive = np.ones(f, dtype=bool)
-    n_tree = int(_cotree_kernel(n, de, o, alive))
-    n_cotree = f - n_tree
+    alive = np.ones(n_cotree, dtype=bool)
     max_steps = n_cotree if _max_peel_steps is None else int(_max_peel_steps)
-    chain, n_peeled = _peel_kernel(eid, alive, n_edges, cyc, max_steps)
+    chain_n, n_peeled = _peel_kernel(eid, alive, n_edges, cyc, max_steps)
     n_peeled = int(n_peeled)
     n_core = n_cotree - n_peeled
     if n_core:
-        _fill_core(eid, alive, cyc, chain)
+        _fill_core(eid, alive, cyc, chain_n)
     else:
         left = int(np.count_nonzero(cyc))
         if left:
             raise NotACycleError(
                 f"`cycle_edges` does not bound: after filling, {left} edge(s) of the cycle "
                 f"are left over (is the complex a 3-ball, and the input a cycle?)")
+    chain = np.zeros(f, dtype=bool)
+    chain[rows[chain_n]] = True
     if return_info:
         return chain, CotreeInfo(int(n_edges), n_tree, n_cotree, n_peeled, n_core, n_core > 0)
     return chain
