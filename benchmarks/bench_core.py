@@ -76,12 +76,19 @@ def load_or_build(n, kind, cache, seed=0, log=print):
 
 
 def best_of(fn, repeat):
-    best, out = np.inf, None
+    """(best wall time, best CPU time of this process, result) over `repeat` runs.
+
+    CPU time is shown too because the benchmark machine may be shared: time
+    slicing inflates wall time, not process time (cache contention inflates
+    both).
+    """
+    best, best_cpu, out = np.inf, np.inf, None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         out = fn()
         best = min(best, time.perf_counter() - t0)
-    return best, out
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return (best, best_cpu), out
 
 
 def blob_cap_cycle(pts, tets, dual, center, radius):
@@ -128,8 +135,10 @@ def run_size(n, args):
     cycle = blob_cap_cycle(pts, tets, dual, center, radius)
     t_ct, (chain, info) = best_of(
         lambda: cotree_filling(nv, de, dual.triangles, order, cycle, return_info=True), repeat)
-    return dict(n=n, tets=dual.n_tets, tri=m, argsort=t_sort, lmc=t_lmc, multi=t_multi,
-                cotree=t_ct, n_cut=cut.n_cut, n_cut_multi=cut_multi.n_cut,
+    times = dict(argsort=t_sort, lmc=t_lmc, multi=t_multi, cotree=t_ct)
+    return dict(n=n, tets=dual.n_tets, tri=m, n_cut=cut.n_cut,
+                **{k: v[0] for k, v in times.items()},
+                **{k + "_cpu": v[1] for k, v in times.items()}, n_cut_multi=cut_multi.n_cut,
                 cycle=cycle.shape[0], patch=int(chain.sum()), info=info)
 
 
@@ -168,6 +177,15 @@ def main(argv=None):
               f"{r['multi'] / r['argsort']:>6.2f} {r['cotree']:>7.3f} "
               f"{r['cotree'] / r['argsort']:>6.2f}")
     print()
+    print("the same, CPU time of the process (robust to a busy machine):")
+    print(hdr)
+    print("-" * len(hdr))
+    for r in rows:
+        a = r["argsort_cpu"]
+        print(f"{r['n']:>9} {r['tets']:>9} {r['tri']:>10} {a:>8.3f} "
+              f"{r['lmc_cpu']:>7.3f} {r['lmc_cpu'] / a:>6.2f} {r['multi_cpu']:>8.3f} "
+              f"{r['multi_cpu'] / a:>6.2f} {r['cotree_cpu']:>7.3f} {r['cotree_cpu'] / a:>6.2f}")
+    print()
     for r in rows:
         i = r["info"]
         print(f"{r['n']:>9}: cut {r['n_cut']} (multi {r['n_cut_multi']}) triangles; "
@@ -175,9 +193,10 @@ def main(argv=None):
               f"{i.n_peeled}/{i.n_cotree}, fallback {i.fallback}")
     xs = [r["tri"] for r in rows]
     print()
-    print("log-log slope of time vs number of triangles: " + ", ".join(
-        f"{k} {slope(xs, [r[k] for r in rows]):.3f}"
-        for k in ("argsort", "lmc", "multi", "cotree")))
+    for suffix, what in (("", "wall"), ("_cpu", "CPU")):
+        print(f"log-log slope of {what} time vs number of triangles: " + ", ".join(
+            f"{k} {slope(xs, [r[k + suffix] for r in rows]):.3f}"
+            for k in ("argsort", "lmc", "multi", "cotree")))
     print("targets at 1e6: lmc <= 1.5x argsort, cotree <= 3.0x argsort, slope <= 1.15")
 
 
