@@ -11,7 +11,10 @@ the same run:
   centre to the infinite vertex;
 - ``lmc_multi``: the same with 16 sources and 16 sinks + the infinite vertex;
 - ``cotree``: :func:`cotree_filling` of a cycle that bounds a cap of the
-  boundary surface of a ball of tetrahedra.
+  boundary surface of a ball of tetrahedra;
+- ``gather`` (reference for the slope only): ``keys[order]``, one random
+  gather of as many float64 — the memory-hierarchy floor of any pass that
+  visits the triangles in order.
 
 Each time is the best of ``--repeat`` runs (numba compilation is done first,
 on a tiny graph). Prints a table, the ratios to argsort, and the log-log
@@ -120,6 +123,8 @@ def run_size(n, args):
     repeat = args.repeat if n < 10**6 else max(1, min(args.repeat, 2))
     keys = rng.random(m)
     t_sort, _ = best_of(lambda: np.argsort(keys), repeat)
+    # the memory floor: one random gather of m float64 through the order
+    t_gather, _ = best_of(lambda: keys[order], repeat)
     del keys
     center = pts.mean(axis=0)
     cen = pts[tets].mean(axis=1)
@@ -135,7 +140,7 @@ def run_size(n, args):
     cycle = blob_cap_cycle(pts, tets, dual, center, radius)
     t_ct, (chain, info) = best_of(
         lambda: cotree_filling(nv, de, dual.triangles, order, cycle, return_info=True), repeat)
-    times = dict(argsort=t_sort, lmc=t_lmc, multi=t_multi, cotree=t_ct)
+    times = dict(argsort=t_sort, gather=t_gather, lmc=t_lmc, multi=t_multi, cotree=t_ct)
     return dict(n=n, tets=dual.n_tets, tri=m, n_cut=cut.n_cut,
                 **{k: v[0] for k, v in times.items()},
                 **{k + "_cpu": v[1] for k, v in times.items()}, n_cut_multi=cut_multi.n_cut,
@@ -196,7 +201,11 @@ def main(argv=None):
     for suffix, what in (("", "wall"), ("_cpu", "CPU")):
         print(f"log-log slope of {what} time vs number of triangles: " + ", ".join(
             f"{k} {slope(xs, [r[k + suffix] for r in rows]):.3f}"
-            for k in ("argsort", "lmc", "multi", "cotree")))
+            for k in ("argsort", "gather", "lmc", "multi", "cotree")))
+    print("per triangle (ns, wall): " + "; ".join(
+        f"{r['n']}: argsort {1e9 * r['argsort'] / r['tri']:.0f}, gather "
+        f"{1e9 * r['gather'] / r['tri']:.0f}, lmc {1e9 * r['lmc'] / r['tri']:.0f}, cotree "
+        f"{1e9 * r['cotree'] / r['tri']:.0f}" for r in rows))
     print("targets at 1e6: lmc <= 1.5x argsort, cotree <= 3.0x argsort, slope <= 1.15")
 
 

@@ -122,7 +122,7 @@ def test_outputs_only_cotree_triangles_and_the_chain_is_unique_there():
 
     _, _, dual, order = delaunay_cloud(1200, 11, "cube")
     cot = np.ones(dual.triangles.shape[0], dtype=bool)
-    _cotree_kernel(dual.n_dual_vertices, dual.dual_edges, order, cot)
+    _cotree_kernel(np.full(dual.n_dual_vertices, -1, np.int32), dual.dual_edges, order, cot)
     rng = np.random.default_rng(0)
     for _ in range(5):
         chain = _fill(dual, order, random_loop(dual.triangles, rng))

@@ -26,7 +26,7 @@ import numba
 import numpy as np
 
 from .._errors import InvalidInputError, NotABoundaryError, NotACycleError
-from ._unionfind import packed_find, packed_link, packed_sets
+from ._unionfind import packed_find, packed_link
 from ._validation import as_index_array, as_order
 
 __all__ = ["CotreeInfo", "cotree_filling"]
@@ -77,8 +77,28 @@ def _sort3(a, b, c):
     return a, b, c
 
 
+def _edge_ids(tri, rows, n_points, cyc):
+    """Edge ids of ``tri[rows]``: ``(eid (k, 3) int32, n_edges, cycle_ids (r,) int64)``.
+
+    The big work arrays are allocated here by NumPy, which asks Linux for
+    transparent huge pages (numba's allocator does not): fewer TLB misses in
+    the random accesses of :func:`_edge_ids_kernel`.
+    """
+    k, r = rows.shape[0], cyc.shape[0]
+    rank = np.full(n_points, -1, dtype=np.int32)
+    start = np.zeros(n_points + 1, dtype=np.int64)
+    entry = np.empty(3 * k + r, dtype=np.int64)
+    eid = np.empty((k, 3), dtype=np.int32)
+    mark = np.full(n_points, -1, dtype=np.int32)
+    idof = np.empty(n_points, dtype=np.int32)
+    cycle_ids = np.full(r, -1, dtype=np.int64)
+    n_edges = _edge_ids_kernel(tri, rows, cyc, rank, start, entry, eid.reshape(-1), mark,
+                               idof, cycle_ids)
+    return eid, int(n_edges), cycle_ids
+
+
 @numba.njit(cache=True)
-def _edge_ids_kernel(tri, rows, n_points, cyc):
+def _edge_ids_kernel(tri, rows, cyc, rank, start, entry, eid, mark, idof, cycle_ids):
     """Edge ids of the triangles ``tri[rows]`` (slot k: (a,b), (a,c), (b,c) of the rank-sorted row).
 
     Vertices are renumbered by their first appearance in `tri`, in the same
@@ -89,15 +109,16 @@ def _edge_ids_kernel(tri, rows, n_points, cyc):
     counting sort of the 3f slots (plus the r cycle edges) by their lower
     vertex, and one pass per bucket that numbers the distinct upper vertices.
 
-    Returns ``(eid (k, 3) int32 over rows, n_edges, cycle_ids (r,) int64
-    with -1 for a pair that is no edge of these triangles)``. Rows must not
-    repeat a vertex (see :func:`_first_bad_triangle`).
+    Fills ``eid`` (3k,) int32 (slot 3t+j of row t) and ``cycle_ids`` (r,)
+    (left -1 for a pair that is no edge of these triangles); returns the
+    number of edges. ``rank``, ``mark`` come in as -1, ``start`` as 0 (all
+    of length >= n_points). Rows must not repeat a vertex (see
+    :func:`_first_bad_triangle`).
     """
     f = rows.shape[0]
     r = cyc.shape[0]
-    rank = np.full(n_points, -1, dtype=np.int32)
+    n_points = rank.shape[0]
     nr = 0
-    start = np.zeros(n_points + 1, dtype=np.int64)  # by rank; nr + 1 used
     for t in range(f):
         a = tri[rows[t], 0]
         b = tri[rows[t], 1]
@@ -127,7 +148,6 @@ def _edge_ids_kernel(tri, rows, n_points, cyc):
         start[v + 1] += start[v]
     pos = start[:nr].copy()
     # entry = (upper vertex << 32) | slot; triangles' slots first, then cycle edges
-    entry = np.empty(start[nr], dtype=np.int64)
     for t in range(f):
         i = rows[t]
         a, b, c = _sort3(rank[tri[i, 0]], rank[tri[i, 1]], rank[tri[i, 2]])
@@ -148,10 +168,6 @@ def _edge_ids_kernel(tri, rows, n_points, cyc):
             p = pos[a]
             entry[p] = (np.int64(b) << 32) | (3 * f + j)
             pos[a] = p + 1
-    eid = np.empty(3 * f, dtype=np.int32)
-    cycle_ids = np.full(r, -1, dtype=np.int64)
-    mark = np.full(nr, -1, dtype=np.int32)
-    idof = np.empty(nr, dtype=np.int32)
     low32 = np.int64(0xFFFFFFFF)
     n_edges = 0
     for a in range(nr):
@@ -167,7 +183,7 @@ def _edge_ids_kernel(tri, rows, n_points, cyc):
                 eid[s] = idof[hi]
             elif mark[hi] == a:
                 cycle_ids[s - 3 * f] = idof[hi]
-    return eid.reshape(f, 3), n_edges, cycle_ids
+    return n_edges
 
 
 @numba.njit(cache=True)
@@ -186,13 +202,13 @@ _BLOCK = 512
 
 
 @numba.njit(cache=True)
-def _cotree_kernel(n, edges, order, cotree):
+def _cotree_kernel(parent, edges, order, cotree):
     """Maximum spanning tree for the decreasing order; ``cotree[e]`` = e not in it.
 
-    ``cotree`` comes in all True. Returns the number of tree edges. Same
-    blocked, packed union-find as the lexicographic min cut.
+    ``parent`` (n,) int32 comes in all -1 (packed singletons), ``cotree``
+    all True. Returns the number of tree edges. Same blocked, packed
+    union-find as the lexicographic min cut.
     """
-    parent = packed_sets(n)
     m = order.shape[0]
     bu = np.empty(_BLOCK, dtype=np.int32)
     bv = np.empty(_BLOCK, dtype=np.int32)
@@ -230,8 +246,17 @@ def _cotree_kernel(n, edges, order, cotree):
     return n_tree
 
 
+def _peel(eid, alive, n_edges, cyc, max_steps):
+    """Allocate the peeling state with NumPy (huge pages) and run :func:`_peel_kernel`."""
+    state = np.zeros((n_edges, 2), dtype=np.int32)
+    stack = np.empty(n_edges, dtype=np.int32)
+    chain = np.zeros(eid.shape[0], dtype=bool)
+    steps = _peel_kernel(eid, alive, cyc, max_steps, state, stack, chain)
+    return chain, int(steps)
+
+
 @numba.njit(cache=True)
-def _peel_kernel(eid, alive, n_edges, cyc, max_steps):
+def _peel_kernel(eid, alive, cyc, max_steps, state, stack, chain):
     """Peel the triangles flagged in ``alive``; returns (chain, n_peeled).
 
     Per edge, in one (E, 2) int32 row (one cache line per visit): the number
@@ -240,10 +265,11 @@ def _peel_kernel(eid, alive, n_edges, cyc, max_steps):
     edge (count 1) names its triangle without adjacency lists. ``cyc`` (per
     edge, uint8) comes in as the cycle and leaves as the part of it not
     explained by the peeled triangles; ``alive`` is cleared for every peeled
-    triangle.
+    triangle. ``state`` (E, 2) int32 comes in zero; ``stack`` (E,) int32 is
+    scratch; ``chain`` (k,) bool comes in False. Returns the number peeled.
     """
     f = eid.shape[0]
-    state = np.zeros((n_edges, 2), dtype=np.int32)
+    n_edges = state.shape[0]
     for e in range(n_edges):
         state[e, 0] = cyc[e]
     for t in range(f):
@@ -252,13 +278,11 @@ def _peel_kernel(eid, alive, n_edges, cyc, max_steps):
                 e = eid[t, k]
                 state[e, 0] += 2
                 state[e, 1] ^= t
-    stack = np.empty(n_edges, dtype=np.int32)  # an edge is pushed at most once
-    sp = 0
+    sp = 0  # an edge is pushed at most once: stack of size E suffices
     for e in range(n_edges):
         if (state[e, 0] >> 1) == 1:
             stack[sp] = e
             sp += 1
-    chain = np.zeros(f, dtype=np.bool_)
     steps = 0
     while sp > 0 and steps < max_steps:
         sp -= 1
@@ -282,7 +306,7 @@ def _peel_kernel(eid, alive, n_edges, cyc, max_steps):
                 sp += 1
     for e in range(n_edges):
         cyc[e] = state[e, 0] & 1
-    return chain, steps
+    return steps
 
 
 @numba.njit(cache=True)
@@ -455,16 +479,16 @@ def cotree_filling(n_dual_vertices, dual_edges, triangles, order, cycle_edges, *
         raise InvalidInputError(
             f"`triangles` is not simplicial: triangle {bad} {tri[bad].tolist()} repeats a vertex")
     cotree = np.ones(f, dtype=bool)
-    n_tree = int(_cotree_kernel(n, de, o, cotree))
+    n_tree = int(_cotree_kernel(np.full(n, -1, dtype=np.int32), de, o, cotree))
     # only the co-tree triangles N carry the chain: number the edges of those
     # (in a 3-ball every edge lies on some N-triangle, or cycles through it
     # could not bound on N)
     rows = np.flatnonzero(cotree)
     n_cotree = rows.size
-    eid, n_edges, cycle_ids = _edge_ids_kernel(tri, rows, n_points, cy)
+    eid, n_edges, cycle_ids = _edge_ids(tri, rows, n_points, cy)
     missing = np.flatnonzero(cycle_ids < 0)
     if missing.size:
-        _, _, all_ids = _edge_ids_kernel(tri, np.arange(f), n_points, cy[missing])
+        _, _, all_ids = _edge_ids(tri, np.arange(f), n_points, cy[missing])
         absent = missing[all_ids < 0]
         if absent.size:
             raise NotABoundaryError(
@@ -478,7 +502,7 @@ def cotree_filling(n_dual_vertices, dual_edges, triangles, order, cycle_edges, *
     cyc, _ = _scatter_cycle(cycle_ids, n_edges)
     alive = np.ones(n_cotree, dtype=bool)
     max_steps = n_cotree if _max_peel_steps is None else int(_max_peel_steps)
-    chain_n, n_peeled = _peel_kernel(eid, alive, n_edges, cyc, max_steps)
+    chain_n, n_peeled = _peel(eid, alive, n_edges, cyc, max_steps)
     n_peeled = int(n_peeled)
     n_core = n_cotree - n_peeled
     if n_core:

@@ -41,8 +41,8 @@ import numba
 import numpy as np
 
 from .._errors import InvalidInputError, SeedError
-from ._unionfind import (MAX_TAG, packed_find, packed_link, packed_root_code, packed_sets,
-                         packed_tag, packed_tags_of_all)
+from ._unionfind import (MAX_TAG, packed_find, packed_link, packed_root_code, packed_tag,
+                         packed_tags_of_all)
 from ._validation import as_index_array, as_order
 
 __all__ = ["MinCut", "Partition", "lexicographic_min_cut", "lexicographic_partition",
@@ -160,10 +160,13 @@ _BLOCK = 512
 
 
 @numba.njit(cache=True)
-def _greedy_cut_kernel(n, edges, order, seed_v, seed_l, lab, cut):
+def _greedy_cut_kernel(parent, edges, order, seed_v, seed_l, lab, cut):
     """Union-find pass in decreasing order; fills ``cut`` and ``lab`` (per vertex).
 
-    ``seed_l`` are dense labels 0..k-1 (k <= MAX_TAG). ``lab`` (n,) leaves
+    ``parent`` (n,) int32 comes in all -1 (packed singletons; allocated by
+    the caller with NumPy, which gets transparent huge pages, numba's
+    allocator does not). ``seed_l`` are dense labels 0..k-1 (k <= MAX_TAG), runs
+    of one label contiguous. ``lab`` (n,) leaves
     holding the label of every vertex's component (-1 for none). Returns the
     number of cut edges.
 
@@ -173,13 +176,8 @@ def _greedy_cut_kernel(n, edges, order, seed_v, seed_l, lab, cut):
     independent loads, so many cache misses are in flight at once — then the
     block's finds and unions run on warm lines.
     """
-    parent = packed_sets(n)
-    for i in range(seed_v.shape[0]):
-        rs = packed_find(parent, seed_v[i])
-        l = seed_l[i]
-        t = packed_tag(parent, rs)
-        if t < 0:
-            parent[rs] = packed_root_code(l, (-1 - parent[rs]) & 31)
+    for i in range(seed_v.shape[0]):  # distinct seeds, still singletons
+        parent[seed_v[i]] = packed_root_code(seed_l[i], 0)
     # pre-merge the seeds of each label
     for i in range(1, seed_v.shape[0]):
         if seed_l[i] == seed_l[i - 1]:
@@ -299,7 +297,7 @@ def lexicographic_min_cut(n_vertices, edges, order, sources, sinks):
     seed_l = np.concatenate([np.zeros(src.size, np.int64), np.ones(snk.size, np.int64)])
     side = np.full(n, -1, dtype=np.int8)
     cut = np.zeros(e.shape[0], dtype=bool)
-    n_cut = _greedy_cut_kernel(n, e, o, seed_v, seed_l, side, cut)
+    n_cut = _greedy_cut_kernel(np.full(n, -1, np.int32), e, o, seed_v, seed_l, side, cut)
     return MinCut(cut, side, int(n_cut))
 
 
@@ -352,7 +350,7 @@ def lexicographic_partition(n_vertices, edges, order, seeds, labels):
     seed_v, dense, values = _validate_labelled_seeds(seeds, labels, n)
     lab = np.full(n, -1, dtype=np.int32)
     cut = np.zeros(e.shape[0], dtype=bool)
-    n_cut = _greedy_cut_kernel(n, e, o, seed_v, dense, lab, cut)
+    n_cut = _greedy_cut_kernel(np.full(n, -1, np.int32), e, o, seed_v, dense, lab, cut)
     out = np.full(n, -1, dtype=np.int64)
     hit = lab >= 0
     out[hit] = values[lab[hit]]

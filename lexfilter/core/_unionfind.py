@@ -29,17 +29,14 @@ import numba
 import numpy as np
 
 __all__ = ["make_sets", "find", "find_compress", "union", "union_roots", "roots_of",
-           "RANK_BITS", "packed_sets", "packed_root_code", "packed_find", "packed_tag",
+           "RANK_BITS", "MAX_TAG", "packed_sets", "packed_root_code", "packed_find", "packed_tag",
            "packed_link", "packed_tags_of_all"]
 
 
 @numba.njit(cache=True)
-def make_sets(n, index_dtype_is_32=True):
-    """Return ``(parent, rank)`` of n singletons (int32 parents when n fits)."""
-    if index_dtype_is_32:
-        parent = np.arange(n).astype(np.int32)
-    else:
-        parent = np.arange(n).astype(np.int64)
+def make_sets(n):
+    """Return ``(parent (n,) int32, rank (n,) int8)`` of n singletons (n < 2**31)."""
+    parent = np.arange(n).astype(np.int32)
     rank = np.zeros(n, dtype=np.int8)
     return parent, rank
 
