@@ -16,8 +16,8 @@ the same run:
   gather of as many float64 — the memory-hierarchy floor of any pass that
   visits the triangles in order.
 
-Each time is the best of ``--repeat`` runs (numba compilation is done first,
-on a tiny graph). Prints a table, the ratios to argsort, and the log-log
+Each time is the best of several runs (``--repeat`` at 1e5 points, scaled
+by 1e5/n, at least 2; numba compilation is done first, on a tiny graph). Prints a table, the ratios to argsort, and the log-log
 slope of time against size fitted over the sizes given.
 
 Usage::
@@ -120,7 +120,8 @@ def run_size(n, args):
     dual = delaunay_dual_graph(tets, nbrs)
     m = order.size
     rng = np.random.default_rng(12345)
-    repeat = args.repeat if n < 10**6 else max(1, min(args.repeat, 2))
+    # small sizes are fast and noisy: more repeats there (30 at 1e4, 3 at 1e5, 2 at 1e6)
+    repeat = max(2, min(50, args.repeat * 10**5 // n))
     keys = rng.random(m)
     t_sort, _ = best_of(lambda: np.argsort(keys), repeat)
     # the memory floor: one random gather of m float64 through the order
@@ -159,7 +160,8 @@ def main(argv=None):
                     help="numbers of points (default 1e4 1e5 1e6)")
     ap.add_argument("--quick", action="store_true", help="sizes 1e4 and 1e5 only")
     ap.add_argument("--cloud", choices=("cube", "sphere"), default="cube")
-    ap.add_argument("--repeat", type=int, default=3, help="best of this many runs (2 at 1e6)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="best of this many runs at 1e5 points, scaled by 1e5/n (at least 2)")
     ap.add_argument("--cache", default="/tmp/lexfilter_bench",
                     help="directory for cached triangulations and orders (.npy)")
     args = ap.parse_args(argv)
@@ -170,8 +172,8 @@ def main(argv=None):
         print(f"n = {n} ...", flush=True)
         rows.append(run_size(n, args))
     print()
-    print(f"cloud: {args.cloud}; times in seconds, best of {args.repeat} "
-          f"(2 at 1e6); ratio = time / argsort of the same number of float64 keys")
+    print(f"cloud: {args.cloud}; times in seconds, best of max(2, {args.repeat}e5/n) runs; "
+          f"ratio = time / argsort of the same number of float64 keys")
     hdr = (f"{'points':>9} {'tets':>9} {'triangles':>10} {'argsort':>8} {'lmc':>7} "
            f"{'ratio':>6} {'lmc16x17':>8} {'ratio':>6} {'cotree':>7} {'ratio':>6}")
     print(hdr)
