@@ -100,6 +100,11 @@ class build_ext(_pybind11_build_ext):
 
     def _skip(self, reason):
         print(_skip_message(reason), file=sys.stderr, flush=True)
+        # a module left by an earlier build (pip builds in-tree, build/lib is
+        # reused) must not be shipped in its place
+        stale = self.get_ext_fullpath(EXT_NAME)
+        if os.path.exists(stale):
+            os.remove(stale)
         # the install must then not look for the missing file
         self.extensions = [e for e in self.extensions if e.name != EXT_NAME]
 
@@ -113,15 +118,16 @@ class build_ext(_pybind11_build_ext):
         try:
             super().build_extensions()
         except Exception as exc:  # CompileError, LinkError, missing compiler...
-            text = " ".join(str(exc).split()) or type(exc).__name__
-            return self._skip(f"compilation failed ({text})")
+            text = " ".join(str(exc).split())
+            if len(text) > 120:  # the compiler's own output is above
+                text = text[:117] + "..."
+            return self._skip(f"compilation failed ({type(exc).__name__}: {text})")
         # catch unresolved symbols (e.g. a missing library) now, not at import
         for ext in list(self.extensions):
             path = self.get_ext_fullpath(ext.name)
             if ext.name == EXT_NAME and os.path.exists(path):
                 reason = self._import_error(path)
                 if reason:
-                    os.remove(path)
                     return self._skip(f"the built module does not import ({reason})")
 
     @staticmethod
