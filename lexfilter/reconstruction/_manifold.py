@@ -142,3 +142,124 @@ def _minority(ring, lab, changed):
     outside = ring[lab[ring] == 0]
     small = inside if inside.size < outside.size else outside
     return small[~changed[small]]
+
+
+def _tet_face_triangles(dual, tets):
+    """(t, 4) index of the dual triangle opposite each vertex of each tetrahedron."""
+    tf = np.full(tets.shape, -1, dtype=np.int64)
+    e = np.arange(dual.triangles.shape[0])
+    for side in (0, 1):
+        tet = dual.dual_edges[:, side]
+        fin = tet < dual.n_tets
+        k = np.argmax(tets[tet[fin]] == dual.opposite[fin, side][:, None], axis=1)
+        tf[tet[fin], k] = e[fin]
+    return tf
+
+
+def _ring(tets, nbrs, tf, start, a, b):
+    """Tetrahedra around edge (a, b) in cyclic order, with the triangles between them.
+
+    Returns ``(ring, faces, closed)``. Closed ring (interior edge): ``faces[i]``
+    lies between ``ring[i - 1]`` and ``ring[i]``, so tetrahedron ``ring[i]``
+    is between ``faces[i]`` and ``faces[(i + 1) % m]``. Open ring (hull
+    edge): ``len(faces) == m + 1``, ``faces[0]`` and ``faces[m]`` are the hull
+    triangles at its ends and ``ring[i]`` is between ``faces[i]`` and
+    ``faces[i + 1]``.
+    """
+    def sides(t):
+        return [k for k in range(4) if tets[t, k] != a and tets[t, k] != b]
+
+    def walk(k):
+        seq, prev, cur = [], start, nbrs[start, k]
+        while cur >= 0 and cur != start:
+            seq.append(cur)
+            ks = sides(cur)
+            nxt = nbrs[cur, ks[0]] if nbrs[cur, ks[1]] == prev else nbrs[cur, ks[1]]
+            prev, cur = cur, nxt
+        return seq, cur == start
+
+    def between(x, y):
+        return tf[x, int(np.flatnonzero(nbrs[x] == y)[0])]
+
+    def hull_face(t):
+        return tf[t, [k for k in sides(t) if nbrs[t, k] < 0][0]]
+
+    k0, k1 = sides(start)
+    fwd, closed = walk(k0)
+    if closed:
+        ring = [start] + fwd
+        return ring, [between(ring[i - 1], ring[i]) for i in range(len(ring))], True
+    bwd, _ = walk(k1)
+    ring = bwd[::-1] + [start] + fwd
+    if len(ring) == 1:  # one tetrahedron on the hull edge: both its faces are hull faces
+        return ring, [tf[start, k1], tf[start, k0]], False
+    faces = [hull_face(ring[0])]
+    faces += [between(ring[i - 1], ring[i]) for i in range(1, len(ring))]
+    faces.append(hull_face(ring[-1]))
+    return ring, faces, False
+
+
+def make_manifold_chain(rec, mask, *, max_rounds=20):
+    """Remove non-manifold edges of an open patch without changing its boundary.
+
+    Around an edge in 2k >= 4 patch triangles the patch cuts the ring of
+    tetrahedra into wedges; adding the boundary of the smallest finite wedge
+    (a set B of tetrahedra: Γ + ∂B has the same boundary as Γ) removes two of
+    those triangles. Rounds repeat while it helps; the best state is kept.
+
+    Returns
+    -------
+    mask : (f,) bool
+        New mask over ``rec.dual.triangles``.
+    report : dict
+    """
+    dual = rec.dual
+    tt = rec.tetrahedralization
+    tets, nbrs = tt.tetrahedra, tt.neighbors
+    tf = _tet_face_triangles(dual, tets)
+    flat = tets.ravel()
+    by_vertex = np.argsort(flat, kind="stable")
+    starts = np.searchsorted(flat[by_vertex], np.arange(rec.n_points + 1))
+
+    def around(v):
+        return by_vertex[starts[v]:starts[v + 1]] // 4
+
+    def nm_edges(m):
+        return _pinches(dual.triangles[m])[0]
+
+    cur = mask.copy()
+    edges = nm_edges(cur)
+    before = int(edges.shape[0])
+    best = (before, cur.copy())
+    rounds = 0
+    toggled_tets = 0
+    while edges.shape[0] and rounds < max_rounds:
+        rounds += 1
+        for a, b in edges.tolist():
+            ab = np.intersect1d(around(a), around(b), assume_unique=True)
+            if ab.size == 0:
+                continue
+            ring, faces, closed = _ring(tets, nbrs, tf, ab[0], a, b)
+            on = [i for i, f in enumerate(faces) if cur[f]]
+            if len(on) < 3:
+                continue  # already fixed by an earlier change this round
+            m = len(ring)
+            # wedge between consecutive patch triangles on[j] and on[j + 1]: the
+            # tetrahedra ring[on[j]] .. ring[on[j + 1] - 1] (cyclically if closed);
+            # on an open ring the part through the hull is not a finite wedge
+            pairs = list(zip(on, on[1:] + ([on[0] + m] if closed else [])))
+            wedges = [[ring[i % m] for i in range(s, e)] for s, e in pairs]
+            wedges = [w for w in wedges if w]
+            if not wedges:
+                continue
+            w = min(wedges, key=len)
+            ids = tf[np.asarray(w)].ravel()
+            ids = ids[ids >= 0]
+            u, c = np.unique(ids, return_counts=True)
+            cur[u[c % 2 == 1]] ^= True
+            toggled_tets += len(w)
+        edges = nm_edges(cur)
+        if edges.shape[0] < best[0]:
+            best = (int(edges.shape[0]), cur.copy())
+    return best[1], dict(rounds=rounds, tetrahedra_toggled=toggled_tets,
+                         nonmanifold_edges_before=before, nonmanifold_edges_after=best[0])

@@ -274,11 +274,14 @@ def _cech_complex(points, radius):
 
 
 def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, boundary_edges=None,
-                            complex="delaunay", radius=None):
+                            complex="delaunay", radius=None, make_manifold=False):
     from ..core._cotree import cotree_filling
 
     if complex not in COMPLEXES:
         raise InvalidInputError(f"`complex` must be one of {COMPLEXES}, got {complex!r}")
+    if make_manifold and complex != "delaunay":
+        raise InvalidInputError("make_manifold is available with complex='delaunay' only")
+    repair = None
     t_before = dict(rec.timings)
     timings = {}
     pts = rec.local_points
@@ -323,11 +326,17 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
                 f"{exc}; increase the radius") from None
         chosen = np.flatnonzero(mask)
         chosen = chosen[np.argsort(np.argsort(order)[chosen])]
+        timings["filling"] = time.perf_counter() - t0
     else:
         mask = cotree_filling(rec.dual.n_dual_vertices, rec.dual.dual_edges, tri, rec.order,
                               cycle)
+        timings["filling"] = time.perf_counter() - t0
+        if make_manifold:
+            from ._manifold import make_manifold_chain
+            t0 = time.perf_counter()
+            mask, repair = make_manifold_chain(rec, mask)
+            timings["repair"] = time.perf_counter() - t0
         chosen = rec.order[mask[rec.order]]
-    timings["filling"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     faces = _orient_patch(tri[chosen], directed, n)
     timings["output"] = time.perf_counter() - t0
@@ -337,12 +346,12 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
     used = int(np.unique(faces).size)
     tt = rec.tetrahedralization
     info = ReconstructionInfo(tt.backend, n, int(tt.tetrahedra.shape[0]), int(tri.shape[0]),
-                              tt.dropped, used, used / n, stage, rec.centroid.copy())
+                              tt.dropped, used, used / n, stage, rec.centroid.copy(), repair)
     return OpenReconstruction(faces, directed, routed, topo, info, complex)
 
 
 def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_edges=None,
-                     complex="delaunay", radius=None, backend="auto"):
+                     complex="delaunay", radius=None, make_manifold=False, backend="auto"):
     """Triangulated patch through the points, bounded exactly by a given cycle.
 
     Parameters
@@ -362,6 +371,10 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
         smallest-enclosing-ball radius at most `radius`, Alg 4 + Alg 3.
     radius : float, optional
         Čech radius (absolute length), required with ``complex="cech"``.
+    make_manifold : bool
+        Delaunay only: remove non-manifold edges of the optimum by adding
+        boundaries of small tetrahedron wedges (the boundary is unchanged);
+        reported in ``info.repair``. Off by default: the optimum as is.
     backend : {"auto", "cgal", "qhull"}
 
     Returns
@@ -394,4 +407,5 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
 
     rec = Reconstructor(points, backend=backend)
     return rec.open(boundary, boundary_vertices=boundary_vertices,
-                    boundary_edges=boundary_edges, complex=complex, radius=radius)
+                    boundary_edges=boundary_edges, complex=complex, radius=radius,
+                    make_manifold=make_manifold)

@@ -1,0 +1,194 @@
+"""Open patch with an imposed boundary: disks, caps, real scan, Cech variant, bad input."""
+
+import os
+
+import numpy as np
+import pytest
+
+from lexfilter import (BoundaryError, InvalidInputError, NotABoundaryError, NotACycleError,
+                       Reconstructor, reconstruct_open)
+from lexfilter.core import lexicographic_minimal_filling
+from lexfilter.geometry import triangle_order
+
+from _clouds import sample_vertices, sphere
+
+
+def hemisphere_with_clutter(n_cap, rim_n=96, seed=0, sigma=0.002):
+    """Rim circle (indices 0..rim_n-1) + noisy upper cap + 10% clutter below."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0, 2 * np.pi, rim_n, endpoint=False)
+    rim = np.stack([np.cos(t), np.sin(t), np.zeros(rim_n)], axis=1)
+    v = rng.normal(size=(3 * n_cap, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    cap = v[v[:, 2] > 0.03][:n_cap - rim_n]
+    cap *= 1 + sigma * rng.normal(size=(cap.shape[0], 1))
+    clutter = rng.uniform([-1, -1, -0.7], [1, 1, -0.1], size=(n_cap // 10, 3))
+    return np.vstack([rim, cap, clutter]), rim_n, n_cap
+
+
+def _boundary_edge_set(faces):
+    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    u, c = np.unique(e, axis=0, return_counts=True)
+    return {tuple(x) for x in u[c % 2 == 1]}
+
+
+def test_hemisphere_cap_is_a_disk_through_the_cap_points():
+    p, rim_n, n_cap = hemisphere_with_clutter(50_000)
+    loop = np.r_[np.arange(rim_n), 0]
+    optimum = reconstruct_open(p, loop, backend="qhull")
+    # the optimum pinches at a few edges (5 at this seed); the repair removes them
+    # without touching the boundary
+    assert 0 < optimum.topology.nonmanifold_edges <= 20
+    r = reconstruct_open(p, loop, backend="qhull", make_manifold=True)
+    assert r.info.repair["nonmanifold_edges_before"] == optimum.topology.nonmanifold_edges
+    t = r.topology
+    assert t.manifold and t.components == 1 and t.boundary_loops == 1
+    assert t.euler_characteristic == 1
+    want = {tuple(sorted((int(a), int(b)))) for a, b in zip(loop[:-1], loop[1:])}
+    assert _boundary_edge_set(r.faces) == want
+    assert r.routed_segments == ()
+    cap_idx = np.arange(n_cap)
+    used = np.isin(cap_idx, r.faces).mean()
+    assert used >= 0.98
+    assert not np.any(r.faces >= n_cap)  # no clutter vertex, so no face below the rim
+    assert p[r.faces][:, :, 2].min() >= -0.01
+
+
+def test_patch_follows_the_boundary_direction():
+    p, rim_n, _ = hemisphere_with_clutter(5000, rim_n=48, seed=1)
+    loop = np.r_[np.arange(rim_n), 0]
+    fwd = reconstruct_open(p, loop, backend="qhull")
+    back = reconstruct_open(p, loop[::-1], backend="qhull")
+    assert fwd.topology.oriented
+    directed = {tuple(e) for f in fwd.faces for e in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0]))}
+    assert all((int(a), int(b)) in directed for a, b in zip(loop[:-1], loop[1:]))
+    assert np.array_equal(np.sort(fwd.faces, axis=1), np.sort(back.faces, axis=1))
+    assert np.array_equal(fwd.faces[:, ::-1], back.faces) or {
+        tuple(np.roll(f, -np.argmin(f))) for f in back.faces} == {
+        tuple(np.roll(f[::-1], -np.argmin(f[::-1]))) for f in fwd.faces}
+    # the cap normal points up (counter-clockwise rim seen from above)
+    n = np.cross(p[fwd.faces[:, 1]] - p[fwd.faces[:, 0]], p[fwd.faces[:, 2]] - p[fwd.faces[:, 0]])
+    assert np.sum(n[:, 2]) > 0
+
+
+def test_small_circle_on_a_closed_sphere_gives_the_small_cap():
+    p = sphere(20_000, sigma=0.0, seed=3)
+    rec = Reconstructor(p, backend="qhull")
+    # boundary: the vertices nearest to a circle of polar angle 25 degrees
+    th = np.deg2rad(25)
+    a = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    target = np.stack([np.sin(th) * np.cos(a), np.sin(th) * np.sin(a), np.full(40, np.cos(th))], 1)
+    idx = np.argmin(np.linalg.norm(p[None] - target[:, None], axis=2), axis=1)
+    r = rec.open(np.r_[idx, idx[0]])
+    assert r.topology.boundary_loops == 1 and r.topology.euler_characteristic == 1
+    centers = p[r.faces].mean(axis=1)
+    assert centers[:, 2].min() > np.cos(th) - 0.05  # only the small cap, not the rest
+    cap_points = np.flatnonzero(p[:, 2] > np.cos(th) + 0.02)
+    assert np.isin(cap_points, r.faces).mean() > 0.99
+
+
+def test_real_scan_face000_with_a_loop_near_its_outer_edge():
+    """Loop: in 36 angular sectors around the centroid (in the scan's PCA plane), the
+    vertex at the 85th radius percentile of each sector, in angular order."""
+    p, _ = sample_vertices(os.path.join("rangemaps", "face000.ply"))
+    c = p.mean(axis=0)
+    _, _, vt = np.linalg.svd(p - c, full_matrices=False)
+    uv = (p - c) @ vt[:2].T
+    ang = np.arctan2(uv[:, 1], uv[:, 0])
+    rad = np.linalg.norm(uv, axis=1)
+    sector = ((ang + np.pi) / (2 * np.pi) * 36).astype(int) % 36
+    loop = []
+    for s in range(36):
+        members = np.flatnonzero(sector == s)
+        q = np.quantile(rad[members], 0.85)
+        loop.append(members[np.argmin(np.abs(rad[members] - q))])
+    loop = np.r_[loop, loop[0]]
+    r = reconstruct_open(p, loop, backend="qhull")
+    assert r.topology.boundary_loops == 1
+    assert r.topology.manifold
+    assert r.topology.euler_characteristic == 1
+    assert len(r.routed_segments) > 0  # sector picks are not Delaunay neighbours
+    assert r.faces.shape[0] > 0.5 * p.shape[0]
+
+
+def test_delaunay_and_cech_agree_when_both_contain_the_answer():
+    p, rim_n, _ = hemisphere_with_clutter(4000, rim_n=48, seed=2, sigma=0.0)
+    loop = np.r_[np.arange(rim_n), 0]
+    d = reconstruct_open(p, loop, backend="qhull")
+    c = reconstruct_open(p, loop, complex="cech", radius=0.15, backend="qhull")
+    assert {tuple(f) for f in np.sort(d.faces, axis=1)} == {tuple(f) for f in np.sort(c.faces, axis=1)}
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_cech_variant_equals_reference_alg43(seed):
+    rng = np.random.default_rng(seed)
+    p, rim_n, _ = hemisphere_with_clutter(300, rim_n=16, seed=seed, sigma=0.01)
+    loop = np.r_[np.arange(rim_n), 0]
+    radius = 0.35
+    c = reconstruct_open(p, loop, complex="cech", radius=radius, backend="qhull")
+    from lexfilter.reconstruction._open import _cech_complex
+    tri, _ = _cech_complex(p - p.mean(axis=0), radius)
+    cycle = np.stack([loop[:-1], loop[1:]], axis=1)
+    ref = lexicographic_minimal_filling(tri, triangle_order(p - p.mean(axis=0), tri), cycle,
+                                        method="reference")
+    assert {tuple(f) for f in tri[ref]} == {tuple(f) for f in np.sort(c.faces, axis=1)}
+
+
+def test_unordered_vertex_set_is_ordered_into_the_rim():
+    p, rim_n, _ = hemisphere_with_clutter(3000, rim_n=40, seed=4)
+    perm = np.random.default_rng(0).permutation(rim_n)
+    a = reconstruct_open(p, boundary_vertices=perm, backend="qhull")
+    b = reconstruct_open(p, np.r_[np.arange(rim_n), 0], backend="qhull")
+    assert np.array_equal(np.sort(a.faces, axis=1), np.sort(b.faces, axis=1))
+
+
+def test_segments_that_are_not_edges_are_routed_and_reported():
+    p, rim_n, _ = hemisphere_with_clutter(3000, rim_n=40, seed=5)
+    coarse = np.r_[np.arange(0, rim_n, 4), 0]
+    r = reconstruct_open(p, coarse, backend="qhull")
+    assert len(r.routed_segments) > 0
+    for a, b, path in r.routed_segments:
+        assert path[0] == a and path[-1] == b and len(path) > 2
+    assert r.topology.boundary_loops == 1
+
+
+# ----------------------------------------------------------------- bad input
+@pytest.fixture(scope="module")
+def small_cap():
+    return hemisphere_with_clutter(1000, rim_n=24, seed=6)[0]
+
+
+@pytest.mark.parametrize("boundary, err, match", [
+    ([0, 1, 2, 3], BoundaryError, "not closed"),
+    ([0, 1, 2, 1, 3, 0], BoundaryError, "visits vertex 1 twice"),
+    ([0, 1, 0], BoundaryError, "at least 3 distinct vertices"),
+    ([0, 1, 5000, 0], InvalidInputError, "out of range"),
+    ([0, -1, 2, 0], InvalidInputError, "negative"),
+])
+def test_bad_polylines(small_cap, boundary, err, match):
+    with pytest.raises(err, match=match):
+        reconstruct_open(small_cap, boundary, backend="qhull")
+
+
+def test_open_edges_are_not_a_cycle(small_cap):
+    with pytest.raises(NotACycleError, match="odd degree"):
+        reconstruct_open(small_cap, boundary_edges=[[0, 1], [1, 2]], backend="qhull")
+
+
+def test_exactly_one_boundary_form(small_cap):
+    with pytest.raises(InvalidInputError, match="exactly one of"):
+        reconstruct_open(small_cap, [0, 1, 2, 0], boundary_vertices=[0, 1, 2], backend="qhull")
+
+
+def test_ambiguous_vertex_set_is_refused(small_cap):
+    blob = np.argsort(np.linalg.norm(small_cap - small_cap[500], axis=1))[:30]
+    with pytest.raises(BoundaryError, match="cannot be ordered into a cycle"):
+        reconstruct_open(small_cap, boundary_vertices=blob, backend="qhull")
+
+
+def test_cech_radius_too_small(small_cap):
+    with pytest.raises(NotABoundaryError, match="increase the radius"):
+        reconstruct_open(small_cap, np.r_[np.arange(24), 0], complex="cech", radius=0.01,
+                         backend="qhull")
+    with pytest.raises(InvalidInputError, match="`radius` must be a positive length"):
+        reconstruct_open(small_cap, np.r_[np.arange(24), 0], complex="cech", backend="qhull")
