@@ -62,11 +62,13 @@ def child(backend, n, seed):
         def run():
             return cgal_delaunay(points, parallel=backend == "cgal-par")[:2]
     base = _status_kb("VmRSS")
+    c0 = time.process_time()
     t0 = time.perf_counter()
     tets, nbrs = run()
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     peak = _status_kb("VmHWM")
-    print(json.dumps({"backend": backend, "n": n, "time_s": wall,
+    print(json.dumps({"backend": backend, "n": n, "time_s": wall, "cpu_s": cpu,
                       "peak_mb": peak / 1024, "peak_above_input_mb": (peak - base) / 1024,
                       "tetrahedra": int(tets.shape[0]),
                       "hull_faces": int((nbrs == -1).sum())}))
@@ -102,9 +104,10 @@ def main(argv=None):
           f"CGAL backend: {info if info else 'not built'}")
     print("noisy unit sphere shell, sigma = 0.2 % radius, seed", args.seed,
           "; load average at start: %.2f %.2f %.2f" % os.getloadavg())
-    print("each row: a fresh child process; time = triangulation call only; "
-          "peak = child's VmHWM (above = minus RSS before the call)\n")
-    head = f"{'n':>9} {'backend':<9} {'time s':>8} {'peak MB':>8} {'above MB':>9} " \
+    print("each row: a fresh child process; time = wall time of the triangulation "
+          "call, cpu = its CPU time (all threads); peak = child's VmHWM "
+          "(above = minus RSS before the call)\n")
+    head = f"{'n':>9} {'backend':<9} {'time s':>8} {'cpu s':>7} {'peak MB':>8} {'above MB':>9} " \
            f"{'tetrahedra':>11} {'hull':>6}"
     print(head)
     print("-" * len(head))
@@ -120,7 +123,7 @@ def main(argv=None):
             if "error" in r:
                 print(f"{n:>9} {b:<9} failed: {r['error']}", flush=True)
                 continue
-            print(f"{n:>9} {b:<9} {r['time_s']:>8.2f} {r['peak_mb']:>8.0f} "
+            print(f"{n:>9} {b:<9} {r['time_s']:>8.2f} {r['cpu_s']:>7.2f} {r['peak_mb']:>8.0f} "
                   f"{r['peak_above_input_mb']:>9.0f} {r['tetrahedra']:>11,} "
                   f"{r['hull_faces']:>6}", flush=True)
         q = by.get("qhull")
