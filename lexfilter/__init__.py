@@ -16,11 +16,15 @@ __version__ = "0.1.0"
 
 from ._errors import *  # noqa: F401,F403
 from ._errors import __all__ as _errors_all
+from .core import lexicographic_minimal_filling, lexicographic_optimal_homologous_chain
+from .io._mlx import apply_filter_script, read_filter_script, write_filter_script
 from .reconstruction import (ClosedReconstruction, OpenReconstruction, Reconstructor,
                              reconstruct_closed, reconstruct_open)
 
 __all__ = ["reconstruct_closed", "reconstruct_open", "Reconstructor", "ClosedReconstruction",
-           "OpenReconstruction", "register"] + list(_errors_all)
+           "OpenReconstruction", "lexicographic_optimal_homologous_chain",
+           "lexicographic_minimal_filling", "apply_filter_script", "read_filter_script",
+           "write_filter_script", "register"] + list(_errors_all)
 
 
 def register(meshset_class=None):

@@ -181,6 +181,10 @@ def build_parser():
     _open_options(p, required=True)
     _common(p)
 
+    # listed for --help only: main() hands 'view ...' to the viewer's own parser
+    sub.add_parser("view", help="interactive seeding viewer (needs the lexfilter[viewer] extra)",
+                   add_help=False)
+
     p = add("script", "run a MeshLab filter script (.mlx) on scans",
             "Run SCRIPT.mlx, mixing native MeshLab filters and ours, on every INPUT (files, "
             "folders or globs); the current layer at the end is saved in OUTDIR. The script "
@@ -472,6 +476,10 @@ _COMMANDS = {"closed": lambda a: _cmd_single(a, "closed"), "open": lambda a: _cm
 
 def main(argv=None):
     """Entry point of the ``lexfilter`` console script; returns the exit code."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["view"]:  # the viewer has its own parser, --help included
+        from .viewer import main as view_main
+        return view_main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)  # exits with 1 on a usage error
     if args.command is None:

@@ -144,3 +144,12 @@ def test_script_subcommand_bad_script_is_a_usage_error(scan, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "bad.mlx:3: unknown filter 'Nope'" in err
     assert not (tmp_path / "out").exists()
+
+
+def test_view_help_is_the_viewers_own(capsys):
+    from lexfilter.cli import main
+    with pytest.raises(SystemExit) as exc:
+        main(["view", "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert "usage: lexfilter view" in out and "--boundary-pp" in out

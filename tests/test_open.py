@@ -72,7 +72,8 @@ def test_patch_follows_the_boundary_direction():
 
 
 def test_small_circle_on_a_closed_sphere_gives_the_small_cap():
-    p = sphere(20_000, sigma=0.0, seed=3)
+    # tiny noise: exactly cospherical input is qhull's worst case (97 s here at 20k points)
+    p = sphere(20_000, sigma=1e-5, seed=3)
     rec = Reconstructor(p, backend="qhull")
     # boundary: the vertices nearest to a circle of polar angle 25 degrees
     th = np.deg2rad(25)
@@ -112,10 +113,13 @@ def test_real_scan_face000_with_a_loop_near_its_outer_edge():
 
 
 def test_delaunay_and_cech_agree_when_both_contain_the_answer():
-    p, rim_n, _ = hemisphere_with_clutter(4000, rim_n=48, seed=2, sigma=0.0)
+    p, rim_n, _ = hemisphere_with_clutter(3000, rim_n=96, seed=2, sigma=1e-5)
     loop = np.r_[np.arange(rim_n), 0]
     d = reconstruct_open(p, loop, backend="qhull")
-    c = reconstruct_open(p, loop, complex="cech", radius=0.15, backend="qhull")
+    # the smallest Cech radius whose complex holds the Delaunay answer
+    from lexfilter.geometry import triangle_radii
+    radius = 1.001 * triangle_radii(p, d.faces)[0].max()
+    c = reconstruct_open(p, loop, complex="cech", radius=radius, backend="qhull")
     assert {tuple(f) for f in np.sort(d.faces, axis=1)} == {tuple(f) for f in np.sort(c.faces, axis=1)}
 
 

@@ -22,6 +22,7 @@ D. Cohen-Steiner, A. Lieutier, J. Vuillamy, *Lexicographic optimal homologous
 chains and applications to point cloud triangulations*, SoCG 2020.
 """
 
+from ._cotree import CotreeInfo, cotree_filling
 from ._chains import lexicographic_minimal_filling, lexicographic_optimal_homologous_chain
 from ._lexmincut import (MinCut, Partition, lexicographic_min_cut, lexicographic_partition,
                          spanning_forest_labelling)
@@ -32,6 +33,8 @@ from ._z2 import Z2Matrix, boundary_matrix
 __all__ = [
     "lexicographic_optimal_homologous_chain",
     "lexicographic_minimal_filling",
+    "cotree_filling",
+    "CotreeInfo",
     "lexicographic_min_cut",
     "lexicographic_partition",
     "spanning_forest_labelling",

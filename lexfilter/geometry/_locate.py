@@ -14,7 +14,7 @@ from scipy.spatial import cKDTree
 
 from ..core._validation import as_points
 
-__all__ = ["locate_points"]
+__all__ = ["locate_points", "PointLocator"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -76,6 +76,39 @@ def _exhaustive(points, tets, q):
     return best if best_margin >= -1e-12 else -1
 
 
+class PointLocator:
+    """Reusable search structure for :func:`locate_points` on one triangulation.
+
+    Building it (a KD-tree of the vertices and one incident tetrahedron per
+    vertex) is the expensive part; a caller that locates seeds repeatedly
+    (interactive seeding) keeps one.
+    """
+
+    def __init__(self, points, tetrahedra, neighbors, dropped=None):
+        self.points = as_points(points)
+        self.tets = np.ascontiguousarray(tetrahedra, dtype=np.int64)
+        self.nbrs = np.ascontiguousarray(neighbors, dtype=np.int64)
+        n = self.points.shape[0]
+        incident = np.full(n, -1, dtype=np.int64)
+        incident[self.tets.ravel()] = np.repeat(np.arange(self.tets.shape[0]), 4)
+        self.vertices = np.flatnonzero(incident >= 0)  # points that are vertices
+        self.incident = incident
+        self.tree = cKDTree(self.points[self.vertices])
+        self.max_steps = int(20 * self.tets.shape[0] ** (1 / 3)) + 1000
+
+    def __call__(self, queries):
+        qs = as_points(queries, "queries", min_points=0)
+        if qs.shape[0] == 0:
+            return np.zeros(0, dtype=np.int64)
+        _, nearest = self.tree.query(qs)
+        starts = self.incident[self.vertices[nearest]]
+        out = np.empty(qs.shape[0], dtype=np.int64)
+        _walk(self.points, self.tets, self.nbrs, qs, starts, self.max_steps, _FACES, out)
+        for i in np.flatnonzero(out == -2):
+            out[i] = _exhaustive(self.points, self.tets, qs[i])
+        return out
+
+
 def locate_points(points, tetrahedra, neighbors, queries):
     """Index of the tetrahedron containing each query point, ``-1`` outside the hull.
 
@@ -93,21 +126,4 @@ def locate_points(points, tetrahedra, neighbors, queries):
         A query on a shared face or vertex gets one of the tetrahedra
         containing it, deterministically.
     """
-    pts = as_points(points)
-    qs = as_points(queries, "queries", min_points=0)
-    tets = np.ascontiguousarray(tetrahedra, dtype=np.int64)
-    nbrs = np.ascontiguousarray(neighbors, dtype=np.int64)
-    if qs.shape[0] == 0:
-        return np.zeros(0, dtype=np.int64)
-    used = np.unique(tets)
-    tree = cKDTree(pts[used])
-    _, nearest = tree.query(qs)
-    incident = np.full(pts.shape[0], -1, dtype=np.int64)
-    incident[tets.ravel()] = np.repeat(np.arange(tets.shape[0]), 4)
-    starts = incident[used[nearest]]
-    out = np.empty(qs.shape[0], dtype=np.int64)
-    max_steps = int(20 * tets.shape[0] ** (1 / 3)) + 1000
-    _walk(pts, tets, nbrs, qs, starts, max_steps, _FACES, out)
-    for i in np.flatnonzero(out == -2):
-        out[i] = _exhaustive(pts, tets, qs[i])
-    return out
+    return PointLocator(points, tetrahedra, neighbors)(queries)

@@ -241,29 +241,69 @@ def tetrahedron_radii(points, tetrahedra):
     return rb, rc
 
 
-def order_from_keys(r_b, r_c, simplices):
+@numba.njit(cache=True, inline="always")
+def _before(i, j, r_c, simp):
+    """Tie rule between simplices of equal R_B: R_C descending, then sorted tuple."""
+    if r_c[i] != r_c[j]:
+        return r_c[i] > r_c[j]
+    for c in range(simp.shape[1]):
+        if simp[i, c] != simp[j, c]:
+            return simp[i, c] < simp[j, c]
+    return i < j
+
+
+@numba.njit(cache=True)
+def _settle_ties(perm, r_b, r_c, simp):
+    """Sort each run of equal R_B in `perm` by the tie rule (merge sort per run)."""
+    n = perm.shape[0]
+    buf = np.empty(n, dtype=perm.dtype)
+    s = 0
+    while s < n:
+        e = s + 1
+        while e < n and r_b[perm[e]] == r_b[perm[s]]:
+            e += 1
+        k = e - s
+        if k > 1:
+            width = 1
+            while width < k:
+                lo = s
+                while lo < e:
+                    mid = min(lo + width, e)
+                    hi = min(lo + 2 * width, e)
+                    a, b, o = lo, mid, lo
+                    while a < mid and b < hi:
+                        if _before(perm[b], perm[a], r_c, simp):
+                            buf[o] = perm[b]
+                            b += 1
+                        else:
+                            buf[o] = perm[a]
+                            a += 1
+                        o += 1
+                    while a < mid:
+                        buf[o] = perm[a]
+                        a += 1
+                        o += 1
+                    while b < hi:
+                        buf[o] = perm[b]
+                        b += 1
+                        o += 1
+                    lo = hi
+                for x in range(s, e):
+                    perm[x] = buf[x]
+                width *= 2
+        s = e
+
+
+def order_from_keys(r_b, r_c, simplices, *, rows_sorted=False):
     """Indices sorting simplices by ``(r_b asc, r_c desc, sorted vertex tuple asc)``.
 
-    One full sort on ``r_b``; only the (few) exact ``r_b`` ties are then
-    sorted by the remaining keys, so the result does not depend on the order
-    in which the simplices were given.
+    One full sort on ``r_b``; only the runs of exactly equal ``r_b`` are then
+    sorted by the tie rule, so the result does not depend on the order in
+    which the simplices were given.
     """
+    simp = simplices if rows_sorted else np.sort(simplices, axis=1)
     perm = np.argsort(r_b)
-    rbs = r_b[perm]
-    tie = np.zeros(perm.size, dtype=bool)
-    if perm.size > 1:
-        eq = rbs[1:] == rbs[:-1]
-        tie[1:] |= eq
-        tie[:-1] |= eq
-    if tie.any():
-        pos = np.flatnonzero(tie)
-        starts = np.r_[True, ~((rbs[pos[1:]] == rbs[pos[:-1]]) & (pos[1:] == pos[:-1] + 1))]
-        group = np.cumsum(starts)
-        tied = perm[pos]
-        tup = np.sort(simplices[tied], axis=1)
-        # np.lexsort: last key is primary
-        keys = tuple(tup[:, c] for c in range(tup.shape[1] - 1, -1, -1)) + (-r_c[tied], group)
-        perm[pos] = tied[np.lexsort(keys)]
+    _settle_ties(perm, r_b, r_c, np.ascontiguousarray(simp))
     return perm
 
 
@@ -313,3 +353,15 @@ def triangle_order(points, triangles):
     """Shorthand for :func:`simplex_order` on triangles."""
     r_b, r_c = triangle_radii(points, triangles)
     return order_from_keys(r_b, r_c, as_simplices(triangles, "triangles", allow_empty=True))
+
+
+def sorted_triangle_order(points, triangles):
+    """:func:`triangle_order` for trusted input: finite points, rows already sorted.
+
+    The pipelines' dual graphs satisfy this; skipping validation saves two
+    full passes over ~13 triangles per point.
+    """
+    rb = np.empty(triangles.shape[0])
+    rc = np.empty(triangles.shape[0])
+    _triangle_radii_kernel(points, triangles, rb, rc)
+    return order_from_keys(rb, rc, triangles, rows_sorted=True)

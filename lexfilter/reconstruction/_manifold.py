@@ -83,14 +83,11 @@ def make_manifold_labels(rec, labels, *, max_rounds=50):
         raise InvalidInputError("make_manifold supports two labels (inside/outside) only, "
                                 "not a k-label partition")
     dual = rec.dual
-    tets = rec.tetrahedralization.tetrahedra
-    t = tets.shape[0]
-    flat = tets.ravel()
-    by_vertex = np.argsort(flat, kind="stable")
-    starts = np.searchsorted(flat[by_vertex], np.arange(rec.n_points + 1))
+    t = rec.tetrahedralization.tetrahedra.shape[0]
+    indptr, incident = rec.vertex_tetrahedra
 
     def around(v):
-        return by_vertex[starts[v]:starts[v + 1]] // 4
+        return incident[indptr[v]:indptr[v + 1]]
 
     lab = labels.copy()
     changed = np.zeros(t, dtype=bool)
@@ -217,12 +214,10 @@ def make_manifold_chain(rec, mask, *, max_rounds=20):
     tt = rec.tetrahedralization
     tets, nbrs = tt.tetrahedra, tt.neighbors
     tf = _tet_face_triangles(dual, tets)
-    flat = tets.ravel()
-    by_vertex = np.argsort(flat, kind="stable")
-    starts = np.searchsorted(flat[by_vertex], np.arange(rec.n_points + 1))
+    indptr, incident = rec.vertex_tetrahedra
 
     def around(v):
-        return by_vertex[starts[v]:starts[v + 1]] // 4
+        return incident[indptr[v]:indptr[v + 1]]
 
     def nm_edges(m):
         return _pinches(dual.triangles[m])[0]

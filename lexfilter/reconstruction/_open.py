@@ -155,38 +155,88 @@ def _polylines(points, boundary, boundary_vertices, boundary_edges):
     return [np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines]
 
 
-def _edge_graph(points, edges):
-    n = points.shape[0]
+def _edge_graph(points, edges, vertices=None):
+    """Sparse symmetric graph of `edges` weighted by length, on `vertices` (local ids)."""
+    if vertices is None:
+        vertices = np.arange(points.shape[0])
+    local = np.searchsorted(vertices, edges)
     w = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
-    g = coo_matrix((w, (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
+    k = vertices.size
+    g = coo_matrix((w, (local[:, 0], local[:, 1])), shape=(k, k)).tocsr()
     return g + g.T
 
 
-def _route(points, segs, edge_codes, graph):
-    """Replace segments that are not complex edges by shortest paths."""
-    n = points.shape[0]
-    code = np.minimum(segs[:, 0], segs[:, 1]) * n + np.maximum(segs[:, 0], segs[:, 1])
-    present = np.isin(code, edge_codes)
+def _route(points, segs, is_edge, graph_near):
+    """Replace segments that are not complex edges by shortest paths.
+
+    A detour longer than 4x the segment is not what the user drew, so the
+    search is limited to that length; such a path stays within 2.5x the
+    segment length of its midpoint, which bounds the subgraph searched.
+    """
     out, routed = [], []
-    for (a, b), ok in zip(segs.tolist(), present.tolist()):
-        if ok:
+    for a, b in segs.tolist():
+        if is_edge(a, b):
             out.append((a, b))
             continue
-        # a detour longer than a few times the segment is not what the user drew
         reach = 4.0 * float(np.linalg.norm(points[a] - points[b]))
-        dist, pred = dijkstra(graph, indices=a, return_predecessors=True, limit=reach)
-        if not np.isfinite(dist[b]):
+        vertices, graph = graph_near(a, b, 0.625 * reach)
+        ia, ib = np.searchsorted(vertices, [a, b])
+        dist, pred = dijkstra(graph, indices=ia, return_predecessors=True, limit=reach)
+        if not np.isfinite(dist[ib]):
             raise NotABoundaryError(
                 f"boundary segment ({a}, {b}) is not an edge of the complex and no path through "
                 f"its edges is shorter than 4x the segment; add intermediate boundary vertices "
                 f"(or increase the radius)")
-        path = [b]
-        while path[-1] != a:
+        path = [ib]
+        while path[-1] != ia:
             path.append(int(pred[path[-1]]))
-        path.reverse()
+        path = [int(vertices[i]) for i in path[::-1]]
         routed.append((a, b, tuple(path)))
         out.extend(zip(path[:-1], path[1:]))
     return np.array(out, dtype=np.int64).reshape(-1, 2), tuple(routed)
+
+
+def _delaunay_edges_near(rec, pts):
+    """`is_edge` and `graph_near` for the Delaunay 1-skeleton, local and cached-structure based."""
+    tets = rec.tetrahedralization.tetrahedra
+    indptr, incident = rec.vertex_tetrahedra
+    loc = rec.locator
+
+    def is_edge(a, b):
+        return bool(np.any(tets[incident[indptr[a]:indptr[a + 1]]] == b))
+
+    def graph_near(a, b, radius):
+        mid = 0.5 * (pts[a] + pts[b])
+        near = loc.vertices[loc.tree.query_ball_point(mid, radius)]
+        near = np.union1d(near, [a, b])
+        around = np.unique(np.concatenate([incident[indptr[v]:indptr[v + 1]] for v in near]))
+        t = tets[around]
+        e = np.concatenate([t[:, [0, 1]], t[:, [0, 2]], t[:, [0, 3]], t[:, [1, 2]],
+                            t[:, [1, 3]], t[:, [2, 3]]])
+        e = np.unique(np.sort(e, axis=1), axis=0)
+        vertices = np.unique(e)
+        return vertices, _edge_graph(pts, e, vertices)
+
+    return is_edge, graph_near
+
+
+def _pair_edges(pts, pairs):
+    """`is_edge` and `graph_near` for an explicit edge list (the Čech 1-skeleton)."""
+    n = pts.shape[0]
+    codes = np.unique(np.minimum(pairs[:, 0], pairs[:, 1]) * n + np.maximum(pairs[:, 0], pairs[:, 1]))
+    graph = []
+
+    def is_edge(a, b):
+        c = min(a, b) * n + max(a, b)
+        i = np.searchsorted(codes, c)
+        return bool(i < codes.size and codes[i] == c)
+
+    def graph_near(a, b, radius):
+        if not graph:
+            graph.append(_edge_graph(pts, np.stack([codes // n, codes % n], axis=1)))
+        return np.arange(n), graph[0]
+
+    return is_edge, graph_near
 
 
 def _cycle_mod2(edges, n):
@@ -298,15 +348,10 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
     else:
         tri = rec.dual.triangles
         rec.order  # noqa: B018 - computed (and timed) before the filling
-        edge_list = np.concatenate([tri[:, [0, 1]], tri[:, [0, 2]], tri[:, [1, 2]]])
     t0 = time.perf_counter()
-    codes = np.unique(edge_list[:, 0] * n + edge_list[:, 1])
-    graph = None
-    code_seg = np.minimum(segs[:, 0], segs[:, 1]) * n + np.maximum(segs[:, 0], segs[:, 1])
-    if not np.isin(code_seg, codes).all():
-        uniq = np.stack([codes // n, codes % n], axis=1)
-        graph = _edge_graph(pts, uniq)
-    directed, routed = _route(pts, segs, codes, graph) if graph is not None else (segs, ())
+    is_edge, graph_near = _pair_edges(pts, edge_list) if complex == "cech" else \
+        _delaunay_edges_near(rec, pts)
+    directed, routed = _route(pts, segs, is_edge, graph_near)
     cycle = _cycle_mod2(directed, n)
     timings["boundary"] = time.perf_counter() - t0
     t0 = time.perf_counter()

@@ -13,7 +13,7 @@ import numpy as np
 from ..core._validation import as_points
 from ..geometry._delaunay import delaunay_3d
 from ..geometry._dual import delaunay_dual_graph
-from ..geometry._order import triangle_order
+from ..geometry._order import sorted_triangle_order
 from ..geometry._orientation import tetrahedron_signs
 
 __all__ = ["Reconstructor"]
@@ -30,6 +30,9 @@ class Reconstructor:
         origin); output faces index the original rows.
     backend : {"auto", "cgal", "qhull"}
         Delaunay backend, see :func:`lexfilter.geometry.delaunay_3d`.
+    progress : callable, optional
+        ``progress(stage, seconds)`` is called before a stage starts
+        (``seconds=None``) and when it ends, e.g. to drive a progress bar.
 
     Examples
     --------
@@ -43,7 +46,7 @@ class Reconstructor:
     (True, 0)
     """
 
-    def __init__(self, points, *, backend="auto"):
+    def __init__(self, points, *, backend="auto", progress=None):
         pts = as_points(points, "points")
         self.points = pts
         self.centroid = pts.mean(axis=0)
@@ -51,12 +54,19 @@ class Reconstructor:
         self.backend_requested = backend
         self.timings = {}
         self._cache = {}
+        self.progress = progress
 
-    def _stage(self, name, fn):
+    def _stage(self, name, fn, needs=()):
         if name not in self._cache:
+            for dep in needs:  # computed (and timed) on their own first
+                getattr(self, dep)
+            if self.progress is not None:
+                self.progress(name, None)
             t0 = time.perf_counter()
             self._cache[name] = fn()
             self.timings[name] = time.perf_counter() - t0
+            if self.progress is not None:
+                self.progress(name, self.timings[name])
         return self._cache[name]
 
     @property
@@ -77,45 +87,62 @@ class Reconstructor:
         def build():
             t = self.tetrahedralization
             return delaunay_dual_graph(t.tetrahedra, t.neighbors)
-        return self._stage("dual_graph", build)
+        return self._stage("dual_graph", build, ("tetrahedralization",))
 
     @property
     def order(self):
         """Triangle order (indices into ``dual.triangles``, smallest first)."""
-        return self._stage("order", lambda: triangle_order(self._local, self.dual.triangles))
+        return self._stage("order", lambda: sorted_triangle_order(self._local, self.dual.triangles),
+                           ("dual",))
 
     @property
     def signs(self):
         def build():
             t = self.tetrahedralization
             return tetrahedron_signs(self._local, t.tetrahedra, t.neighbors)
-        return self._stage("orientation", build)
+        return self._stage("orientation", build, ("tetrahedralization",))
 
     @property
     def filtration_values(self):
         from ._autoseeds import delaunay_radius_values
         return self._stage("filtration_values", lambda: delaunay_radius_values(
-            self._local, self.tetrahedralization.tetrahedra, self.dual))
+            self._local, self.tetrahedralization.tetrahedra, self.dual), ("dual",))
 
     def voids(self, top=16):
         from ._autoseeds import persistent_voids
         return self._stage(f"voids_{top}", lambda: persistent_voids(
             self._local, self.tetrahedralization.tetrahedra, self.dual,
-            values=self.filtration_values, top=top))
+            values=self.filtration_values, top=top), ("filtration_values",))
+
+    @property
+    def locator(self):
+        def build():
+            from ..geometry._locate import PointLocator
+            t = self.tetrahedralization
+            return PointLocator(self._local, t.tetrahedra, t.neighbors)
+        return self._stage("locator", build, ("tetrahedralization",))
+
+    @property
+    def vertex_tetrahedra(self):
+        """CSR ``(indptr, tets)``: tetrahedra around each point."""
+        def build():
+            flat = self.tetrahedralization.tetrahedra.ravel()
+            by_vertex = np.argsort(flat, kind="stable")
+            indptr = np.searchsorted(flat[by_vertex], np.arange(self.n_points + 1))
+            return indptr, by_vertex // 4
+        return self._stage("vertex_tetrahedra", build, ("tetrahedralization",))
 
     def locate(self, queries):
         """Tetrahedron containing each query point (original coordinates); -1 outside."""
-        from ..geometry._locate import locate_points
         q = as_points(queries, "queries", min_points=0)
-        t = self.tetrahedralization
-        return locate_points(self._local, t.tetrahedra, t.neighbors, q - self.centroid)
+        return self.locator(q - self.centroid)
 
     def closed(self, inside=None, outside=None, **kwargs):
         """Watertight reconstruction; see :func:`lexfilter.reconstruct_closed`."""
         from ._closed import closed_from_reconstructor
         return closed_from_reconstructor(self, inside=inside, outside=outside, **kwargs)
 
-    def open(self, boundary, **kwargs):
+    def open(self, boundary=None, **kwargs):
         """Open patch spanning `boundary`; see :func:`lexfilter.reconstruct_open`."""
         from ._open import open_from_reconstructor
         return open_from_reconstructor(self, boundary, **kwargs)

@@ -2,9 +2,10 @@
 
 import dataclasses
 
+import numba
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
+
+from ..core._unionfind import find
 
 __all__ = ["SurfaceTopology", "surface_topology"]
 
@@ -59,16 +60,80 @@ class SurfaceTopology:
         return dataclasses.asdict(self)
 
 
-def _edge_table(faces):
+@numba.njit(cache=True)
+def _topology_kernel(faces, key, order, n_vertices):
     f = faces.shape[0]
-    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    face_of = np.tile(np.arange(f), 3)
-    lo = directed.min(axis=1)
-    hi = directed.max(axis=1)
-    key = lo.astype(np.int64) * (int(faces.max()) + 1) + hi
-    uniq, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-    forward = directed[:, 0] == lo
-    return directed, face_of, inverse, counts, forward, uniq.size
+    m = key.shape[0]
+    face_parent = np.arange(f)
+    corner_parent = np.arange(3 * f)
+    vert_parent = np.arange(n_vertices)
+    on_nm = np.zeros(n_vertices, dtype=np.bool_)
+    on_boundary = np.zeros(n_vertices, dtype=np.bool_)
+    n_edges = 0
+    boundary = 0
+    nm_edges = 0
+    oriented = True
+    edge_face = np.empty(m, dtype=np.int64)  # one face per edge, for per-component counts
+    s = 0
+    while s < m:
+        e = s + 1
+        while e < m and key[order[e]] == key[order[s]]:
+            e += 1
+        c = e - s
+        d0 = order[s]
+        f0 = d0 % f
+        edge_face[n_edges] = f0
+        n_edges += 1
+        a = faces[f0, d0 // f]
+        b = faces[f0, (d0 // f + 1) % 3]
+        for k in range(s + 1, e):
+            r0 = find(face_parent, f0)
+            r1 = find(face_parent, order[k] % f)
+            if r0 != r1:
+                face_parent[r1] = r0
+        if c == 1:
+            boundary += 1
+            on_boundary[a] = True
+            on_boundary[b] = True
+            ra, rb = find(vert_parent, a), find(vert_parent, b)
+            if ra != rb:
+                vert_parent[rb] = ra
+        elif c == 2:
+            d1 = order[s + 1]
+            f1 = d1 % f
+            a1 = faces[f1, d1 // f]
+            if a1 == a:
+                oriented = False  # both faces run the edge the same way
+            # join the corners of the two faces at both ends of the edge
+            for v in (a, b):
+                c0 = 3 * f0
+                c1 = 3 * f1
+                for j in range(3):
+                    if faces[f0, j] == v:
+                        c0 = 3 * f0 + j
+                    if faces[f1, j] == v:
+                        c1 = 3 * f1 + j
+                r0, r1 = find(corner_parent, c0), find(corner_parent, c1)
+                if r0 != r1:
+                    corner_parent[r1] = r0
+        else:
+            nm_edges += 1
+            on_nm[a] = True
+            on_nm[b] = True
+        s = e
+    fans = np.zeros(n_vertices, dtype=np.int64)
+    for x in range(3 * f):
+        if find(corner_parent, x) == x:
+            fans[faces[x // 3, x % 3]] += 1
+    face_root = np.empty(f, dtype=np.int64)
+    for x in range(f):
+        face_root[x] = find(face_parent, x)
+    loops = 0
+    for v in range(n_vertices):
+        if on_boundary[v] and find(vert_parent, v) == v:
+            loops += 1
+    return (n_edges, boundary, nm_edges, oriented, fans, on_nm, face_root,
+            edge_face[:n_edges], loops)
 
 
 def surface_topology(faces, n_vertices=None):
@@ -83,81 +148,42 @@ def surface_topology(faces, n_vertices=None):
     Returns
     -------
     SurfaceTopology
+
+    Notes
+    -----
+    One sort of the ``3 m`` edge keys, then one compiled pass with
+    union-find over faces (components), corners (fans around vertices) and
+    boundary vertices (loops).
     """
-    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    faces = np.ascontiguousarray(np.asarray(faces, dtype=np.int64).reshape(-1, 3))
     f = faces.shape[0]
     if f == 0:
         return SurfaceTopology(0, 0, 0, 0, 0, 0, 0, 0, 0, False, True, True, None)
-    directed, face_of, inv, counts, forward, n_edges = _edge_table(faces)
-    used = np.unique(faces)
-    chi = used.size - n_edges + f
-    per_edge = counts[inv]
-    boundary = int(np.sum(counts == 1))
-    nm_edges = int(np.sum(counts > 2))
-
-    # orientation: a 2-face edge must be used once forward, once backward
-    fwd = np.bincount(inv, weights=forward, minlength=n_edges)
-    two = counts == 2
-    oriented = bool(np.all(fwd[two] == 1))
-
-    # face components through edges (any multiplicity)
-    order = np.argsort(inv, kind="stable")
-    inv_s = inv[order]
-    same = inv_s[1:] == inv_s[:-1]
-    a = face_of[order][:-1][same]
-    b = face_of[order][1:][same]
-    g = coo_matrix((np.ones(a.size), (a, b)), shape=(f, f))
-    n_comp, comp = connected_components(g, directed=False)
-
-    # fans around each vertex: join corners across manifold edges
-    corner_id = lambda face, vert: 3 * face + np.argmax(faces[face] == vert[:, None], axis=1)
-    man = per_edge[order] == 2
-    sel = same & man[:-1] & man[1:]
-    fa = face_of[order][:-1][sel]
-    fb = face_of[order][1:][sel]
-    ea = directed[order][:-1][sel]
-    rows, cols = [], []
-    for end in (0, 1):
-        v = ea[:, end]
-        rows.append(corner_id(fa, v))
-        cols.append(corner_id(fb, v))
-    rows = np.concatenate(rows)
-    cols = np.concatenate(cols)
-    cg = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(3 * f, 3 * f))
-    _, fan = connected_components(cg, directed=False)
-    corner_vertex = faces.ravel()
-    pairs = np.unique(np.stack([corner_vertex, fan], axis=1), axis=0)
-    fans_per_vertex = np.bincount(pairs[:, 0], minlength=int(faces.max()) + 1)
-    on_nm_edge = np.zeros(fans_per_vertex.size, dtype=bool)
-    if nm_edges:
-        on_nm_edge[directed[per_edge > 2].ravel()] = True
-    boundary_vertices = np.zeros(fans_per_vertex.size, dtype=bool)
-    boundary_vertices[directed[per_edge == 1].ravel()] = True
-    nm_vertices = int(np.sum((fans_per_vertex > 1) & ~on_nm_edge))
-
-    # boundary loops: components of the graph of boundary edges
-    loops = 0
-    if boundary:
-        be = directed[per_edge == 1]
-        nodes, relab = np.unique(be, return_inverse=True)
-        relab = relab.reshape(-1, 2)
-        bg = coo_matrix((np.ones(relab.shape[0]), (relab[:, 0], relab[:, 1])),
-                        shape=(nodes.size, nodes.size))
-        loops = connected_components(bg, directed=False)[0]
-
+    n = int(faces.max()) + 1
+    # directed edge d = k * f + face runs faces[face, k] -> faces[face, (k + 1) % 3]
+    tail = faces.T.ravel()
+    head = np.roll(faces, -1, axis=1).T.ravel()
+    key = np.minimum(tail, head) * n + np.maximum(tail, head)
+    order = np.argsort(key, kind="stable")
+    (n_edges, boundary, nm_edges, oriented, fans, on_nm, face_root, edge_face,
+     loops) = _topology_kernel(faces, key, order, n)
+    used = np.zeros(n, dtype=bool)
+    used[faces.ravel()] = True
+    n_used = int(used.sum())
+    chi = n_used - n_edges + f
+    nm_vertices = int(np.sum((fans > 1) & ~on_nm))
+    roots, comp = np.unique(face_root, return_inverse=True)
+    n_comp = roots.size
     watertight = boundary == 0
     manifold = nm_edges == 0 and nm_vertices == 0
     genus = None
     if watertight and manifold and oriented:
-        # chi per component: V_c - E_c + F_c
         f_c = np.bincount(comp, minlength=n_comp)
-        e_comp = comp[face_of[order][np.r_[True, ~same]]]
-        e_c = np.bincount(e_comp, minlength=n_comp)
-        vert_comp = np.zeros(int(faces.max()) + 1, dtype=np.int64)
+        e_c = np.bincount(comp[edge_face], minlength=n_comp)
+        vert_comp = np.empty(n, dtype=np.int64)
         vert_comp[faces.ravel()] = np.repeat(comp, 3)
         v_c = np.bincount(vert_comp[used], minlength=n_comp)
-        chi_c = v_c - e_c + f_c
-        genus = int(np.sum((2 - chi_c) // 2))
-    return SurfaceTopology(f, int(n_edges), int(used.size), boundary, nm_edges, nm_vertices,
+        genus = int(np.sum((2 - (v_c - e_c + f_c)) // 2))
+    return SurfaceTopology(f, int(n_edges), n_used, int(boundary), int(nm_edges), nm_vertices,
                            int(n_comp), int(chi), int(loops), bool(watertight), bool(manifold),
-                           oriented, genus)
+                           bool(oriented), genus)
