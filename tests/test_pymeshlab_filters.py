@@ -1,0 +1,197 @@
+"""The two filters driven exactly as a PyMeshLab user would, and the manifest they come from."""
+
+import inspect
+import json
+import os
+
+import numpy as np
+import pytest
+
+pymeshlab = pytest.importorskip("pymeshlab")
+
+import lexfilter  # noqa: E402  (registers the filters)
+from lexfilter import BoundaryError, FilterScriptError, SeedError  # noqa: E402
+from lexfilter.io import write_pickpoints  # noqa: E402
+from lexfilter.meshlab import register, registered_filters  # noqa: E402
+from lexfilter.meshlab._manifest import load_manifest, manifest_path  # noqa: E402
+
+from _clouds import sample_mesh_dir, sphere, torus, core_circle  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CLOSED = "generate_surface_reconstruction_lexicographic_closed"
+OPEN = "generate_surface_reconstruction_lexicographic_open"
+
+
+def _meshset(points, name="cloud"):
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=np.asarray(points, dtype=np.float64)), name)
+    return ms
+
+
+def test_manifest_read_by_registration_is_the_repository_one():
+    with open(os.path.join(ROOT, "plugin_manifest.json")) as fh:
+        root = json.load(fh)
+    assert load_manifest() == root
+    names = [f["python_name"] for f in root["filters"]]
+    assert names == registered_filters() == [CLOSED, OPEN]
+    assert [f["display_name"] for f in root["filters"]] == [
+        "Lexicographic closed reconstruction", "Lexicographic open patch"]
+    for spec in root["filters"]:
+        assert "SoCG 2020" in spec["description"]
+        for p in spec["parameters"]:
+            assert p["name"] == p["name"].lower() and p["name"].isalnum()
+            assert {"type", "default", "description", "mlx_type"} <= set(p)
+        # the bound method documents every parameter of the manifest
+        doc = getattr(pymeshlab.MeshSet, spec["python_name"]).__doc__
+        assert all(p["name"] in doc for p in spec["parameters"])
+
+
+def test_registration_is_idempotent_and_touches_nothing_else():
+    before = {k: v for k, v in vars(pymeshlab.MeshSet).items() if "lexicographic" not in k}
+    first = getattr(pymeshlab.MeshSet, CLOSED)
+    assert register() == [CLOSED, OPEN]
+    assert register() == [CLOSED, OPEN]
+    after = {k: v for k, v in vars(pymeshlab.MeshSet).items() if "lexicographic" not in k}
+    assert before.keys() == after.keys()
+    assert callable(getattr(pymeshlab.MeshSet, CLOSED)) and first.__name__ == CLOSED
+
+
+def test_closed_filter_as_a_user_runs_it(tmp_path):
+    path = os.path.join(sample_mesh_dir(), "bunny.obj")
+    ms = pymeshlab.MeshSet()
+    ms.load_new_mesh(path)
+    cloud = ms.current_mesh()
+    v0 = cloud.vertex_matrix().copy()
+    f0 = cloud.face_matrix().copy()
+    out = ms.generate_surface_reconstruction_lexicographic_closed()
+    assert ms.mesh_number() == 2
+    new = ms.current_mesh()
+    assert new.label() == "bunny.obj lexicographic closed"
+    assert np.array_equal(new.vertex_matrix(), v0)  # the cloud's vertices, same order
+    # the cloud layer is left untouched
+    assert np.array_equal(ms.mesh(0).vertex_matrix(), v0)
+    assert np.array_equal(ms.mesh(0).face_matrix(), f0)
+    assert out["topology_watertight"] and out["topology_genus"] == 0
+    assert out["n_faces"] == new.face_number() == 56172
+    assert out["seed_source"] == "persistence"
+    # PyMeshLab agrees on the topology of the new layer
+    topo = ms.get_topological_measures()
+    assert topo["boundary_edges"] == 0 and topo["genus"] == 0
+    assert topo["non_two_manifold_edges"] == 0
+    ms.save_current_mesh(str(tmp_path / "bunny_closed.ply"))
+    assert (tmp_path / "bunny_closed.ply").stat().st_size > 0
+
+
+def test_closed_filter_with_pickpoints_and_enum_as_int(tmp_path):
+    p = torus(12_000, seed=1)
+    pp = tmp_path / "seeds.pp"
+    write_pickpoints(pp, np.vstack([core_circle(4), [[0, 0, 0]]]),
+                     ["in1", "in2", "in3", "in4", "out_hole"])
+    ms = _meshset(p)
+    out = ms.generate_surface_reconstruction_lexicographic_closed(
+        seedsource=2, ppfile=str(pp), makemanifold=True, backend="qhull")
+    assert out["seed_source"] == "explicit" and out["topology_genus"] == 1
+
+
+def test_closed_filter_with_selected_markers():
+    p = sphere(5000, seed=2)
+    pts = np.vstack([p, [[0.0, 0.0, 0.0]]])  # one marker vertex at the centre
+    ms = _meshset(pts)
+    ms.compute_selection_by_condition_per_vertex(condselect="(x*x+y*y+z*z) < 0.01")
+    assert ms.current_mesh().selected_vertex_number() == 1
+    out = ms.generate_surface_reconstruction_lexicographic_closed(seedsource="selection")
+    faces = ms.current_mesh().face_matrix()
+    assert out["topology_watertight"] and 5000 not in faces  # the marker is no surface vertex
+    assert ms.current_mesh().vertex_number() == 5001
+
+
+def test_closed_filter_with_normals():
+    p = sphere(6000, seed=3)
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=p, v_normals_matrix=p / np.linalg.norm(p, axis=1)[:, None]))
+    out = ms.generate_surface_reconstruction_lexicographic_closed(seedsource="normals")
+    assert out["seed_source"] == "normals" and out["topology_watertight"]
+
+
+def test_open_filter_from_selection_pickpoints_and_edge_layer(tmp_path):
+    rim_n = 48
+    t = np.linspace(0, 2 * np.pi, rim_n, endpoint=False)
+    rim = np.stack([np.cos(t), np.sin(t), np.zeros(rim_n)], axis=1)
+    rng = np.random.default_rng(4)
+    v = rng.normal(size=(9000, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    cloud = np.vstack([rim, v[v[:, 2] > 0.05][:3000]])
+
+    ms = _meshset(cloud)
+    ms.compute_selection_by_condition_per_vertex(condselect="abs(z) < 1e-9")
+    a = ms.generate_surface_reconstruction_lexicographic_open()
+    fa = ms.current_mesh().face_matrix()
+    assert a["topology_boundary_loops"] == 1 and a["topology_euler_characteristic"] == 1
+
+    pp = tmp_path / "rim.pp"
+    write_pickpoints(pp, rim + 1e-4)  # picked near, snapped onto the cloud
+    ms.set_current_mesh(0)
+    b = ms.generate_surface_reconstruction_lexicographic_open(boundarysource="pickpoints",
+                                                              ppfile=str(pp))
+    fb = ms.current_mesh().face_matrix()
+    assert b["topology_boundary_loops"] == 1
+    assert {tuple(sorted(f)) for f in fa} == {tuple(sorted(f)) for f in fb}
+
+    edges = np.stack([np.arange(rim_n), (np.arange(rim_n) + 1) % rim_n], axis=1)
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=rim, edge_matrix=edges), "rim polyline")
+    rim_id = ms.current_mesh_id()
+    ms.set_current_mesh(0)
+    c = ms.generate_surface_reconstruction_lexicographic_open(boundarysource="edgelayer",
+                                                              boundarymesh=rim_id)
+    assert c["topology_boundary_loops"] == 1
+    assert {tuple(sorted(f)) for f in ms.current_mesh().face_matrix()} == \
+        {tuple(sorted(f)) for f in fa}
+    assert ms.mesh_number() == 5
+
+
+# ----------------------------------------------------------------- bad input
+def test_unknown_parameter_and_bad_enum():
+    ms = _meshset(sphere(500))
+    with pytest.raises(FilterScriptError, match="has no parameter 'seeds'"):
+        ms.generate_surface_reconstruction_lexicographic_closed(seeds="auto")
+    with pytest.raises(FilterScriptError, match="'magic' is not one of"):
+        ms.generate_surface_reconstruction_lexicographic_closed(seedsource="magic")
+    assert ms.mesh_number() == 1  # nothing added
+
+
+def test_empty_selection_is_an_error_not_a_blob():
+    ms = _meshset(sphere(500))
+    with pytest.raises(SeedError, match="has no selected vertex"):
+        ms.generate_surface_reconstruction_lexicographic_closed(seedsource="selection")
+    with pytest.raises(BoundaryError, match="has no selected vertex"):
+        ms.generate_surface_reconstruction_lexicographic_open()
+    assert ms.mesh_number() == 1
+
+
+def test_missing_normals_and_pp(tmp_path):
+    ms = _meshset(sphere(500))
+    with pytest.raises(SeedError, match="no vertex normals"):
+        ms.generate_surface_reconstruction_lexicographic_closed(seedsource="normals")
+    with pytest.raises(SeedError, match="give the path of the PickPoints file"):
+        ms.generate_surface_reconstruction_lexicographic_closed(seedsource="pickpoints")
+    bad = tmp_path / "bad.pp"
+    bad.write_text("<PickedPoints><point x='a' y='0' z='0'/></PickedPoints>")
+    with pytest.raises(lexfilter.FileFormatError, match="no numeric x, y, z"):
+        ms.generate_surface_reconstruction_lexicographic_closed(seedsource="pickpoints",
+                                                                ppfile=str(bad))
+    off = tmp_path / "off.pp"
+    off.write_text('<PickedPoints><point x="0" y="0" z="0" active="0"/></PickedPoints>')
+    with pytest.raises(lexfilter.FileFormatError, match="no active point"):
+        ms.generate_surface_reconstruction_lexicographic_closed(seedsource="pickpoints",
+                                                                ppfile=str(off))
+
+
+def test_pickpoints_far_from_the_cloud(tmp_path):
+    p = sphere(2000)
+    ms = _meshset(p)
+    pp = tmp_path / "far.pp"
+    # too far = more than 1% of the bounding-box diagonal (snapdistance=0, automatic)
+    write_pickpoints(pp, [p[0], p[1], [0, 0, 5]])
+    with pytest.raises(BoundaryError, match=r"point 2 .* farther than snapdistance"):
+        ms.generate_surface_reconstruction_lexicographic_open(boundarysource="pickpoints",
+                                                              ppfile=str(pp))
