@@ -82,7 +82,7 @@ def _qhull(points):
     return tets, nbrs, cop[:, 0].copy(), cop[:, 2].copy()
 
 
-def _cgal(points, parallel=True):
+def _cgal(points, parallel=False):
     from ._cgal import cgal_delaunay
 
     tets, nbrs, vertex_of_point = cgal_delaunay(points, parallel=parallel)
@@ -90,7 +90,7 @@ def _cgal(points, parallel=True):
     return tets, nbrs, dropped, vertex_of_point[dropped]
 
 
-def delaunay_3d(points, *, backend="auto"):
+def delaunay_3d(points, *, backend="auto", parallel=False):
     """Delaunay tetrahedralisation of a 3D point cloud.
 
     Parameters
@@ -99,6 +99,10 @@ def delaunay_3d(points, *, backend="auto"):
         Finite coordinates, at least 4 points not all coplanar.
     backend : {"auto", "cgal", "qhull"}
         ``"auto"`` uses the CGAL extension when it was built, else qhull.
+    parallel : bool
+        CGAL only: parallel insertion with TBB. Faster on an idle multi-core
+        machine, slower when the cores are busy (measured here on 2 shared
+        cores), so off by default; the output is identical either way.
 
     Returns
     -------
@@ -118,7 +122,7 @@ def delaunay_3d(points, *, backend="auto"):
         "coplanar" points); they are listed in ``dropped``.
     """
     pts = as_points(points, "points")
-    if backend not in BACKENDS:
+    if not isinstance(backend, str) or backend not in BACKENDS:
         raise InvalidInputError(f"`backend` must be one of {BACKENDS}, got {backend!r}")
     if pts.shape[0] < 4:
         raise DegenerateInputError(
@@ -130,7 +134,7 @@ def delaunay_3d(points, *, backend="auto"):
             "backend='cgal' requested but the CGAL extension is not built; install "
             "libcgal-dev libgmp-dev libtbb-dev and reinstall lexfilter, or use backend='qhull'")
     t0 = time.perf_counter()
-    tets, nbrs, dropped, rep = (_cgal if backend == "cgal" else _qhull)(pts)
+    tets, nbrs, dropped, rep = _cgal(pts, parallel) if backend == "cgal" else _qhull(pts)
     seconds = time.perf_counter() - t0
     if tets.shape[0] == 0:
         raise DegenerateInputError("`points` are coplanar: the triangulation has no tetrahedra")

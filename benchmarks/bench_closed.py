@@ -1,0 +1,125 @@
+"""Closed reconstruction end to end against its floor (Delaunay) and MeshLab's Screened Poisson.
+
+Not a test. For each size (noisy unit sphere, sigma = 0.2 % of the radius,
+seeded), every job runs in a fresh child process so that time and peak
+memory are its own, one after the other in the same run:
+
+- ``qhull``: ``scipy.spatial.Delaunay`` alone (the floor of the qhull path);
+- ``closed/qhull`` and ``closed/cgal``: ``lexfilter.reconstruct_closed``
+  with automatic seeds (``seeds="auto"``, persistence), everything included;
+- ``poisson``: PyMeshLab ``compute_normal_for_point_clouds`` then
+  ``generate_surface_reconstruction_screened_poisson`` with default
+  parameters (Poisson time reported alone and with the normals).
+
+Printed ratios (issue 3 targets): closed/qhull time / qhull time (<= 1.25),
+closed peak memory / qhull peak memory (<= 1.3), closed time / Poisson time
+(<= 1.0).
+
+Usage::
+
+    python benchmarks/bench_closed.py                  # 200k and 1M
+    python benchmarks/bench_closed.py --sizes 20000    # quick look
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+from _child import run_child
+
+
+def cloud(n, seed=0, sigma=0.002):
+    rng = np.random.default_rng(seed)
+    p = rng.standard_normal((n, 3))
+    p /= np.linalg.norm(p, axis=1, keepdims=True)
+    return p * (1.0 + sigma * rng.standard_normal((n, 1)))
+
+
+def _points(n, seed):
+    # every child imports the same modules before its baseline, so peaks compare
+    import lexfilter  # noqa: F401 (imports pymeshlab, numba, scipy)
+    return {"points": cloud(n, seed)}
+
+
+def job_qhull(points):
+    from scipy.spatial import Delaunay
+
+    t0 = time.perf_counter()
+    d = Delaunay(points, qhull_options="Qbb Qc Qz Q12")
+    return {"seconds": time.perf_counter() - t0, "tetrahedra": int(d.simplices.shape[0])}
+
+
+def job_closed(points, backend):
+    import lexfilter
+
+    t0 = time.perf_counter()
+    r = lexfilter.reconstruct_closed(points, backend=backend)
+    return {"seconds": time.perf_counter() - t0, "faces": int(r.faces.shape[0]),
+            "watertight": r.topology.watertight, "genus": r.topology.genus,
+            "nonmanifold_edges": r.topology.nonmanifold_edges,
+            "point_share": r.info.point_share, "stages": r.info.timings,
+            "backend": r.info.backend}
+
+
+def job_poisson(points):
+    import pymeshlab
+
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=points))
+    t0 = time.perf_counter()
+    ms.compute_normal_for_point_clouds()
+    t1 = time.perf_counter()
+    ms.generate_surface_reconstruction_screened_poisson()
+    t2 = time.perf_counter()
+    return {"seconds": t2 - t1, "normals_seconds": t1 - t0,
+            "faces": int(ms.current_mesh().face_number())}
+
+
+for _job in (job_qhull, job_poisson):
+    _job.prepare = lambda n, seed, **kw: dict(_points(n, seed), **kw)
+job_closed.prepare = lambda n, seed, backend: dict(_points(n, seed), backend=backend)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[200_000, 1_000_000])
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    import os
+    print(f"load average at start: {os.getloadavg()}")
+    print(f"{'n':>9} {'job':<13} {'time s':>8} {'peak MB':>8}  notes")
+    for n in args.sizes:
+        rows = {}
+        for name, func, extra in [("qhull", "bench_closed:job_qhull", {}),
+                                  ("closed/qhull", "bench_closed:job_closed", {"backend": "qhull"}),
+                                  ("closed/cgal", "bench_closed:job_closed", {"backend": "cgal"}),
+                                  ("poisson", "bench_closed:job_poisson", {})]:
+            r = run_child(func, n=n, seed=args.seed, **extra)
+            rows[name] = r
+            if "error" in r:
+                print(f"{n:>9} {name:<13} failed: {r['error']}")
+                continue
+            note = ""
+            if name.startswith("closed"):
+                st = ", ".join(f"{k} {v:.2f}" for k, v in r["stages"].items())
+                note = (f"{r['faces']} faces, watertight={r['watertight']}, genus={r['genus']}, "
+                        f"nm edges={r['nonmanifold_edges']}, points used "
+                        f"{100 * r['point_share']:.2f}% [{st}]")
+            elif name == "poisson":
+                note = f"{r['faces']} faces; normals took {r['normals_seconds']:.2f} s more"
+            print(f"{n:>9} {name:<13} {r['seconds']:>8.2f} {r['peak_mb']:>8.0f}  {note}")
+        q, cq, cc, po = (rows[k] for k in ("qhull", "closed/qhull", "closed/cgal", "poisson"))
+        if all("error" not in r for r in (q, cq, cc, po)):
+            print(f"{'':>9} ratios: closed/qhull time / qhull alone {cq['seconds'] / q['seconds']:.3f}"
+                  f" (target <= 1.25); peak {cq['peak_mb'] / q['peak_mb']:.3f} (target <= 1.3)")
+            print(f"{'':>9}         closed/cgal time / qhull alone {cc['seconds'] / q['seconds']:.3f};"
+                  f" peak {cc['peak_mb'] / q['peak_mb']:.3f}")
+            print(f"{'':>9}         closed/qhull / Poisson {cq['seconds'] / po['seconds']:.3f}, "
+                  f"closed/cgal / Poisson {cc['seconds'] / po['seconds']:.3f} (target <= 1.0; "
+                  f"Poisson + normals: {cc['seconds'] / (po['seconds'] + po['normals_seconds']):.3f})")
+    print(f"load average at end: {os.getloadavg()}")
+
+
+if __name__ == "__main__":
+    main()
