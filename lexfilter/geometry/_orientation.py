@@ -10,7 +10,7 @@ orientations on their common face. This is exact whatever the geometry.
 import numba
 import numpy as np
 
-__all__ = ["tetrahedron_signs", "outward_faces"]
+__all__ = ["tetrahedron_signs", "outward_faces", "smallest_first"]
 
 # outward face opposite vertex k of a positively oriented (v0, v1, v2, v3):
 # the boundary [v1v2v3] - [v0v2v3] + [v0v1v3] - [v0v1v2], signs folded into order
@@ -113,4 +113,15 @@ def outward_faces(tetrahedra, signs, tet_index, opposite_vertex):
     faces = np.take_along_axis(T, OUTWARD[k], axis=1)
     flip = signs[tet_index] < 0
     faces[flip] = faces[flip][:, ::-1]
-    return faces
+    return smallest_first(faces)
+
+
+def smallest_first(faces):
+    """Rotate each oriented triangle so its smallest vertex comes first.
+
+    Orientation is kept; the result no longer depends on how the backend
+    listed the vertices of its tetrahedra.
+    """
+    k = np.argmin(faces, axis=1)
+    idx = (k[:, None] + np.arange(3)[None, :]) % 3
+    return np.take_along_axis(faces, idx, axis=1)

@@ -17,6 +17,7 @@ from scipy.spatial import cKDTree
 
 from .._errors import BoundaryError, InvalidInputError, NotABoundaryError
 from ..core._validation import as_index_array, as_points
+from ..geometry._orientation import smallest_first
 from ._closed import ReconstructionInfo
 from ._topology import SurfaceTopology, surface_topology
 
@@ -293,7 +294,7 @@ def _orient_patch(faces, directed_boundary, n):
     disagree = np.bincount(comp[face_of[np.isin(dcode, rev)]], minlength=ncomp)
     flipc = disagree > agree
     out[flipc[comp]] = out[flipc[comp]][:, ::-1]
-    return out
+    return smallest_first(out)
 
 
 def _cech_complex(points, radius):
