@@ -33,6 +33,19 @@ class Reconstructor:
     progress : callable, optional
         ``progress(stage, seconds)`` is called before a stage starts
         (``seconds=None``) and when it ends, e.g. to drive a progress bar.
+    max_memory : int or str, optional
+        Memory limit checked before the Delaunay stage (bytes, or ``"8G"``);
+        default: :func:`lexfilter._memory.memory_budget`'s setting,
+        ``LEXFILTER_MAX_MEMORY``, else ``MemAvailable``. See docs/memory.md.
+    check_memory : bool, optional
+        False skips the memory guard (the override); default: the process
+        setting, then ``LEXFILTER_IGNORE_MEMORY_LIMIT``.
+
+    Raises
+    ------
+    MemoryBudgetError
+        When the Delaunay stage starts (first access of a stage) and the
+        estimated peak of the reconstruction exceeds the limit.
 
     Examples
     --------
@@ -46,7 +59,8 @@ class Reconstructor:
     (True, 0)
     """
 
-    def __init__(self, points, *, backend="auto", progress=None):
+    def __init__(self, points, *, backend="auto", progress=None, max_memory=None,
+                 check_memory=None):
         pts = as_points(points, "points")
         self.points = pts
         self.centroid = pts.mean(axis=0)
@@ -55,6 +69,8 @@ class Reconstructor:
         self.timings = {}
         self._cache = {}
         self.progress = progress
+        self.max_memory = max_memory
+        self.check_memory = check_memory
 
     def _stage(self, name, fn, needs=()):
         if name not in self._cache:
@@ -80,7 +96,12 @@ class Reconstructor:
 
     @property
     def tetrahedralization(self):
-        return self._stage("delaunay", lambda: delaunay_3d(self._local, backend=self.backend_requested))
+        def build():
+            from .._memory import check_memory
+            check_memory(self.n_points, self.backend_requested, max_memory=self.max_memory,
+                         check=self.check_memory)
+            return delaunay_3d(self._local, backend=self.backend_requested)
+        return self._stage("delaunay", build)
 
     @property
     def dual(self):
