@@ -22,6 +22,12 @@ Semantics
   appeared does not match. A file whose record says ``failed`` with the same
   input and settings is not retried by ``resume`` (it is reported as failed
   again, without work) unless ``retry_failed=True``.
+- **Distributed.** ``scheduler="tcp://host:8786"`` or ``"local:N"`` runs the
+  same :func:`process_file` on a Dask cluster instead of the local pool
+  (:mod:`lexfilter.distributed`; shared filesystem assumed, docs/memory.md).
+- **Memory guard.** ``max_memory`` / ``check_memory`` set the budget of every
+  reconstruction of the batch (:mod:`lexfilter._memory`); a file whose
+  estimate does not fit fails at once with :class:`MemoryBudgetError`.
 """
 
 import collections
@@ -121,6 +127,8 @@ class BatchReport:
     files: list
     seconds: float
     task: str
+    scheduler: "str | None" = None   # Dask scheduler of a distributed batch
+    retried: "list | None" = None    # distributed: files rerun after a lost worker
 
     @property
     def counts(self):
@@ -136,9 +144,12 @@ class BatchReport:
         return 3 if c["ok"] == 0 and c["skipped"] == 0 else 2
 
     def as_dict(self):
-        return {"lexfilter_report": 1, "task": self.task, "seconds": self.seconds,
-                "counts": self.counts, "exit_code": self.exit_code,
-                "files": [f.as_dict() for f in self.files]}
+        d = {"lexfilter_report": 1, "task": self.task, "seconds": self.seconds,
+             "counts": self.counts, "exit_code": self.exit_code,
+             "files": [f.as_dict() for f in self.files]}
+        if self.scheduler is not None:
+            d.update(scheduler=self.scheduler, retried=list(self.retried or []))
+        return d
 
 
 def _jsonable(x):
@@ -371,11 +382,17 @@ def _save(ms, path):
 
 
 def process_file(input, output, task, *, key=None, project=False, overwrite=False,
-                 forbidden=(), record=True):
+                 forbidden=(), record=True, max_memory=None, check_memory=None, commit=None):
     """Load `input`, apply `task`, save `output` atomically; return a FileResult.
 
     Never raises for a problem with the file: it is reported in the result.
     With `record`, the outcome is kept in ``<outdir>/.lexfilter/`` for resume.
+    `max_memory` / `check_memory`: memory budget of the reconstruction
+    (:func:`lexfilter._memory.memory_budget`). `commit(result)`, if given, is
+    called once the temp file is complete, before the record and the rename;
+    when it returns False the output is left to another attempt of the same
+    file (distributed batches): nothing is renamed or recorded and the result
+    says ``detail="superseded"``.
     """
     import pymeshlab
 
@@ -398,7 +415,9 @@ def process_file(input, output, task, *, key=None, project=False, overwrite=Fals
                                   f"(or --resume to skip complete outputs)")
         record["input_fingerprint"] = _fingerprint(input)
         ms = pymeshlab.MeshSet()
-        with warnings.catch_warnings(record=True) as caught:
+        from ._memory import memory_budget
+        with warnings.catch_warnings(record=True) as caught, \
+                memory_budget(max_memory, check=check_memory):
             warnings.simplefilter("always")
             _load(ms, input)
             if task.kind == "script":
@@ -423,6 +442,9 @@ def process_file(input, output, task, *, key=None, project=False, overwrite=Fals
         res.measures = _jsonable(measures)
         os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
         _save(ms, tmp)
+        if commit is not None and not commit(res):
+            res.status, res.detail = "ok", "superseded"
+            return res
         record.update(status="ok", output_sha256=_sha256(tmp), measures=res.measures,
                       warnings=res.warnings)
         if keep:
@@ -578,7 +600,8 @@ def _run_pool(todo, jobs, kwargs_of, results, on_done, timeout=None):
 
 def run_batch(inputs, outdir, task, *, jobs=1, resume=False, retry_failed=False,
               overwrite=False, project=False, ext="ply", suffix="", progress=True,
-              timeout=None, report=None):
+              timeout=None, report=None, scheduler=None, retries=2, max_memory=None,
+              check_memory=None):
     """Apply `task` to every input; never raises for a per-file problem.
 
     Parameters
@@ -600,6 +623,16 @@ def run_batch(inputs, outdir, task, *, jobs=1, resume=False, retry_failed=False,
         Seconds per file; a worker over it is killed and the file failed.
     report : path, optional
         Where to write the JSON report.
+    scheduler : str or distributed.Client, optional
+        Run on Dask instead of `jobs` local workers: a scheduler address
+        (``"tcp://host:8786"``), ``"local:N"`` (a LocalCluster of N worker
+        processes) or a Client; see :mod:`lexfilter.distributed`.
+    retries : int
+        Distributed only: reruns of a file whose worker was lost.
+    max_memory : int or str, optional
+        Memory limit of each reconstruction (default: ``MemAvailable``).
+    check_memory : bool, optional
+        False disables the memory guard.
 
     Returns
     -------
@@ -643,11 +676,21 @@ def run_batch(inputs, outdir, task, *, jobs=1, resume=False, retry_failed=False,
         bar.set_postfix_str(f"{os.path.basename(r.input)}: {r.status}", refresh=False)
 
     def kwargs_of(i):
-        return ((inputs[i], outputs[i], task),
-                dict(key=key, project=project, overwrite=overwrite, forbidden=forbidden))
+        kw = dict(key=key, project=project, overwrite=overwrite, forbidden=forbidden)
+        if max_memory is not None or check_memory is not None:
+            kw.update(max_memory=max_memory, check_memory=check_memory)
+        return (inputs[i], outputs[i], task), kw
 
+    dask_info = {}
     try:
-        if jobs <= 0:
+        if scheduler is not None:
+            from .distributed import run_on_dask
+            if todo:
+                run_on_dask(todo, kwargs_of, results, on_done, scheduler=scheduler,
+                            outdir=outdir, retries=retries, timeout=timeout, info=dask_info)
+            dask_info.setdefault("scheduler", str(scheduler))
+            dask_info.setdefault("retried", [])
+        elif jobs <= 0:
             for i in todo:
                 args, kw = kwargs_of(i)
                 results[i] = process_file(*args, **kw)
@@ -661,7 +704,9 @@ def run_batch(inputs, outdir, task, *, jobs=1, resume=False, retry_failed=False,
         raise
     finally:
         bar.close()
-        rep = BatchReport(results, time.perf_counter() - t0, task.describe())
+        rep = BatchReport(results, time.perf_counter() - t0, task.describe(),
+                          scheduler=dask_info.get("scheduler"),
+                          retried=dask_info.get("retried"))
         if report:
             write_report(rep, report)
     return rep

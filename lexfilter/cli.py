@@ -141,6 +141,24 @@ def _batch_options(p):
                    help="output names are <stem><S>.<EXT> (default: none)")
     g.add_argument("--timeout", type=float, metavar="SECONDS", default=None,
                    help="fail a file (and kill its worker) after this many seconds")
+    g.add_argument("--scheduler", metavar="ADDRESS|local:N", default=None,
+                   help="run on a Dask cluster instead of -j local workers: a scheduler "
+                        "address (tcp://host:8786) or local:N (a LocalCluster of N worker "
+                        "processes); needs lexfilter[distributed] and, for a real cluster, "
+                        "inputs and OUTDIR at the same paths on every worker (shared "
+                        "filesystem, docs/memory.md)")
+    g.add_argument("--retries", type=int, default=2, metavar="N",
+                   help="with --scheduler: reruns of a file whose worker was lost "
+                        "(default: 2)")
+
+
+def _memory_options(p):
+    g = p.add_argument_group("memory")
+    g.add_argument("--max-memory", metavar="SIZE", default=None,
+                   help="refuse a reconstruction whose estimated peak memory exceeds SIZE "
+                        "(e.g. 8G, 512M; default: the available memory, MemAvailable)")
+    g.add_argument("--ignore-memory-limit", action="store_true",
+                   help="run even when the estimated peak memory exceeds the limit")
 
 
 def build_parser():
@@ -168,6 +186,7 @@ def build_parser():
     p.add_argument("--project", action="store_true",
                    help="also write OUTPUT's name with .mlp: a MeshLab project with both layers")
     _closed_options(p)
+    _memory_options(p)
     _common(p)
 
     p = add("open", "patch bounded by a given cycle, for one scan",
@@ -179,6 +198,7 @@ def build_parser():
     p.add_argument("--project", action="store_true",
                    help="also write OUTPUT's name with .mlp: a MeshLab project with both layers")
     _open_options(p, required=True)
+    _memory_options(p)
     _common(p)
 
     # listed for --help only: main() hands 'view ...' to the viewer's own parser
@@ -193,6 +213,7 @@ def build_parser():
     p.add_argument("script", metavar="SCRIPT.mlx")
     p.add_argument("inputs", metavar="INPUT", nargs="+")
     _batch_options(p)
+    _memory_options(p)
     _common(p)
 
     p = add("batch", "run a filter over a folder or glob of scans",
@@ -207,6 +228,7 @@ def build_parser():
     _batch_options(p)
     _closed_options(p, backend=True)
     _open_options(p, required=False, backend=False)
+    _memory_options(p)
     _common(p)
 
     p = add("info", "what a scan holds: size, normals, selection, picked points",
@@ -271,6 +293,19 @@ class _Usage(Exception):
     """A usage error found after parsing (exit code 1)."""
 
 
+def _memory_kwargs(a):
+    out = {}
+    if a.max_memory is not None:
+        from ._memory import parse_size
+        try:
+            out["max_memory"] = parse_size(a.max_memory)
+        except LexfilterError as exc:
+            raise _Usage(f"--max-memory: {exc}") from None
+    if a.ignore_memory_limit:
+        out["check_memory"] = False
+    return out
+
+
 def _say(a, *lines, err=False):
     if not a.quiet:
         print(*lines, sep="\n", file=sys.stderr if err else sys.stdout)
@@ -306,7 +341,7 @@ def _cmd_single(a, kind):
     if not os.path.isdir(out_dir):
         raise _Usage(f"output folder {out_dir!r} does not exist")
     r = process_file(a.input, a.output, task, key=key, project=a.project,
-                     overwrite=a.overwrite, record=False)
+                     overwrite=a.overwrite, record=False, **_memory_kwargs(a))
     if a.verbose or a.debug:
         for w in r.warnings:
             print(f"lexfilter: warning: {w}", file=sys.stderr)
@@ -331,17 +366,30 @@ def _cmd_batch(a, task, specs):
         raise _Usage(f"-j must be >= 0, got {a.jobs}")
     if a.retry_failed and not a.resume:
         raise _Usage("--retry-failed goes with --resume")
+    if a.retries < 0:
+        raise _Usage(f"--retries must be >= 0, got {a.retries}")
+    mem = _memory_kwargs(a)
+    dask = {}
+    if a.scheduler is not None:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise _Usage("--scheduler needs Dask: pip install 'lexfilter[distributed]'") from None
+        dask = dict(scheduler=a.scheduler, retries=a.retries)
     inputs = discover_inputs(specs)
     rep = run_batch(inputs, a.output, task, jobs=a.jobs, resume=a.resume,
                     retry_failed=a.retry_failed, overwrite=a.overwrite, project=a.project,
                     ext=a.ext, suffix=a.suffix, progress=not a.quiet, timeout=a.timeout,
-                    report=a.report)
+                    report=a.report, **dask, **mem)
     if a.quiet:
         for f in rep.files:
             if f.status == "failed":
                 print(f"lexfilter: failed: {f.input}: {f.error}", file=sys.stderr)
     else:
         print(summary_table(rep))
+        if rep.retried:
+            print("retried after a lost worker: " + ", ".join(
+                f"{r['input']} ({r['attempts']} attempts)" for r in rep.retried))
         if a.report:
             print(f"report: {a.report}")
         if a.verbose or a.debug:
