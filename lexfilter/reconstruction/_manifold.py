@@ -11,51 +11,9 @@ pinch is left or nothing changes; everything changed is reported.
 import numpy as np
 
 from .._errors import InvalidInputError
+from ._topology import pinches as _pinches
 
 __all__ = ["make_manifold_labels"]
-
-
-def _pinches(faces):
-    """Non-manifold edges (as vertex pairs) and vertices of a triangle set."""
-    if faces.shape[0] == 0:
-        return np.zeros((0, 2), dtype=np.int64), np.zeros(0, dtype=np.int64)
-    n = int(faces.max()) + 1
-    und = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    code = np.minimum(und[:, 0], und[:, 1]) * n + np.maximum(und[:, 0], und[:, 1])
-    uniq, cnt = np.unique(code, return_counts=True)
-    bad = uniq[cnt > 2]
-    edges = np.stack([bad // n, bad % n], axis=1)
-    verts = _pinched_vertices(faces, n)
-    return edges, np.setdiff1d(verts, edges.ravel())
-
-
-def _pinched_vertices(faces, n):
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    f = faces.shape[0]
-    und = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    face_of = np.tile(np.arange(f), 3)
-    code = np.minimum(und[:, 0], und[:, 1]) * n + np.maximum(und[:, 0], und[:, 1])
-    order = np.argsort(code, kind="stable")
-    cs = code[order]
-    start = np.r_[True, cs[1:] != cs[:-1]]
-    grp = np.cumsum(start) - 1
-    cnt = np.bincount(grp)[grp]
-    first = np.flatnonzero(start & (cnt == 2))
-    fa, fb = face_of[order][first], face_of[order][first + 1]
-    ends = und[order][first]
-    rows, cols = [], []
-    for k in (0, 1):
-        v = ends[:, k]
-        rows.append(3 * fa + np.argmax(faces[fa] == v[:, None], axis=1))
-        cols.append(3 * fb + np.argmax(faces[fb] == v[:, None], axis=1))
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    g = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(3 * f, 3 * f))
-    _, fan = connected_components(g, directed=False)
-    pairs = np.unique(np.stack([faces.ravel(), fan], axis=1), axis=0)
-    fans = np.bincount(pairs[:, 0], minlength=n)
-    return np.flatnonzero(fans > 1)
 
 
 def make_manifold_labels(rec, labels, *, max_rounds=50):

@@ -72,6 +72,7 @@ def _topology_kernel(faces, key, order, n_vertices):
     n_edges = 0
     boundary = 0
     nm_edges = 0
+    nm_keys = np.empty(m, dtype=np.int64)
     oriented = True
     edge_face = np.empty(m, dtype=np.int64)  # one face per edge, for per-component counts
     s = 0
@@ -117,6 +118,7 @@ def _topology_kernel(faces, key, order, n_vertices):
                 if r0 != r1:
                     corner_parent[r1] = r0
         else:
+            nm_keys[nm_edges] = key[d0]
             nm_edges += 1
             on_nm[a] = True
             on_nm[b] = True
@@ -132,8 +134,34 @@ def _topology_kernel(faces, key, order, n_vertices):
     for v in range(n_vertices):
         if on_boundary[v] and find(vert_parent, v) == v:
             loops += 1
-    return (n_edges, boundary, nm_edges, oriented, fans, on_nm, face_root,
+    return (n_edges, boundary, nm_keys[:nm_edges], oriented, fans, on_nm, face_root,
             edge_face[:n_edges], loops)
+
+
+def _analyse(faces):
+    """Edge table and union-find pass shared by :func:`surface_topology` and the repair."""
+    n = int(faces.max()) + 1
+    # directed edge d = k * f + face runs faces[face, k] -> faces[face, (k + 1) % 3]
+    tail = faces.T.ravel()
+    head = np.roll(faces, -1, axis=1).T.ravel()
+    key = np.minimum(tail, head) * n + np.maximum(tail, head)
+    order = np.argsort(key, kind="stable")
+    (n_edges, boundary, nm_keys, oriented, fans, on_nm, face_root, edge_face,
+     loops) = _topology_kernel(faces, key, order, n)
+    return dict(n=n, n_edges=int(n_edges), boundary=int(boundary), nm_keys=nm_keys,
+                oriented=bool(oriented), fans=fans, on_nm=on_nm, face_root=face_root,
+                edge_face=edge_face, loops=int(loops))
+
+
+def pinches(faces):
+    """Non-manifold edges ``(k, 2)`` and pinched vertices (not on those edges) of a mesh."""
+    faces = np.ascontiguousarray(np.asarray(faces, dtype=np.int64).reshape(-1, 3))
+    if faces.shape[0] == 0:
+        return np.zeros((0, 2), dtype=np.int64), np.zeros(0, dtype=np.int64)
+    t = _analyse(faces)
+    keys = t["nm_keys"]
+    edges = np.stack([keys // t["n"], keys % t["n"]], axis=1)
+    return edges, np.flatnonzero((t["fans"] > 1) & ~t["on_nm"])
 
 
 def surface_topology(faces, n_vertices=None):
@@ -159,21 +187,21 @@ def surface_topology(faces, n_vertices=None):
     f = faces.shape[0]
     if f == 0:
         return SurfaceTopology(0, 0, 0, 0, 0, 0, 0, 0, 0, False, True, True, None)
-    n = int(faces.max()) + 1
-    # directed edge d = k * f + face runs faces[face, k] -> faces[face, (k + 1) % 3]
-    tail = faces.T.ravel()
-    head = np.roll(faces, -1, axis=1).T.ravel()
-    key = np.minimum(tail, head) * n + np.maximum(tail, head)
-    order = np.argsort(key, kind="stable")
-    (n_edges, boundary, nm_edges, oriented, fans, on_nm, face_root, edge_face,
-     loops) = _topology_kernel(faces, key, order, n)
+    t = _analyse(faces)
+    n = t["n"]
+    nm_edges = t["nm_keys"].size
+    boundary = t["boundary"]
     used = np.zeros(n, dtype=bool)
     used[faces.ravel()] = True
     n_used = int(used.sum())
-    chi = n_used - n_edges + f
-    nm_vertices = int(np.sum((fans > 1) & ~on_nm))
-    roots, comp = np.unique(face_root, return_inverse=True)
-    n_comp = roots.size
+    chi = n_used - t["n_edges"] + f
+    nm_vertices = int(np.sum((t["fans"] > 1) & ~t["on_nm"]))
+    # components: relabel face roots 0..c-1 without a sort
+    face_root = t["face_root"]
+    is_root = face_root == np.arange(f)
+    comp = (np.cumsum(is_root) - 1)[face_root]
+    n_comp = int(is_root.sum())
+    n_edges, loops, oriented, edge_face = t["n_edges"], t["loops"], t["oriented"], t["edge_face"]
     watertight = boundary == 0
     manifold = nm_edges == 0 and nm_vertices == 0
     genus = None
