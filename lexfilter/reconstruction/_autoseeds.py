@@ -195,7 +195,7 @@ def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
     birth_tet = np.arange(t + 1, dtype=np.int64)
     edges = dual.dual_edges
     # flat tetrahedra with no circumsphere are outside: join them to infinity first
-    order_desc = np.argsort(-fv, kind="stable")
+    order_desc = np.argsort(-fv)
     pre = np.flatnonzero(~np.isfinite(tv))
     if pre.size:
         extra = np.empty((pre.size, 2), dtype=np.int64)
@@ -209,5 +209,10 @@ def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
     keep = np.isfinite(db) & (dd > 0)
     dt, db, dd = dt[keep], db[keep], dd[keep]
     ratio = db / dd
+    if ratio.size > top:  # only the few most persistent are wanted: no full sort
+        cand = np.argpartition(-ratio, top - 1)[:top]
+        cut = ratio[cand].min()
+        cand = np.flatnonzero(ratio >= cut)  # keep every tie at the cut
+        dt, db, dd, ratio = dt[cand], db[cand], dd[cand], ratio[cand]
     best = np.lexsort((dt, -ratio))[:top]
     return [Void(int(dt[i]), float(db[i]), float(dd[i]), float(ratio[i])) for i in best]
