@@ -375,6 +375,8 @@ def _cmd_batch(a, task, specs):
             import distributed  # noqa: F401
         except ImportError:
             raise _Usage("--scheduler needs Dask: pip install 'lexfilter[distributed]'") from None
+        if a.timeout:
+            raise _Usage("--timeout is not supported with --scheduler yet")
         dask = dict(scheduler=a.scheduler, retries=a.retries)
     inputs = discover_inputs(specs)
     rep = run_batch(inputs, a.output, task, jobs=a.jobs, resume=a.resume,

@@ -26,8 +26,8 @@ report are the same. What the cluster adds:
 - **Memory.** Each worker also respects its own Dask ``memory_limit``: the
   memory guard's limit is the smallest of ``max_memory``, the worker's limit
   minus what it holds, and ``MemAvailable``.
-- **Timeout.** ``timeout`` fails a file that runs longer, claims its output
-  (a late finish is discarded) and asks the scheduler to restart the worker.
+- **No per-file timeout** yet on Dask (``timeout`` raises): use the
+  cluster's own limits (worker ``memory_limit``, job walltime).
 
 Assumption: **a shared filesystem.** Workers open inputs and write outputs
 and records by path (absolute paths of the submitting machine), so the
@@ -235,6 +235,10 @@ def run_on_dask(todo, kwargs_of, results, on_done, *, scheduler, outdir, retries
     address) and ``retried``: one entry per file that needed more than one
     attempt (input, attempts, the workers that were lost).
     """
+    if timeout:
+        from ._errors import InvalidInputError
+        raise InvalidInputError("a per-file timeout is not supported with a Dask scheduler yet; "
+                                "drop --timeout (or run without --scheduler)")
     distributed = _import_distributed()
     info = {} if info is None else info
     batch_id = f"{time.strftime('%Y%m%dT%H%M%S')}-{uuid.uuid4().hex[:8]}"
@@ -243,7 +247,7 @@ def run_on_dask(todo, kwargs_of, results, on_done, *, scheduler, outdir, retries
     retried = []
     with connect(scheduler, retries=retries) as client:
         info["scheduler"] = getattr(client.scheduler, "address", None) or str(scheduler)
-        futures, index_of, started = [], {}, {}
+        futures, index_of = [], {}
         for i in todo:
             args, kw = kwargs_of(i)
             args = (os.path.abspath(args[0]), os.path.abspath(args[1]), args[2])
@@ -251,15 +255,10 @@ def run_on_dask(todo, kwargs_of, results, on_done, *, scheduler, outdir, retries
                               key=f"lexfilter-{os.path.basename(args[0])}-{i}-{batch_id}")
             futures.append(f)
             index_of[f.key] = i
-            started[f.key] = time.monotonic()
         pending = set(futures)
         try:
             while pending:
-                try:
-                    done, pending = distributed.wait(pending, timeout=1.0 if timeout else None,
-                                                     return_when="FIRST_COMPLETED")
-                except TimeoutError:   # (asyncio's is builtins' since Python 3.11)
-                    done = set()
+                done, pending = distributed.wait(pending, return_when="FIRST_COMPLETED")
                 for f in done:
                     i = index_of[f.key]
                     try:
@@ -277,10 +276,6 @@ def run_on_dask(todo, kwargs_of, results, on_done, *, scheduler, outdir, retries
                                         "lost_workers": [a.get("worker") for a in attempts[:-1]]})
                     _remove_lost_temps(scratch, i, res.output)
                     on_done(res)
-                if timeout:
-                    _expire(client, pending, index_of, started, timeout, scratch, results,
-                            on_done)
-                    pending = {f for f in pending if f.key in index_of}
         except KeyboardInterrupt:
             client.cancel(list(pending))
             raise
@@ -290,30 +285,3 @@ def run_on_dask(todo, kwargs_of, results, on_done, *, scheduler, outdir, retries
                 import shutil
                 shutil.rmtree(scratch, ignore_errors=True)
     return results
-
-
-def _expire(client, pending, index_of, started, timeout, scratch, results, on_done):
-    """Fail the files running for more than `timeout` s; restart their workers."""
-    now = time.monotonic()
-    late = [f for f in pending if f.status == "pending" and now - started[f.key] > timeout]
-    if not late:
-        return
-    processing = {}
-    with contextlib.suppress(Exception):
-        for addr, keys in client.processing().items():
-            for k in keys:
-                processing[k] = addr
-    for f in late:
-        if f.key not in processing:   # still queued: its clock starts when it runs
-            started[f.key] = now
-            continue
-        i = index_of.pop(f.key)
-        r = results[i]
-        r.status, r.error = "failed", f"timed out after {timeout:g} s (Dask worker restarted)"
-        r.seconds = now - started[f.key]
-        if not _write_claim(_claim_path(scratch, i), r):   # finished meanwhile
-            results[i] = _read_claim(_claim_path(scratch, i)) or r
-        f.cancel()
-        with contextlib.suppress(Exception):
-            client.restart_workers([processing[f.key]], raise_for_error=False)
-        on_done(results[i])

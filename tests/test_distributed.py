@@ -151,3 +151,10 @@ def test_cli_local_cluster(scans, reference, tmp_path):
     for s in small:
         name = os.path.basename(s)
         assert (out / name).read_bytes() == (reference / name).read_bytes()
+
+
+def test_timeout_with_scheduler_is_a_usage_error(scans, tmp_path, capsys):
+    from lexfilter.cli import main
+    code = main(["batch", scans[0], "-o", str(tmp_path / "o"), "--filter", "closed",
+                 "--scheduler", "local:1", "--timeout", "5"])
+    assert code == 1 and "--timeout is not supported with --scheduler" in capsys.readouterr().err
