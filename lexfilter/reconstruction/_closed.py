@@ -291,9 +291,12 @@ def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, r
     dual, order = rec.dual, rec.order
     timings = {}
     t0 = time.perf_counter()
+    before = dict(rec.timings)
     report = _resolve_seeds(rec, inside, outside, normals, regions, seeds, min_persistence,
                             max_normal_seeds)
-    timings["seeds"] = time.perf_counter() - t0
+    # stages first computed inside (locator, voids, ...) are reported on their own
+    nested = sum(v for k, v in rec.timings.items() if k not in before)
+    timings["seeds"] = time.perf_counter() - t0 - nested
     t0 = time.perf_counter()
     part = lexicographic_partition(dual.n_dual_vertices, dual.dual_edges, order,
                                    report.tetrahedra, report.labels)
@@ -316,7 +319,7 @@ def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, r
     # stages computed for this call (cached ones cost nothing now)
     stage = {k: v for k, v in rec.timings.items() if k not in t_start}
     stage.update(timings)
-    used = int(np.unique(faces).size)
+    used = int(np.count_nonzero(np.bincount(faces.ravel(), minlength=rec.n_points)))
     share = used / rec.n_points
     notes = []
     if share < min_point_share:

@@ -389,7 +389,7 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
     topo = surface_topology(faces, n)
     stage = {k: v for k, v in rec.timings.items() if k not in t_before}
     stage.update(timings)
-    used = int(np.unique(faces).size)
+    used = int(np.count_nonzero(np.bincount(faces.ravel(), minlength=n)))
     tt = rec.tetrahedralization
     info = ReconstructionInfo(tt.backend, n, int(tt.tetrahedra.shape[0]), int(tri.shape[0]),
                               tt.dropped, used, used / n, stage, rec.centroid.copy(), repair)
