@@ -120,6 +120,8 @@ class Reconstructor:
     def signs(self):
         def build():
             t = self.tetrahedralization
+            if t.backend == "cgal":  # CGAL's cells are positively oriented (exact predicate)
+                return np.ones(t.tetrahedra.shape[0], dtype=np.int8)
             return tetrahedron_signs(self._local, t.tetrahedra, t.neighbors)
         return self._stage("orientation", build, ("tetrahedralization",))
 
