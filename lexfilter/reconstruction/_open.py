@@ -10,6 +10,7 @@ at most `radius`, solved exactly by Alg 4 then Alg 3.
 import dataclasses
 import time
 
+import numba
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
@@ -206,16 +207,27 @@ def _delaunay_edges_near(rec, pts):
     def is_edge(a, b):
         return bool(np.any(tets[incident[indptr[a]:indptr[a + 1]]] == b))
 
-    def graph_near(a, b, radius):
-        mid = 0.5 * (pts[a] + pts[b])
-        near = loc.vertices[loc.tree.query_ball_point(mid, radius)]
-        near = np.union1d(near, [a, b])
-        around = np.unique(np.concatenate([incident[indptr[v]:indptr[v + 1]] for v in near]))
-        t = tets[around]
+    n = pts.shape[0]
+
+    def edges_of(t):
         e = np.concatenate([t[:, [0, 1]], t[:, [0, 2]], t[:, [0, 3]], t[:, [1, 2]],
                             t[:, [1, 3]], t[:, [2, 3]]])
-        e = np.unique(np.sort(e, axis=1), axis=0)
-        vertices = np.unique(e)
+        code = np.sort(np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1]))
+        code = code[np.r_[True, code[1:] != code[:-1]]]
+        return np.stack([code // n, code % n], axis=1)
+
+    def whole_graph():
+        return np.arange(n), _edge_graph(pts, edges_of(tets))
+
+    def graph_near(a, b, radius):
+        ball = loc.vertices[loc.tree.query_ball_point(0.5 * (pts[a] + pts[b]), radius)]
+        if ball.size > 0.05 * n:  # a large part of the cloud: build (once) the whole graph
+            return rec._stage("edge_graph", whole_graph, ("tetrahedralization",))
+        near = np.zeros(n, dtype=bool)
+        near[ball] = True
+        near[[a, b]] = True
+        e = edges_of(tets[near[tets].any(axis=1)])
+        vertices = np.unique(e.ravel())
         return vertices, _edge_graph(pts, e, vertices)
 
     return is_edge, graph_near
@@ -248,6 +260,29 @@ def _cycle_mod2(edges, n):
     return np.stack([odd // n, odd % n], axis=1)
 
 
+@numba.njit(cache=True)
+def _parity_bfs(indptr, indices, data, f):
+    """Flip bits making neighbours coherent: across a weight-2 edge (same direction) flip."""
+    flip = np.full(f, -1, dtype=np.int8)
+    stack = np.empty(f, dtype=np.int64)
+    for seed in range(f):
+        if flip[seed] >= 0:
+            continue
+        flip[seed] = 0
+        top = 0
+        stack[0] = seed
+        while top >= 0:
+            x = stack[top]
+            top -= 1
+            for k in range(indptr[x], indptr[x + 1]):
+                y = indices[k]
+                if flip[y] < 0:
+                    flip[y] = flip[x] ^ (1 if data[k] == 2 else 0)
+                    top += 1
+                    stack[top] = y
+    return flip
+
+
 def _orient_patch(faces, directed_boundary, n):
     """Orient each face-connected component coherently, matching the boundary direction."""
     f = faces.shape[0]
@@ -269,20 +304,8 @@ def _orient_patch(faces, directed_boundary, n):
     # BFS with parity: neighbours across an edge traversed the same way must flip
     adj = coo_matrix((np.r_[same_dir, same_dir].astype(np.int8) + 1,
                       (np.r_[fa, fb], np.r_[fb, fa])), shape=(f, f)).tocsr()
-    flip = np.full(f, -1, dtype=np.int8)
     ncomp, comp = connected_components(adj, directed=False)
-    for c in range(ncomp):
-        seed = int(np.flatnonzero(comp == c)[0])
-        flip[seed] = 0
-        stack = [seed]
-        while stack:
-            x = stack.pop()
-            for y, w in zip(adj.indices[adj.indptr[x]:adj.indptr[x + 1]],
-                            adj.data[adj.indptr[x]:adj.indptr[x + 1]]):
-                want = flip[x] ^ (1 if w == 2 else 0)
-                if flip[y] < 0:
-                    flip[y] = want
-                    stack.append(y)
+    flip = _parity_bfs(adj.indptr, adj.indices, adj.data, f)
     out = faces.copy()
     out[flip == 1] = out[flip == 1][:, ::-1]
     # per component: agree with the requested boundary direction (majority)
@@ -350,11 +373,13 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
         tri = rec.dual.triangles
         rec.order  # noqa: B018 - computed (and timed) before the filling
     t0 = time.perf_counter()
+    before = dict(rec.timings)
     is_edge, graph_near = _pair_edges(pts, edge_list) if complex == "cech" else \
         _delaunay_edges_near(rec, pts)
     directed, routed = _route(pts, segs, is_edge, graph_near)
     cycle = _cycle_mod2(directed, n)
-    timings["boundary"] = time.perf_counter() - t0
+    nested = sum(v for k, v in rec.timings.items() if k not in before)  # e.g. edge_graph
+    timings["boundary"] = time.perf_counter() - t0 - nested
     t0 = time.perf_counter()
     if complex == "cech":
         from ..core._chains import lexicographic_minimal_filling
