@@ -1,0 +1,270 @@
+"""Peak memory per input point of the closed reconstruction, by stage, against qhull alone.
+
+Not a test. Points: a noisy unit-sphere shell (radius 1, Gaussian radial
+noise sigma = 0.2 % of the radius, seeded), as in ``bench_delaunay.py``.
+Every row runs in a fresh child process:
+
+- ``closed/<backend>``: :class:`lexfilter.Reconstructor` stage by stage —
+  Delaunay, dual graph, triangle order, tetrahedron orientation, automatic
+  seeds (filtration values + persistent voids, the default of the filter and
+  of ``lexfilter batch --filter closed``), cut (lexicographic union-find),
+  output (oriented cut triangles), topology. Before each stage the child
+  resets its peak resident set (``echo 5 > /proc/self/clear_refs``), so the
+  peak of a stage is its own, and all the arrays kept by earlier stages are
+  inside it (that is what a stage costs in a real run).
+- ``qhull-alone``: ``scipy.spatial.Delaunay(points)`` and nothing else.
+
+Columns are bytes per input point above the child's resident set just before
+the first stage (interpreter, imports and the points themselves excluded;
+they are in ``base MB``). ``lexfilter._memory`` holds the model calibrated
+from these numbers (``--model`` prints the estimate next to the measurement).
+
+Usage::
+
+    python benchmarks/bench_memory.py                        # 1e5, 1e6 (cgal, qhull)
+    python benchmarks/bench_memory.py --sizes 100000 --backends cgal
+    python benchmarks/bench_memory.py --largest              # + the largest size that
+                                                             #   fits in 20 GB (checks free memory)
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+STAGES = ("delaunay", "dual_graph", "order", "orientation", "seeds", "cut", "output",
+          "topology")
+BUDGET = 20 * 2**30      # "the largest size that fits in 20 GB"
+KEEP_FREE = 4 * 2**30    # shared machine: never leave less than this available
+
+
+def noisy_sphere(n, seed=0, sigma=0.002):
+    import numpy as np
+    rng = np.random.default_rng(seed)
+    p = rng.standard_normal((n, 3))
+    p /= np.linalg.norm(p, axis=1, keepdims=True)
+    p *= 1.0 + sigma * rng.standard_normal((n, 1))
+    return p
+
+
+def _status_kb(field):
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) * 1024
+    raise RuntimeError(f"{field} not in /proc/self/status")
+
+
+def _reset_peak():
+    with open("/proc/self/clear_refs", "w") as f:
+        f.write("5")
+
+
+def child_closed(backend, n, seed):
+    """The closed pipeline, one stage at a time; print one JSON line."""
+    sys.path.insert(0, str(ROOT))
+    import numpy as np
+
+    import lexfilter  # noqa: F401  (same imports as a real run, before the baseline)
+    from lexfilter.core._lexmincut import lexicographic_partition
+    from lexfilter.reconstruction._closed import _cut_faces, _resolve_seeds
+    from lexfilter.reconstruction._reconstructor import Reconstructor
+    from lexfilter.reconstruction._topology import surface_topology
+
+    points = noisy_sphere(n, seed)
+    rec = Reconstructor(points, backend=backend, check_memory=False)
+    base = _status_kb("VmRSS")
+    out = {"kind": f"closed/{backend}", "n": n, "base_mb": base / 2**20, "stages": {}}
+    state = {}
+
+    def seeds():
+        state["seeds"] = _resolve_seeds(rec, None, None, None, None, "persistence", 2.0, 4096)
+
+    def cut():
+        s = state["seeds"]
+        state["part"] = lexicographic_partition(rec.dual.n_dual_vertices, rec.dual.dual_edges,
+                                                rec.order, s.tetrahedra, s.labels)
+
+    def output():
+        state["faces"] = _cut_faces(rec, state["part"])
+
+    def topology():
+        state["topo"] = surface_topology(state["faces"], rec.n_points)
+
+    steps = {"delaunay": lambda: rec.tetrahedralization, "dual_graph": lambda: rec.dual,
+             "order": lambda: rec.order, "orientation": lambda: rec.signs,
+             "seeds": seeds, "cut": cut, "output": output, "topology": topology}
+    t_all = time.perf_counter()
+    for name in STAGES:
+        _reset_peak()
+        t0 = time.perf_counter()
+        steps[name]()
+        sec = time.perf_counter() - t0
+        out["stages"][name] = {"peak": _status_kb("VmHWM") - base,
+                               "after": _status_kb("VmRSS") - base, "seconds": sec}
+    out["seconds"] = time.perf_counter() - t_all
+    out["peak"] = max(s["peak"] for s in out["stages"].values())
+    out["tetrahedra"] = int(rec.tetrahedralization.tetrahedra.shape[0])
+    out["faces"] = int(state["faces"].shape[0])
+    out["watertight"] = bool(state["topo"].watertight)
+    out["genus"] = state["topo"].genus
+    print(json.dumps(out))
+
+
+def child_qhull(n, seed):
+    """``scipy.spatial.Delaunay`` alone; print one JSON line."""
+    sys.path.insert(0, str(ROOT))
+    from scipy.spatial import Delaunay
+
+    import lexfilter  # noqa: F401  (same baseline as the closed rows)
+    points = noisy_sphere(n, seed)
+    base = _status_kb("VmRSS")
+    _reset_peak()
+    t0 = time.perf_counter()
+    d = Delaunay(points)
+    tets = d.simplices.shape[0]
+    _ = d.neighbors
+    sec = time.perf_counter() - t0
+    peak = _status_kb("VmHWM") - base
+    print(json.dumps({"kind": "qhull-alone", "n": n, "base_mb": base / 2**20, "peak": peak,
+                      "seconds": sec, "tetrahedra": int(tets)}))
+
+
+WATCHDOG_FLOOR = 2 * 2**30  # kill the child before the machine gets this low (shared machine)
+
+
+def run_child(args, n, seed):
+    """Run a child; kill it if the machine's MemAvailable drops under WATCHDOG_FLOOR."""
+    cmd = [sys.executable, os.path.abspath(__file__), "--child", *args, str(n), str(seed)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    low = None
+    while True:
+        try:
+            out, err = proc.communicate(timeout=0.5)
+            break
+        except subprocess.TimeoutExpired:
+            avail = mem_available()
+            if avail is not None and avail < WATCHDOG_FLOOR:
+                low = avail
+                proc.kill()
+    if low is not None:
+        return {"kind": "/".join(args), "n": n,
+                "error": f"killed by the watchdog: MemAvailable {low / 2**30:.1f} GiB"}
+    if proc.returncode != 0:
+        last = (err.strip().splitlines() or ["?"])[-1]
+        return {"kind": "/".join(args), "n": n, "error": f"exit {proc.returncode}: {last}"}
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def mem_available():
+    with open("/proc/meminfo") as f:
+        for line in f:
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    return None
+
+
+def largest_size(backend):
+    """Largest n (rounded down to 1e5) whose estimate fits the 20 GB budget and keeps
+    KEEP_FREE of this machine's available memory free."""
+    sys.path.insert(0, str(ROOT))
+    from lexfilter._memory import estimate_peak_bytes
+    avail = mem_available()
+    room = min(BUDGET, avail - KEEP_FREE)
+    lo, hi = 10**5, 10**9
+    while hi - lo > 10**5:
+        mid = (lo + hi) // 2
+        if estimate_peak_bytes(mid, backend) + BASE_ALLOWANCE <= room:
+            lo = mid
+        else:
+            hi = mid
+    return lo // 10**5 * 10**5, avail, room
+
+
+BASE_ALLOWANCE = 400 * 2**20  # interpreter + imports of a child (base MB column)
+
+
+def _fmt_row(r, model=None):
+    if "error" in r:
+        return f"{r['n']:>9} {r['kind']:<13} ERROR {r['error']}"
+    if r["kind"] == "qhull-alone":
+        cells = " ".join(f"{'':>7}" for _ in STAGES)
+        line = (f"{r['n']:>9} {r['kind']:<13} {cells} {r['peak'] / r['n']:>7.0f} "
+                f"{r['peak'] / 2**20:>8.0f} {r['base_mb']:>7.0f} {r['seconds']:>7.1f}")
+        return line
+    cells = " ".join(f"{r['stages'][s]['peak'] / r['n']:>7.0f}" for s in STAGES)
+    line = (f"{r['n']:>9} {r['kind']:<13} {cells} {r['peak'] / r['n']:>7.0f} "
+            f"{r['peak'] / 2**20:>8.0f} {r['base_mb']:>7.0f} {r['seconds']:>7.1f}")
+    if model is not None:
+        line += f"  est {model / r['n']:>5.0f}"
+    return line
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[10**5, 10**6])
+    ap.add_argument("--backends", nargs="+", choices=("cgal", "qhull"), default=["cgal", "qhull"])
+    ap.add_argument("--no-qhull-alone", action="store_true")
+    ap.add_argument("--largest", action="store_true",
+                    help="also run the largest size that fits in 20 GB (first backend; "
+                         "refuses unless 4 GB stay free)")
+    ap.add_argument("--model", action="store_true", help="print the model's estimate per row")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", help="also write the rows to this file")
+    ap.add_argument("--child", nargs="+", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.child:
+        c = args.child
+        if c[0] == "closed":
+            return child_closed(c[1], int(c[2]), int(c[3]))
+        return child_qhull(int(c[1]), int(c[2]))
+
+    sys.path.insert(0, str(ROOT))
+    from lexfilter._memory import estimate_peak_bytes
+    print(f"python {sys.version.split()[0]}, {os.cpu_count()} cores, "
+          f"MemAvailable {mem_available() / 2**30:.1f} GiB; load %.2f %.2f %.2f" % os.getloadavg())
+    print("noisy unit sphere shell, sigma 0.2 %, seed", args.seed, "; each row a fresh child")
+    print("stage columns and 'peak': bytes per input point above the child's RSS before "
+          "Delaunay (base MB)\n")
+    head = (f"{'n':>9} {'run':<13} " + " ".join(f"{s[:7]:>7}" for s in STAGES)
+            + f" {'peak/pt':>7} {'peak MB':>8} {'base MB':>7} {'time s':>7}")
+    print(head)
+    print("-" * len(head))
+    rows = []
+    for n in args.sizes:
+        for b in args.backends:
+            r = run_child(["closed", b], n, args.seed)
+            rows.append(r)
+            print(_fmt_row(r, estimate_peak_bytes(n, b) if args.model else None), flush=True)
+        if not args.no_qhull_alone:
+            r = run_child(["qhull"], n, args.seed)
+            rows.append(r)
+            print(_fmt_row(r), flush=True)
+    if args.largest:
+        b = args.backends[0]
+        n, avail, room = largest_size(b)
+        est = estimate_peak_bytes(n, b)
+        print(f"\nlargest: MemAvailable {avail / 2**30:.1f} GiB, room "
+              f"min(20 GiB, available - 4 GiB) = {room / 2**30:.1f} GiB -> n = {n:,} "
+              f"({b}, estimated peak {est / 2**30:.1f} GiB + {BASE_ALLOWANCE / 2**20:.0f} MiB base)",
+              flush=True)
+        print("(qhull alone is not run at this size: the largest size is chosen for the "
+              "closed pipeline)", flush=True)
+        r = run_child(["closed", b], n, args.seed)
+        rows.append(r)
+        print(_fmt_row(r, est if args.model else None), flush=True)
+        if "error" not in r:
+            print(f"largest cloud reconstructed: {n:,} points, {r['tetrahedra']:,} tetrahedra, "
+                  f"{r['faces']:,} faces, watertight={r['watertight']} genus={r['genus']}, "
+                  f"peak {r['peak'] / 2**30:.2f} GiB above base, {r['seconds']:.0f} s")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(rows, f, indent=1)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
