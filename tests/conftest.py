@@ -83,3 +83,20 @@ def random_complex():
 def faces_of():
     """Factory: the sorted distinct facets of an array of sorted simplices."""
     return _faces
+
+
+def _available_backends():
+    from lexfilter.geometry._delaunay import _cgal_built
+    return ["qhull", "cgal"] if _cgal_built() else ["qhull"]
+
+
+@pytest.fixture(params=_available_backends())
+def backend(request):
+    """Each pipeline test runs on every Delaunay backend that is built (qhull always)."""
+    return request.param
+
+
+@pytest.fixture
+def fast_backend():
+    """The fastest built backend, for the few large-cloud tests (both are compared elsewhere)."""
+    return _available_backends()[-1]

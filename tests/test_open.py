@@ -32,14 +32,14 @@ def _boundary_edge_set(faces):
     return {tuple(x) for x in u[c % 2 == 1]}
 
 
-def test_hemisphere_cap_is_a_disk_through_the_cap_points():
+def test_hemisphere_cap_is_a_disk_through_the_cap_points(fast_backend):
     p, rim_n, n_cap = hemisphere_with_clutter(50_000)
     loop = np.r_[np.arange(rim_n), 0]
-    optimum = reconstruct_open(p, loop, backend="qhull")
+    optimum = reconstruct_open(p, loop, backend=fast_backend)
     # the optimum pinches at a few edges (5 at this seed); the repair removes them
     # without touching the boundary
     assert 0 < optimum.topology.nonmanifold_edges <= 20
-    r = reconstruct_open(p, loop, backend="qhull", make_manifold=True)
+    r = reconstruct_open(p, loop, backend=fast_backend, make_manifold=True)
     assert r.info.repair["nonmanifold_edges_before"] == optimum.topology.nonmanifold_edges
     t = r.topology
     assert t.manifold and t.components == 1 and t.boundary_loops == 1
@@ -54,11 +54,11 @@ def test_hemisphere_cap_is_a_disk_through_the_cap_points():
     assert p[r.faces][:, :, 2].min() >= -0.01
 
 
-def test_patch_follows_the_boundary_direction():
+def test_patch_follows_the_boundary_direction(backend):
     p, rim_n, _ = hemisphere_with_clutter(5000, rim_n=48, seed=1)
     loop = np.r_[np.arange(rim_n), 0]
-    fwd = reconstruct_open(p, loop, backend="qhull")
-    back = reconstruct_open(p, loop[::-1], backend="qhull")
+    fwd = reconstruct_open(p, loop, backend=backend)
+    back = reconstruct_open(p, loop[::-1], backend=backend)
     assert fwd.topology.oriented
     directed = {tuple(e) for f in fwd.faces for e in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0]))}
     assert all((int(a), int(b)) in directed for a, b in zip(loop[:-1], loop[1:]))
@@ -71,10 +71,10 @@ def test_patch_follows_the_boundary_direction():
     assert np.sum(n[:, 2]) > 0
 
 
-def test_small_circle_on_a_closed_sphere_gives_the_small_cap():
+def test_small_circle_on_a_closed_sphere_gives_the_small_cap(backend):
     # tiny noise: exactly cospherical input is qhull's worst case (97 s here at 20k points)
     p = sphere(20_000, sigma=1e-5, seed=3)
-    rec = Reconstructor(p, backend="qhull")
+    rec = Reconstructor(p, backend=backend)
     # boundary: the vertices nearest to a circle of polar angle 25 degrees
     th = np.deg2rad(25)
     a = np.linspace(0, 2 * np.pi, 40, endpoint=False)
@@ -88,7 +88,7 @@ def test_small_circle_on_a_closed_sphere_gives_the_small_cap():
     assert np.isin(cap_points, r.faces).mean() > 0.99
 
 
-def test_real_scan_face000_with_a_loop_near_its_outer_edge():
+def test_real_scan_face000_with_a_loop_near_its_outer_edge(fast_backend):
     """Loop: in 36 angular sectors around the centroid (in the scan's PCA plane), the
     vertex at the 85th radius percentile of each sector, in angular order."""
     p, _ = sample_vertices(os.path.join("rangemaps", "face000.ply"))
@@ -104,7 +104,7 @@ def test_real_scan_face000_with_a_loop_near_its_outer_edge():
         q = np.quantile(rad[members], 0.85)
         loop.append(members[np.argmin(np.abs(rad[members] - q))])
     loop = np.r_[loop, loop[0]]
-    r = reconstruct_open(p, loop, backend="qhull")
+    r = reconstruct_open(p, loop, backend=fast_backend)
     assert r.topology.boundary_loops == 1
     assert r.topology.manifold
     assert r.topology.euler_characteristic == 1
@@ -112,24 +112,24 @@ def test_real_scan_face000_with_a_loop_near_its_outer_edge():
     assert r.faces.shape[0] > 0.5 * p.shape[0]
 
 
-def test_delaunay_and_cech_agree_when_both_contain_the_answer():
+def test_delaunay_and_cech_agree_when_both_contain_the_answer(backend):
     p, rim_n, _ = hemisphere_with_clutter(3000, rim_n=96, seed=2, sigma=1e-5)
     loop = np.r_[np.arange(rim_n), 0]
-    d = reconstruct_open(p, loop, backend="qhull")
+    d = reconstruct_open(p, loop, backend=backend)
     # the smallest Cech radius whose complex holds the Delaunay answer
     from lexfilter.geometry import triangle_radii
     radius = 1.001 * triangle_radii(p, d.faces)[0].max()
-    c = reconstruct_open(p, loop, complex="cech", radius=radius, backend="qhull")
+    c = reconstruct_open(p, loop, complex="cech", radius=radius, backend=backend)
     assert {tuple(f) for f in np.sort(d.faces, axis=1)} == {tuple(f) for f in np.sort(c.faces, axis=1)}
 
 
 @pytest.mark.parametrize("seed", range(5))
-def test_cech_variant_equals_reference_alg43(seed):
+def test_cech_variant_equals_reference_alg43(seed, backend):
     rng = np.random.default_rng(seed)
     p, rim_n, _ = hemisphere_with_clutter(300, rim_n=16, seed=seed, sigma=0.01)
     loop = np.r_[np.arange(rim_n), 0]
     radius = 0.35
-    c = reconstruct_open(p, loop, complex="cech", radius=radius, backend="qhull")
+    c = reconstruct_open(p, loop, complex="cech", radius=radius, backend=backend)
     from lexfilter.reconstruction._open import _cech_complex
     tri, _ = _cech_complex(p - p.mean(axis=0), radius)
     cycle = np.stack([loop[:-1], loop[1:]], axis=1)
@@ -138,18 +138,18 @@ def test_cech_variant_equals_reference_alg43(seed):
     assert {tuple(f) for f in tri[ref]} == {tuple(f) for f in np.sort(c.faces, axis=1)}
 
 
-def test_unordered_vertex_set_is_ordered_into_the_rim():
+def test_unordered_vertex_set_is_ordered_into_the_rim(backend):
     p, rim_n, _ = hemisphere_with_clutter(3000, rim_n=40, seed=4)
     perm = np.random.default_rng(0).permutation(rim_n)
-    a = reconstruct_open(p, boundary_vertices=perm, backend="qhull")
-    b = reconstruct_open(p, np.r_[np.arange(rim_n), 0], backend="qhull")
+    a = reconstruct_open(p, boundary_vertices=perm, backend=backend)
+    b = reconstruct_open(p, np.r_[np.arange(rim_n), 0], backend=backend)
     assert np.array_equal(np.sort(a.faces, axis=1), np.sort(b.faces, axis=1))
 
 
-def test_segments_that_are_not_edges_are_routed_and_reported():
+def test_segments_that_are_not_edges_are_routed_and_reported(backend):
     p, rim_n, _ = hemisphere_with_clutter(3000, rim_n=40, seed=5)
     coarse = np.r_[np.arange(0, rim_n, 4), 0]
-    r = reconstruct_open(p, coarse, backend="qhull")
+    r = reconstruct_open(p, coarse, backend=backend)
     assert len(r.routed_segments) > 0
     for a, b, path in r.routed_segments:
         assert path[0] == a and path[-1] == b and len(path) > 2
@@ -169,30 +169,30 @@ def small_cap():
     ([0, 1, 5000, 0], InvalidInputError, "out of range"),
     ([0, -1, 2, 0], InvalidInputError, "negative"),
 ])
-def test_bad_polylines(small_cap, boundary, err, match):
+def test_bad_polylines(small_cap, boundary, err, match, backend):
     with pytest.raises(err, match=match):
-        reconstruct_open(small_cap, boundary, backend="qhull")
+        reconstruct_open(small_cap, boundary, backend=backend)
 
 
-def test_open_edges_are_not_a_cycle(small_cap):
+def test_open_edges_are_not_a_cycle(small_cap, backend):
     with pytest.raises(NotACycleError, match="odd degree"):
-        reconstruct_open(small_cap, boundary_edges=[[0, 1], [1, 2]], backend="qhull")
+        reconstruct_open(small_cap, boundary_edges=[[0, 1], [1, 2]], backend=backend)
 
 
-def test_exactly_one_boundary_form(small_cap):
+def test_exactly_one_boundary_form(small_cap, backend):
     with pytest.raises(InvalidInputError, match="exactly one of"):
-        reconstruct_open(small_cap, [0, 1, 2, 0], boundary_vertices=[0, 1, 2], backend="qhull")
+        reconstruct_open(small_cap, [0, 1, 2, 0], boundary_vertices=[0, 1, 2], backend=backend)
 
 
-def test_ambiguous_vertex_set_is_refused(small_cap):
+def test_ambiguous_vertex_set_is_refused(small_cap, backend):
     blob = np.argsort(np.linalg.norm(small_cap - small_cap[500], axis=1))[:30]
     with pytest.raises(BoundaryError, match="cannot be ordered into a cycle"):
-        reconstruct_open(small_cap, boundary_vertices=blob, backend="qhull")
+        reconstruct_open(small_cap, boundary_vertices=blob, backend=backend)
 
 
-def test_cech_radius_too_small(small_cap):
+def test_cech_radius_too_small(small_cap, backend):
     with pytest.raises(NotABoundaryError, match="increase the radius"):
         reconstruct_open(small_cap, np.r_[np.arange(24), 0], complex="cech", radius=0.01,
-                         backend="qhull")
+                         backend=backend)
     with pytest.raises(InvalidInputError, match="`radius` must be a positive length"):
-        reconstruct_open(small_cap, np.r_[np.arange(24), 0], complex="cech", backend="qhull")
+        reconstruct_open(small_cap, np.r_[np.arange(24), 0], complex="cech", backend=backend)

@@ -154,6 +154,27 @@ def _ring(tets, nbrs, tf, start, a, b):
     return ring, faces, False
 
 
+def _local_ok(triangles, mask, flip, wedge_tets):
+    """Would toggling `flip` keep the patch around the wedge free of new pinches and handles?
+
+    Compares the topology of the patch triangles touching the wedge's vertices
+    before and after: fewer non-manifold edges, no more pinched vertices, and
+    an Euler characteristic that does not drop (a drop is a new handle).
+    """
+    from ._topology import surface_topology
+
+    verts = np.unique(wedge_tets)
+    pool = np.union1d(np.flatnonzero(mask), flip)
+    pool = pool[np.isin(triangles[pool], verts).any(axis=1)]
+    after_mask = mask[pool].copy()
+    after_mask[np.isin(pool, flip)] ^= True
+    tb = surface_topology(triangles[pool[mask[pool]]])
+    ta = surface_topology(triangles[pool[after_mask]])
+    return (ta.nonmanifold_edges < tb.nonmanifold_edges
+            and ta.nonmanifold_vertices <= tb.nonmanifold_vertices
+            and ta.euler_characteristic >= tb.euler_characteristic)
+
+
 def make_manifold_chain(rec, mask, *, max_rounds=20):
     """Remove non-manifold edges of an open patch without changing its boundary.
 
@@ -192,7 +213,8 @@ def make_manifold_chain(rec, mask, *, max_rounds=20):
             ab = np.intersect1d(around(a), around(b), assume_unique=True)
             if ab.size == 0:
                 continue
-            ring, faces, closed = _ring(tets, nbrs, tf, ab[0], a, b)
+            start = min(ab, key=lambda t: tuple(sorted(tets[t])))
+            ring, faces, closed = _ring(tets, nbrs, tf, start, a, b)
             on = [i for i, f in enumerate(faces) if cur[f]]
             if len(on) < 3:
                 continue  # already fixed by an earlier change this round
@@ -205,12 +227,17 @@ def make_manifold_chain(rec, mask, *, max_rounds=20):
             wedges = [w for w in wedges if w]
             if not wedges:
                 continue
-            w = min(wedges, key=len)
-            ids = tf[np.asarray(w)].ravel()
-            ids = ids[ids >= 0]
-            u, c = np.unique(ids, return_counts=True)
-            cur[u[c % 2 == 1]] ^= True
-            toggled_tets += len(w)
+            # smallest wedge first (ties by vertex tuples, so the choice does not depend
+            # on how the backend numbered its tetrahedra); take the first whose toggle
+            # leaves the neighbourhood without a new pinch or handle
+            for w in sorted(wedges, key=lambda w: (len(w), min(tuple(sorted(tets[t])) for t in w))):
+                ids = tf[np.asarray(w)].ravel()
+                u, c = np.unique(ids, return_counts=True)
+                flip = u[c % 2 == 1]
+                if _local_ok(dual.triangles, cur, flip, tets[np.asarray(w)]):
+                    cur[flip] ^= True
+                    toggled_tets += len(w)
+                    break
         edges = nm_edges(cur)
         if edges.shape[0] < best[0]:
             best = (int(edges.shape[0]), cur.copy())
