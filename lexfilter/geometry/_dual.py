@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 from .._errors import InvalidInputError
+from ..core._kernels import sort3
 
 __all__ = ["DualGraph", "delaunay_dual_graph"]
 
@@ -75,15 +76,7 @@ def _dual_kernel(tets, nbrs):
                 if m != k:
                     tri[f, c] = tets[i, m]
                     c += 1
-            # sort the three vertices
-            a, b, d = tri[f, 0], tri[f, 1], tri[f, 2]
-            if a > b:
-                a, b = b, a
-            if b > d:
-                b, d = d, b
-            if a > b:
-                a, b = b, a
-            tri[f, 0], tri[f, 1], tri[f, 2] = a, b, d
+            tri[f, 0], tri[f, 1], tri[f, 2] = sort3(tri[f, 0], tri[f, 1], tri[f, 2])
             edges[f, 0] = i
             opp[f, 0] = tets[i, k]
             if j < 0:

@@ -18,6 +18,7 @@ exactly equal R_B and the tie rule, not rounding, decides between them.
 import numba
 import numpy as np
 
+from ..core._kernels import sort3
 from ..core._validation import as_points, as_simplices
 
 __all__ = [
@@ -43,14 +44,7 @@ def _sqdist(p, i, j):
 def _triangle_radii_kernel(p, tri, rb, rc):
     dim = p.shape[1]
     for t in range(tri.shape[0]):
-        a, b, c = tri[t, 0], tri[t, 1], tri[t, 2]
-        # sort the triple (callers may pass unsorted rows)
-        if a > b:
-            a, b = b, a
-        if b > c:
-            b, c = c, b
-        if a > b:
-            a, b = b, a
+        a, b, c = sort3(tri[t, 0], tri[t, 1], tri[t, 2])  # callers may pass unsorted rows
         eab = _sqdist(p, a, b)
         eac = _sqdist(p, a, c)
         ebc = _sqdist(p, b, c)
