@@ -18,7 +18,7 @@ import numpy as np
 from .._errors import InvalidInputError, NotABoundaryError, NotACycleError
 from ._reduction import (find_chain_with_boundary, minimal_chain_with_boundary,
                          reduce_boundary_matrix, total_reduction)
-from ._validation import as_chain_mask, as_order, as_simplices
+from ._validation import as_array, as_chain_mask, as_order, as_simplices
 from ._z2 import boundary_from_facets, facet_indices, simplex_codes
 
 __all__ = [
@@ -45,7 +45,8 @@ def _validate_simplices(simplices, name, *, min_vertices=1):
 
 def _validate_optional_simplices(value, name, width):
     """(r, width) simplices, possibly empty (an empty array of any shape is accepted)."""
-    if np.size(value) == 0:
+    value = as_array(value, name)
+    if value.size == 0:
         return np.zeros((0, width), dtype=np.int64)
     arr = _validate_simplices(value, name)
     if arr.shape[1] != width:

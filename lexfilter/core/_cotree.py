@@ -27,7 +27,7 @@ import numpy as np
 
 from .._errors import InvalidInputError, NotABoundaryError, NotACycleError
 from ._unionfind import packed_find, packed_link
-from ._validation import as_index_array, as_order
+from ._validation import as_array, as_index_array, as_order
 
 __all__ = ["CotreeInfo", "cotree_filling"]
 
@@ -335,10 +335,10 @@ def _validate(n_dual_vertices, dual_edges, triangles, order, cycle_edges):
         raise InvalidInputError(f"`n_dual_vertices` must be at least 1, got {n}")
     if n >= 2**31 - 1:
         raise InvalidInputError(f"`n_dual_vertices` = {n} exceeds the int32 index range")
-    de = np.asarray(dual_edges)
+    de = as_array(dual_edges, "dual_edges")
     if de.ndim != 2 or de.shape[1] != 2:
         raise InvalidInputError(f"`dual_edges` must have shape (f, 2), got shape {de.shape}")
-    tri = np.asarray(triangles)
+    tri = as_array(triangles, "triangles")
     if tri.ndim != 2 or tri.shape[1] != 3:
         raise InvalidInputError(f"`triangles` must have shape (f, 3), got shape {tri.shape}")
     if tri.shape[0] != de.shape[0]:
@@ -352,13 +352,15 @@ def _validate(n_dual_vertices, dual_edges, triangles, order, cycle_edges):
     de = as_index_array(de, "dual_edges", ndim=2, width=2, upper=n)
     tri = as_index_array(tri, "triangles", ndim=2, width=3, upper=2**31 - 1)
     o = as_order(order, tri.shape[0], "order")
-    cy = np.asarray(cycle_edges)
+    cy = as_array(cycle_edges, "cycle_edges")
     if cy.size == 0:
         cy = np.zeros((0, 2), dtype=np.int64)
     if cy.ndim != 2 or cy.shape[1] != 2:
         raise InvalidInputError(
             f"`cycle_edges` must have shape (r, 2) (vertex pairs), got shape {cy.shape}")
-    cy = as_index_array(cy, "cycle_edges", ndim=2, width=2)
+    # vertex ids beyond the int32 range cannot be on a triangle; bounding them
+    # also keeps the pair codes below from overflowing int64
+    cy = as_index_array(cy, "cycle_edges", ndim=2, width=2, upper=2**31 - 1)
     cy = np.sort(cy, axis=1)
     loops = np.flatnonzero(cy[:, 0] == cy[:, 1])
     if loops.size:
@@ -374,8 +376,9 @@ def _validate(n_dual_vertices, dual_edges, triangles, order, cycle_edges):
             raise InvalidInputError(
                 f"`cycle_edges` lists the edge {cy[i].tolist()} twice (rows {i} and {j}); "
                 f"over Z/2 it would cancel")
-        deg = np.bincount(cy.ravel())
-        odd = np.flatnonzero(deg & 1)
+        vert, deg = np.unique(cy.ravel(), return_counts=True)  # not bincount: ids may be huge
+        odd = vert[deg & 1 == 1]
+        deg = dict(zip(vert.tolist(), deg.tolist()))
         if odd.size:
             raise NotACycleError(
                 f"`cycle_edges` is not a cycle: {odd.size} vertex/vertices have odd degree "

@@ -43,7 +43,7 @@ import numpy as np
 from .._errors import InvalidInputError, SeedError
 from ._unionfind import (MAX_TAG, packed_find, packed_link, packed_root_code, packed_tag,
                          packed_tags_of_all)
-from ._validation import as_index_array, as_order
+from ._validation import as_array, as_index_array, as_order
 
 __all__ = ["MinCut", "Partition", "lexicographic_min_cut", "lexicographic_partition",
            "spanning_forest_labelling"]
@@ -107,7 +107,7 @@ def _validate_graph(n_vertices, edges, order):
         raise InvalidInputError(f"`n_vertices` must be at least 1, got {n}")
     if n >= 2**31 - 1:
         raise InvalidInputError(f"`n_vertices` = {n} exceeds the int32 index range")
-    e = np.asarray(edges)
+    e = as_array(edges, "edges")
     if e.ndim != 2 or e.shape[1] != 2:
         raise InvalidInputError(f"`edges` must have shape (m, 2), got shape {e.shape}")
     e = as_index_array(e, "edges", ndim=2, width=2, upper=n)
@@ -116,7 +116,7 @@ def _validate_graph(n_vertices, edges, order):
 
 
 def _seed_array(value, name, n):
-    arr = np.asarray(value)
+    arr = as_array(value, name)
     if arr.ndim == 0:
         arr = arr.reshape(1)
     if arr.size == 0:
@@ -127,7 +127,7 @@ def _seed_array(value, name, n):
 def _validate_labelled_seeds(seeds, labels, n):
     """Unique seed vertices with dense labels 0..k-1 and the original label values."""
     s = _seed_array(seeds, "seeds", n)
-    lab = np.asarray(labels)
+    lab = as_array(labels, "labels")
     if lab.ndim == 0:
         lab = np.full(s.shape, lab)
     lab = as_index_array(lab, "labels", ndim=1)

@@ -5,9 +5,63 @@ dtype/contiguity once and raise :class:`~lexfilter.InvalidInputError` with a
 message naming the argument.
 """
 
+import math
+import numbers
+
 import numpy as np
 
 from .._errors import InvalidInputError
+
+#: Largest accepted absolute coordinate. The triangle order squares and
+#: multiplies edge vectors (circumradius ~ L**3 / L**2, |cross|**2 ~ L**4), so
+#: coordinates far beyond this overflow float64 (1e308) and give inf/NaN keys.
+MAX_COORDINATE = 1e50
+
+
+def as_array(value, name, dtype=None):
+    """``np.asarray(value, dtype)`` raising InvalidInputError naming `name`.
+
+    Ragged nested lists, generators, dicts and the like fail inside NumPy
+    with a ValueError/TypeError that does not say which argument was bad.
+    """
+    if value is None:
+        raise InvalidInputError(f"`{name}` is None; give an array")
+    if isinstance(value, (dict, set, frozenset, str, bytes)) or (
+            not isinstance(value, np.ndarray) and hasattr(value, "__next__")):
+        raise InvalidInputError(
+            f"`{name}` must be an array or a list of numbers, got {type(value).__name__}")
+    try:
+        return np.asarray(value) if dtype is None else np.asarray(value, dtype=dtype)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidInputError(
+            f"`{name}` could not be read as a rectangular numeric array "
+            f"(ragged nested lists or non-numbers?): {exc}") from None
+
+
+def as_real(value, name, *, low=None, high=None, low_open=False):
+    """Return `value` as a finite Python float in [low, high] (or (low, high])."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating,
+                                                                     np.integer)):
+        raise InvalidInputError(
+            f"`{name}` must be a real number, got {type(value).__name__} {value!r}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise InvalidInputError(f"`{name}` must be finite, got {x}")
+    if low is not None and (x < low or (low_open and x == low)):
+        raise InvalidInputError(
+            f"`{name}` must be {'>' if low_open else '>='} {low:g}, got {x:g}")
+    if high is not None and x > high:
+        raise InvalidInputError(f"`{name}` must be <= {high:g}, got {x:g}")
+    return x
+
+
+def as_flag(value, name):
+    """Return `value` as a bool; only True/False (NumPy bools, 0 and 1 too)."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)) and value in (0, 1):
+        return bool(value)
+    raise InvalidInputError(f"`{name}` must be True or False, got {value!r}")
 
 
 def as_index_array(value, name, *, ndim=1, width=None, upper=None, allow_empty=True):
@@ -16,10 +70,7 @@ def as_index_array(value, name, *, ndim=1, width=None, upper=None, allow_empty=T
     Raises InvalidInputError naming `name` for non-integers, wrong shape,
     negative or out-of-range entries.
     """
-    try:
-        arr = np.asarray(value)
-    except Exception as exc:  # ragged lists and the like
-        raise InvalidInputError(f"`{name}` could not be read as an array: {exc}") from None
+    arr = as_array(value, name)
     if arr.size == 0:
         if arr.ndim != ndim:  # e.g. [] for an (m, k) argument: keep the known width
             arr = arr.reshape((0,) * (ndim - 1) + ((0,) if width is None else (width,))) \
@@ -29,7 +80,10 @@ def as_index_array(value, name, *, ndim=1, width=None, upper=None, allow_empty=T
     if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.integer) or arr.size == 0):
         if np.issubdtype(arr.dtype, np.floating) and arr.size and np.all(np.isfinite(arr)) \
                 and np.all(arr == np.round(arr)):
-            pass  # integral floats (e.g. from a text file) are accepted
+            if np.abs(arr).max() >= 2.0 ** 62:  # would wrap around in the int64 cast
+                raise InvalidInputError(
+                    f"`{name}` has index {float(np.abs(arr).max()):g}, beyond the int64 range")
+            # integral floats (e.g. from a text file) are accepted
         else:
             raise InvalidInputError(
                 f"`{name}` must hold integer indices, got dtype {arr.dtype}")
@@ -39,7 +93,9 @@ def as_index_array(value, name, *, ndim=1, width=None, upper=None, allow_empty=T
     if width is not None and arr.shape[-1] != width:
         raise InvalidInputError(
             f"`{name}` must have shape (m, {width}), got shape {arr.shape}")
-    arr = np.ascontiguousarray(arr, dtype=np.int64)
+    # empty arrays of any dtype (e.g. complex) become int64 without a cast
+    arr = np.ascontiguousarray(arr, dtype=np.int64) if arr.size else np.zeros(arr.shape,
+                                                                              np.int64)
     if arr.size:
         if arr.min() < 0:
             raise InvalidInputError(f"`{name}` has a negative index ({arr.min()})")
@@ -51,7 +107,7 @@ def as_index_array(value, name, *, ndim=1, width=None, upper=None, allow_empty=T
 
 def as_simplices(value, name, *, min_vertices=1, allow_empty=False):
     """Return `value` as an (m, k) int64 array of simplices with distinct vertices."""
-    arr = np.asarray(value) if not isinstance(value, np.ndarray) else value
+    arr = as_array(value, name)
     if arr.ndim != 2:
         raise InvalidInputError(
             f"`{name}` must be a 2-dimensional (m, k) array of vertex indices, "
@@ -89,7 +145,7 @@ def as_order(value, m, name="order"):
 
 def as_chain_mask(value, m, name="chain"):
     """Return a chain given as a boolean mask of length m or an index array as a mask."""
-    arr = np.asarray(value)
+    arr = as_array(value, name)
     if arr.dtype == bool:
         if arr.shape != (m,):
             raise InvalidInputError(
@@ -105,10 +161,29 @@ def as_chain_mask(value, m, name="chain"):
 
 
 def as_points(value, name="points", *, dims=(3,), min_points=1):
-    """Return `value` as a finite (n, d) float64 C-contiguous array."""
+    """Return `value` as a finite (n, d) float64 C-contiguous array.
+
+    Always a new array when `value` is not already float64 and C-contiguous;
+    never written to. Accepted: any real integer or floating dtype (int32,
+    float32, ...), lists, object arrays of real numbers. Refused: bool,
+    complex (NumPy would drop the imaginary part), strings, NaN/inf and
+    coordinates beyond ``MAX_COORDINATE``.
+    """
+    raw = as_array(value, name)
+    if raw.dtype.kind in "bcUSVMm":
+        what = {"b": "bool", "c": "complex", "U": "string", "S": "bytes"}.get(
+            raw.dtype.kind, str(raw.dtype))
+        raise InvalidInputError(
+            f"`{name}` must hold float coordinates (real numbers), got {what} dtype {raw.dtype}")
+    if raw.dtype.kind == "O" and raw.size and any(
+            isinstance(x, (bool, np.bool_, complex, np.complexfloating, str, bytes))
+            for x in raw.ravel()):
+        raise InvalidInputError(
+            f"`{name}` is an object array holding non-real values (bool, complex, str); "
+            f"give real coordinates")
     try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        arr = np.asarray(raw, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as exc:
         raise InvalidInputError(f"`{name}` could not be read as float coordinates: {exc}") from None
     if arr.ndim != 2 or arr.shape[1] not in dims:
         want = " or ".join(f"(n, {d})" for d in dims)
@@ -121,4 +196,11 @@ def as_points(value, name="points", *, dims=(3,), min_points=1):
         raise InvalidInputError(
             f"`{name}` has {int(bad.sum())} point(s) with NaN or infinite coordinates "
             f"(first: row {int(np.flatnonzero(bad)[0])})")
+    big = np.abs(arr).max(axis=1) > MAX_COORDINATE if arr.size else np.zeros(0, dtype=bool)
+    if big.any():
+        i = int(np.flatnonzero(big)[0])
+        raise InvalidInputError(
+            f"`{name}` has {int(big.sum())} point(s) with a coordinate beyond "
+            f"±{MAX_COORDINATE:g} (first: row {i}, {arr[i].tolist()}); squared distances "
+            f"would overflow: rescale the cloud")
     return np.ascontiguousarray(arr)

@@ -199,11 +199,19 @@ def simplex_codes(*arrays):
             code *= base
             code += allrows[:, c]
     else:
-        # rank the prefix, then append one column: rank < N, so N * base fits
+        # rank the prefix, then append one column: rank < N, so rank * base + x
+        # fits when N * base does; otherwise rank the (prefix rank, column)
+        # pairs themselves (exact for any vertex ids)
         code = allrows[:, 0].copy()
         for c in range(1, w):
             _, code = np.unique(code, return_inverse=True)
-            code = code.astype(np.int64).reshape(-1) * base + allrows[:, c]
+            code = code.astype(np.int64).reshape(-1)
+            if (int(code.max()) + 1) * base < 2 ** 63:
+                code = code * base + allrows[:, c]
+            else:
+                _, code = np.unique(np.stack([code, allrows[:, c]], axis=1), axis=0,
+                                    return_inverse=True)
+                code = code.astype(np.int64).reshape(-1)
     return tuple(np.split(code, np.cumsum(sizes)[:-1]))
 
 
