@@ -64,6 +64,22 @@ def _cgal_built():
 
 
 def _qhull(points):
+    # qhull on exact duplicates may keep two copies of one point as vertices
+    # (zero-length edges, flat tetrahedra) while dropping another point
+    # entirely; triangulate the first copy of each distinct point instead
+    # and report the other copies, as the CGAL backend does
+    _, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    if first.size == points.shape[0]:
+        return _qhull_distinct(points)
+    keep = np.sort(first)
+    tets, nbrs, cop, cop_rep = _qhull_distinct(points[keep])
+    first_of = first[inverse]  # the first copy of every point's coordinates
+    dups = np.flatnonzero(first_of != np.arange(points.shape[0]))
+    return (keep[tets], nbrs, np.r_[keep[cop], dups], np.r_[keep[cop_rep], first_of[dups]])
+
+
+def _qhull_distinct(points):
     from scipy.spatial import Delaunay, QhullError
 
     try:

@@ -8,7 +8,7 @@ import warnings
 
 import numpy as np
 
-from .._errors import BoundaryError, LexfilterWarning, SeedError
+from .._errors import BoundaryError, InvalidInputError, LexfilterWarning, SeedError
 from ..io._pickpoints import default_pp_path, read_pickpoints, split_seeds
 from ._manifest import coerce_parameters, filter_spec
 
@@ -39,6 +39,15 @@ def _pp_file(params, ms, loaded_from):
     return read_pickpoints(path)
 
 
+def _current_mesh(ms, filter_name):
+    """The current layer of `ms`, or a clear error when the MeshSet is empty."""
+    if ms.mesh_number() == 0:
+        raise InvalidInputError(
+            f"{filter_name}: the MeshSet has no layer; load a point cloud first "
+            f"(ms.load_new_mesh(path))")
+    return ms.current_mesh()
+
+
 def _new_layer(ms, points, faces, name):
     import pymeshlab
 
@@ -51,7 +60,7 @@ def apply_closed(ms, params, *, loaded_from=None):
     """Run the closed reconstruction on the current mesh of `ms`; add a layer."""
     from ..reconstruction._reconstructor import Reconstructor
 
-    m = ms.current_mesh()
+    m = _current_mesh(ms, "Lexicographic closed reconstruction")
     label = m.label()
     points = np.asarray(m.vertex_matrix(), dtype=np.float64)
     source = params["seedsource"]
@@ -99,7 +108,7 @@ def apply_open(ms, params, *, loaded_from=None):
 
     from ..reconstruction._open import reconstruct_open
 
-    m = ms.current_mesh()
+    m = _current_mesh(ms, "Lexicographic open patch")
     label = m.label()
     points = np.asarray(m.vertex_matrix(), dtype=np.float64)
     source = params["boundarysource"]

@@ -13,7 +13,7 @@ import numpy as np
 
 from .._errors import InvalidInputError, LexfilterWarning, SeedError
 from ..core._lexmincut import lexicographic_partition
-from ..core._validation import as_points
+from ..core._validation import as_array, as_flag, as_points, as_real
 from ..geometry._orientation import outward_faces
 from ._topology import SurfaceTopology, surface_topology
 
@@ -132,7 +132,7 @@ class ClosedReconstruction:
 def _points_or_none(value, name):
     if value is None:
         return None
-    arr = np.asarray(value, dtype=np.float64)
+    arr = as_array(value, name)
     if arr.ndim == 1 and arr.size == 3:
         arr = arr.reshape(1, 3)
     return as_points(arr, name, min_points=0)
@@ -286,6 +286,16 @@ def _cut_faces(rec, partition):
 def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, regions=None,
                               seeds="auto", min_persistence=2.0, make_manifold=False,
                               min_point_share=0.5, max_normal_seeds=4096):
+    if not isinstance(seeds, str) or seeds not in SEED_SOURCES:  # before any geometry is computed
+        raise InvalidInputError(f"`seeds` must be one of {SEED_SOURCES}, got {seeds!r}")
+    # persistence is a ratio birth / death >= 1; below 1 every void qualifies
+    min_persistence = as_real(min_persistence, "min_persistence", low=1.0)
+    min_point_share = as_real(min_point_share, "min_point_share", low=0.0, high=1.0)
+    make_manifold = as_flag(make_manifold, "make_manifold")
+    if isinstance(max_normal_seeds, (bool, np.bool_)) or not isinstance(
+            max_normal_seeds, (int, np.integer)) or max_normal_seeds < 1:
+        raise InvalidInputError(
+            f"`max_normal_seeds` must be a positive integer, got {max_normal_seeds!r}")
     t_start = dict(rec.timings)
     tt = rec.tetrahedralization
     dual, order = rec.dual, rec.order

@@ -17,7 +17,7 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
 from .._errors import BoundaryError, InvalidInputError, NotABoundaryError
-from ..core._validation import as_index_array, as_points
+from ..core._validation import as_flag, as_index_array, as_points
 from ..geometry._orientation import smallest_first
 from ._closed import ReconstructionInfo
 from ._topology import SurfaceTopology, surface_topology
@@ -133,9 +133,21 @@ def _polylines(points, boundary, boundary_vertices, boundary_edges):
         lines = order_boundary_vertices(points, boundary_vertices)
     else:
         seq = boundary
-        if isinstance(seq, np.ndarray) and seq.ndim == 1 or (
-                len(seq) and np.ndim(seq[0]) == 0):
+        if isinstance(seq, (str, bytes, dict, set)) or not hasattr(seq, "__len__"):
+            raise BoundaryError(
+                f"`boundary` must be a closed polyline of point indices ([a, b, c, a]) or a "
+                f"list of them, got {type(seq).__name__}")
+        if isinstance(seq, np.ndarray):
+            if seq.ndim == 1:
+                seq = [seq]
+            elif seq.ndim != 2:
+                raise BoundaryError(
+                    f"`boundary` as an array must be one polyline (k,) or several (p, k), "
+                    f"got shape {seq.shape}")
+        elif len(seq) and not hasattr(seq[0], "__len__"):  # one flat polyline
             seq = [seq]
+        if len(seq) == 0:
+            raise BoundaryError("`boundary` is empty: give a closed polyline [a, b, c, a]")
         lines = []
         for k, line in enumerate(seq):
             arr = as_index_array(line, f"boundary[{k}]", upper=n)
@@ -149,7 +161,7 @@ def _polylines(points, boundary, boundary_vertices, boundary_edges):
                     f"{max(arr.size - 1, 0)}")
             body = arr[:-1]
             if np.unique(body).size != body.size:
-                dup = body[np.flatnonzero(np.bincount(body) > 1)[0]] if body.size else -1
+                dup = np.flatnonzero(np.bincount(body) > 1)[0]  # the vertex id itself
                 raise BoundaryError(
                     f"boundary polyline {k} visits vertex {int(dup)} twice; a boundary must be "
                     f"a simple closed polyline (split it into several)")
@@ -351,8 +363,16 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
                             complex="delaunay", radius=None, make_manifold=False):
     from ..core._cotree import cotree_filling
 
-    if complex not in COMPLEXES:
+    if not isinstance(complex, str) or complex not in COMPLEXES:
         raise InvalidInputError(f"`complex` must be one of {COMPLEXES}, got {complex!r}")
+    make_manifold = as_flag(make_manifold, "make_manifold")
+    if complex == "cech":
+        ok = not isinstance(radius, (bool, np.bool_)) and isinstance(
+            radius, (int, float, np.integer, np.floating)) and np.isfinite(radius) and radius > 0
+        if not ok:
+            raise InvalidInputError(f"`radius` must be a positive length for complex='cech', "
+                                    f"got {radius!r}")
+        radius = float(radius)
     if make_manifold and complex != "delaunay":
         raise InvalidInputError("make_manifold is available with complex='delaunay' only")
     repair = None
@@ -362,9 +382,6 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
     n = rec.n_points
     segs = np.concatenate(_polylines(rec.points, boundary, boundary_vertices, boundary_edges))
     if complex == "cech":
-        if radius is None or not np.isfinite(radius) or radius <= 0:
-            raise InvalidInputError(f"`radius` must be a positive length for complex='cech', "
-                                    f"got {radius!r}")
         t0 = time.perf_counter()
         tri, pairs = _cech_complex(pts, radius)
         timings["cech_complex"] = time.perf_counter() - t0
