@@ -20,14 +20,14 @@ chains and applications to point cloud triangulations*, SoCG 2020.
 """
 
 import dataclasses
-import operator
 
 import numba
 import numpy as np
 
 from .._errors import InvalidInputError, NotABoundaryError, NotACycleError
 from ._unionfind import packed_find, packed_link
-from ._validation import as_array, as_index_array, as_order
+from ._kernels import sort3
+from ._validation import as_array, as_index_array, as_order, as_vertex_count
 
 __all__ = ["CotreeInfo", "cotree_filling"]
 
@@ -66,15 +66,6 @@ class CotreeInfo:
 # kernels
 
 
-@numba.njit(cache=True, inline="always")
-def _sort3(a, b, c):
-    if a > b:
-        a, b = b, a
-    if b > c:
-        b, c = c, b
-    if a > b:
-        a, b = b, a
-    return a, b, c
 
 
 def _edge_ids(tri, rows, n_points, cyc):
@@ -132,7 +123,7 @@ def _edge_ids_kernel(tri, rows, cyc, rank, start, entry, eid, mark, idof, cycle_
         if rank[c] < 0:
             rank[c] = nr
             nr += 1
-        a, b, c = _sort3(rank[a], rank[b], rank[c])
+        a, b, c = sort3(rank[a], rank[b], rank[c])
         start[a + 1] += 2
         start[b + 1] += 1
     # cycle edges between two triangle vertices join the buckets; others are
@@ -150,7 +141,7 @@ def _edge_ids_kernel(tri, rows, cyc, rank, start, entry, eid, mark, idof, cycle_
     # entry = (upper vertex << 32) | slot; triangles' slots first, then cycle edges
     for t in range(f):
         i = rows[t]
-        a, b, c = _sort3(rank[tri[i, 0]], rank[tri[i, 1]], rank[tri[i, 2]])
+        a, b, c = sort3(rank[tri[i, 0]], rank[tri[i, 1]], rank[tri[i, 2]])
         s = 3 * t
         p = pos[a]
         entry[p] = (np.int64(b) << 32) | s
@@ -326,15 +317,7 @@ def _scatter_cycle(cycle_ids, n_edges):
 
 
 def _validate(n_dual_vertices, dual_edges, triangles, order, cycle_edges):
-    try:
-        n = operator.index(n_dual_vertices)
-    except TypeError:
-        raise InvalidInputError(
-            f"`n_dual_vertices` must be an integer, got {type(n_dual_vertices).__name__}") from None
-    if n < 1:
-        raise InvalidInputError(f"`n_dual_vertices` must be at least 1, got {n}")
-    if n >= 2**31 - 1:
-        raise InvalidInputError(f"`n_dual_vertices` = {n} exceeds the int32 index range")
+    n = as_vertex_count(n_dual_vertices, "n_dual_vertices")
     de = as_array(dual_edges, "dual_edges")
     if de.ndim != 2 or de.shape[1] != 2:
         raise InvalidInputError(f"`dual_edges` must have shape (f, 2), got shape {de.shape}")

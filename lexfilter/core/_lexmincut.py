@@ -35,7 +35,6 @@ chains and applications to point cloud triangulations*, SoCG 2020, Alg. 5.
 """
 
 import dataclasses
-import operator
 
 import numba
 import numpy as np
@@ -43,7 +42,7 @@ import numpy as np
 from .._errors import InvalidInputError, SeedError
 from ._unionfind import (MAX_TAG, packed_find, packed_link, packed_root_code, packed_tag,
                          packed_tags_of_all)
-from ._validation import as_array, as_index_array, as_order
+from ._validation import as_array, as_index_array, as_order, as_vertex_count
 
 __all__ = ["MinCut", "Partition", "lexicographic_min_cut", "lexicographic_partition",
            "spanning_forest_labelling"]
@@ -98,15 +97,7 @@ class Partition:
 
 
 def _validate_graph(n_vertices, edges, order):
-    try:
-        n = operator.index(n_vertices)
-    except TypeError:
-        raise InvalidInputError(
-            f"`n_vertices` must be an integer, got {type(n_vertices).__name__}") from None
-    if n < 1:
-        raise InvalidInputError(f"`n_vertices` must be at least 1, got {n}")
-    if n >= 2**31 - 1:
-        raise InvalidInputError(f"`n_vertices` = {n} exceeds the int32 index range")
+    n = as_vertex_count(n_vertices, "n_vertices")
     e = as_array(edges, "edges")
     if e.ndim != 2 or e.shape[1] != 2:
         raise InvalidInputError(f"`edges` must have shape (m, 2), got shape {e.shape}")

@@ -204,3 +204,19 @@ def as_points(value, name="points", *, dims=(3,), min_points=1):
             f"±{MAX_COORDINATE:g} (first: row {i}, {arr[i].tolist()}); squared distances "
             f"would overflow: rescale the cloud")
     return np.ascontiguousarray(arr)
+
+
+def as_vertex_count(value, name):
+    """A graph's number of vertices: an integer in [1, 2**31 - 1) (int32 union-find indices)."""
+    import operator
+
+    try:
+        n = operator.index(value)
+    except TypeError:
+        raise InvalidInputError(
+            f"`{name}` must be an integer, got {type(value).__name__}") from None
+    if n < 1:
+        raise InvalidInputError(f"`{name}` must be at least 1, got {n}")
+    if n >= 2**31 - 1:
+        raise InvalidInputError(f"`{name}` = {n} exceeds the int32 index range")
+    return n
