@@ -503,7 +503,8 @@ def write_report(path, figdir, rows, srows, dmeta, meta, figs):
       f"({'quick' if meta['quick'] else 'full'} run).\n")
     A(f"- Machine: {cpu}, {ncpu} cores, {mem} RAM, {platform.system()} {platform.release()}")
     A(f"- **Shared machine**: other engineers' test runs were active. Load average "
-      f"(1/5/15 min) at start {meta['load_start']}, at end {meta['load_end']}; 1-min load seen "
+      f"(1/5/15 min) at start {' / '.join(map(str, meta['load_start']))}, at end "
+      f"{' / '.join(map(str, meta['load_end']))}; 1-min load seen "
       f"at the start of runs: min {meta['load_min']:.2f}, median {meta['load_med']:.2f}, "
       f"max {meta['load_max']:.2f} (on {ncpu} cores). Wall times are therefore noisy and "
       "pessimistic. *CPU s* = user+sys of the whole child process (interpreter start, imports "
@@ -617,7 +618,9 @@ def write_report(path, figdir, rows, srows, dmeta, meta, figs):
     A("")
 
     A("## All runs\n")
-    A("Distances in % of the diagonal: mean / p95 / max.\n")
+    A("Distances in % of the diagonal: mean / p95 / max. *genus\\** = (2·comps − χ)/2 of a closed "
+      "2-manifold whose faces are not coherently oriented (e.g. CGAL Advancing Front's index "
+      "triples).\n")
     A("| dataset | method | outcome | time s | CPU s | peak RSS MB | faces | pts used % | watertight "
       "| manifold | non-mf edges | boundary edges | comps | genus | out→gt mean/p95/max | "
       "gt→out mean/p95/max | same tri % |")
@@ -635,7 +638,7 @@ def write_report(path, figdir, rows, srows, dmeta, meta, figs):
           f"{r['peak_rss_mb']:.0f} | {r['faces']} | {_fmt_pct(r['point_share'])} | "
           f"{_yn(t['watertight'])} | {_yn(t['manifold'])} | {t['nonmanifold_edges']} | "
           f"{t['boundary_edges']} | {t['components']} | "
-          f"{'–' if t['genus'] is None else t['genus']} | "
+          f"{_genus(t)} | "
           f"{_fmt_pct(o['mean'])} / {_fmt_pct(o['p95'])} / {_fmt_pct(o['max'])} | "
           f"{_fmt_pct(g['mean'])} / {_fmt_pct(g['p95'])} / {_fmt_pct(g['max'])} | {same} |")
     A("")
@@ -682,6 +685,14 @@ def write_report(path, figdir, rows, srows, dmeta, meta, figs):
                 f"{r['peak_rss_mb'] / r['n'] * 1e3:.2f} KB/point peak)" for r in big) + ".\n")
     with open(path, "w") as fh:
         fh.write("\n".join(L) + "\n")
+
+
+def _genus(t):
+    if t["genus"] is not None:
+        return str(t["genus"])
+    if t["watertight"] and t["manifold"]:  # closed 2-manifold, faces not coherently oriented
+        return f"{(2 * t['components'] - t['euler_characteristic']) // 2}*"
+    return "–"
 
 
 def _ok(rows, d, m):
