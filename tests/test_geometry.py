@@ -1,7 +1,6 @@
 """Delaunay wrapper, dual graph, simplex order, point location, orientation."""
 
 import itertools
-import warnings
 
 import numpy as np
 import pytest

@@ -125,7 +125,6 @@ def test_delaunay_and_cech_agree_when_both_contain_the_answer(backend):
 
 @pytest.mark.parametrize("seed", range(5))
 def test_cech_variant_equals_reference_alg43(seed, backend):
-    rng = np.random.default_rng(seed)
     p, rim_n, _ = hemisphere_with_clutter(300, rim_n=16, seed=seed, sigma=0.01)
     loop = np.r_[np.arange(rim_n), 0]
     radius = 0.35

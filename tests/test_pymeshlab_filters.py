@@ -1,6 +1,5 @@
 """The two filters driven exactly as a PyMeshLab user would, and the manifest they come from."""
 
-import inspect
 import json
 import os
 
@@ -13,7 +12,7 @@ import lexfilter  # noqa: E402  (registers the filters)
 from lexfilter import BoundaryError, FilterScriptError, SeedError  # noqa: E402
 from lexfilter.io import write_pickpoints  # noqa: E402
 from lexfilter.meshlab import register, registered_filters  # noqa: E402
-from lexfilter.meshlab._manifest import load_manifest, manifest_path  # noqa: E402
+from lexfilter.meshlab._manifest import load_manifest  # noqa: E402
 
 from _clouds import sample_mesh_dir, sphere, torus, core_circle  # noqa: E402
 

@@ -6,7 +6,7 @@ idempotent and patches nothing else. ``import lexfilter`` calls it once when
 PyMeshLab is installed.
 """
 
-from ._filters import FILTERS, make_method
+from ._filters import make_method
 from ._manifest import coerce_parameters, filter_spec, load_manifest
 
 __all__ = ["register", "registered_filters", "load_manifest", "filter_spec",

@@ -3,12 +3,9 @@
 This is the only place that turns a ``pymeshlab.Mesh`` into arrays and back.
 """
 
-import os
-import warnings
-
 import numpy as np
 
-from .._errors import BoundaryError, InvalidInputError, LexfilterWarning, SeedError
+from .._errors import BoundaryError, InvalidInputError, SeedError
 from ..io._pickpoints import default_pp_path, read_pickpoints, split_seeds
 from ._manifest import coerce_parameters, filter_spec
 

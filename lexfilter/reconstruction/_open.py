@@ -17,7 +17,7 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
 from .._errors import BoundaryError, InvalidInputError, NotABoundaryError
-from ..core._validation import as_flag, as_index_array, as_points
+from ..core._validation import as_flag, as_index_array
 from ..geometry._orientation import smallest_first
 from ._closed import ReconstructionInfo
 from ._topology import SurfaceTopology, surface_topology
