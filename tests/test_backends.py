@@ -1,5 +1,7 @@
 """Both Delaunay backends give the same reconstructions on general-position clouds."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -61,3 +63,10 @@ def test_cgal_requested_but_missing(monkeypatch):
     with pytest.raises(BackendUnavailableError, match="libcgal-dev"):
         reconstruct_closed(sphere(100), backend="cgal")
     assert d.delaunay_3d(sphere(100), backend="auto").backend == "qhull"
+
+
+@pytest.mark.skipif(not os.environ.get("LEXFILTER_REQUIRE_CGAL"),
+                    reason="set LEXFILTER_REQUIRE_CGAL=1 (CI does) to require the CGAL backend")
+def test_cgal_backend_was_built_when_required():
+    # CI installs libcgal-dev: a build that silently fell back to qhull must fail there
+    assert _cgal_built()

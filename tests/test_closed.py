@@ -220,3 +220,12 @@ def test_bad_seed_arguments(backend):
         reconstruct_closed(p, normals=np.ones((10, 3)), backend=backend)
     with pytest.raises(SeedError, match="`regions` is empty"):
         reconstruct_closed(p, regions=[], backend=backend)
+
+
+def test_automatic_seeds_on_exactly_cospherical_points(fast_backend):
+    # regression: every circumradius ties up to rounding; a single "oldest" tetrahedron
+    # was a surface sliver and the result was that sliver's 4 faces (report of issue 7)
+    p = sphere(3000, sigma=0.0, seed=0)
+    r = reconstruct_closed(p, backend=fast_backend)
+    assert r.topology.watertight and r.topology.genus == 0
+    assert r.info.point_share == 1.0

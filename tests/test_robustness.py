@@ -18,14 +18,15 @@ from lexfilter import (BoundaryError, DegenerateInputError, FileFormatError, Fil
 from lexfilter.core import (cotree_filling, lexicographic_min_cut, lexicographic_minimal_filling,
                             lexicographic_optimal_homologous_chain, lexicographic_partition)
 from lexfilter.core._z2 import simplex_codes
-from lexfilter.geometry._delaunay import delaunay_3d
+from lexfilter.geometry._delaunay import _cgal_built, delaunay_3d
 from lexfilter.io._mlx import read_filter_script, write_filter_script
 from lexfilter.io._pickpoints import read_pickpoints
 from lexfilter.io._xml import MAX_XML_BYTES, parse_xml
 
 from _clouds import sphere
 
-BACKENDS = ["cgal", "qhull"]
+# every backend that is built (qhull always; CGAL when the extension compiled)
+BACKENDS = (["cgal"] if _cgal_built() else []) + ["qhull"]
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 # ---------------------------------------------------------------- tiny inputs
@@ -425,6 +426,7 @@ def test_massive_ties_deterministic_bit_for_bit(backend, kind):
         assert np.unique(runs[0].faces).size == 48
 
 
+@pytest.mark.skipif(not _cgal_built(), reason="CGAL extension not built")
 def test_cgal_triangulation_permutation_invariant_even_with_ties():
     """CGAL's symbolic perturbation does not depend on insertion order: a cospherical
     grid is triangulated the same way after relabelling (qhull does not promise this)."""

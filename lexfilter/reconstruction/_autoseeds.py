@@ -19,6 +19,7 @@ up front, so it cannot pose as an infinitely persistent void.
 """
 
 import dataclasses
+import functools
 
 import numba
 import numpy as np
@@ -126,12 +127,13 @@ def delaunay_radius_values(points, tetrahedra, dual):
 
 
 @numba.njit(cache=True)
-def _elder_rule(edges, order_desc, edge_val, birth, birth_tet, n_vertices):
+def _elder_rule(edges, order_desc, edge_val, birth, fatness, birth_tet, n_vertices):
     parent = np.arange(n_vertices)
     n = order_desc.shape[0]
     dead_tet = np.empty(n_vertices, dtype=np.int64)
     dead_birth = np.empty(n_vertices)
     dead_death = np.empty(n_vertices)
+    dead_step = np.empty(n_vertices, dtype=np.int64)
     k = 0
     for idx in range(n):
         e = order_desc[idx]
@@ -139,15 +141,51 @@ def _elder_rule(edges, order_desc, edge_val, birth, birth_tet, n_vertices):
         rv = find(parent, edges[e, 1])
         if ru == rv:
             continue
-        # the younger (smaller birth) dies; ties: larger birth tet index dies
-        if birth[ru] < birth[rv] or (birth[ru] == birth[rv] and birth_tet[ru] > birth_tet[rv]):
+        # the younger (smaller birth) dies; equal births (cospherical input): the
+        # thinner birth tetrahedron dies, so a void is represented by a fat, central
+        # tetrahedron rather than a sliver at the surface; then the larger index
+        bu, bv = birth[ru], birth[rv]
+        if bu < bv or (bu == bv and (fatness[birth_tet[ru]] < fatness[birth_tet[rv]] or (
+                fatness[birth_tet[ru]] == fatness[birth_tet[rv]]
+                and birth_tet[ru] > birth_tet[rv]))):
             ru, rv = rv, ru
         dead_tet[k] = birth_tet[rv]
         dead_birth[k] = birth[rv]
         dead_death[k] = edge_val[e]
+        dead_step[k] = idx
         k += 1
         parent[rv] = ru
-    return dead_tet[:k], dead_birth[:k], dead_death[:k]
+    return dead_tet[:k], dead_birth[:k], dead_death[:k], dead_step[:k]
+
+
+@numba.njit(cache=True)
+def _component_before(edges, order_desc, stop, seed, n_vertices):
+    """Vertices joined to `seed` by the first `stop` edges of the pass (the void just before it dies)."""
+    parent = np.arange(n_vertices)
+    for idx in range(stop):
+        e = order_desc[idx]
+        ru = find(parent, edges[e, 0])
+        rv = find(parent, edges[e, 1])
+        if ru != rv:
+            parent[rv] = ru
+    r = find(parent, seed)
+    out = np.zeros(n_vertices, dtype=np.bool_)
+    for x in range(n_vertices):
+        out[x] = find(parent, x) == r
+    return out
+
+
+@numba.njit(cache=True)
+def _volumes(p, tets):
+    out = np.empty(tets.shape[0])
+    for i in range(tets.shape[0]):
+        a, b, c, d = tets[i, 0], tets[i, 1], tets[i, 2], tets[i, 3]
+        ux, uy, uz = p[b, 0] - p[a, 0], p[b, 1] - p[a, 1], p[b, 2] - p[a, 2]
+        vx, vy, vz = p[c, 0] - p[a, 0], p[c, 1] - p[a, 1], p[c, 2] - p[a, 2]
+        wx, wy, wz = p[d, 0] - p[a, 0], p[d, 1] - p[a, 1], p[d, 2] - p[a, 2]
+        out[i] = abs(ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx)
+                     + uz * (vx * wy - vy * wx)) / 6.0
+    return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -162,12 +200,22 @@ class Void:
         Filtration values (lengths) at which it appears and fills up.
     persistence : float
         ``birth / death`` (scale-free, >= 1).
+
+    Methods
+    -------
+    members()
+        The tetrahedra of the void just before it fills up (one union-find
+        replay): the inside seeds of the automatic closed reconstruction.
+        A single tetrahedron would not do on (nearly) cospherical input,
+        where every circumradius ties up to rounding and the "oldest" may be
+        a sliver at the surface.
     """
 
     tetrahedron: int
     birth: float
     death: float
     persistence: float
+    members: object = dataclasses.field(default=None, repr=False, compare=False)
 
 
 def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
@@ -205,14 +253,23 @@ def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
         fv = np.concatenate([fv, np.full(pre.size, np.inf)])
         order_desc = np.concatenate([np.arange(dual.triangles.shape[0], edges.shape[0]), order_desc])
         birth[pre] = -np.inf  # never the elder against infinity
-    dt, db, dd = _elder_rule(edges, order_desc, fv, birth, birth_tet, t + 1)
+    fat = np.empty(t + 1)
+    fat[:t] = _volumes(points, tetrahedra)
+    fat[t] = np.inf
+    dt, db, dd, ds = _elder_rule(edges, order_desc, fv, birth, fat, birth_tet, t + 1)
     keep = np.isfinite(db) & (dd > 0)
-    dt, db, dd = dt[keep], db[keep], dd[keep]
+    dt, db, dd, ds = dt[keep], db[keep], dd[keep], ds[keep]
     ratio = db / dd
     if ratio.size > top:  # only the few most persistent are wanted: no full sort
         cand = np.argpartition(-ratio, top - 1)[:top]
         cut = ratio[cand].min()
         cand = np.flatnonzero(ratio >= cut)  # keep every tie at the cut
-        dt, db, dd, ratio = dt[cand], db[cand], dd[cand], ratio[cand]
+        dt, db, dd, ds, ratio = dt[cand], db[cand], dd[cand], ds[cand], ratio[cand]
     best = np.lexsort((dt, -ratio))[:top]
-    return [Void(int(dt[i]), float(db[i]), float(dd[i]), float(ratio[i])) for i in best]
+
+    def members(step, tet):
+        inside = _component_before(edges, order_desc, step, tet, t + 1)[:t]
+        return np.flatnonzero(inside)
+
+    return [Void(int(dt[i]), float(db[i]), float(dd[i]), float(ratio[i]),
+                 functools.partial(members, int(ds[i]), int(dt[i]))) for i in best]

@@ -247,7 +247,7 @@ def _resolve_seeds(rec, inside, outside, normals, regions, seeds, min_persistenc
             f"{best:.3g} (< min_persistence={min_persistence:g}); the cloud is probably an "
             f"open surface — use the open patch (reconstruct_open / 'Lexicographic open "
             f"patch') or give inside seeds")
-    in_tets = np.unique([v.tetrahedron for v in chosen]).astype(np.int64)
+    in_tets = np.unique(np.concatenate([v.members() for v in chosen])).astype(np.int64)
     in_tets = np.setdiff1d(in_tets, out_tets)
     tets = np.concatenate([in_tets, out_tets])
     labels = np.r_[np.ones(in_tets.size, dtype=np.int64), np.zeros(out_tets.size, dtype=np.int64)]
