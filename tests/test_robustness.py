@@ -438,15 +438,15 @@ def test_cgal_triangulation_permutation_invariant_even_with_ties():
     assert np.array_equal(canon(a), canon(perm[b]))
 
 
-def test_exact_unit_sphere_with_automatic_seeds_warns():
-    """Exactly cospherical points: every tetrahedron has the same circumradius, so the
-    persistence 'void' is an arbitrary sliver and the cut is tiny; the user is warned
-    (documented in docs/robustness.md; give inside seeds)."""
+def test_exact_unit_sphere_with_automatic_seeds():
+    """Exactly cospherical points: every circumradius ties up to rounding. The automatic
+    seed is the whole void component before it fills (a single 'oldest' tetrahedron was
+    an arbitrary surface sliver and gave a 4-face cut), so the full sphere comes out."""
     rng = np.random.default_rng(0)
     p = rng.normal(size=(500, 3))
     p /= np.linalg.norm(p, axis=1, keepdims=True)
-    with pytest.warns(LexfilterWarning, match="lie on the reconstructed surface"):
-        reconstruct_closed(p, backend="qhull")
+    auto = reconstruct_closed(p, backend="qhull")
+    assert auto.topology.watertight and auto.info.points_used == 500
     r = reconstruct_closed(p, inside=[0, 0, 0], backend="qhull")
     assert r.topology.watertight and r.info.points_used == 500
 
