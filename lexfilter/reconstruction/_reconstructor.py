@@ -8,6 +8,7 @@ peeling (issue 6: interactive seeding).
 
 import time
 
+import numba
 import numpy as np
 
 from ..core._validation import as_points
@@ -17,6 +18,24 @@ from ..geometry._order import sorted_triangle_order
 from ..geometry._orientation import tetrahedron_signs
 
 __all__ = ["Reconstructor"]
+
+
+@numba.njit(cache=True)
+def _incidence(tets, n):
+    """CSR of the tetrahedra around each vertex by counting sort (ascending per vertex)."""
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    for v in tets.ravel():
+        indptr[v + 1] += 1
+    for i in range(n):
+        indptr[i + 1] += indptr[i]
+    fill = indptr[:-1].copy()
+    out = np.empty(tets.size, dtype=np.int64)
+    for t in range(tets.shape[0]):
+        for k in range(4):
+            v = tets[t, k]
+            out[fill[v]] = t
+            fill[v] += 1
+    return indptr, out
 
 
 class Reconstructor:
@@ -149,10 +168,7 @@ class Reconstructor:
     def vertex_tetrahedra(self):
         """CSR ``(indptr, tets)``: tetrahedra around each point."""
         def build():
-            flat = self.tetrahedralization.tetrahedra.ravel()
-            by_vertex = np.argsort(flat, kind="stable")
-            indptr = np.searchsorted(flat[by_vertex], np.arange(self.n_points + 1))
-            return indptr, by_vertex // 4
+            return _incidence(self.tetrahedralization.tetrahedra, self.n_points)
         return self._stage("vertex_tetrahedra", build, ("tetrahedralization",))
 
     def locate(self, queries):
