@@ -68,10 +68,14 @@ def _qhull(points):
     # (zero-length edges, flat tetrahedra) while dropping another point
     # entirely; triangulate the first copy of each distinct point instead
     # and report the other copies, as the CGAL backend does
+    # the usual case, no duplicate, is decided by one lexsort (np.unique with
+    # axis=0 costs several seconds at 1M points)
+    s = points[np.lexsort((points[:, 2], points[:, 1], points[:, 0]))]
+    if not np.any(np.all(s[1:] == s[:-1], axis=1)):
+        return _qhull_distinct(points)
+    del s
     _, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
     inverse = inverse.reshape(-1)
-    if first.size == points.shape[0]:
-        return _qhull_distinct(points)
     keep = np.sort(first)
     tets, nbrs, cop, cop_rep = _qhull_distinct(points[keep])
     first_of = first[inverse]  # the first copy of every point's coordinates
