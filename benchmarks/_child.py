@@ -25,8 +25,10 @@ def _status_mb(field):
 
 def run_child(func, timeout=3600, **kwargs):
     """Run ``func`` (a ``module:name`` string) in a child process; return its dict."""
+    # OMP_WAIT_POLICY=PASSIVE: with OpenMP's default spin-wait, Screened Poisson ran 40x
+    # slower here whenever the cores were shared (521 s vs 12.8 s at 1M points)
     env = dict(os.environ, PYTHONPATH=f"{ROOT}{os.pathsep}{ROOT / 'benchmarks'}"
-               f"{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
+               f"{os.pathsep}{os.environ.get('PYTHONPATH', '')}", OMP_WAIT_POLICY="PASSIVE")
     proc = subprocess.run([sys.executable, "-m", "_child", func, json.dumps(kwargs)],
                           capture_output=True, text=True, timeout=timeout, env=env,
                           cwd=str(ROOT / "benchmarks"))
