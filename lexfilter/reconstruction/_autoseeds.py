@@ -128,12 +128,25 @@ def delaunay_radius_values(points, tetrahedra, dual):
 
 @numba.njit(cache=True)
 def _elder_rule(edges, order_desc, edge_val, birth, fatness, birth_tet, n_vertices):
+    """One union-find pass in decreasing order; returns every death and, for each
+    dying component, where its members sit in a linked list of all vertices.
+
+    Members are kept as linked lists (``nxt``) concatenated on each union, so
+    the members of a component at the moment it dies are the ``size`` entries
+    from its ``head``: later unions append whole lists at the ends and never
+    split that run.
+    """
     parent = np.arange(n_vertices)
+    head = np.arange(n_vertices).astype(np.int32)
+    tail = np.arange(n_vertices).astype(np.int32)
+    nxt = np.full(n_vertices, -1, dtype=np.int32)
+    size = np.ones(n_vertices, dtype=np.int32)
     n = order_desc.shape[0]
     dead_tet = np.empty(n_vertices, dtype=np.int64)
     dead_birth = np.empty(n_vertices)
     dead_death = np.empty(n_vertices)
-    dead_step = np.empty(n_vertices, dtype=np.int64)
+    dead_head = np.empty(n_vertices, dtype=np.int64)
+    dead_size = np.empty(n_vertices, dtype=np.int64)
     k = 0
     for idx in range(n):
         e = order_desc[idx]
@@ -152,26 +165,23 @@ def _elder_rule(edges, order_desc, edge_val, birth, fatness, birth_tet, n_vertic
         dead_tet[k] = birth_tet[rv]
         dead_birth[k] = birth[rv]
         dead_death[k] = edge_val[e]
-        dead_step[k] = idx
+        dead_head[k] = head[rv]
+        dead_size[k] = size[rv]
         k += 1
         parent[rv] = ru
-    return dead_tet[:k], dead_birth[:k], dead_death[:k], dead_step[:k]
+        nxt[tail[ru]] = head[rv]
+        tail[ru] = tail[rv]
+        size[ru] += size[rv]
+    return dead_tet[:k], dead_birth[:k], dead_death[:k], dead_head[:k], dead_size[:k], nxt
 
 
 @numba.njit(cache=True)
-def _component_before(edges, order_desc, stop, seed, n_vertices):
-    """Vertices joined to `seed` by the first `stop` edges of the pass (the void just before it dies)."""
-    parent = np.arange(n_vertices)
-    for idx in range(stop):
-        e = order_desc[idx]
-        ru = find(parent, edges[e, 0])
-        rv = find(parent, edges[e, 1])
-        if ru != rv:
-            parent[rv] = ru
-    r = find(parent, seed)
-    out = np.zeros(n_vertices, dtype=np.bool_)
-    for x in range(n_vertices):
-        out[x] = find(parent, x) == r
+def _walk_list(nxt, start, count):
+    out = np.empty(count, dtype=np.int64)
+    x = start
+    for i in range(count):
+        out[i] = x
+        x = nxt[x]
     return out
 
 
@@ -204,8 +214,8 @@ class Void:
     Methods
     -------
     members()
-        The tetrahedra of the void just before it fills up (one union-find
-        replay): the inside seeds of the automatic closed reconstruction.
+        The tetrahedra of the void just before it fills up (recorded during
+        the pass as a run of a linked list): the inside seeds of the automatic closed reconstruction.
         A single tetrahedron would not do on (nearly) cospherical input,
         where every circumradius ties up to rounding and the "oldest" may be
         a sliver at the surface.
@@ -256,20 +266,20 @@ def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
     fat = np.empty(t + 1)
     fat[:t] = _volumes(points, tetrahedra)
     fat[t] = np.inf
-    dt, db, dd, ds = _elder_rule(edges, order_desc, fv, birth, fat, birth_tet, t + 1)
+    dt, db, dd, dh, dn, nxt = _elder_rule(edges, order_desc, fv, birth, fat, birth_tet, t + 1)
     keep = np.isfinite(db) & (dd > 0)
-    dt, db, dd, ds = dt[keep], db[keep], dd[keep], ds[keep]
+    dt, db, dd, dh, dn = dt[keep], db[keep], dd[keep], dh[keep], dn[keep]
     ratio = db / dd
     if ratio.size > top:  # only the few most persistent are wanted: no full sort
         cand = np.argpartition(-ratio, top - 1)[:top]
         cut = ratio[cand].min()
         cand = np.flatnonzero(ratio >= cut)  # keep every tie at the cut
-        dt, db, dd, ds, ratio = dt[cand], db[cand], dd[cand], ds[cand], ratio[cand]
+        dt, db, dd, dh, dn, ratio = dt[cand], db[cand], dd[cand], dh[cand], dn[cand], ratio[cand]
     best = np.lexsort((dt, -ratio))[:top]
 
-    def members(step, tet):
-        inside = _component_before(edges, order_desc, step, tet, t + 1)[:t]
-        return np.flatnonzero(inside)
+    def members(start, count):
+        m = _walk_list(nxt, start, count)
+        return np.sort(m[m < t])  # the infinite vertex never dies, but be safe
 
     return [Void(int(dt[i]), float(db[i]), float(dd[i]), float(ratio[i]),
-                 functools.partial(members, int(ds[i]), int(dt[i]))) for i in best]
+                 functools.partial(members, int(dh[i]), int(dn[i]))) for i in best]
