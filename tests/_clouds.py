@@ -28,6 +28,22 @@ def torus(n, R=1.0, r=0.3, sigma=0.002, seed=0):
                      rr * np.sin(v)], axis=1)
 
 
+def write_ply(path, points, *, binary=False):
+    """A minimal PLY of vertices only, written by hand (tests need broken files too); returns str(path)."""
+    points = np.asarray(points)
+    header = (f"ply\nformat {'binary_little_endian' if binary else 'ascii'} 1.0\n"
+              f"element vertex {len(points)}\nproperty float x\nproperty float y\n"
+              f"property float z\nend_header\n")
+    with open(path, "wb" if binary else "w") as fh:
+        if binary:
+            fh.write(header.encode())
+            fh.write(np.asarray(points, dtype="<f4").tobytes())
+        else:
+            fh.write(header)
+            np.savetxt(fh, points, fmt="%.7g")
+    return str(path)
+
+
 def core_circle(k=4, R=1.0):
     a = np.linspace(0, 2 * np.pi, k, endpoint=False)
     return np.stack([R * np.cos(a), R * np.sin(a), np.zeros(k)], axis=1)

@@ -16,32 +16,19 @@ pymeshlab = pytest.importorskip("pymeshlab")
 from lexfilter import FileFormatError  # noqa: E402
 from lexfilter.batch import (Task, clean_stale_temps, discover_inputs, plan_outputs,  # noqa: E402
                              previous_outcome, run_batch)
+from _clouds import sphere, write_ply  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def noisy_sphere(n, seed):
-    rng = np.random.default_rng(seed)
-    p = rng.normal(size=(n, 3))
-    p /= np.linalg.norm(p, axis=1, keepdims=True)
-    return p * (1 + 0.01 * rng.normal(size=(n, 1)))
-
-
-def write_ply(path, points):
-    with open(path, "w") as fh:
-        fh.write(f"ply\nformat ascii 1.0\nelement vertex {len(points)}\nproperty float x\n"
-                 "property float y\nproperty float z\nend_header\n")
-        np.savetxt(fh, points, fmt="%.7g")
 
 
 def make_scans(folder, n_good=20, seed=0):
     folder.mkdir(exist_ok=True)
     rng = np.random.default_rng(seed)
     for i in range(n_good):
-        write_ply(folder / f"scan{i:02d}.ply", noisy_sphere(int(rng.integers(1000, 1600)), i))
+        write_ply(folder / f"scan{i:02d}.ply", sphere(int(rng.integers(1000, 1600)), sigma=0.01, seed=i))
     text = (folder / "scan00.ply").read_text()
     (folder / "broken_truncated.ply").write_text(text[: len(text) // 3])
-    bad = noisy_sphere(500, 99)
+    bad = sphere(500, sigma=0.01, seed=99)
     bad[17] = np.nan
     write_ply(folder / "broken_nans.ply", bad)
     (folder / "broken_two.xyz").write_text("0 0 0\n1 1 1\n")
@@ -108,8 +95,8 @@ def test_resume_does_no_work(batch_run, tmp_path):
 def test_resume_redoes_a_changed_or_corrupted_output(tmp_path):
     scans = tmp_path / "s"
     scans.mkdir()
-    write_ply(scans / "a.ply", noisy_sphere(800, 1))
-    write_ply(scans / "b.ply", noisy_sphere(800, 2))
+    write_ply(scans / "a.ply", sphere(800, sigma=0.01, seed=1))
+    write_ply(scans / "b.ply", sphere(800, sigma=0.01, seed=2))
     out = tmp_path / "out"
     task = Task("closed")
     inputs = discover_inputs(scans)
@@ -128,7 +115,7 @@ def test_resume_redoes_a_changed_or_corrupted_output(tmp_path):
 
 
 def test_never_overwrites_outputs_or_inputs(tmp_path):
-    write_ply(tmp_path / "a.ply", noisy_sphere(600, 3))
+    write_ply(tmp_path / "a.ply", sphere(600, sigma=0.01, seed=3))
     original = (tmp_path / "a.ply").read_bytes()
     rep = run_batch([str(tmp_path / "a.ply")], tmp_path, Task("closed"), jobs=0, overwrite=True)
     assert rep.files[0].status == "failed" and "it is an input" in rep.files[0].error
@@ -173,7 +160,7 @@ def test_a_segfault_fails_only_its_file(tmp_path):
     scans = tmp_path / "s"
     scans.mkdir()
     for name in ("a.ply", "crash.ply", "c.ply"):
-        write_ply(scans / name, noisy_sphere(700, len(name)))
+        write_ply(scans / name, sphere(700, sigma=0.01, seed=len(name)))
     inputs = [str(scans / "a.ply"), SegfaultPath(scans / "crash.ply"), str(scans / "c.ply")]
     rep = run_batch(inputs, tmp_path / "out", Task("closed"), jobs=1)
     assert [f.status for f in rep.files] == ["ok", "failed", "ok"]
@@ -199,8 +186,8 @@ def _children(pid):
 def test_killing_a_batch_leaves_no_partial_output(tmp_path):
     scans = tmp_path / "s"
     scans.mkdir()
-    write_ply(scans / "a_small.ply", noisy_sphere(800, 5))
-    write_ply(scans / "b_big.ply", noisy_sphere(40000, 6))
+    write_ply(scans / "a_small.ply", sphere(800, sigma=0.01, seed=5))
+    write_ply(scans / "b_big.ply", sphere(40000, sigma=0.01, seed=6))
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=ROOT)
     proc = subprocess.Popen([sys.executable, "-m", "lexfilter", "batch", str(scans), "-o",

@@ -11,28 +11,14 @@ pymeshlab = pytest.importorskip("pymeshlab")
 from lexfilter.cli import EPILOG, main  # noqa: E402
 from lexfilter.io._pickpoints import write_pickpoints  # noqa: E402
 from lexfilter.io._project import read_project  # noqa: E402
+from _clouds import sphere, write_ply  # noqa: E402
 
 SUBCOMMANDS = ["closed", "open", "script", "batch", "info"]
 
 
-def noisy_sphere(n=1200, seed=0):
-    rng = np.random.default_rng(seed)
-    p = rng.normal(size=(n, 3))
-    p /= np.linalg.norm(p, axis=1, keepdims=True)
-    return p * (1 + 0.01 * rng.normal(size=(n, 1)))
-
-
-def write_ply(path, points):
-    with open(path, "w") as fh:
-        fh.write(f"ply\nformat ascii 1.0\nelement vertex {len(points)}\nproperty float x\n"
-                 "property float y\nproperty float z\nend_header\n")
-        np.savetxt(fh, points, fmt="%.7g")
-    return str(path)
-
-
 @pytest.fixture
 def scan(tmp_path):
-    return write_ply(tmp_path / "scan.ply", noisy_sphere())
+    return write_ply(tmp_path / "scan.ply", sphere(1200, sigma=0.01))
 
 
 def test_top_help(capsys):
@@ -124,7 +110,7 @@ def test_info(scan, tmp_path, capsys):
 
 def test_open_with_pickpoints_boundary(tmp_path, capsys):
     rng = np.random.default_rng(0)
-    p = noisy_sphere(900, 1)
+    p = sphere(900, sigma=0.01, seed=1)
     p = p[p[:, 2] > 0.05]
     t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
     ring = np.c_[np.cos(t), np.sin(t), np.zeros_like(t)]

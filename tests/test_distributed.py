@@ -7,7 +7,6 @@ import signal
 import threading
 import time
 
-import numpy as np
 import pytest
 
 pymeshlab = pytest.importorskip("pymeshlab")
@@ -16,30 +15,17 @@ distributed = pytest.importorskip(
 
 from lexfilter.batch import Task, discover_inputs, run_batch  # noqa: E402
 from lexfilter.distributed import _run_one  # noqa: E402
+from _clouds import sphere, write_ply  # noqa: E402
 
 BIG = 80_000  # the file whose worker is killed: wide enough a window on a loaded machine
-
-
-def write_ply(path, points):
-    with open(path, "wb") as fh:
-        fh.write(f"ply\nformat binary_little_endian 1.0\nelement vertex {len(points)}\n"
-                 "property float x\nproperty float y\nproperty float z\nend_header\n".encode())
-        fh.write(np.asarray(points, dtype="<f4").tobytes())
-
-
-def noisy_sphere(n, seed):
-    rng = np.random.default_rng(seed)
-    p = rng.normal(size=(n, 3))
-    p /= np.linalg.norm(p, axis=1, keepdims=True)
-    return p * (1 + 0.01 * rng.normal(size=(n, 1)))
 
 
 @pytest.fixture(scope="module")
 def scans(tmp_path_factory):
     d = tmp_path_factory.mktemp("dscans")
-    write_ply(d / "a_big.ply", noisy_sphere(BIG, 0))
+    write_ply(d / "a_big.ply", sphere(BIG, sigma=0.01, seed=0), binary=True)
     for i in range(5):
-        write_ply(d / f"scan{i}.ply", noisy_sphere(1000 + 100 * i, i + 1))
+        write_ply(d / f"scan{i}.ply", sphere(1000 + 100 * i, sigma=0.01, seed=i + 1), binary=True)
     (d / "broken.ply").write_text("ply\nformat ascii 1.0\nelement vertex 9\n")
     return discover_inputs([str(d)])
 

@@ -6,22 +6,15 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import pytest
 
 from lexfilter import MemoryBudgetError, Reconstructor, reconstruct_closed
 from lexfilter._errors import InvalidInputError
 from lexfilter._memory import (MODEL, available_memory_bytes, check_memory, estimate_peak_bytes,
                                format_size, memory_budget, parse_size)
+from _clouds import sphere, write_ply  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def sphere(n, seed=0):
-    rng = np.random.default_rng(seed)
-    p = rng.normal(size=(n, 3))
-    p /= np.linalg.norm(p, axis=1, keepdims=True)
-    return p * (1 + 0.002 * rng.normal(size=(n, 1)))
 
 
 @pytest.mark.parametrize("backend", ["cgal", "qhull"])
@@ -101,13 +94,6 @@ def test_process_setting_environment_and_override(monkeypatch):
     assert Reconstructor(pts).tetrahedralization.tetrahedra.shape[0] > 0
 
 
-def write_ply(path, points):
-    with open(path, "wb") as fh:
-        fh.write(f"ply\nformat binary_little_endian 1.0\nelement vertex {len(points)}\n"
-                 "property float x\nproperty float y\nproperty float z\nend_header\n".encode())
-        fh.write(np.asarray(points, dtype="<f4").tobytes())
-
-
 def cli(*args):
     env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
     return subprocess.run([sys.executable, "-m", "lexfilter", *map(str, args)], env=env,
@@ -117,7 +103,7 @@ def cli(*args):
 def test_cli_flags(tmp_path):
     pytest.importorskip("pymeshlab")
     scan = tmp_path / "s.ply"
-    write_ply(scan, sphere(3000))
+    write_ply(scan, sphere(3000), binary=True)
     p = cli("closed", scan, "-o", tmp_path / "m.ply", "--max-memory", "2M")
     assert p.returncode == 3 and "estimated" in p.stderr and "--ignore-memory-limit" in p.stderr
     assert not (tmp_path / "m.ply").exists()
@@ -133,8 +119,8 @@ def test_batch_fails_only_the_file_that_does_not_fit(tmp_path):
     from lexfilter.batch import Task, run_batch
     d = tmp_path / "in"
     d.mkdir()
-    write_ply(d / "big.ply", sphere(60_000))
-    write_ply(d / "small.ply", sphere(1000, 1))
+    write_ply(d / "big.ply", sphere(60_000), binary=True)
+    write_ply(d / "small.ply", sphere(1000, seed=1), binary=True)
     limit = (estimate_peak_bytes(1000) + estimate_peak_bytes(60_000)) // 2
     rep = run_batch([str(d / "big.ply"), str(d / "small.ply")], str(tmp_path / "o"),
                     Task("closed"), jobs=1, progress=False, max_memory=limit)

@@ -12,18 +12,12 @@ from lexfilter import FileFormatError, FilterScriptError  # noqa: E402
 from lexfilter.io._mlx import (apply_filter_script, convert_param, read_filter_script,  # noqa: E402
                                resolve_native_name, validate_filter_script,
                                write_filter_script)
+from _clouds import sphere  # noqa: E402
 
 DATA = os.path.join(os.path.dirname(__file__), "data")
 NATIVE_2020 = os.path.join(DATA, "normals_meshlab2020.mlx")
 CLOSED = "Lexicographic closed reconstruction"
 OPEN = "Lexicographic open patch"
-
-
-def noisy_sphere(n=1200, seed=0):
-    rng = np.random.default_rng(seed)
-    p = rng.normal(size=(n, 3))
-    p /= np.linalg.norm(p, axis=1, keepdims=True)
-    return p * (1 + 0.01 * rng.normal(size=(n, 1)))
 
 
 def script(body):
@@ -108,7 +102,7 @@ def test_nothing_runs_when_a_later_filter_is_bad(tmp_path):
     native = open(NATIVE_2020).read().split("<FilterScript>")[1].split("</FilterScript>")[0]
     path.write_text(script(native + f'<filter name="{CLOSED}">'
                                     '<Param type="RichEnum" name="backend" value="7"/></filter>'))
-    ms = meshset(noisy_sphere(300))
+    ms = meshset(sphere(300, sigma=0.01))
     with pytest.raises(FilterScriptError, match="'backend'"):
         apply_filter_script(ms, path)
     assert ms.mesh_number() == 1
@@ -131,7 +125,7 @@ def test_mixed_script_runs_native_then_ours(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     native = read_filter_script(NATIVE_2020).steps
     write_filter_script("mixed.mlx", list(native) + [(CLOSED, {"seedsource": "automatic"})])
-    ms = meshset(noisy_sphere())
+    ms = meshset(sphere(1200, sigma=0.01))
     results = apply_filter_script(ms, "mixed.mlx")
     assert [r["lexfilter"] for r in results] == [False, True]
     assert results[1]["result"]["topology_watertight"] is True
