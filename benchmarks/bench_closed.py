@@ -24,22 +24,15 @@ Usage::
 import argparse
 import time
 
-import numpy as np
 
 from _child import run_child
-
-
-def cloud(n, seed=0, sigma=0.002):
-    rng = np.random.default_rng(seed)
-    p = rng.standard_normal((n, 3))
-    p /= np.linalg.norm(p, axis=1, keepdims=True)
-    return p * (1.0 + sigma * rng.standard_normal((n, 1)))
+from _clouds import noisy_sphere
 
 
 def _points(n, seed):
     # every child imports the same modules before its baseline, so peaks compare
     import lexfilter  # noqa: F401 (imports pymeshlab, numba, scipy)
-    return {"points": cloud(n, seed)}
+    return {"points": noisy_sphere(n, seed)}
 
 
 def job_qhull(points):

@@ -23,18 +23,10 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from _clouds import noisy_sphere
 
 ROOT = Path(__file__).resolve().parents[1]
 BACKENDS = ("qhull", "cgal-seq", "cgal-par")
-
-
-def noisy_sphere(n, seed=0, sigma=0.002):
-    import numpy as np
-    rng = np.random.default_rng(seed)
-    p = rng.standard_normal((n, 3))
-    p /= np.linalg.norm(p, axis=1, keepdims=True)
-    p *= 1.0 + sigma * rng.standard_normal((n, 1))
-    return p
 
 
 def _status_kb(field):

@@ -34,21 +34,13 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from _clouds import noisy_sphere
 
 ROOT = Path(__file__).resolve().parents[1]
 STAGES = ("delaunay", "dual_graph", "order", "orientation", "seeds", "cut", "output",
           "topology")
 BUDGET = 20 * 2**30      # "the largest size that fits in 20 GB"
 KEEP_FREE = 4 * 2**30    # shared machine: never leave less than this available
-
-
-def noisy_sphere(n, seed=0, sigma=0.002):
-    import numpy as np
-    rng = np.random.default_rng(seed)
-    p = rng.standard_normal((n, 3))
-    p /= np.linalg.norm(p, axis=1, keepdims=True)
-    p *= 1.0 + sigma * rng.standard_normal((n, 1))
-    return p
 
 
 def _status_kb(field):

@@ -16,13 +16,7 @@ import time
 import numpy as np
 
 from lexfilter import Reconstructor
-
-
-def noisy_sphere(n, sigma=0.002, seed=0):
-    rng = np.random.default_rng(seed)
-    p = rng.normal(size=(n, 3))
-    p /= np.linalg.norm(p, axis=1, keepdims=True)
-    return p * (1 + sigma * rng.normal(size=(n, 1)))
+from _clouds import noisy_sphere
 
 
 def ring(points, height, k=12):
