@@ -1,8 +1,9 @@
 """Tiny compiled helpers shared by the kernels of several modules."""
 
 import numba
+import numpy as np
 
-__all__ = ["sort3"]
+__all__ = ["sort3", "argsort_nonnegative"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -15,3 +16,92 @@ def sort3(a, b, c):
     if a > b:
         a, b = b, a
     return a, b, c
+
+
+@numba.njit(cache=True)
+def _unpack_and_settle(packed, values, index_bits, out):
+    """Indices from the low bits of the sorted ``packed``; runs of equal high
+    bits (values equal up to the truncated mantissa) re-sorted by exact value.
+
+    A run arrives in index order, so a stable sort by value inside it gives
+    the (value, index) order. Returns the runs of exactly equal values,
+    ``(r, 2)`` half-open position ranges (they lie inside those runs).
+    """
+    mask = (np.uint64(1) << np.uint64(index_bits)) - np.uint64(1)
+    shift = np.uint64(index_bits)
+    m = packed.shape[0]
+    for i in range(m):
+        out[i] = np.int64(packed[i] & mask)
+    # pass 1: bound the number of exact-tie runs (at most half of each run)
+    bound = 0
+    s = 0
+    while s < m:
+        e = s + 1
+        while e < m and (packed[e] >> shift) == (packed[s] >> shift):
+            e += 1
+        bound += (e - s) // 2
+        s = e
+    ties = np.empty((bound, 2), dtype=np.int64)
+    r = 0
+    s = 0
+    while s < m:
+        e = s + 1
+        while e < m and (packed[e] >> shift) == (packed[s] >> shift):
+            e += 1
+        if e - s > 1:
+            v0 = values[out[s]]
+            mixed = False
+            for k in range(s + 1, e):
+                if values[out[k]] != v0:
+                    mixed = True
+                    break
+            if mixed:  # rare: distinct values sharing the truncated bits
+                run = out[s:e].copy()
+                key = np.empty(e - s)
+                for k in range(e - s):
+                    key[k] = values[run[k]]
+                by = np.argsort(key, kind="mergesort")
+                for k in range(e - s):
+                    out[s + k] = run[by[k]]
+                a = s
+                while a < e:
+                    b = a + 1
+                    while b < e and values[out[b]] == values[out[a]]:
+                        b += 1
+                    if b - a > 1:
+                        ties[r, 0], ties[r, 1] = a, b
+                        r += 1
+                    a = b
+            else:
+                ties[r, 0], ties[r, 1] = s, e
+                r += 1
+        s = e
+    return ties[:r]
+
+
+def argsort_nonnegative(values, *, return_ties=False):
+    """Stable argsort of non-negative float64 values (``inf`` allowed, no NaN).
+
+    Equal to ``np.argsort(values, kind="stable")``, about twice as fast on
+    millions of values: the bits of a non-negative double sort like the
+    double, so the value's high bits and the index are packed into one uint64
+    and sorted by NumPy's vectorised integer sort (no argsort); values that
+    share the kept high bits are then settled exactly (any length works; at
+    10**7 values 29 mantissa bits are kept and collisions are rare).
+    ``-0.0`` counts as ``0.0``.
+
+    With ``return_ties``, also returns the runs of exactly equal values as
+    ``(r, 2)`` half-open ranges of positions in the result, found without
+    reading the values in sorted order.
+    """
+    v = np.ascontiguousarray(values, dtype=np.float64)
+    m = v.shape[0]
+    index_bits = max(1, int(m - 1).bit_length())
+    mask = np.uint64((1 << index_bits) - 1)
+    packed = v.view(np.uint64) << np.uint64(1)  # drop the sign bit (0, or -0.0)
+    packed &= ~mask
+    packed |= np.arange(m, dtype=np.uint64)
+    packed.sort()
+    out = np.empty(m, dtype=np.int64)
+    ties = _unpack_and_settle(packed, v, index_bits, out)
+    return (out, ties) if return_ties else out

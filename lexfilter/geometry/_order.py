@@ -18,7 +18,7 @@ exactly equal R_B and the tie rule, not rounding, decides between them.
 import numba
 import numpy as np
 
-from ..core._kernels import sort3
+from ..core._kernels import argsort_nonnegative, sort3
 from ..core._validation import as_points, as_simplices
 
 __all__ = [
@@ -247,45 +247,39 @@ def _before(i, j, r_c, simp):
 
 
 @numba.njit(cache=True)
-def _settle_ties(perm, r_b, r_c, simp):
-    """Sort each run of equal R_B in `perm` by the tie rule (merge sort per run)."""
-    n = perm.shape[0]
-    buf = np.empty(n, dtype=perm.dtype)
-    s = 0
-    while s < n:
-        e = s + 1
-        while e < n and r_b[perm[e]] == r_b[perm[s]]:
-            e += 1
+def _settle_ties(perm, ties, r_c, simp):
+    """Sort each run of equal R_B in `perm` (given by `ties`) by the tie rule (merge sort)."""
+    buf = np.empty(perm.shape[0], dtype=perm.dtype)
+    for r in range(ties.shape[0]):
+        s, e = ties[r, 0], ties[r, 1]
         k = e - s
-        if k > 1:
-            width = 1
-            while width < k:
-                lo = s
-                while lo < e:
-                    mid = min(lo + width, e)
-                    hi = min(lo + 2 * width, e)
-                    a, b, o = lo, mid, lo
-                    while a < mid and b < hi:
-                        if _before(perm[b], perm[a], r_c, simp):
-                            buf[o] = perm[b]
-                            b += 1
-                        else:
-                            buf[o] = perm[a]
-                            a += 1
-                        o += 1
-                    while a < mid:
-                        buf[o] = perm[a]
-                        a += 1
-                        o += 1
-                    while b < hi:
+        width = 1
+        while width < k:
+            lo = s
+            while lo < e:
+                mid = min(lo + width, e)
+                hi = min(lo + 2 * width, e)
+                a, b, o = lo, mid, lo
+                while a < mid and b < hi:
+                    if _before(perm[b], perm[a], r_c, simp):
                         buf[o] = perm[b]
                         b += 1
-                        o += 1
-                    lo = hi
-                for x in range(s, e):
-                    perm[x] = buf[x]
-                width *= 2
-        s = e
+                    else:
+                        buf[o] = perm[a]
+                        a += 1
+                    o += 1
+                while a < mid:
+                    buf[o] = perm[a]
+                    a += 1
+                    o += 1
+                while b < hi:
+                    buf[o] = perm[b]
+                    b += 1
+                    o += 1
+                lo = hi
+            for x in range(s, e):
+                perm[x] = buf[x]
+            width *= 2
 
 
 def order_from_keys(r_b, r_c, simplices, *, rows_sorted=False):
@@ -296,8 +290,8 @@ def order_from_keys(r_b, r_c, simplices, *, rows_sorted=False):
     which the simplices were given.
     """
     simp = simplices if rows_sorted else np.sort(simplices, axis=1)
-    perm = np.argsort(r_b)
-    _settle_ties(perm, r_b, r_c, np.ascontiguousarray(simp))
+    perm, ties = argsort_nonnegative(r_b, return_ties=True)  # radii are >= 0
+    _settle_ties(perm, ties, r_c, np.ascontiguousarray(simp))
     return perm
 
 

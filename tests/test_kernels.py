@@ -1,0 +1,64 @@
+"""The packed-key argsort equals NumPy's stable argsort, element for element."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+from lexfilter.core._kernels import argsort_nonnegative
+
+_values = hnp.arrays(
+    np.float64, st.integers(0, 400),
+    elements=st.one_of(st.floats(0, 1e300), st.sampled_from([0.0, -0.0, np.inf, 1.0, 5e-324]),
+                       st.integers(0, 3).map(float)))
+
+
+@settings(max_examples=300, deadline=None)
+@given(_values)
+def test_equals_numpy_stable_argsort(x):
+    assert np.array_equal(argsort_nonnegative(x), np.argsort(x + 0.0, kind="stable"))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_values_sharing_the_truncated_bits_are_settled(seed):
+    # 2**17 values: 17 index bits, 36 mantissa bits kept; these differ below that
+    rng = np.random.default_rng(seed)
+    m = 1 << 17
+    x = 1.0 + rng.integers(0, 2000, m) * 2.0 ** -50
+    x[rng.random(m) < 0.2] = 1.0  # and exact ties
+    assert np.array_equal(argsort_nonnegative(x), np.argsort(x, kind="stable"))
+
+
+def test_large_exact_ties_keep_index_order():
+    x = np.zeros(100_000)
+    x[::3] = 2.0
+    assert np.array_equal(argsort_nonnegative(x), np.argsort(x, kind="stable"))
+
+
+@settings(max_examples=200, deadline=None)
+@given(_values)
+def test_tie_runs_are_exactly_the_runs_of_equal_values(x):
+    perm, ties = argsort_nonnegative(x, return_ties=True)
+    sv = x[perm] + 0.0
+    expected = [(s, e) for s, e in _runs(sv) if e - s > 1]
+    assert [tuple(r) for r in ties.tolist()] == expected
+
+
+def _runs(sv):
+    s = 0
+    while s < len(sv):
+        e = s + 1
+        while e < len(sv) and sv[e] == sv[s]:
+            e += 1
+        yield s, e
+        s = e
+
+
+def test_tie_runs_with_truncated_collisions():
+    rng = np.random.default_rng(5)
+    m = 1 << 17
+    x = 1.0 + rng.integers(0, 50, m) * 2.0 ** -50
+    perm, ties = argsort_nonnegative(x, return_ties=True)
+    assert np.array_equal(perm, np.argsort(x, kind="stable"))
+    assert [tuple(r) for r in ties.tolist()] == [r for r in _runs(x[perm]) if r[1] - r[0] > 1]
