@@ -44,3 +44,51 @@ def test_every_standing_void_is_inside(backend):
     assert r.seeds.source == "persistence" and r.seeds.message.startswith("2 void(s)")
     assert r.topology.watertight and r.topology.components == 1 and r.topology.genus == 0
     assert r.faces.min() >= 1500 and r.info.points_used == 3000
+
+
+def _reference_deaths(edges, edge_values, tet_values, fatness):
+    """The elder rule written out plainly: components as Python lists, elder's members first."""
+    t = len(tet_values)
+    birth = {v: (-np.inf if not np.isfinite(tet_values[v]) else tet_values[v]) for v in range(t)}
+    birth[t] = np.inf
+    fat = dict(enumerate(fatness))
+    fat[t] = np.inf
+    comp = {v: v for v in range(t + 1)}  # vertex -> component id (its birth tetrahedron)
+    members = {v: [v] for v in range(t + 1)}
+    steps = [(v, t, np.inf) for v in range(t) if not np.isfinite(tet_values[v])]
+    rank = sorted(range(len(edges)), key=lambda e: (edge_values[e], e), reverse=True)
+    steps += [(edges[e][0], edges[e][1], edge_values[e]) for e in rank]
+    deaths = []
+    for u, v, value in steps:
+        a, b = comp[u], comp[v]
+        if a == b:
+            continue
+        key = lambda c: (birth[c], fat[c], -c)  # the larger key is the elder
+        old, young = (a, b) if key(a) > key(b) else (b, a)
+        deaths.append((young, birth[young], value, list(members[young])))
+        members[old] += members.pop(young)
+        for x in members[old]:
+            comp[x] = old
+    return deaths
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_elder_rule_matches_a_plain_reference(seed):
+    from lexfilter.reconstruction._autoseeds import _deaths, _walk_list
+
+    rng = np.random.default_rng(seed)
+    t = int(rng.integers(1, 40))
+    m = int(rng.integers(0, 3 * t + 3))
+    edges = np.sort(rng.integers(0, t + 1, size=(m, 2)), axis=1)  # loops and parallels too
+    # few distinct values: ties in births, fatness and edge values
+    tet_values = rng.integers(1, 6, t).astype(float)
+    tet_values[rng.random(t) < 0.1] = np.inf
+    fatness = rng.integers(0, 3, t).astype(float)
+    edge_values = rng.integers(0, 6, m).astype(float)
+    edge_values[rng.random(m) < 0.05] = np.inf
+    dt, db, dd, dh, dn, nxt = _deaths(edges, edge_values, tet_values, fatness)
+    ref = _reference_deaths(edges.tolist(), edge_values, tet_values, fatness)
+    assert len(ref) == len(dt)
+    for i, (tet, b, d, mem) in enumerate(ref):
+        assert (dt[i], db[i], dd[i]) == (tet, b, d)
+        assert _walk_list(nxt, dh[i], dn[i]).tolist() == mem

@@ -24,7 +24,7 @@ import functools
 import numba
 import numpy as np
 
-from ..core._unionfind import find
+from ..core._kernels import argsort_nonnegative
 
 __all__ = ["Void", "persistent_voids", "delaunay_radius_values"]
 
@@ -126,53 +126,7 @@ def delaunay_radius_values(points, tetrahedra, dual):
     return tv, fv
 
 
-@numba.njit(cache=True)
-def _elder_rule(edges, order_desc, edge_val, birth, fatness, birth_tet, n_vertices):
-    """One union-find pass in decreasing order; returns every death and, for each
-    dying component, where its members sit in a linked list of all vertices.
-
-    Members are kept as linked lists (``nxt``) concatenated on each union, so
-    the members of a component at the moment it dies are the ``size`` entries
-    from its ``head``: later unions append whole lists at the ends and never
-    split that run.
-    """
-    parent = np.arange(n_vertices)
-    head = np.arange(n_vertices).astype(np.int32)
-    tail = np.arange(n_vertices).astype(np.int32)
-    nxt = np.full(n_vertices, -1, dtype=np.int32)
-    size = np.ones(n_vertices, dtype=np.int32)
-    n = order_desc.shape[0]
-    dead_tet = np.empty(n_vertices, dtype=np.int64)
-    dead_birth = np.empty(n_vertices)
-    dead_death = np.empty(n_vertices)
-    dead_head = np.empty(n_vertices, dtype=np.int64)
-    dead_size = np.empty(n_vertices, dtype=np.int64)
-    k = 0
-    for idx in range(n):
-        e = order_desc[idx]
-        ru = find(parent, edges[e, 0])
-        rv = find(parent, edges[e, 1])
-        if ru == rv:
-            continue
-        # the younger (smaller birth) dies; equal births (cospherical input): the
-        # thinner birth tetrahedron dies, so a void is represented by a fat, central
-        # tetrahedron rather than a sliver at the surface; then the larger index
-        bu, bv = birth[ru], birth[rv]
-        if bu < bv or (bu == bv and (fatness[birth_tet[ru]] < fatness[birth_tet[rv]] or (
-                fatness[birth_tet[ru]] == fatness[birth_tet[rv]]
-                and birth_tet[ru] > birth_tet[rv]))):
-            ru, rv = rv, ru
-        dead_tet[k] = birth_tet[rv]
-        dead_birth[k] = birth[rv]
-        dead_death[k] = edge_val[e]
-        dead_head[k] = head[rv]
-        dead_size[k] = size[rv]
-        k += 1
-        parent[rv] = ru
-        nxt[tail[ru]] = head[rv]
-        tail[ru] = tail[rv]
-        size[ru] += size[rv]
-    return dead_tet[:k], dead_birth[:k], dead_death[:k], dead_head[:k], dead_size[:k], nxt
+_BLOCK = 512
 
 
 @numba.njit(cache=True)
@@ -228,6 +182,149 @@ class Void:
     members: object = dataclasses.field(default=None, repr=False, compare=False)
 
 
+# columns of the per-root rows: one 32-byte row (one cache line) per root;
+# births as the int64 view of their double, which orders like the double for
+# the values met here (>= 0, inf, or -inf)
+_BIRTH, _TET, _HEAD, _TAIL = 0, 1, 2, 3
+
+
+@numba.njit(cache=True, inline="always")
+def _find(parent, x):
+    """Root of x; roots hold ``-size`` (path halving)."""
+    while True:
+        p = parent[x]
+        if p < 0:
+            return x
+        g = parent[p]
+        if g < 0:
+            return p
+        parent[x] = g
+        x = g
+
+
+@numba.njit(cache=True)
+def _elder_rule(edges, order, pre, infinite, edge_val, fatness, parent, root, nxt, dead,
+                dead_value):
+    """One union-find pass in decreasing order; records every death and, for each
+    dying component, where its members sit in a linked list of all vertices.
+
+    ``order`` is ascending and visited from its end; the tetrahedra in ``pre``
+    are joined to ``infinite`` first (value inf). Work arrays come from the
+    caller (NumPy allocations get transparent huge pages): ``parent`` (n,)
+    int32 all -1 (a root holds minus its size); ``root`` (n, 4) int64 rows
+    (birth bits, birth tetrahedron, head, tail), ``nxt`` = -1. Death k is
+    ``dead[k] = (birth bits, tetrahedron, head, size)`` and ``dead_value[k]``.
+    ``fatness`` (n,) is read only to break equal births. Returns the number
+    of deaths.
+
+    Members are kept as linked lists (``nxt``), the elder's list first, so the
+    members of a component at the moment it dies are the ``size`` entries
+    from its ``head``: later unions append whole lists at the ends and never
+    split that run. Union by size keeps the trees shallow; the elder's row
+    moves to whichever root survives. Edges are handled in blocks whose
+    endpoints and parents are loaded first (independent loads, many cache
+    misses in flight), as in the min cut.
+    """
+    k = 0
+    for i in range(pre.shape[0]):
+        k = _link(_find(parent, pre[i]), _find(parent, infinite), np.inf, fatness, parent, root,
+                  nxt, dead, dead_value, k)
+    m = order.shape[0]
+    be = np.empty(_BLOCK, dtype=np.int64)
+    bu = np.empty(_BLOCK, dtype=np.int64)
+    bv = np.empty(_BLOCK, dtype=np.int64)
+    pu = np.empty(_BLOCK, dtype=np.int64)
+    pv = np.empty(_BLOCK, dtype=np.int64)
+    hi = m
+    while hi > 0:
+        lo = max(hi - _BLOCK, 0)
+        cnt = hi - lo
+        for j in range(cnt):
+            e = order[hi - 1 - j]
+            be[j] = e
+            bu[j] = edges[e, 0]
+            bv[j] = edges[e, 1]
+        for j in range(cnt):  # touch parents (prefetch)
+            pu[j] = parent[bu[j]]
+            pv[j] = parent[bv[j]]
+        for j in range(cnt):  # touch grandparents (prefetch)
+            if pu[j] >= 0:
+                pu[j] = parent[pu[j]]
+            if pv[j] >= 0:
+                pv[j] = parent[pv[j]]
+        for j in range(cnt):
+            ru = _find(parent, bu[j])
+            rv = _find(parent, bv[j])
+            if ru != rv:  # the edge's value is only read when it kills
+                k = _link(ru, rv, edge_val[be[j]], fatness, parent, root, nxt, dead, dead_value,
+                          k)
+        hi = lo
+    return k
+
+
+@numba.njit(cache=True, inline="always")
+def _link(ru, rv, value, fatness, parent, root, nxt, dead, dead_value, k):
+    """Unite two distinct roots: the younger dies (record it), the elder's row survives."""
+    if ru == rv:
+        return k
+    # the younger (smaller birth) dies; equal births (cospherical input): the
+    # thinner birth tetrahedron dies, so a void is represented by a fat, central
+    # tetrahedron rather than a sliver at the surface; then the larger index
+    bu, bv = root[ru, _BIRTH], root[rv, _BIRTH]
+    young_u = bu < bv
+    if bu == bv:
+        tu, tv = root[ru, _TET], root[rv, _TET]
+        fu, fv = fatness[tu], fatness[tv]
+        young_u = fu < fv or (fu == fv and tu > tv)
+    old, young = (rv, ru) if young_u else (ru, rv)
+    dead[k, 0] = root[young, _BIRTH]
+    dead[k, 1] = root[young, _TET]
+    dead[k, 2] = root[young, _HEAD]
+    dead[k, 3] = -parent[young]
+    dead_value[k] = value
+    nxt[root[old, _TAIL]] = root[young, _HEAD]  # the elder's members first
+    birth, tet, first, last = root[old, _BIRTH], root[old, _TET], root[old, _HEAD], root[young, _TAIL]
+    if parent[ru] > parent[rv]:  # ru is the smaller tree
+        ru, rv = rv, ru
+    parent[ru] += parent[rv]
+    parent[rv] = ru
+    root[ru, _BIRTH], root[ru, _TET], root[ru, _HEAD], root[ru, _TAIL] = birth, tet, first, last
+    return k + 1
+
+
+def _deaths(edges, edge_values, tet_values, fatness):
+    """Every death of the decreasing union-find pass over the dual graph.
+
+    Vertices ``0 .. t-1`` are born at ``tet_values`` (flat ones, ``inf``, go
+    to the infinite vertex ``t`` first); ``edges`` enter at ``edge_values``,
+    largest first, ties by larger index first. Returns ``(tet, birth, death,
+    head, size, nxt)``: per death the dying component's birth tetrahedron and
+    values, and its members as ``size`` links of ``nxt`` from ``head``.
+    """
+    t = tet_values.shape[0]
+    n = t + 1
+    birth = np.empty(n)
+    birth[:t] = tet_values
+    birth[t] = np.inf
+    pre = np.flatnonzero(~np.isfinite(tet_values))
+    birth[pre] = -np.inf  # never the elder against infinity
+    order = argsort_nonnegative(edge_values)  # visited from the end: decreasing
+    fat = np.empty(n)
+    fat[:t] = fatness
+    fat[t] = np.inf
+    parent = np.full(n, -1, dtype=np.int32)
+    root = np.empty((n, 4), dtype=np.int64)
+    root[:, _BIRTH] = birth.view(np.int64)
+    root[:, _TET] = root[:, _HEAD] = root[:, _TAIL] = np.arange(n)
+    nxt = np.full(n, -1, dtype=np.int64)
+    dead = np.empty((n, 4), dtype=np.int64)
+    dead_value = np.empty(n)
+    k = _elder_rule(edges, order, pre, t, edge_values, fat, parent, root, nxt, dead, dead_value)
+    dead = dead[:k]
+    return (dead[:, 1], np.ascontiguousarray(dead[:, 0]).view(np.float64), dead_value[:k],
+            dead[:, 2], dead[:, 3], nxt)
+
+
 def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
     """Enclosed voids of the Delaunay filtration, most persistent first.
 
@@ -247,26 +344,8 @@ def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
     """
     tv, fv = values if values is not None else delaunay_radius_values(points, tetrahedra, dual)
     t = dual.n_tets
-    birth = np.empty(t + 1)
-    birth[:t] = tv
-    birth[t] = np.inf
-    birth_tet = np.arange(t + 1, dtype=np.int64)
-    edges = dual.dual_edges
-    # flat tetrahedra with no circumsphere are outside: join them to infinity first
-    order_desc = np.argsort(-fv)
-    pre = np.flatnonzero(~np.isfinite(tv))
-    if pre.size:
-        extra = np.empty((pre.size, 2), dtype=np.int64)
-        extra[:, 0] = pre
-        extra[:, 1] = t
-        edges = np.vstack([edges, extra])
-        fv = np.concatenate([fv, np.full(pre.size, np.inf)])
-        order_desc = np.concatenate([np.arange(dual.triangles.shape[0], edges.shape[0]), order_desc])
-        birth[pre] = -np.inf  # never the elder against infinity
-    fat = np.empty(t + 1)
-    fat[:t] = _volumes(points, tetrahedra)
-    fat[t] = np.inf
-    dt, db, dd, dh, dn, nxt = _elder_rule(edges, order_desc, fv, birth, fat, birth_tet, t + 1)
+    fat = _volumes(points, tetrahedra)
+    dt, db, dd, dh, dn, nxt = _deaths(dual.dual_edges, fv, tv, fat)
     keep = np.isfinite(db) & (dd > 0)
     dt, db, dd, dh, dn = dt[keep], db[keep], dd[keep], dh[keep], dn[keep]
     ratio = db / dd
@@ -279,7 +358,9 @@ def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
 
     def members(start, count):
         m = _walk_list(nxt, start, count)
-        return np.sort(m[m < t])  # the infinite vertex never dies, but be safe
+        mask = np.zeros(t + 1, dtype=bool)  # sorted without a sort (millions of members)
+        mask[m] = True
+        return np.flatnonzero(mask[:t])  # the infinite vertex never dies, but be safe
 
     return [Void(int(dt[i]), float(db[i]), float(dd[i]), float(ratio[i]),
                  functools.partial(members, int(dh[i]), int(dn[i]))) for i in best]

@@ -247,8 +247,11 @@ def _resolve_seeds(rec, inside, outside, normals, regions, seeds, min_persistenc
             f"{best:.3g} (< min_persistence={min_persistence:g}); the cloud is probably an "
             f"open surface — use the open patch (reconstruct_open / 'Lexicographic open "
             f"patch') or give inside seeds")
-    in_tets = np.unique(np.concatenate([v.members() for v in chosen])).astype(np.int64)
-    in_tets = np.setdiff1d(in_tets, out_tets)
+    inside_mask = np.zeros(inf + 1, dtype=bool)  # union minus the outside, without sorting
+    for v in chosen:
+        inside_mask[v.members()] = True
+    inside_mask[out_tets] = False
+    in_tets = np.flatnonzero(inside_mask)
     tets = np.concatenate([in_tets, out_tets])
     labels = np.r_[np.ones(in_tets.size, dtype=np.int64), np.zeros(out_tets.size, dtype=np.int64)]
     shown = ", ".join(f"{v.persistence:.3g}" for v in voids[:len(chosen) + 2])
