@@ -277,7 +277,8 @@ class SeedingSession:
                   ("dual_graph", "dual graph", lambda: rec.dual),
                   ("order", "sorting the triangles", lambda: rec.order)]
         if mode == "closed":
-            stages.append(("orientation", "orienting tetrahedra", lambda: rec.signs))
+            stages += [("orientation", "orienting tetrahedra", lambda: rec.signs),
+                       ("forest", "spanning forest (kept for reseeding)", lambda: rec.forest)]
         for key, label, build in stages:
             if key not in rec.timings:
                 say(f"{label} ({self.points.shape[0]} points)... "

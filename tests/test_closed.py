@@ -164,6 +164,24 @@ def test_reconstructor_reuses_the_triangulation(backend):
     assert np.array_equal(first.faces, again.faces)
 
 
+@pytest.mark.filterwarnings("ignore::lexfilter.LexfilterWarning")  # inner shell alone: few points
+def test_reseeding_through_the_kept_forest_equals_a_fresh_reconstruction(backend):
+    # torus-like double shell: several seed groups, outside seeds, k labels
+    p = np.vstack([sphere(2500, seed=12), sphere(1200, radius=0.4, seed=13)])
+    kept = Reconstructor(p, backend=backend)  # reuse=True: forest kept after the first call
+    seedings = [dict(inside=[[0, 0, 0]]),
+                dict(inside=[[0.7, 0, 0], [-0.7, 0, 0]], outside=[[0, 0, 0]]),
+                dict(regions=[[[0, 0, 0]], [[0.7, 0, 0]]]),
+                dict(seeds="persistence")]
+    for kw in seedings:
+        a = kept.closed(**kw)
+        b = Reconstructor(p, backend=backend, reuse=False).closed(**kw)
+        np.testing.assert_array_equal(a.faces, b.faces)
+        np.testing.assert_array_equal(a.tet_labels, b.tet_labels)
+        assert a.topology == b.topology
+    assert "forest" in kept.timings and "forest" not in a.info.timings  # built once
+
+
 def test_topology_of_output_is_recomputable(backend):
     p = sphere(3000, seed=11)
     r = reconstruct_closed(p, inside=[0, 0, 0], backend=backend)

@@ -11,7 +11,8 @@ from lexfilter.geometry import edge_radii, simplex_order, tetrahedron_radii, tri
 from lexfilter.geometry._delaunay import delaunay_3d
 from lexfilter.geometry._dual import delaunay_dual_graph
 from lexfilter.geometry._locate import locate_points
-from lexfilter.geometry._orientation import _det, outward_faces, tetrahedron_signs
+from lexfilter.geometry._orientation import (OUTWARD, _det, outward_faces, smallest_first,
+                                            tetrahedron_signs)
 
 
 def _brute_ball(p):
@@ -141,3 +142,10 @@ def test_orientation_agrees_with_determinant_and_faces_point_out():
         f = outward_faces(t.tetrahedra, s, idx, t.tetrahedra[:, k])
         n = np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]])
         assert np.all(np.einsum("ij,ij->i", n, p[t.tetrahedra[:, k]] - p[f[:, 0]]) < 0)
+        # the compiled kernel equals the plain NumPy formula, row for row
+        T = t.tetrahedra
+        kk = np.argmax(T == T[:, k][:, None], axis=1)
+        ref = np.take_along_axis(T, OUTWARD[kk], axis=1)
+        ref[s < 0] = ref[s < 0][:, ::-1]
+        np.testing.assert_array_equal(f, smallest_first(ref))
+        assert (f[:, 0] < f[:, 1]).all() and (f[:, 0] < f[:, 2]).all()

@@ -15,7 +15,8 @@ from _lexhelpers import (brute_force_partition, delaunay_cloud, labels_after_cut
 from lexfilter._errors import InvalidInputError, SeedError
 from lexfilter.core._chains import lexicographic_optimal_homologous_chain
 from lexfilter.core._lexmincut import (MinCut, Partition, lexicographic_min_cut,
-                                       lexicographic_partition, spanning_forest_labelling)
+                                       lexicographic_partition, maximum_spanning_forest,
+                                       partition_on_forest, spanning_forest_labelling)
 from lexfilter.core._unionfind import (find, packed_find, packed_link, packed_sets,
                                        packed_tag, packed_tags_of_all, roots_of, union)
 
@@ -226,6 +227,57 @@ def test_partition_labels_are_the_components_of_the_graph_minus_the_cut(seed, k)
     np.testing.assert_array_equal(p.cut, (lu != lv) & (lu >= 0) & (lv >= 0))
     # the cut is minimal: putting back any cut edge joins two labels
     assert ((lu[p.cut] >= 0) & (lv[p.cut] >= 0)).all()
+
+
+# ------------------------------------------------- the forest route (reuse)
+@settings(max_examples=300, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 5))
+def test_partition_on_forest_equals_the_greedy_pass(seed, k):
+    # small multigraphs with loops and parallel edges, often disconnected
+    n, edges, order, rng = random_small_graph(seed, max_edges=20)
+    k = min(k, n)
+    seeds = rng.choice(n, size=int(rng.integers(1, n + 1)), replace=False)
+    labels = rng.integers(0, k, seeds.size)
+    forest = maximum_spanning_forest(n, edges, order)
+    p = lexicographic_partition(n, edges, order, seeds, labels)
+    q = partition_on_forest(forest, seeds, labels)
+    np.testing.assert_array_equal(q.labels, p.labels)
+    np.testing.assert_array_equal(q.cut, p.cut)
+    assert q.n_cut == p.n_cut
+    assert forest.tree.shape[0] == n - _n_components(n, edges)
+
+
+def _n_components(n, edges):
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    g = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return connected_components(g, directed=False)[0]
+
+
+@pytest.mark.parametrize("n_points,cloud_seed,kind", CLOUDS)
+def test_one_forest_serves_many_seedings_of_a_delaunay_dual(n_points, cloud_seed, kind):
+    _, tets, dual, order = delaunay_cloud(n_points, cloud_seed, kind)
+    nv, de = dual.n_dual_vertices, dual.dual_edges
+    forest = maximum_spanning_forest(nv, de, order)
+    assert forest.tree.shape[0] == nv - 1  # the completed dual graph is connected
+    rng = np.random.default_rng(cloud_seed)
+    for k in (2, 3, 5):
+        seeds = np.r_[rng.choice(dual.n_tets, size=2 * k, replace=False), dual.infinite]
+        labels = np.r_[np.repeat(np.arange(k), 2), 0]
+        p = lexicographic_partition(nv, de, order, seeds, labels)
+        q = partition_on_forest(forest, seeds, labels)
+        np.testing.assert_array_equal(q.labels, p.labels)
+        np.testing.assert_array_equal(q.cut, p.cut)
+
+
+def test_partition_on_forest_bad_input():
+    forest = maximum_spanning_forest(4, EDGES, [0, 1, 2])
+    with pytest.raises(InvalidInputError, match="`forest` must come from maximum_spanning_forest"):
+        partition_on_forest((4, EDGES), [0], [1])
+    with pytest.raises(SeedError, match=r"vertex 0 is seeded with two labels"):
+        partition_on_forest(forest, [0, 0], [0, 1])
+    with pytest.raises(InvalidInputError, match=r"`order` is not a permutation"):
+        maximum_spanning_forest(4, EDGES, [0, 0, 1])
 
 
 # ------------------------------------------------------------- bad input

@@ -24,7 +24,8 @@ chains and applications to point cloud triangulations*, SoCG 2020.
 
 from ._cotree import CotreeInfo, cotree_filling
 from ._chains import lexicographic_minimal_filling, lexicographic_optimal_homologous_chain
-from ._lexmincut import (MinCut, Partition, lexicographic_min_cut, lexicographic_partition,
+from ._lexmincut import (MinCut, Partition, SpanningForest, lexicographic_min_cut,
+                         lexicographic_partition, maximum_spanning_forest, partition_on_forest,
                          spanning_forest_labelling)
 from ._reduction import (Reduction, find_chain_with_boundary, minimal_chain_with_boundary,
                          reduce_boundary_matrix, total_reduction)
@@ -38,6 +39,9 @@ __all__ = [
     "lexicographic_min_cut",
     "lexicographic_partition",
     "spanning_forest_labelling",
+    "maximum_spanning_forest",
+    "partition_on_forest",
+    "SpanningForest",
     "MinCut",
     "Partition",
     "Z2Matrix",

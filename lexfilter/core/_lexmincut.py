@@ -14,7 +14,7 @@ tetrahedron, one dual edge per triangle), and the lex-minimal separating edge
 set is the lex-minimal 2-chain homologous to ∂τ1 in M ∖ {τ1, τ2}
 (shared/DESIGN.md §2 Alg 5, §4 Fact 1).
 
-Three entry points, two implementations:
+Four entry points, three implementations:
 
 - :func:`lexicographic_min_cut` — Alg 5 exactly: union-find over the edges in
   decreasing order, the sources pre-merged and the sinks pre-merged; an edge
@@ -22,6 +22,9 @@ Three entry points, two implementations:
   are united.
 - :func:`lexicographic_partition` — the same greedy pass with k seed labels:
   an edge is cut iff it joins two components that carry different labels.
+- :func:`maximum_spanning_forest` then :func:`partition_on_forest` — the
+  same partition for many seedings of one graph: the seed-free Kruskal pass
+  is done once, each seeding reruns the greedy pass on the forest only.
 - :func:`spanning_forest_labelling` — the Fact-1 route, an independent
   implementation (SciPy's minimum spanning tree + connected components) used
   to test the other two: Kruskal for the decreasing order with a virtual root
@@ -45,7 +48,8 @@ from ._unionfind import (MAX_TAG, packed_find, packed_link, packed_root_code, pa
 from ._validation import as_array, as_index_array, as_order, as_vertex_count
 
 __all__ = ["MinCut", "Partition", "lexicographic_min_cut", "lexicographic_partition",
-           "spanning_forest_labelling"]
+           "spanning_forest_labelling", "SpanningForest", "maximum_spanning_forest",
+           "partition_on_forest"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -148,18 +152,21 @@ def _validate_labelled_seeds(seeds, labels, n):
 # the greedy kernel (Alg 5 with k labels)
 
 _BLOCK = 512
+_NO_RECORD = np.empty(0, dtype=np.int64)
 
 
 @numba.njit(cache=True)
-def _greedy_cut_kernel(parent, edges, order, seed_v, seed_l, lab, cut):
+def _greedy_cut_kernel(parent, edges, order, seed_v, seed_l, lab, cut, merged):
     """Union-find pass in decreasing order; fills ``cut`` and ``lab`` (per vertex).
 
     ``parent`` (n,) int32 comes in all -1 (packed singletons; allocated by
     the caller with NumPy, which gets transparent huge pages, numba's
     allocator does not). ``seed_l`` are dense labels 0..k-1 (k <= MAX_TAG), runs
     of one label contiguous. ``lab`` (n,) leaves
-    holding the label of every vertex's component (-1 for none). Returns the
-    number of cut edges.
+    holding the label of every vertex's component (-1 for none). If
+    ``merged`` is not empty (size m), the edges that united two components
+    are written to it, largest first (the maximum spanning forest when there
+    are no seeds). Returns the numbers of cut and of merged edges.
 
     Packed union-find (one int32 array, the label lives in the root's code).
     The edges are handled in blocks: first the block's edge ids and
@@ -183,6 +190,8 @@ def _greedy_cut_kernel(parent, edges, order, seed_v, seed_l, lab, cut):
     pv = np.empty(_BLOCK, dtype=np.int32)
     be = np.empty(_BLOCK, dtype=np.int64)
     n_cut = 0
+    n_merged = 0
+    record = merged.shape[0] > 0
     hi = m  # ranks hi-1 down to lo
     while hi > 0:
         lo = max(hi - _BLOCK, 0)
@@ -215,9 +224,12 @@ def _greedy_cut_kernel(parent, edges, order, seed_v, seed_l, lab, cut):
                 n_cut += 1
             else:
                 packed_link(parent, ru, rv, lu if lu >= 0 else lv)
+                if record:
+                    merged[n_merged] = be[j]
+                n_merged += 1
         hi = lo
     packed_tags_of_all(parent, lab)
-    return n_cut
+    return n_cut, n_merged
 
 
 # --------------------------------------------------------------------------
@@ -288,7 +300,8 @@ def lexicographic_min_cut(n_vertices, edges, order, sources, sinks):
     seed_l = np.concatenate([np.zeros(src.size, np.int64), np.ones(snk.size, np.int64)])
     side = np.full(n, -1, dtype=np.int8)
     cut = np.zeros(e.shape[0], dtype=bool)
-    n_cut = _greedy_cut_kernel(np.full(n, -1, np.int32), e, o, seed_v, seed_l, side, cut)
+    n_cut, _ = _greedy_cut_kernel(np.full(n, -1, np.int32), e, o, seed_v, seed_l, side, cut,
+                                  _NO_RECORD)
     return MinCut(cut, side, int(n_cut))
 
 
@@ -341,11 +354,119 @@ def lexicographic_partition(n_vertices, edges, order, seeds, labels):
     seed_v, dense, values = _validate_labelled_seeds(seeds, labels, n)
     lab = np.full(n, -1, dtype=np.int32)
     cut = np.zeros(e.shape[0], dtype=bool)
-    n_cut = _greedy_cut_kernel(np.full(n, -1, np.int32), e, o, seed_v, dense, lab, cut)
-    out = np.full(n, -1, dtype=np.int64)
+    n_cut, _ = _greedy_cut_kernel(np.full(n, -1, np.int32), e, o, seed_v, dense, lab, cut,
+                                  _NO_RECORD)
+    return Partition(_label_values(lab, values), cut, int(n_cut))
+
+
+@numba.njit(cache=True)
+def _cut_between_labels(edges, lab, cut):
+    """``cut[e]`` iff the ends of e carry two different labels (>= 0); returns the count."""
+    n_cut = 0
+    for e in range(edges.shape[0]):
+        a, b = lab[edges[e, 0]], lab[edges[e, 1]]
+        c = a != b and a >= 0 and b >= 0
+        cut[e] = c
+        n_cut += c
+    return n_cut
+
+
+def _label_values(lab, values):
+    if np.array_equal(values, np.arange(values.size)):  # dense already (0, 1 in the pipeline)
+        return lab.astype(np.int64)
+    out = np.full(lab.shape[0], -1, dtype=np.int64)
     hit = lab >= 0
     out[hit] = values[lab[hit]]
-    return Partition(out, cut, int(n_cut))
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class SpanningForest:
+    """The maximum spanning forest of an ordered graph, kept to re-cut it fast.
+
+    Built by :func:`maximum_spanning_forest`; its seed-free Kruskal pass is
+    shared by every later :func:`partition_on_forest`.
+
+    Attributes
+    ----------
+    n_vertices : int
+    edges : (m, 2) int64
+        The whole graph (referenced, not copied).
+    tree : (k, 2) int32
+        Endpoints of the forest edges, smallest first.
+    """
+
+    n_vertices: int
+    edges: np.ndarray
+    tree: np.ndarray
+
+
+def maximum_spanning_forest(n_vertices, edges, order):
+    """Kruskal's maximum spanning forest for a total order on the edges.
+
+    Parameters
+    ----------
+    n_vertices : int
+    edges : (m, 2) int64
+        Parallel edges and self-loops allowed.
+    order : (m,) int64
+        The edges from smallest to largest.
+
+    Returns
+    -------
+    SpanningForest
+        Reused by :func:`partition_on_forest` for any number of seedings.
+    """
+    n, e, o = _validate_graph(n_vertices, edges, order)
+    merged = np.empty(max(e.shape[0], 1), dtype=np.int64)
+    _, k = _greedy_cut_kernel(np.full(n, -1, np.int32), e, o, np.empty(0, np.int64),
+                              np.empty(0, np.int64), np.empty(n, np.int32),
+                              np.empty(0, np.bool_), merged)
+    tree = e[merged[:k][::-1]].astype(np.int32)
+    return SpanningForest(n, e, tree)
+
+
+def partition_on_forest(forest, seeds, labels):
+    """:func:`lexicographic_partition` of a graph through its maximum spanning forest.
+
+    The same result, element for element, at a fraction of the cost once the
+    forest is known: the greedy pass runs on the k <= n - 1 forest edges
+    (read in sequence), then an edge is cut iff its two ends carry different
+    labels.
+
+    Parameters
+    ----------
+    forest : SpanningForest
+        From :func:`maximum_spanning_forest`.
+    seeds, labels
+        As in :func:`lexicographic_partition`.
+
+    Returns
+    -------
+    Partition
+
+    Notes
+    -----
+    Why the forest suffices: when the greedy pass of the whole graph meets a
+    non-forest edge, its ends are already joined by larger forest edges, each
+    of them either united (same component) or cut (between two components of
+    different labels, the seeds of a label being pre-merged). So the ends are
+    in one component, or in two with different labels: a non-forest edge
+    never unites anything, and it is cut exactly when its ends' final labels
+    differ. Forest edges are cut by the same rule.
+    """
+    if not isinstance(forest, SpanningForest):
+        raise InvalidInputError(
+            f"`forest` must come from maximum_spanning_forest, got {type(forest).__name__}")
+    n, e = forest.n_vertices, forest.edges
+    seed_v, dense, values = _validate_labelled_seeds(seeds, labels, n)
+    lab = np.full(n, -1, dtype=np.int32)
+    k = forest.tree.shape[0]
+    _greedy_cut_kernel(np.full(n, -1, np.int32), forest.tree, np.arange(k), seed_v, dense, lab,
+                       np.zeros(k, dtype=np.bool_), _NO_RECORD)
+    cut = np.empty(e.shape[0], dtype=np.bool_)
+    n_cut = _cut_between_labels(e, lab, cut)
+    return Partition(_label_values(lab, values), cut, int(n_cut))
 
 
 def spanning_forest_labelling(n_vertices, edges, order, seeds, labels):

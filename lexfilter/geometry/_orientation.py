@@ -10,7 +10,7 @@ orientations on their common face. This is exact whatever the geometry.
 import numba
 import numpy as np
 
-__all__ = ["tetrahedron_signs", "outward_faces", "smallest_first"]
+__all__ = ["tetrahedron_signs", "outward_faces", "smallest_first", "sorted_faces_outward"]
 
 # outward face opposite vertex k of a positively oriented (v0, v1, v2, v3):
 # the boundary [v1v2v3] - [v0v2v3] + [v0v1v3] - [v0v1v2], signs folded into order
@@ -91,6 +91,66 @@ def tetrahedron_signs(points, tetrahedra, neighbors):
     return sign
 
 
+@numba.njit(cache=True, inline="always")
+def outward_face_into(tets, signs, tet, opp, out, row):
+    """Write into ``out[row]`` the face of ``tet`` opposite vertex ``opp``, normal
+    pointing out of ``tet``, rotated so its smallest vertex comes first."""
+    k = 0
+    for c in range(4):
+        if tets[tet, c] == opp:
+            k = c
+            break
+    a = tets[tet, OUTWARD[k, 0]]
+    b = tets[tet, OUTWARD[k, 1]]
+    c = tets[tet, OUTWARD[k, 2]]
+    if signs[tet] < 0:
+        b, c = c, b
+    # rotate (orientation kept) so the smallest is first
+    if b < a and b < c:
+        a, b, c = b, c, a
+    elif c < a and c < b:
+        a, b, c = c, a, b
+    out[row, 0], out[row, 1], out[row, 2] = a, b, c
+
+
+@numba.njit(cache=True)
+def _outward_faces_kernel(tets, signs, tet_index, opposite_vertex, out):
+    for i in range(tet_index.shape[0]):
+        outward_face_into(tets, signs, tet_index[i], opposite_vertex[i], out, i)
+
+
+@numba.njit(cache=True)
+def _sorted_faces_outward_kernel(tets, signs, edges, opposite, triangles, out):
+    face = np.empty((1, 3), dtype=np.int64)
+    for e in range(edges.shape[0]):
+        outward_face_into(tets, signs, edges[e, 0], opposite[e, 0], face, 0)
+        out[e] = face[0, 1] == triangles[e, 1]  # same rotation class as (a, b, c)
+
+
+def sorted_faces_outward(tetrahedra, signs, dual):
+    """Whether each sorted triangle ``(a, b, c)`` of `dual` faces out of its first tetrahedron.
+
+    Parameters
+    ----------
+    tetrahedra : (t, 4) int64
+    signs : (t,) int8
+        From :func:`tetrahedron_signs`.
+    dual : DualGraph
+
+    Returns
+    -------
+    (f,) bool
+        True where ``(a, b, c)`` is oriented out of ``dual.dual_edges[e, 0]``;
+        ``(a, c, b)`` is then the orientation out of the other side. Seed
+        independent: computed once, it turns any cut into oriented faces
+        without touching the tetrahedra again.
+    """
+    out = np.empty(dual.triangles.shape[0], dtype=np.bool_)
+    _sorted_faces_outward_kernel(np.ascontiguousarray(tetrahedra, dtype=np.int64), signs,
+                                 dual.dual_edges, dual.opposite, dual.triangles, out)
+    return out
+
+
 def outward_faces(tetrahedra, signs, tet_index, opposite_vertex):
     """Triangles oriented with their normal pointing out of the given tetrahedra.
 
@@ -107,13 +167,14 @@ def outward_faces(tetrahedra, signs, tet_index, opposite_vertex):
     Returns
     -------
     (m, 3) int64
+        Each row rotated so its smallest vertex comes first (see
+        :func:`smallest_first`).
     """
-    T = tetrahedra[tet_index]
-    k = np.argmax(T == opposite_vertex[:, None], axis=1)
-    faces = np.take_along_axis(T, OUTWARD[k], axis=1)
-    flip = signs[tet_index] < 0
-    faces[flip] = faces[flip][:, ::-1]
-    return smallest_first(faces)
+    ti = np.ascontiguousarray(tet_index, dtype=np.int64)
+    out = np.empty((ti.shape[0], 3), dtype=np.int64)
+    _outward_faces_kernel(np.ascontiguousarray(tetrahedra, dtype=np.int64), signs, ti,
+                          np.ascontiguousarray(opposite_vertex, dtype=np.int64), out)
+    return out
 
 
 def smallest_first(faces):

@@ -90,7 +90,7 @@ def apply_closed(ms, params, *, loaded_from=None):
         kwargs.update(normals=nrm, seeds="normals")
     else:
         kwargs.update(seeds="persistence")
-    rec = Reconstructor(cloud, backend=params["backend"])
+    rec = Reconstructor(cloud, backend=params["backend"], reuse=False)  # one reconstruction
     result = rec.closed(**kwargs)
     faces = result.faces if keep is None else keep[result.faces]
     _new_layer(ms, points, faces, f"{label} lexicographic closed")

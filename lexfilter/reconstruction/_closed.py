@@ -9,12 +9,13 @@ import dataclasses
 import time
 import warnings
 
+import numba
 import numpy as np
 
 from .._errors import InvalidInputError, LexfilterWarning, SeedError
-from ..core._lexmincut import lexicographic_partition
+from ..core._kernels import argsort_nonnegative
+from ..core._lexmincut import lexicographic_partition, partition_on_forest
 from ..core._validation import as_array, as_flag, as_points, as_real
-from ..geometry._orientation import outward_faces
 from ._topology import SurfaceTopology, surface_topology
 
 __all__ = ["SeedReport", "ReconstructionInfo", "ClosedReconstruction", "reconstruct_closed",
@@ -272,18 +273,32 @@ def _check_disjoint(tets, labels, inf):
             f"fall in the same place, {where}; move one of them")
 
 
+@numba.njit(cache=True)
+def _cut_faces_kernel(cut, edges, triangles, outward_of_first, labels, out):
+    for i in range(cut.shape[0]):
+        e = cut[i]
+        # face out of the higher label (always a finite tetrahedron)
+        first_out = labels[edges[e, 0]] > labels[edges[e, 1]]
+        a, b, c = triangles[e, 0], triangles[e, 1], triangles[e, 2]
+        if first_out != outward_of_first[e]:
+            b, c = c, b
+        out[i, 0], out[i, 1], out[i, 2] = a, b, c
+
+
 def _cut_faces(rec, partition):
+    """The cut triangles in increasing order, each facing out of its higher-labelled side.
+
+    Faces are built walking the cut in storage order (sequential reads) from
+    the kept per-triangle orientation, then put in triangle order by sorting
+    their ranks.
+    """
     dual = rec.dual
-    order = rec.order
-    cut = order[partition.cut[order]]  # cut triangles in increasing order
-    u, v = dual.dual_edges[cut, 0], dual.dual_edges[cut, 1]
-    lab = partition.labels
-    lu = lab[u]
-    lv = lab[v]
-    hi_is_u = lu > lv  # the higher label is always a finite tetrahedron
-    tet = np.where(hi_is_u, u, v)
-    opp = np.where(hi_is_u, dual.opposite[cut, 0], dual.opposite[cut, 1])
-    return outward_faces(rec.tetrahedralization.tetrahedra, rec.signs, tet, opp)
+    cut = np.flatnonzero(partition.cut)
+    faces = np.empty((cut.shape[0], 3), dtype=np.int64)
+    _cut_faces_kernel(cut, dual.dual_edges, dual.triangles, rec.faces_outward,
+                      partition.labels, faces)
+    by_rank = argsort_nonnegative(rec.order_rank[cut].astype(np.float64))  # ranks are exact
+    return faces[by_rank]
 
 
 def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, regions=None,
@@ -311,8 +326,13 @@ def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, r
     nested = sum(v for k, v in rec.timings.items() if k not in before)
     timings["seeds"] = time.perf_counter() - t0 - nested
     t0 = time.perf_counter()
-    part = lexicographic_partition(dual.n_dual_vertices, dual.dual_edges, order,
-                                   report.tetrahedra, report.labels)
+    if rec.reuse:  # later calls rerun the greedy pass on the kept forest only
+        forest = rec.forest
+        t0 = time.perf_counter()
+        part = partition_on_forest(forest, report.tetrahedra, report.labels)
+    else:
+        part = lexicographic_partition(dual.n_dual_vertices, dual.dual_edges, order,
+                                       report.tetrahedra, report.labels)
     timings["cut"] = time.perf_counter() - t0
     labels = part.labels
     repair = None
@@ -419,7 +439,7 @@ def reconstruct_closed(points, *, inside=None, outside=None, normals=None, seeds
     """
     from ._reconstructor import Reconstructor
 
-    rec = Reconstructor(points, backend=backend)
+    rec = Reconstructor(points, backend=backend, reuse=False)
     return rec.closed(inside=inside, outside=outside, normals=normals, seeds=seeds,
                       regions=regions, min_persistence=min_persistence,
                       make_manifold=make_manifold, min_point_share=min_point_share)

@@ -493,7 +493,7 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
     """
     from ._reconstructor import Reconstructor
 
-    rec = Reconstructor(points, backend=backend)
+    rec = Reconstructor(points, backend=backend, reuse=False)
     return rec.open(boundary, boundary_vertices=boundary_vertices,
                     boundary_edges=boundary_edges, complex=complex, radius=radius,
                     make_manifold=make_manifold)

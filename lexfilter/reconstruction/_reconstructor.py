@@ -59,6 +59,13 @@ class Reconstructor:
     check_memory : bool, optional
         False skips the memory guard (the override); default: the process
         setting, then ``LEXFILTER_IGNORE_MEMORY_LIMIT``.
+    reuse : bool, default True
+        Prepare for many reconstructions: the first :meth:`closed` also
+        builds the dual graph's maximum spanning forest (one seed-free
+        union-find pass, kept), so every later call with new seeds reruns
+        the greedy pass on the forest only (same result, about a third of
+        the cost). ``False`` for a single reconstruction (what
+        :func:`lexfilter.reconstruct_closed` does).
 
     Raises
     ------
@@ -79,7 +86,7 @@ class Reconstructor:
     """
 
     def __init__(self, points, *, backend="auto", progress=None, max_memory=None,
-                 check_memory=None):
+                 check_memory=None, reuse=True):
         pts = as_points(points, "points")
         self.points = pts
         self.centroid = pts.mean(axis=0)
@@ -90,6 +97,7 @@ class Reconstructor:
         self.progress = progress
         self.max_memory = max_memory
         self.check_memory = check_memory
+        self.reuse = bool(reuse)
 
     def _stage(self, name, fn, needs=()):
         if name not in self._cache:
@@ -134,6 +142,31 @@ class Reconstructor:
         """Triangle order (indices into ``dual.triangles``, smallest first)."""
         return self._stage("order", lambda: sorted_triangle_order(self._local, self.dual.triangles),
                            ("dual",))
+
+    @property
+    def order_rank(self):
+        """Inverse of :attr:`order`: the rank of every triangle (int32 when it fits)."""
+        def build():
+            o = self.order
+            m = o.shape[0]
+            rank = np.empty(m, dtype=np.int32 if m < 2 ** 31 else np.int64)
+            rank[o] = np.arange(m, dtype=rank.dtype)
+            return rank
+        return self._stage("order_rank", build, ("order",))
+
+    @property
+    def faces_outward(self):
+        """Per triangle: does its sorted triple face out of its first tetrahedron?"""
+        from ..geometry._orientation import sorted_faces_outward
+        return self._stage("faces_outward", lambda: sorted_faces_outward(
+            self.tetrahedralization.tetrahedra, self.signs, self.dual), ("signs", "dual"))
+
+    @property
+    def forest(self):
+        """Maximum spanning forest of the dual graph for the triangle order (kept for reseeding)."""
+        from ..core._lexmincut import maximum_spanning_forest
+        return self._stage("forest", lambda: maximum_spanning_forest(
+            self.dual.n_dual_vertices, self.dual.dual_edges, self.order), ("order",))
 
     @property
     def signs(self):
