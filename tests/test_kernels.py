@@ -62,3 +62,37 @@ def test_tie_runs_with_truncated_collisions():
     perm, ties = argsort_nonnegative(x, return_ties=True)
     assert np.array_equal(perm, np.argsort(x, kind="stable"))
     assert [tuple(r) for r in ties.tolist()] == [r for r in _runs(x[perm]) if r[1] - r[0] > 1]
+
+
+def test_threaded_kernels_are_bit_identical_to_serial(monkeypatch):
+    # force threads on a small cloud: every row-parallel kernel of the pipeline
+    from lexfilter import Reconstructor
+    from lexfilter.core import _kernels
+
+    from _clouds import sphere
+
+    p = sphere(3000, seed=4)
+
+    def stages(threads):
+        monkeypatch.setenv("LEXFILTER_THREADS", str(threads))
+        rec = Reconstructor(p, backend="qhull")
+        d = rec.dual
+        tv, fv = rec.filtration_values
+        return [d.triangles, d.dual_edges, d.opposite, rec.order, tv, fv,
+                rec.voids()[0].members(), rec.closed().faces]
+
+    monkeypatch.setattr(_kernels, "_MIN_ROWS_PER_THREAD", 1)
+    serial, threaded = stages(1), stages(3)
+    for a, b in zip(serial, threaded):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_thread_count_setting(monkeypatch):
+    from lexfilter import InvalidInputError
+    from lexfilter.core._kernels import thread_count
+
+    monkeypatch.setenv("LEXFILTER_THREADS", "3")
+    assert thread_count() == 3
+    monkeypatch.setenv("LEXFILTER_THREADS", "many")
+    with pytest.raises(InvalidInputError, match="LEXFILTER_THREADS must be a positive integer"):
+        thread_count()

@@ -1,9 +1,50 @@
 """Tiny compiled helpers shared by the kernels of several modules."""
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numba
 import numpy as np
 
-__all__ = ["sort3", "argsort_nonnegative"]
+__all__ = ["sort3", "argsort_nonnegative", "thread_count", "in_threads"]
+
+_MIN_ROWS_PER_THREAD = 200_000  # below this a thread costs more than it saves
+
+
+def thread_count():
+    """Threads for the row-parallel kernels: ``LEXFILTER_THREADS``, else the usable cores."""
+    env = os.environ.get("LEXFILTER_THREADS", "").strip()
+    if env:
+        try:
+            return max(1, int(env))
+        except ValueError:
+            from .._errors import InvalidInputError
+            raise InvalidInputError(
+                f"LEXFILTER_THREADS must be a positive integer, got {env!r}") from None
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def in_threads(kernel, n, *args):
+    """Run ``kernel(lo, hi, *args)`` over ``[0, n)`` split in contiguous blocks, one per thread.
+
+    For kernels compiled with ``nogil=True`` whose rows are independent
+    (each writes only its own rows): the result is bit-identical to one
+    serial call. Plain threads rather than numba's ``parallel=True``: no
+    threading-layer choice imposed on the user's numba (the TBB layer needs
+    a newer TBB than Debian's, workqueue is not thread-safe), no OpenMP
+    spin-waiting, and safe when called from several threads (viewer, Dask).
+    """
+    k = min(thread_count(), max(1, n // _MIN_ROWS_PER_THREAD))
+    if k == 1:
+        kernel(0, n, *args)
+        return
+    bounds = [n * i // k for i in range(k + 1)]
+    with ThreadPoolExecutor(k) as pool:
+        for f in [pool.submit(kernel, bounds[i], bounds[i + 1], *args) for i in range(k)]:
+            f.result()  # re-raises a kernel's exception here
 
 
 @numba.njit(cache=True, inline="always")

@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from .._errors import InvalidInputError
-from ..core._kernels import sort3
+from ..core._kernels import in_threads, sort3
 
 __all__ = ["DualGraph", "delaunay_dual_graph"]
 
@@ -52,21 +52,26 @@ class DualGraph:
         return self.n_tets
 
 
-@numba.njit(cache=True)
-def _dual_kernel(tets, nbrs):
-    t = tets.shape[0]
-    n_faces = 0
-    for i in range(t):
+@numba.njit(cache=True, nogil=True)
+def _faces_per_tet(lo, hi, nbrs, count):
+    """Faces each tetrahedron lists: those towards a larger neighbour or the hull."""
+    for i in range(lo, hi):
+        c = 0
         for k in range(4):
             j = nbrs[i, k]
             if j < 0 or j > i:
-                n_faces += 1
-    tri = np.empty((n_faces, 3), dtype=np.int64)
-    edges = np.empty((n_faces, 2), dtype=np.int64)
-    opp = np.empty((n_faces, 2), dtype=np.int64)
-    f = 0
-    bad = -1
-    for i in range(t):
+                c += 1
+        count[i] = c
+
+
+@numba.njit(cache=True, nogil=True)
+def _dual_kernel(lo, hi, tets, nbrs, start, tri, edges, opp, bad):
+    """Fill the triangles of tetrahedra lo..hi-1, those of i from row ``start[i]``
+    (rows independent: see in_threads); ``bad[i]`` where a neighbour of i does not
+    list i back."""
+    t = tets.shape[0]
+    for i in range(lo, hi):
+        f = start[i]
         for k in range(4):
             j = nbrs[i, k]
             if not (j < 0 or j > i):
@@ -84,15 +89,16 @@ def _dual_kernel(tets, nbrs):
                 opp[f, 1] = -1
             else:
                 edges[f, 1] = j
+                # the vertex of j opposite i
                 back = -1
                 for m in range(4):
                     if nbrs[j, m] == i:
                         back = m
                 if back < 0:
-                    bad = i
+                    bad[i] = True
+                    back = 0
                 opp[f, 1] = tets[j, back]
             f += 1
-    return tri, edges, opp, bad
 
 
 def delaunay_dual_graph(tetrahedra, neighbors):
@@ -119,9 +125,18 @@ def delaunay_dual_graph(tetrahedra, neighbors):
             f"{tets.shape} and {nbrs.shape}")
     if nbrs.size and (nbrs.min() < -1 or nbrs.max() >= tets.shape[0]):
         raise InvalidInputError("`neighbors` has an index out of range [-1, t)")
-    tri, edges, opp, bad = _dual_kernel(tets, nbrs)
-    if bad >= 0:
+    count = np.empty(tets.shape[0], dtype=np.int64)
+    in_threads(_faces_per_tet, tets.shape[0], nbrs, count)
+    start = np.zeros(tets.shape[0] + 1, dtype=np.int64)
+    np.cumsum(count, out=start[1:])
+    f = int(start[-1])
+    tri = np.empty((f, 3), dtype=np.int64)
+    edges = np.empty((f, 2), dtype=np.int64)
+    opp = np.empty((f, 2), dtype=np.int64)
+    bad = np.zeros(tets.shape[0], dtype=np.bool_)
+    in_threads(_dual_kernel, tets.shape[0], tets, nbrs, start, tri, edges, opp, bad)
+    if bad.any():
         raise InvalidInputError(
-            f"`neighbors` is not symmetric: tetrahedron {bad} lists a neighbour that "
-            f"does not list it back")
+            f"`neighbors` is not symmetric: tetrahedron {int(np.argmax(bad))} lists a neighbour "
+            f"that does not list it back")
     return DualGraph(tri, edges, opp, tets.shape[0])

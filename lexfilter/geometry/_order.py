@@ -18,7 +18,7 @@ exactly equal R_B and the tie rule, not rounding, decides between them.
 import numba
 import numpy as np
 
-from ..core._kernels import argsort_nonnegative, sort3
+from ..core._kernels import argsort_nonnegative, in_threads, sort3
 from ..core._validation import as_points, as_simplices
 
 __all__ = [
@@ -40,10 +40,10 @@ def _sqdist(p, i, j):
     return s
 
 
-@numba.njit(cache=True)
-def _triangle_radii_kernel(p, tri, rb, rc):
+@numba.njit(cache=True, nogil=True)
+def _triangle_radii_kernel(lo, hi, p, tri, rb, rc):
     dim = p.shape[1]
-    for t in range(tri.shape[0]):
+    for t in range(lo, hi):  # independent rows: see in_threads
         a, b, c = sort3(tri[t, 0], tri[t, 1], tri[t, 2])  # callers may pass unsorted rows
         eab = _sqdist(p, a, b)
         eac = _sqdist(p, a, c)
@@ -209,7 +209,7 @@ def triangle_radii(points, triangles):
     pts, tri = _prepare(points, triangles, 3, "triangles")
     rb = np.empty(tri.shape[0])
     rc = np.empty(tri.shape[0])
-    _triangle_radii_kernel(pts, tri, rb, rc)
+    in_threads(_triangle_radii_kernel, tri.shape[0], pts, tri, rb, rc)
     return rb, rc
 
 
@@ -351,5 +351,5 @@ def sorted_triangle_order(points, triangles):
     """
     rb = np.empty(triangles.shape[0])
     rc = np.empty(triangles.shape[0])
-    _triangle_radii_kernel(points, triangles, rb, rc)
+    in_threads(_triangle_radii_kernel, triangles.shape[0], points, triangles, rb, rc)
     return order_from_keys(rb, rc, triangles, rows_sorted=True)

@@ -24,19 +24,20 @@ import functools
 import numba
 import numpy as np
 
-from ..core._kernels import argsort_nonnegative
+from ..core._kernels import argsort_nonnegative, in_threads
 
 __all__ = ["Void", "persistent_voids", "delaunay_radius_values"]
 
 
-@numba.njit(cache=True)
-def _circumcenter3(p, a, b, c, out):
+@numba.njit(cache=True, inline="always")
+def _circumcenter3(p, a, b, c):
+    """Circumcentre (x, y, z) of triangle abc and its squared radius (inf if flat)."""
     ux, uy, uz = p[b, 0] - p[a, 0], p[b, 1] - p[a, 1], p[b, 2] - p[a, 2]
     vx, vy, vz = p[c, 0] - p[a, 0], p[c, 1] - p[a, 1], p[c, 2] - p[a, 2]
     wx, wy, wz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
     w2 = wx * wx + wy * wy + wz * wz
     if w2 == 0.0:
-        return np.inf
+        return 0.0, 0.0, 0.0, np.inf
     u2 = ux * ux + uy * uy + uz * uz
     v2 = vx * vx + vy * vy + vz * vz
     # (|u|^2 v - |v|^2 u) x w / (2 |w|^2)
@@ -44,16 +45,13 @@ def _circumcenter3(p, a, b, c, out):
     cx = (sy * wz - sz * wy) / (2.0 * w2)
     cy = (sz * wx - sx * wz) / (2.0 * w2)
     cz = (sx * wy - sy * wx) / (2.0 * w2)
-    out[0], out[1], out[2] = p[a, 0] + cx, p[a, 1] + cy, p[a, 2] + cz
-    return cx * cx + cy * cy + cz * cz
+    return p[a, 0] + cx, p[a, 1] + cy, p[a, 2] + cz, cx * cx + cy * cy + cz * cz
 
 
-@numba.njit(cache=True)
-def _tet_values(p, tets):
-    t = tets.shape[0]
-    val = np.empty(t)
-    cen = np.empty(3)
-    for i in range(t):
+@numba.njit(cache=True, nogil=True)
+def _tet_values(lo, hi, p, tets, val):
+    """Circumradius of tetrahedra lo..hi-1 into `val` (rows independent: see in_threads)."""
+    for i in range(lo, hi):
         a, b, c, d = tets[i, 0], tets[i, 1], tets[i, 2], tets[i, 3]
         ux, uy, uz = p[b, 0] - p[a, 0], p[b, 1] - p[a, 1], p[b, 2] - p[a, 2]
         vx, vy, vz = p[c, 0] - p[a, 0], p[c, 1] - p[a, 1], p[c, 2] - p[a, 2]
@@ -71,35 +69,31 @@ def _tet_values(p, tets):
             val[i] = np.sqrt(cx * cx + cy * cy + cz * cz)
         else:
             # flat: finite only if the fourth point is on the circle of the others
-            r2 = _circumcenter3(p, a, b, c, cen)
+            x, y, z, r2 = _circumcenter3(p, a, b, c)
             if not np.isfinite(r2):
-                r2 = _circumcenter3(p, a, b, d, cen)
+                x, y, z, r2 = _circumcenter3(p, a, b, d)
+            val[i] = np.inf
             if np.isfinite(r2):
-                dx, dy, dz = p[d, 0] - cen[0], p[d, 1] - cen[1], p[d, 2] - cen[2]
+                dx, dy, dz = p[d, 0] - x, p[d, 1] - y, p[d, 2] - z
                 e2 = dx * dx + dy * dy + dz * dz
-                ex, ey, ez = p[c, 0] - cen[0], p[c, 1] - cen[1], p[c, 2] - cen[2]
+                ex, ey, ez = p[c, 0] - x, p[c, 1] - y, p[c, 2] - z
                 f2 = ex * ex + ey * ey + ez * ez
                 if abs(e2 - r2) <= 1e-9 * r2 and abs(f2 - r2) <= 1e-9 * r2:
                     val[i] = np.sqrt(r2)
-                    continue
-            val[i] = np.inf
-    return val
 
 
-@numba.njit(cache=True)
-def _triangle_values(p, tri, edges, opp, tet_val, n_tets):
-    f = tri.shape[0]
-    val = np.empty(f)
-    cen = np.empty(3)
-    for e in range(f):
-        r2 = _circumcenter3(p, tri[e, 0], tri[e, 1], tri[e, 2], cen)
+@numba.njit(cache=True, nogil=True)
+def _triangle_values(lo, hi, p, tri, edges, opp, tet_val, n_tets, val):
+    """Delaunay radius of triangles lo..hi-1 into `val` (rows independent: see in_threads)."""
+    for e in range(lo, hi):
+        x, y, z, r2 = _circumcenter3(p, tri[e, 0], tri[e, 1], tri[e, 2])
         attached = not np.isfinite(r2)
         if not attached:
             for s in range(2):
                 d = opp[e, s]
                 if d < 0:
                     continue
-                dx, dy, dz = p[d, 0] - cen[0], p[d, 1] - cen[1], p[d, 2] - cen[2]
+                dx, dy, dz = p[d, 0] - x, p[d, 1] - y, p[d, 2] - z
                 if dx * dx + dy * dy + dz * dz < r2:
                     attached = True
         if attached:
@@ -109,7 +103,6 @@ def _triangle_values(p, tri, edges, opp, tet_val, n_tets):
             val[e] = min(tu, tv)
         else:
             val[e] = np.sqrt(r2)
-    return val
 
 
 def delaunay_radius_values(points, tetrahedra, dual):
@@ -121,8 +114,11 @@ def delaunay_radius_values(points, tetrahedra, dual):
         Circumradius; ``inf`` for flat non-cocircular tetrahedra.
     triangle_values : (f,) float64
     """
-    tv = _tet_values(points, tetrahedra)
-    fv = _triangle_values(points, dual.triangles, dual.dual_edges, dual.opposite, tv, dual.n_tets)
+    tv = np.empty(tetrahedra.shape[0])
+    in_threads(_tet_values, tv.shape[0], points, tetrahedra, tv)
+    fv = np.empty(dual.triangles.shape[0])
+    in_threads(_triangle_values, fv.shape[0], points, dual.triangles, dual.dual_edges,
+               dual.opposite, tv, dual.n_tets, fv)
     return tv, fv
 
 
@@ -139,17 +135,15 @@ def _walk_list(nxt, start, count):
     return out
 
 
-@numba.njit(cache=True)
-def _volumes(p, tets):
-    out = np.empty(tets.shape[0])
-    for i in range(tets.shape[0]):
+@numba.njit(cache=True, nogil=True)
+def _volumes(lo, hi, p, tets, out):
+    for i in range(lo, hi):
         a, b, c, d = tets[i, 0], tets[i, 1], tets[i, 2], tets[i, 3]
         ux, uy, uz = p[b, 0] - p[a, 0], p[b, 1] - p[a, 1], p[b, 2] - p[a, 2]
         vx, vy, vz = p[c, 0] - p[a, 0], p[c, 1] - p[a, 1], p[c, 2] - p[a, 2]
         wx, wy, wz = p[d, 0] - p[a, 0], p[d, 1] - p[a, 1], p[d, 2] - p[a, 2]
         out[i] = abs(ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx)
                      + uz * (vx * wy - vy * wx)) / 6.0
-    return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -344,7 +338,8 @@ def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
     """
     tv, fv = values if values is not None else delaunay_radius_values(points, tetrahedra, dual)
     t = dual.n_tets
-    fat = _volumes(points, tetrahedra)
+    fat = np.empty(tetrahedra.shape[0])
+    in_threads(_volumes, fat.shape[0], points, tetrahedra, fat)
     dt, db, dd, dh, dn, nxt = _deaths(dual.dual_edges, fv, tv, fat)
     keep = np.isfinite(db) & (dd > 0)
     dt, db, dd, dh, dn = dt[keep], db[keep], dd[keep], dh[keep], dn[keep]
