@@ -59,20 +59,32 @@ def sort3(a, b, c):
     return a, b, c
 
 
+@numba.njit(cache=True, nogil=True)
+def _pack(lo, hi, bits, index_bits, out):
+    """``out[i]`` = the value's bits without the sign bit, low bits replaced by i."""
+    mask = (np.uint64(1) << np.uint64(index_bits)) - np.uint64(1)
+    for i in range(lo, hi):
+        out[i] = ((bits[i] << np.uint64(1)) & ~mask) | np.uint64(i)
+
+
+@numba.njit(cache=True, nogil=True)
+def _unpack(lo, hi, packed, index_bits, out):
+    mask = (np.uint64(1) << np.uint64(index_bits)) - np.uint64(1)
+    for i in range(lo, hi):
+        out[i] = np.int64(packed[i] & mask)
+
+
 @numba.njit(cache=True)
-def _unpack_and_settle(packed, values, index_bits, out):
-    """Indices from the low bits of the sorted ``packed``; runs of equal high
-    bits (values equal up to the truncated mantissa) re-sorted by exact value.
+def _settle(packed, values, index_bits, out):
+    """Runs of equal high bits in the sorted ``packed`` (values equal up to the
+    truncated mantissa) re-sorted by exact value; ``out`` holds the unpacked indices.
 
     A run arrives in index order, so a stable sort by value inside it gives
     the (value, index) order. Returns the runs of exactly equal values,
     ``(r, 2)`` half-open position ranges (they lie inside those runs).
     """
-    mask = (np.uint64(1) << np.uint64(index_bits)) - np.uint64(1)
     shift = np.uint64(index_bits)
     m = packed.shape[0]
-    for i in range(m):
-        out[i] = np.int64(packed[i] & mask)
     # pass 1: bound the number of exact-tie runs (at most half of each run)
     bound = 0
     s = 0
@@ -138,11 +150,10 @@ def argsort_nonnegative(values, *, return_ties=False):
     v = np.ascontiguousarray(values, dtype=np.float64)
     m = v.shape[0]
     index_bits = max(1, int(m - 1).bit_length())
-    mask = np.uint64((1 << index_bits) - 1)
-    packed = v.view(np.uint64) << np.uint64(1)  # drop the sign bit (0, or -0.0)
-    packed &= ~mask
-    packed |= np.arange(m, dtype=np.uint64)
+    packed = np.empty(m, dtype=np.uint64)  # the sign bit dropped: 0, or -0.0
+    in_threads(_pack, m, v.view(np.uint64), index_bits, packed)
     packed.sort()
     out = np.empty(m, dtype=np.int64)
-    ties = _unpack_and_settle(packed, v, index_bits, out)
+    in_threads(_unpack, m, packed, index_bits, out)
+    ties = _settle(packed, v, index_bits, out)
     return (out, ties) if return_ties else out

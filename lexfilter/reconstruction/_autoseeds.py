@@ -286,6 +286,16 @@ def _link(ru, rv, value, fatness, parent, root, nxt, dead, dead_value, k):
     return k + 1
 
 
+@numba.njit(cache=True, nogil=True)
+def _singletons(lo, hi, birth_bits, parent, root, nxt):
+    """Vertices lo..hi-1 as singleton components (one pass instead of four column fills)."""
+    for i in range(lo, hi):
+        parent[i] = -1
+        root[i, _BIRTH] = birth_bits[i]
+        root[i, _TET] = root[i, _HEAD] = root[i, _TAIL] = i
+        nxt[i] = -1
+
+
 def _deaths(edges, edge_values, tet_values, fatness):
     """Every death of the decreasing union-find pass over the dual graph.
 
@@ -306,11 +316,10 @@ def _deaths(edges, edge_values, tet_values, fatness):
     fat = np.empty(n)
     fat[:t] = fatness
     fat[t] = np.inf
-    parent = np.full(n, -1, dtype=np.int32)
+    parent = np.empty(n, dtype=np.int32)
     root = np.empty((n, 4), dtype=np.int64)
-    root[:, _BIRTH] = birth.view(np.int64)
-    root[:, _TET] = root[:, _HEAD] = root[:, _TAIL] = np.arange(n)
-    nxt = np.full(n, -1, dtype=np.int64)
+    nxt = np.empty(n, dtype=np.int64)
+    in_threads(_singletons, n, birth.view(np.int64), parent, root, nxt)
     dead = np.empty((n, 4), dtype=np.int64)
     dead_value = np.empty(n)
     k = _elder_rule(edges, order, pre, t, edge_values, fat, parent, root, nxt, dead, dead_value)
