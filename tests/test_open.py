@@ -195,3 +195,90 @@ def test_cech_radius_too_small(small_cap, backend):
                          backend=backend)
     with pytest.raises(InvalidInputError, match="`radius` must be a positive length"):
         reconstruct_open(small_cap, np.r_[np.arange(24), 0], complex="cech", backend=backend)
+
+
+# ------------------------------------------- patch orientation (compiled)
+# the earlier SciPy implementation, kept as the reference
+from scipy.sparse import coo_matrix  # noqa: E402
+from scipy.sparse.csgraph import connected_components  # noqa: E402
+
+from lexfilter.geometry._orientation import smallest_first  # noqa: E402
+from lexfilter.reconstruction._open import _orient_patch, _parity_bfs  # noqa: E402
+
+
+def _reference_orient_patch(faces, directed_boundary, n):
+    """Orient each face-connected component coherently, matching the boundary direction."""
+    f = faces.shape[0]
+    if f == 0:
+        return faces
+    und = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    face_of = np.tile(np.arange(f), 3)
+    code = np.minimum(und[:, 0], und[:, 1]) * n + np.maximum(und[:, 0], und[:, 1])
+    order = np.argsort(code, kind="stable")
+    cs = code[order]
+    # manifold interior edges: exactly two faces
+    start = np.r_[True, cs[1:] != cs[:-1]]
+    grp = np.cumsum(start) - 1
+    cnt = np.bincount(grp)
+    pair = np.flatnonzero(cnt[grp] == 2)
+    first = pair[start[pair]]
+    fa, fb = face_of[order][first], face_of[order][first + 1]
+    same_dir = und[order][first, 0] == und[order][first + 1, 0]
+    # BFS with parity: neighbours across an edge traversed the same way must flip
+    adj = coo_matrix((np.r_[same_dir, same_dir].astype(np.int8) + 1,
+                      (np.r_[fa, fb], np.r_[fb, fa])), shape=(f, f)).tocsr()
+    ncomp, comp = connected_components(adj, directed=False)
+    flip = _parity_bfs(adj.indptr, adj.indices, adj.data, f)
+    out = faces.copy()
+    out[flip == 1] = out[flip == 1][:, ::-1]
+    # per component: agree with the requested boundary direction (majority)
+    und = np.concatenate([out[:, [0, 1]], out[:, [1, 2]], out[:, [2, 0]]])
+    dcode = und[:, 0] * n + und[:, 1]
+    want = directed_boundary[:, 0] * n + directed_boundary[:, 1]
+    rev = directed_boundary[:, 1] * n + directed_boundary[:, 0]
+    agree = np.bincount(comp[face_of[np.isin(dcode, want)]], minlength=ncomp)
+    disagree = np.bincount(comp[face_of[np.isin(dcode, rev)]], minlength=ncomp)
+    flipc = disagree > agree
+    out[flipc[comp]] = out[flipc[comp]][:, ::-1]
+    return smallest_first(out)
+
+
+
+
+def _random_patch(rng):
+    """A piece of a triangulated grid (flipped faces, holes, fins on some edges), a 2-chain."""
+    k = int(rng.integers(2, 12))
+    idx = np.arange((k + 1) ** 2).reshape(k + 1, k + 1)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel()
+    faces = np.concatenate([np.c_[a, b, d], np.c_[a, d, c]])
+    faces = faces[rng.random(len(faces)) < 0.85]
+    flip = rng.random(len(faces)) < 0.5
+    faces[flip] = faces[flip][:, ::-1]
+    apex = (k + 1) ** 2
+    extra = faces[rng.random(len(faces)) < 0.1][:, :2]  # fins: third faces on some edges
+    faces = np.concatenate([faces, np.c_[extra, np.full(len(extra), apex)]])
+    # a chain has each triangle at most once
+    _, first = np.unique(np.sort(faces, axis=1), axis=0, return_index=True)
+    faces = faces[np.sort(first)]
+    faces = faces[rng.permutation(len(faces))]
+    rim = np.r_[idx[0, :], idx[1:, -1], idx[-1, -2::-1], idx[-2:0:-1, 0]]
+    loop = np.c_[rim, np.roll(rim, -1)]
+    if rng.random() < 0.5:
+        loop = loop[:, ::-1]
+    return faces, loop, apex + 1
+
+
+@pytest.mark.parametrize("seed", range(200))
+def test_patch_orientation_equals_the_scipy_reference(seed):
+    rng = np.random.default_rng(seed)
+    faces, loop, n = _random_patch(rng)
+    np.testing.assert_array_equal(_orient_patch(faces, loop, n),
+                                  _reference_orient_patch(faces, loop, n))
+
+
+def test_patch_orientation_of_a_real_patch_equals_the_reference():
+    p, rim_n, _ = hemisphere_with_clutter(3000, rim_n=40, seed=4)
+    r = reconstruct_open(p, np.r_[np.arange(rim_n), 0], backend="qhull")
+    tri = np.sort(r.faces, axis=1)
+    np.testing.assert_array_equal(_orient_patch(tri, r.boundary_edges, len(p)),
+                                  _reference_orient_patch(tri, r.boundary_edges, len(p)))

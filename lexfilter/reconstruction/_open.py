@@ -295,38 +295,156 @@ def _parity_bfs(indptr, indices, data, f):
     return flip
 
 
+@numba.njit(cache=True)
+def _face_pairs(faces, n):
+    """Pairs of faces across every edge in exactly two faces, in (min, max) edge order.
+
+    Returns ``(fa, fb, same_dir)``: the faces listing the edge first and
+    second (by directed-edge index ``3 * face + k``), and whether they run
+    it the same way. Directed edges are bucketed by their smaller vertex
+    (counting sort), then each bucket is ordered by the larger one.
+    """
+    f = faces.shape[0]
+    m = 3 * f
+    count = np.zeros(n + 1, dtype=np.int64)
+    for d in range(m):
+        i, k = d // 3, d % 3
+        count[min(faces[i, k], faces[i, (k + 1) % 3]) + 1] += 1
+    for v in range(n):
+        count[v + 1] += count[v]
+    fill = count[:-1].copy()
+    bucket = np.empty(m, dtype=np.int64)
+    other = np.empty(m, dtype=np.int64)
+    for d in range(m):
+        i, k = d // 3, d % 3
+        a, b = faces[i, k], faces[i, (k + 1) % 3]
+        lo, hi = min(a, b), max(a, b)
+        j = fill[lo]
+        # insertion by (larger vertex, d): buckets hold a few edges each
+        while j > count[lo] and other[j - 1] > hi:
+            bucket[j], other[j] = bucket[j - 1], other[j - 1]
+            j -= 1
+        bucket[j], other[j] = d, hi
+        fill[lo] += 1
+    fa = np.empty(m // 2, dtype=np.int64)
+    fb = np.empty(m // 2, dtype=np.int64)
+    same = np.empty(m // 2, dtype=np.bool_)
+    p = 0
+    s = 0
+    while s < m:
+        e = s + 1
+        while e < m and other[e] == other[s] and _edge_low(faces, bucket[e]) == _edge_low(
+                faces, bucket[s]):
+            e += 1
+        if e - s == 2:
+            d0, d1 = bucket[s], bucket[s + 1]
+            fa[p], fb[p] = d0 // 3, d1 // 3
+            same[p] = faces[d0 // 3, d0 % 3] == faces[d1 // 3, d1 % 3]
+            p += 1
+        s = e
+    return fa[:p], fb[:p], same[:p]
+
+
+@numba.njit(cache=True, inline="always")
+def _edge_low(faces, d):
+    i, k = d // 3, d % 3
+    return min(faces[i, k], faces[i, (k + 1) % 3])
+
+
+@numba.njit(cache=True)
+def _adjacency(fa, fb, same, f):
+    """CSR face adjacency (both directions), each row sorted by neighbour; weight 2 = same way."""
+    indptr = np.zeros(f + 1, dtype=np.int64)
+    for p in range(fa.shape[0]):
+        indptr[fa[p] + 1] += 1
+        indptr[fb[p] + 1] += 1
+    for i in range(f):
+        indptr[i + 1] += indptr[i]
+    fill = indptr[:-1].copy()
+    nbr = np.empty(indptr[f], dtype=np.int64)
+    w = np.empty(indptr[f], dtype=np.int8)
+    for p in range(fa.shape[0]):
+        for x, y in ((fa[p], fb[p]), (fb[p], fa[p])):
+            j = fill[x]
+            while j > indptr[x] and nbr[j - 1] > y:  # rows have at most 3 entries
+                nbr[j], w[j] = nbr[j - 1], w[j - 1]
+                j -= 1
+            nbr[j], w[j] = y, 2 if same[p] else 1
+            fill[x] += 1
+    return indptr, nbr, w
+
+
+@numba.njit(cache=True)
+def _components(indptr, nbr, f):
+    comp = np.full(f, -1, dtype=np.int64)
+    stack = np.empty(f, dtype=np.int64)
+    c = 0
+    for seed in range(f):
+        if comp[seed] >= 0:
+            continue
+        comp[seed] = c
+        top = 0
+        stack[0] = seed
+        while top >= 0:
+            x = stack[top]
+            top -= 1
+            for k in range(indptr[x], indptr[x + 1]):
+                y = nbr[k]
+                if comp[y] < 0:
+                    comp[y] = c
+                    top += 1
+                    stack[top] = y
+        c += 1
+    return c, comp
+
+
+@numba.njit(cache=True)
+def _boundary_votes(out, comp, n_comp, bfrom, bto, n):
+    """Per component: faces running a requested boundary edge forwards, and backwards."""
+    on = np.zeros(n, dtype=np.bool_)
+    for i in range(bfrom.shape[0]):
+        on[bfrom[i]] = True
+        on[bto[i]] = True
+    # the few boundary edges as sorted codes, searched by bisection
+    want = np.sort(bfrom * n + bto)
+    rev = np.sort(bto * n + bfrom)
+    agree = np.zeros(n_comp, dtype=np.int64)
+    disagree = np.zeros(n_comp, dtype=np.int64)
+    for k in range(3):
+        for i in range(out.shape[0]):
+            a, b = out[i, k], out[i, (k + 1) % 3]
+            if not (on[a] and on[b]):
+                continue
+            code = a * n + b
+            j = np.searchsorted(want, code)
+            if j < want.shape[0] and want[j] == code:
+                agree[comp[i]] += 1
+            j = np.searchsorted(rev, code)
+            if j < rev.shape[0] and rev[j] == code:
+                disagree[comp[i]] += 1
+    return agree, disagree
+
+
 def _orient_patch(faces, directed_boundary, n):
-    """Orient each face-connected component coherently, matching the boundary direction."""
+    """Orient each face-connected component coherently, matching the boundary direction.
+
+    Faces are joined across the edges they share with exactly one other face;
+    a parity BFS makes each component coherent, then each component is
+    flipped if more of its faces run the requested boundary backwards than
+    forwards.
+    """
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
     f = faces.shape[0]
     if f == 0:
         return faces
-    und = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    face_of = np.tile(np.arange(f), 3)
-    code = np.minimum(und[:, 0], und[:, 1]) * n + np.maximum(und[:, 0], und[:, 1])
-    order = np.argsort(code, kind="stable")
-    cs = code[order]
-    # manifold interior edges: exactly two faces
-    start = np.r_[True, cs[1:] != cs[:-1]]
-    grp = np.cumsum(start) - 1
-    cnt = np.bincount(grp)
-    pair = np.flatnonzero(cnt[grp] == 2)
-    first = pair[start[pair]]
-    fa, fb = face_of[order][first], face_of[order][first + 1]
-    same_dir = und[order][first, 0] == und[order][first + 1, 0]
-    # BFS with parity: neighbours across an edge traversed the same way must flip
-    adj = coo_matrix((np.r_[same_dir, same_dir].astype(np.int8) + 1,
-                      (np.r_[fa, fb], np.r_[fb, fa])), shape=(f, f)).tocsr()
-    ncomp, comp = connected_components(adj, directed=False)
-    flip = _parity_bfs(adj.indptr, adj.indices, adj.data, f)
+    fa, fb, same = _face_pairs(faces, n)
+    indptr, nbr, w = _adjacency(fa, fb, same, f)
+    n_comp, comp = _components(indptr, nbr, f)
+    flip = _parity_bfs(indptr, nbr, w, f)
     out = faces.copy()
     out[flip == 1] = out[flip == 1][:, ::-1]
-    # per component: agree with the requested boundary direction (majority)
-    und = np.concatenate([out[:, [0, 1]], out[:, [1, 2]], out[:, [2, 0]]])
-    dcode = und[:, 0] * n + und[:, 1]
-    want = directed_boundary[:, 0] * n + directed_boundary[:, 1]
-    rev = directed_boundary[:, 1] * n + directed_boundary[:, 0]
-    agree = np.bincount(comp[face_of[np.isin(dcode, want)]], minlength=ncomp)
-    disagree = np.bincount(comp[face_of[np.isin(dcode, rev)]], minlength=ncomp)
+    db = np.ascontiguousarray(directed_boundary, dtype=np.int64).reshape(-1, 2)
+    agree, disagree = _boundary_votes(out, comp, n_comp, db[:, 0].copy(), db[:, 1].copy(), n)
     flipc = disagree > agree
     out[flipc[comp]] = out[flipc[comp]][:, ::-1]
     return smallest_first(out)
