@@ -39,6 +39,18 @@ def run_child(func, timeout=3600, **kwargs):
     return json.loads(lines[-1])
 
 
+def keep_fastest(best, run):
+    """The faster of two results of one job (a failed run never wins); every time kept."""
+    if best is None:
+        best = dict(run, all_seconds=[])
+    elif "error" not in run and ("error" in best or run["seconds"] < best["seconds"]):
+        run = dict(run, all_seconds=best["all_seconds"])
+        best = run
+    if "error" not in run:
+        best["all_seconds"].append(round(run["seconds"], 3))
+    return best
+
+
 def _main():
     import importlib
     import warnings

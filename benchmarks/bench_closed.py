@@ -11,6 +11,10 @@ memory are its own, one after the other in the same run:
   ``generate_surface_reconstruction_screened_poisson`` with default
   parameters (Poisson time reported alone and with the normals).
 
+With ``--repeat N`` (default 2) the jobs run N times, interleaved, and the
+fastest run of each is used (the machine is shared: the minimum is the least
+disturbed measurement); every time is printed.
+
 Printed ratios (issue 3 targets): closed/qhull time / qhull time (<= 1.25),
 closed peak memory / qhull peak memory (<= 1.3), closed time / Poisson time
 (<= 1.0).
@@ -25,7 +29,7 @@ import argparse
 import time
 
 
-from _child import run_child
+from _child import keep_fastest, run_child
 from _clouds import noisy_sphere
 
 
@@ -78,18 +82,23 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[200_000, 1_000_000])
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeat", type=int, default=2, help="runs per job, the fastest is kept")
     args = ap.parse_args(argv)
     import os
     print(f"load average at start: {os.getloadavg()}")
     print(f"{'n':>9} {'job':<13} {'time s':>8} {'peak MB':>8}  notes")
     for n in args.sizes:
+        jobs = [("qhull", "bench_closed:job_qhull", {}),
+                ("closed/qhull", "bench_closed:job_closed", {"backend": "qhull"}),
+                ("closed/cgal", "bench_closed:job_closed", {"backend": "cgal"}),
+                ("poisson", "bench_closed:job_poisson", {})]
         rows = {}
-        for name, func, extra in [("qhull", "bench_closed:job_qhull", {}),
-                                  ("closed/qhull", "bench_closed:job_closed", {"backend": "qhull"}),
-                                  ("closed/cgal", "bench_closed:job_closed", {"backend": "cgal"}),
-                                  ("poisson", "bench_closed:job_poisson", {})]:
-            r = run_child(func, n=n, seed=args.seed, **extra)
-            rows[name] = r
+        for _ in range(args.repeat):  # interleaved, so a busy spell hits every job alike
+            for name, func, extra in jobs:
+                rows[name] = keep_fastest(rows.get(name),
+                                          run_child(func, n=n, seed=args.seed, **extra))
+        for name, func, extra in jobs:
+            r = rows[name]
             if "error" in r:
                 print(f"{n:>9} {name:<13} failed: {r['error']}")
                 continue
@@ -101,7 +110,8 @@ def main(argv=None):
                         f"{100 * r['point_share']:.2f}% [{st}]")
             elif name == "poisson":
                 note = f"{r['faces']} faces; normals took {r['normals_seconds']:.2f} s more"
-            print(f"{n:>9} {name:<13} {r['seconds']:>8.2f} {r['peak_mb']:>8.0f}  {note}")
+            print(f"{n:>9} {name:<13} {r['seconds']:>8.2f} {r['peak_mb']:>8.0f}  {note} "
+                  f"(runs: {r['all_seconds']} s)")
         q, cq, cc, po = (rows[k] for k in ("qhull", "closed/qhull", "closed/cgal", "poisson"))
         if all("error" not in r for r in (q, cq, cc, po)):
             print(f"{'':>9} ratios: closed/qhull time / qhull alone {cq['seconds'] / q['seconds']:.3f}"

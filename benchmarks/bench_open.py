@@ -10,6 +10,9 @@ runs in a fresh child process, one after the other in the same run:
 - ``open/cech``: the paper's Čech variant (Alg. 4 + 3 on the Čech complex),
   at a small size only: it is the matrix route.
 
+With ``--repeat N`` (default 2) the jobs run N times, interleaved, and the
+fastest run of each is used; every time is printed.
+
 Printed ratio (issue 4 target): open/qhull time / qhull time (<= 1.35).
 
 Usage::
@@ -24,7 +27,7 @@ import time
 
 import numpy as np
 
-from _child import run_child
+from _child import keep_fastest, run_child
 
 RIM = 256
 
@@ -79,7 +82,8 @@ def _row(n, name, r):
         st = ", ".join(f"{k} {v:.2f}" for k, v in r["stages"].items())
         note = (f"{r['faces']} faces, {r['loops']} loop(s), chi={r['euler']}, "
                 f"nm edges={r['nonmanifold_edges']} [{st}]")
-    print(f"{n:>9} {name:<11} {r['seconds']:>8.2f} {r['peak_mb']:>8.0f}  {note}")
+    runs = f" (runs: {r['all_seconds']} s)" if "all_seconds" in r else ""
+    print(f"{n:>9} {name:<11} {r['seconds']:>8.2f} {r['peak_mb']:>8.0f}  {note}{runs}")
 
 
 def main(argv=None):
@@ -87,15 +91,19 @@ def main(argv=None):
     ap.add_argument("--sizes", type=int, nargs="+", default=[200_000, 1_000_000])
     ap.add_argument("--cech-size", type=int, default=3000)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeat", type=int, default=2, help="runs per job, the fastest is kept")
     args = ap.parse_args(argv)
     print(f"load average at start: {os.getloadavg()}")
     print(f"{'n':>9} {'job':<11} {'time s':>8} {'peak MB':>8}  notes")
     for n in args.sizes:
-        q = run_child("bench_open:job_qhull", n=n, seed=args.seed)
+        q, rows = None, {}
+        for _ in range(args.repeat):  # interleaved, so a busy spell hits every job alike
+            q = keep_fastest(q, run_child("bench_open:job_qhull", n=n, seed=args.seed))
+            for backend in ("qhull", "cgal"):
+                rows[backend] = keep_fastest(rows.get(backend), run_child(
+                    "bench_open:job_open", n=n, seed=args.seed, backend=backend))
         _row(n, "qhull", q)
-        rows = {}
         for backend in ("qhull", "cgal"):
-            rows[backend] = run_child("bench_open:job_open", n=n, seed=args.seed, backend=backend)
             _row(n, f"open/{backend}", rows[backend])
         if "error" not in q and "error" not in rows["qhull"]:
             print(f"{'':>9} ratio: open/qhull time / qhull alone "
