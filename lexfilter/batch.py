@@ -544,8 +544,29 @@ def _crash_message(exitcode, timeout):
     return f"worker process exited with code {exitcode} while processing this file"
 
 
+@contextlib.contextmanager
+def _threads_split(jobs):
+    """Split the cores between `jobs` worker processes, which inherit the environment
+    (unless the user set LEXFILTER_THREADS)."""
+    from .core._kernels import thread_count
+
+    if "LEXFILTER_THREADS" in os.environ:
+        yield
+        return
+    os.environ["LEXFILTER_THREADS"] = str(max(1, thread_count() // max(1, jobs)))
+    try:
+        yield
+    finally:
+        os.environ.pop("LEXFILTER_THREADS", None)
+
+
 def _run_pool(todo, jobs, kwargs_of, results, on_done, timeout=None):
     """Dispatch `todo` (indices) to `jobs` spawn workers; fill `results` in place."""
+    with _threads_split(jobs):
+        _run_workers(todo, jobs, kwargs_of, results, on_done, timeout)
+
+
+def _run_workers(todo, jobs, kwargs_of, results, on_done, timeout):
     import multiprocessing
     from multiprocessing.connection import wait
 

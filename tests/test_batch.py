@@ -222,3 +222,20 @@ def test_killing_a_batch_leaves_no_partial_output(tmp_path):
     rep = run_batch([str(scans / "a_small.ply")], out, Task("closed"), jobs=0, resume=True)
     assert rep.files[0].status == "skipped"
     assert not (out / ".b_big.tmp-999999999.ply").exists()
+
+
+def test_worker_processes_share_the_cores(monkeypatch):
+    import os
+
+    from lexfilter.batch import _threads_split
+    from lexfilter.core._kernels import thread_count
+
+    monkeypatch.delenv("LEXFILTER_THREADS", raising=False)
+    cores = thread_count()
+    with _threads_split(2):
+        assert os.environ["LEXFILTER_THREADS"] == str(max(1, cores // 2))
+    assert "LEXFILTER_THREADS" not in os.environ
+    monkeypatch.setenv("LEXFILTER_THREADS", "3")  # the user's choice wins
+    with _threads_split(2):
+        assert os.environ["LEXFILTER_THREADS"] == "3"
+    assert os.environ["LEXFILTER_THREADS"] == "3"
