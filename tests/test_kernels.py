@@ -96,3 +96,15 @@ def test_thread_count_setting(monkeypatch):
     monkeypatch.setenv("LEXFILTER_THREADS", "many")
     with pytest.raises(InvalidInputError, match="LEXFILTER_THREADS must be a positive integer"):
         thread_count()
+
+
+@pytest.mark.parametrize("m", [0, 1, 2, 7, 1001])
+def test_threaded_sort_equals_numpy(monkeypatch, m):
+    from lexfilter.core import _kernels
+
+    monkeypatch.setattr(_kernels, "_MIN_ROWS_PER_THREAD", 1)
+    monkeypatch.setenv("LEXFILTER_THREADS", "2")
+    x = np.random.default_rng(m).integers(0, 50, m).astype(np.uint64)
+    np.testing.assert_array_equal(_kernels._sort_in_threads(x.copy()), np.sort(x))
+    v = np.random.default_rng(m).integers(0, 9, m) * 0.5
+    np.testing.assert_array_equal(argsort_nonnegative(v), np.argsort(v, kind="stable"))

@@ -132,6 +132,34 @@ def _settle(packed, values, index_bits, out):
     return ties[:r]
 
 
+@numba.njit(cache=True, nogil=True)
+def _merge(a, b, out):
+    i = j = 0
+    for k in range(out.shape[0]):
+        if j >= b.shape[0] or (i < a.shape[0] and a[i] <= b[j]):
+            out[k] = a[i]
+            i += 1
+        else:
+            out[k] = b[j]
+            j += 1
+
+
+def _sort_in_threads(x):
+    """``np.sort`` of a uint64 array: halves sorted in two threads (NumPy releases
+    the GIL), then merged; one plain sort when threads or rows are few."""
+    m = x.shape[0]
+    if min(thread_count(), m // _MIN_ROWS_PER_THREAD) < 2:
+        x.sort()
+        return x
+    h = m // 2
+    with ThreadPoolExecutor(2) as pool:
+        for f in [pool.submit(x[:h].sort), pool.submit(x[h:].sort)]:
+            f.result()
+    out = np.empty_like(x)
+    _merge(x[:h], x[h:], out)
+    return out
+
+
 def argsort_nonnegative(values, *, return_ties=False):
     """Stable argsort of non-negative float64 values (``inf`` allowed, no NaN).
 
@@ -152,7 +180,7 @@ def argsort_nonnegative(values, *, return_ties=False):
     index_bits = max(1, int(m - 1).bit_length())
     packed = np.empty(m, dtype=np.uint64)  # the sign bit dropped: 0, or -0.0
     in_threads(_pack, m, v.view(np.uint64), index_bits, packed)
-    packed.sort()
+    packed = _sort_in_threads(packed)
     out = np.empty(m, dtype=np.int64)
     in_threads(_unpack, m, packed, index_bits, out)
     ties = _settle(packed, v, index_bits, out)

@@ -214,7 +214,6 @@ def _delaunay_edges_near(rec, pts):
     """`is_edge` and `graph_near` for the Delaunay 1-skeleton, local and cached-structure based."""
     tets = rec.tetrahedralization.tetrahedra
     indptr, incident = rec.vertex_tetrahedra
-    loc = rec.locator
 
     def is_edge(a, b):
         return bool(np.any(tets[incident[indptr[a]:indptr[a + 1]]] == b))
@@ -232,6 +231,7 @@ def _delaunay_edges_near(rec, pts):
         return np.arange(n), _edge_graph(pts, edges_of(tets))
 
     def graph_near(a, b, radius):
+        loc = rec.locator  # built only when a segment needs routing
         ball = loc.vertices[loc.tree.query_ball_point(0.5 * (pts[a] + pts[b]), radius)]
         if ball.size > 0.05 * n:  # a large part of the cloud: build (once) the whole graph
             return rec._stage("edge_graph", whole_graph, ("tetrahedralization",))
