@@ -187,7 +187,8 @@ def test_killing_a_batch_leaves_no_partial_output(tmp_path):
     scans = tmp_path / "s"
     scans.mkdir()
     write_ply(scans / "a_small.ply", sphere(800, sigma=0.01, seed=5))
-    write_ply(scans / "b_big.ply", sphere(40000, sigma=0.01, seed=6))
+    # big enough to be still running when killed (~2 s even on CGAL)
+    write_ply(scans / "b_big.ply", sphere(150_000, sigma=0.01, seed=6))
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=ROOT)
     proc = subprocess.Popen([sys.executable, "-m", "lexfilter", "batch", str(scans), "-o",
@@ -197,7 +198,7 @@ def test_killing_a_batch_leaves_no_partial_output(tmp_path):
     while not (out / "a_small.ply").exists():       # the worker now works on b_big
         assert proc.poll() is None and time.time() < deadline
         time.sleep(0.05)
-    time.sleep(0.5)
+    time.sleep(0.3)
     workers = _children(proc.pid)
     assert workers and proc.poll() is None
     proc.send_signal(signal.SIGKILL)

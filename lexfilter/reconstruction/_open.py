@@ -13,7 +13,7 @@ import time
 import numba
 import numpy as np
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components, dijkstra
+from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
 from .._errors import BoundaryError, InvalidInputError, NotABoundaryError
