@@ -247,3 +247,8 @@ def test_automatic_seeds_on_exactly_cospherical_points(fast_backend):
     r = reconstruct_closed(p, backend=fast_backend)
     assert r.topology.watertight and r.topology.genus == 0
     assert r.info.point_share == 1.0
+
+
+def test_reuse_flag_is_validated():
+    with pytest.raises(InvalidInputError, match="`reuse` must be True or False"):
+        Reconstructor(sphere(50), reuse="yes")

@@ -277,7 +277,8 @@ def _link(ru, rv, value, fatness, parent, root, nxt, dead, dead_value, k):
     dead[k, 3] = -parent[young]
     dead_value[k] = value
     nxt[root[old, _TAIL]] = root[young, _HEAD]  # the elder's members first
-    birth, tet, first, last = root[old, _BIRTH], root[old, _TET], root[old, _HEAD], root[young, _TAIL]
+    birth, tet = root[old, _BIRTH], root[old, _TET]
+    first, last = root[old, _HEAD], root[young, _TAIL]
     if parent[ru] > parent[rv]:  # ru is the smaller tree
         ru, rv = rv, ru
     parent[ru] += parent[rv]
