@@ -249,7 +249,10 @@ def _before(i, j, r_c, simp):
 @numba.njit(cache=True)
 def _settle_ties(perm, ties, r_c, simp):
     """Sort each run of equal R_B in `perm` (given by `ties`) by the tie rule (merge sort)."""
-    buf = np.empty(perm.shape[0], dtype=perm.dtype)
+    longest = 0
+    for r in range(ties.shape[0]):
+        longest = max(longest, ties[r, 1] - ties[r, 0])
+    buf = np.empty(longest, dtype=perm.dtype)  # runs are short, the array is not
     for r in range(ties.shape[0]):
         s, e = ties[r, 0], ties[r, 1]
         k = e - s
@@ -259,7 +262,7 @@ def _settle_ties(perm, ties, r_c, simp):
             while lo < e:
                 mid = min(lo + width, e)
                 hi = min(lo + 2 * width, e)
-                a, b, o = lo, mid, lo
+                a, b, o = lo, mid, lo - s
                 while a < mid and b < hi:
                     if _before(perm[b], perm[a], r_c, simp):
                         buf[o] = perm[b]
@@ -278,7 +281,7 @@ def _settle_ties(perm, ties, r_c, simp):
                     o += 1
                 lo = hi
             for x in range(s, e):
-                perm[x] = buf[x]
+                perm[x] = buf[x - s]
             width *= 2
 
 
