@@ -25,6 +25,7 @@ import numba
 import numpy as np
 
 from ..core._kernels import argsort_nonnegative, in_threads
+from ..core._unionfind import packed_find
 
 __all__ = ["Void", "persistent_voids", "delaunay_radius_values"]
 
@@ -182,20 +183,6 @@ class Void:
 _BIRTH, _TET, _HEAD, _TAIL = 0, 1, 2, 3
 
 
-@numba.njit(cache=True, inline="always")
-def _find(parent, x):
-    """Root of x; roots hold ``-size`` (path halving)."""
-    while True:
-        p = parent[x]
-        if p < 0:
-            return x
-        g = parent[p]
-        if g < 0:
-            return p
-        parent[x] = g
-        x = g
-
-
 @numba.njit(cache=True)
 def _elder_rule(edges, order, pre, infinite, edge_val, fatness, parent, root, nxt, dead,
                 dead_value):
@@ -205,7 +192,8 @@ def _elder_rule(edges, order, pre, infinite, edge_val, fatness, parent, root, nx
     ``order`` is ascending and visited from its end; the tetrahedra in ``pre``
     are joined to ``infinite`` first (value inf). Work arrays come from the
     caller (NumPy allocations get transparent huge pages): ``parent`` (n,)
-    int32 all -1 (a root holds minus its size); ``root`` (n, 4) int64 rows
+    int32 all -1 (a root holds minus its size, so the packed form's
+    ``packed_find`` applies); ``root`` (n, 4) int64 rows
     (birth bits, birth tetrahedron, head, tail), ``nxt`` = -1. Death k is
     ``dead[k] = (birth bits, tetrahedron, head, size)`` and ``dead_value[k]``.
     ``fatness`` (n,) is read only to break equal births. Returns the number
@@ -221,8 +209,8 @@ def _elder_rule(edges, order, pre, infinite, edge_val, fatness, parent, root, nx
     """
     k = 0
     for i in range(pre.shape[0]):
-        k = _link(_find(parent, pre[i]), _find(parent, infinite), np.inf, fatness, parent, root,
-                  nxt, dead, dead_value, k)
+        ru, rv = packed_find(parent, pre[i]), packed_find(parent, infinite)
+        k = _link(ru, rv, np.inf, fatness, parent, root, nxt, dead, dead_value, k)
     m = order.shape[0]
     be = np.empty(_BLOCK, dtype=np.int64)
     bu = np.empty(_BLOCK, dtype=np.int64)
@@ -247,8 +235,8 @@ def _elder_rule(edges, order, pre, infinite, edge_val, fatness, parent, root, nx
             if pv[j] >= 0:
                 pv[j] = parent[pv[j]]
         for j in range(cnt):
-            ru = _find(parent, bu[j])
-            rv = _find(parent, bv[j])
+            ru = packed_find(parent, bu[j])
+            rv = packed_find(parent, bv[j])
             if ru != rv:  # the edge's value is only read when it kills
                 k = _link(ru, rv, edge_val[be[j]], fatness, parent, root, nxt, dead, dead_value,
                           k)
