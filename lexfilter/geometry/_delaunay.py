@@ -110,7 +110,7 @@ def _cgal(points, parallel=False):
     return tets, nbrs, dropped, vertex_of_point[dropped]
 
 
-def delaunay_3d(points, *, backend="auto", parallel=False):
+def delaunay_3d(points, *, backend="auto", parallel=None):
     """Delaunay tetrahedralisation of a 3D point cloud.
 
     Parameters
@@ -119,10 +119,13 @@ def delaunay_3d(points, *, backend="auto", parallel=False):
         Finite coordinates, at least 4 points not all coplanar.
     backend : {"auto", "cgal", "qhull"}
         ``"auto"`` uses the CGAL extension when it was built, else qhull.
-    parallel : bool
-        CGAL only: parallel insertion with TBB. Faster on an idle multi-core
-        machine, slower when the cores are busy (measured here on 2 shared
-        cores), so off by default; the output is identical either way.
+    parallel : bool, optional
+        CGAL only: parallel insertion with TBB (all cores). Default: on when
+        more than one thread is allowed (``LEXFILTER_THREADS``, else the
+        usable cores; ``LEXFILTER_THREADS=1`` keeps it sequential). 1M
+        points on 2 cores: 4.0 s instead of 5.8 s (``bench_delaunay.py``);
+        it loses when the cores are busy with other work. The output is
+        identical either way.
 
     Returns
     -------
@@ -153,8 +156,11 @@ def delaunay_3d(points, *, backend="auto", parallel=False):
         raise BackendUnavailableError(
             "backend='cgal' requested but the CGAL extension is not built; install "
             "libcgal-dev libgmp-dev libtbb-dev and reinstall lexfilter, or use backend='qhull'")
+    if parallel is None:
+        from ..core._kernels import thread_count
+        parallel = thread_count() > 1
     t0 = time.perf_counter()
-    tets, nbrs, dropped, rep = _cgal(pts, parallel) if backend == "cgal" else _qhull(pts)
+    tets, nbrs, dropped, rep = _cgal(pts, bool(parallel)) if backend == "cgal" else _qhull(pts)
     seconds = time.perf_counter() - t0
     if tets.shape[0] == 0:
         raise DegenerateInputError("`points` are coplanar: the triangulation has no tetrahedra")
