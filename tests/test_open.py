@@ -203,7 +203,25 @@ from scipy.sparse import coo_matrix  # noqa: E402
 from scipy.sparse.csgraph import connected_components  # noqa: E402
 
 from lexfilter.geometry._orientation import smallest_first  # noqa: E402
-from lexfilter.reconstruction._open import _orient_patch, _parity_bfs  # noqa: E402
+from lexfilter.reconstruction._open import _orient_patch  # noqa: E402
+
+
+def _parity_bfs(indptr, indices, data, f):
+    """Flip bits making neighbours coherent: across a weight-2 edge (same direction) flip."""
+    flip = np.full(f, -1, dtype=np.int8)
+    for seed in range(f):
+        if flip[seed] >= 0:
+            continue
+        flip[seed] = 0
+        stack = [seed]
+        while stack:
+            x = stack.pop()
+            for k in range(indptr[x], indptr[x + 1]):
+                y = indices[k]
+                if flip[y] < 0:
+                    flip[y] = flip[x] ^ (1 if data[k] == 2 else 0)
+                    stack.append(y)
+    return flip
 
 
 def _reference_orient_patch(faces, directed_boundary, n):

@@ -273,29 +273,6 @@ def _cycle_mod2(edges, n):
 
 
 @numba.njit(cache=True)
-def _parity_bfs(indptr, indices, data, f):
-    """Flip bits making neighbours coherent: across a weight-2 edge (same direction) flip."""
-    flip = np.full(f, -1, dtype=np.int8)
-    stack = np.empty(f, dtype=np.int64)
-    for seed in range(f):
-        if flip[seed] >= 0:
-            continue
-        flip[seed] = 0
-        top = 0
-        stack[0] = seed
-        while top >= 0:
-            x = stack[top]
-            top -= 1
-            for k in range(indptr[x], indptr[x + 1]):
-                y = indices[k]
-                if flip[y] < 0:
-                    flip[y] = flip[x] ^ (1 if data[k] == 2 else 0)
-                    top += 1
-                    stack[top] = y
-    return flip
-
-
-@numba.njit(cache=True)
 def _face_pairs(faces, n):
     """Pairs of faces across every edge in exactly two faces, in (min, max) edge order.
 
@@ -375,8 +352,14 @@ def _adjacency(fa, fb, same, f):
 
 
 @numba.njit(cache=True)
-def _components(indptr, nbr, f):
+def _coherent_components(indptr, nbr, w, f):
+    """Face components and flip bits making neighbours coherent, in one traversal.
+
+    Across a weight-2 edge (both faces run it the same way) the flip bit
+    changes. Returns ``(n_components, component, flip)``.
+    """
     comp = np.full(f, -1, dtype=np.int64)
+    flip = np.zeros(f, dtype=np.int8)
     stack = np.empty(f, dtype=np.int64)
     c = 0
     for seed in range(f):
@@ -392,10 +375,11 @@ def _components(indptr, nbr, f):
                 y = nbr[k]
                 if comp[y] < 0:
                     comp[y] = c
+                    flip[y] = flip[x] ^ (1 if w[k] == 2 else 0)
                     top += 1
                     stack[top] = y
         c += 1
-    return c, comp
+    return c, comp, flip
 
 
 @numba.njit(cache=True)
@@ -439,8 +423,7 @@ def _orient_patch(faces, directed_boundary, n):
         return faces
     fa, fb, same = _face_pairs(faces, n)
     indptr, nbr, w = _adjacency(fa, fb, same, f)
-    n_comp, comp = _components(indptr, nbr, f)
-    flip = _parity_bfs(indptr, nbr, w, f)
+    n_comp, comp, flip = _coherent_components(indptr, nbr, w, f)
     out = faces.copy()
     out[flip == 1] = out[flip == 1][:, ::-1]
     db = np.ascontiguousarray(directed_boundary, dtype=np.int64).reshape(-1, 2)
