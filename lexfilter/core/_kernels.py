@@ -74,6 +74,15 @@ def _unpack(lo, hi, packed, index_bits, out):
         out[i] = np.int64(packed[i] & mask)
 
 
+@numba.njit(cache=True, inline="always")
+def _run_end(packed, s, shift):
+    """End of the run of equal high bits that starts at s."""
+    e = s + 1
+    while e < packed.shape[0] and (packed[e] >> shift) == (packed[s] >> shift):
+        e += 1
+    return e
+
+
 @numba.njit(cache=True)
 def _settle(packed, values, index_bits, out):
     """Runs of equal high bits in the sorted ``packed`` (values equal up to the
@@ -89,18 +98,14 @@ def _settle(packed, values, index_bits, out):
     bound = 0
     s = 0
     while s < m:
-        e = s + 1
-        while e < m and (packed[e] >> shift) == (packed[s] >> shift):
-            e += 1
+        e = _run_end(packed, s, shift)
         bound += (e - s) // 2
         s = e
     ties = np.empty((bound, 2), dtype=np.int64)
     r = 0
     s = 0
     while s < m:
-        e = s + 1
-        while e < m and (packed[e] >> shift) == (packed[s] >> shift):
-            e += 1
+        e = _run_end(packed, s, shift)
         if e - s > 1:
             v0 = values[out[s]]
             mixed = False
