@@ -73,12 +73,17 @@ class ReconstructionInfo:
     point_share : float
         ``points_used / n_points``.
     timings : dict
-        Seconds per stage (``delaunay``, ``dual_graph``, ``order``, ...).
+        Seconds per stage (``delaunay``, ``dual_graph``, ``order``, ...)
+        computed for this call. Some stages run side by side on two cores
+        (the triangle order while the seeds are found), so their sum may
+        exceed `seconds`.
     translation : (3,) float64
         The centroid subtracted before triangulating.
     repair : dict or None
         What ``make_manifold=True`` changed.
     warnings : tuple of str
+    seconds : float
+        Wall time of the call, the stages it computed included.
     """
 
     backend: str
@@ -92,6 +97,7 @@ class ReconstructionInfo:
     translation: np.ndarray
     repair: "dict | None" = None
     warnings: tuple = ()
+    seconds: float = float("nan")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,7 +131,7 @@ class ClosedReconstruction:
                  n_dropped_points=int(self.info.dropped_points.size), backend=self.info.backend,
                  seed_source=self.seeds.source, n_seeds=int(self.seeds.tetrahedra.size),
                  seed_message=self.seeds.message,
-                 total_seconds=float(sum(self.info.timings.values())))
+                 total_seconds=float(self.info.seconds))
         d.update({f"seconds_{k}": v for k, v in self.info.timings.items()})
         return d
 
@@ -301,6 +307,10 @@ def _cut_faces(rec, partition):
     return faces[by_rank]
 
 
+# stage names (timings keys) of what closed_from_reconstructor prefetches
+_AHEAD = frozenset(("order", "forest", "orientation", "faces_outward", "order_rank"))
+
+
 def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, regions=None,
                               seeds="auto", min_persistence=2.0, make_manifold=False,
                               min_point_share=0.5, max_normal_seeds=4096):
@@ -314,17 +324,35 @@ def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, r
             max_normal_seeds, (int, np.integer)) or max_normal_seeds < 1:
         raise InvalidInputError(
             f"`max_normal_seeds` must be a positive integer, got {max_normal_seeds!r}")
+    t_call = time.perf_counter()
     t_start = dict(rec.timings)
     tt = rec.tetrahedralization
-    dual, order = rec.dual, rec.order
+    dual = rec.dual
+    # what the cut and the output need but the seeds (automatic voids: the
+    # longest stage) do not, computed meanwhile on the other core
+    ahead = rec.prefetch(["order"] + (["forest"] if rec.reuse else [])
+                         + ["signs", "faces_outward", "order_rank"])  # see _AHEAD
+    try:
+        return _closed_after_dual(rec, tt, dual, inside, outside, normals, regions, seeds,
+                                  min_persistence, make_manifold, min_point_share,
+                                  max_normal_seeds, t_call, t_start)
+    finally:
+        if ahead is not None:
+            ahead.join()
+
+
+def _closed_after_dual(rec, tt, dual, inside, outside, normals, regions, seeds, min_persistence,
+                       make_manifold, min_point_share, max_normal_seeds, t_call, t_start):
     timings = {}
     t0 = time.perf_counter()
     before = dict(rec.timings)
     report = _resolve_seeds(rec, inside, outside, normals, regions, seeds, min_persistence,
                             max_normal_seeds)
-    # stages first computed inside (locator, voids, ...) are reported on their own
-    nested = sum(v for k, v in rec.timings.items() if k not in before)
+    # stages first computed inside (locator, voids, ...) are reported on their
+    # own; those of the prefetch thread ran beside, not inside
+    nested = sum(v for k, v in rec.timings.items() if k not in before and k not in _AHEAD)
     timings["seeds"] = time.perf_counter() - t0 - nested
+    order = rec.order
     t0 = time.perf_counter()
     if rec.reuse:  # later calls rerun the greedy pass on the kept forest only
         forest = rec.forest
@@ -363,7 +391,8 @@ def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, r
         notes.append(msg)
     info = ReconstructionInfo(tt.backend, rec.n_points, int(tt.tetrahedra.shape[0]),
                               int(dual.triangles.shape[0]), tt.dropped, used, share, stage,
-                              rec.centroid.copy(), repair, tuple(notes))
+                              rec.centroid.copy(), repair, tuple(notes),
+                              time.perf_counter() - t_call)
     return ClosedReconstruction(faces, labels[:dual.n_tets].copy(), report, topo, info)
 
 

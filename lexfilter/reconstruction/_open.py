@@ -59,7 +59,7 @@ class OpenReconstruction:
                  backend=self.info.backend, complex=self.complex,
                  boundary_edges=int(self.boundary_edges.shape[0]),
                  routed_segments=len(self.routed_segments),
-                 total_seconds=float(sum(self.info.timings.values())))
+                 total_seconds=float(self.info.seconds))
         d.update({f"seconds_{k}": v for k, v in self.info.timings.items()})
         return d
 
@@ -477,6 +477,7 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
     if make_manifold and complex != "delaunay":
         raise InvalidInputError("make_manifold is available with complex='delaunay' only")
     repair = None
+    t_call = time.perf_counter()
     t_before = dict(rec.timings)
     timings = {}
     pts = rec.local_points
@@ -535,7 +536,8 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
     used = int(np.count_nonzero(np.bincount(faces.ravel(), minlength=n)))
     tt = rec.tetrahedralization
     info = ReconstructionInfo(tt.backend, n, int(tt.tetrahedra.shape[0]), int(tri.shape[0]),
-                              tt.dropped, used, used / n, stage, rec.centroid.copy(), repair)
+                              tt.dropped, used, used / n, stage, rec.centroid.copy(), repair,
+                              seconds=time.perf_counter() - t_call)
     return OpenReconstruction(faces, directed, routed, topo, info, complex)
 
 

@@ -6,6 +6,7 @@ kept; a new set of seeds or a new boundary reruns only the union-find or the
 peeling (issue 6: interactive seeding).
 """
 
+import threading
 import time
 
 import numba
@@ -52,6 +53,8 @@ class Reconstructor:
     progress : callable, optional
         ``progress(stage, seconds)`` is called before a stage starts
         (``seconds=None``) and when it ends, e.g. to drive a progress bar.
+        Stages computed ahead (:meth:`prefetch`) call it from their worker
+        thread; calls never overlap.
     max_memory : int or str, optional
         Memory limit checked before the Delaunay stage (bytes, or ``"8G"``);
         default: :func:`lexfilter._memory.memory_budget`'s setting,
@@ -98,19 +101,62 @@ class Reconstructor:
         self.max_memory = max_memory
         self.check_memory = check_memory
         self.reuse = as_flag(reuse, "reuse")
+        self._next_kind = "closed"  # which pipeline's kernels to warm up during Delaunay
+        self._locks = {}  # one per stage: a stage is computed once, whichever thread asks
+        self._locks_lock = threading.Lock()
+        self._progress_lock = threading.Lock()
+
+    def _report(self, name, seconds):
+        if self.progress is not None:
+            with self._progress_lock:
+                self.progress(name, seconds)
 
     def _stage(self, name, fn, needs=()):
-        if name not in self._cache:
-            for dep in needs:  # computed (and timed) on their own first
-                getattr(self, dep)
-            if self.progress is not None:
-                self.progress(name, None)
-            t0 = time.perf_counter()
-            self._cache[name] = fn()
-            self.timings[name] = time.perf_counter() - t0
-            if self.progress is not None:
-                self.progress(name, self.timings[name])
+        if name in self._cache:
+            return self._cache[name]
+        for dep in needs:  # computed (and timed) on their own first
+            getattr(self, dep)
+        with self._locks_lock:
+            lock = self._locks.setdefault(name, threading.Lock())
+        # a thread holding a stage's lock only waits for the stages it
+        # needs, which come earlier in the dependency order: no deadlock
+        with lock:
+            if name not in self._cache:  # else another thread just computed it
+                self._report(name, None)
+                t0 = time.perf_counter()
+                value = fn()
+                self.timings[name] = time.perf_counter() - t0
+                self._cache[name] = value
+                self._report(name, self.timings[name])
         return self._cache[name]
+
+    def prefetch(self, names):
+        """Compute the named stages (attribute names) in a background thread, in order.
+
+        For stages another branch of the pipeline does not need yet: while
+        the caller computes, say, the automatic seeds, the thread computes
+        the triangle order. A stage asked for meanwhile is waited for, not
+        computed twice. Returns the thread (join it before returning), or
+        ``None`` when only one thread is allowed (``LEXFILTER_THREADS=1``).
+        Errors in the thread are dropped: the caller recomputes the stage
+        and meets them itself.
+        """
+        from ..core._kernels import thread_count
+
+        if thread_count() < 2:
+            return None
+        names = list(names)
+
+        def run():
+            try:
+                for n in names:
+                    getattr(self, n)
+            except Exception:  # noqa: BLE001 - see the docstring
+                pass
+
+        thread = threading.Thread(target=run, name="lexfilter-prefetch", daemon=True)
+        thread.start()
+        return thread
 
     @property
     def n_points(self):
@@ -125,9 +171,15 @@ class Reconstructor:
     def tetrahedralization(self):
         def build():
             from .._memory import check_memory
+            from ._warmup import start_warm_up
             check_memory(self.n_points, self.backend_requested, max_memory=self.max_memory,
                          check=self.check_memory)
-            return delaunay_3d(self._local, backend=self.backend_requested)
+            warm = start_warm_up(self._next_kind, self.n_points, reuse=self.reuse)
+            try:
+                return delaunay_3d(self._local, backend=self.backend_requested)
+            finally:
+                if warm is not None:  # no thread outlives the stage
+                    warm.join()
         return self._stage("delaunay", build)
 
     @property
@@ -212,9 +264,11 @@ class Reconstructor:
     def closed(self, inside=None, outside=None, **kwargs):
         """Watertight reconstruction; see :func:`lexfilter.reconstruct_closed`."""
         from ._closed import closed_from_reconstructor
+        self._next_kind = "closed"
         return closed_from_reconstructor(self, inside=inside, outside=outside, **kwargs)
 
     def open(self, boundary=None, **kwargs):
         """Open patch spanning `boundary`; see :func:`lexfilter.reconstruct_open`."""
         from ._open import open_from_reconstructor
+        self._next_kind = "open"
         return open_from_reconstructor(self, boundary, **kwargs)

@@ -1,0 +1,153 @@
+"""Reconstructor stages across threads: prefetch beside the seeds, kernel warm-up during Delaunay."""
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import lexfilter
+from lexfilter.reconstruction import _warmup
+from lexfilter.reconstruction._reconstructor import Reconstructor
+
+from _clouds import sphere
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture(scope="module")
+def ball():
+    return sphere(6000, seed=3)
+
+
+def test_prefetched_result_equals_the_single_thread_one(ball, monkeypatch):
+    monkeypatch.setenv("LEXFILTER_THREADS", "2")
+    two = Reconstructor(ball, backend="qhull", reuse=False).closed()
+    monkeypatch.setenv("LEXFILTER_THREADS", "1")
+    one = Reconstructor(ball, backend="qhull", reuse=False).closed()
+    assert two.seeds.source == one.seeds.source == "persistence"
+    np.testing.assert_array_equal(two.faces, one.faces)
+    np.testing.assert_array_equal(two.tet_labels, one.tet_labels)
+    assert two.topology.watertight and two.topology.genus == 0
+
+
+def test_each_stage_computed_once_and_progress_calls_never_overlap(ball, monkeypatch):
+    monkeypatch.setenv("LEXFILTER_THREADS", "2")
+    started, busy, overlaps = [], threading.Lock(), []
+
+    def progress(stage, seconds):
+        if not busy.acquire(blocking=False):
+            overlaps.append(stage)
+            return
+        try:
+            if seconds is None:
+                started.append(stage)
+            time.sleep(0.002)  # widen the window a second caller would hit
+        finally:
+            busy.release()
+
+    for reuse in (False, True):
+        started.clear()
+        rec = Reconstructor(ball, backend="qhull", progress=progress, reuse=reuse)
+        r = rec.closed()
+        assert len(started) == len(set(started)), started
+        assert {"order", "orientation", "faces_outward", "order_rank", "voids_16"} <= set(started)
+        assert ("forest" in started) == reuse
+        assert set(started) == set(rec.timings)
+        rec.closed()  # everything cached: nothing starts again
+        assert len(started) == len(set(started))
+        assert r.info.seconds > 0
+        assert r.measures()["total_seconds"] == r.info.seconds
+    assert overlaps == []
+
+
+def test_a_stage_failing_in_the_prefetch_thread_fails_in_the_caller(ball, monkeypatch):
+    import lexfilter.reconstruction._reconstructor as module
+
+    calls = []
+
+    def broken(points, triangles):
+        calls.append(threading.current_thread().name)
+        raise RuntimeError("order failed")
+
+    monkeypatch.setenv("LEXFILTER_THREADS", "2")
+    monkeypatch.setattr(module, "sorted_triangle_order", broken)
+    rec = Reconstructor(ball, backend="qhull", reuse=False)
+    with pytest.raises(RuntimeError, match="order failed"):
+        rec.closed()
+    # tried beside the seeds first, then again by the caller, which reports it
+    assert calls == ["lexfilter-prefetch", threading.current_thread().name]
+    assert "order" not in rec.timings
+
+
+def test_no_prefetch_thread_with_one_thread(ball, monkeypatch):
+    monkeypatch.setenv("LEXFILTER_THREADS", "1")
+    rec = Reconstructor(ball, backend="qhull")
+    assert rec.prefetch(["order"]) is None
+    assert "order" not in rec.timings
+
+
+def test_warm_up_starts_only_when_it_can_hide_behind_delaunay(monkeypatch):
+    monkeypatch.setattr(_warmup, "_done", set())
+    monkeypatch.setenv("LEXFILTER_THREADS", "1")
+    assert _warmup.start_warm_up("closed", 10 ** 6) is None  # no second core to use
+    monkeypatch.setenv("LEXFILTER_THREADS", "2")
+    assert _warmup.start_warm_up("closed", _warmup.WARM_UP_MIN_POINTS - 1) is None
+    assert _warmup.start_warm_up("nonsense", 10 ** 6) is None
+    th = _warmup.start_warm_up("closed", 10 ** 6)
+    assert th is not None
+    th.join()
+    assert _warmup.start_warm_up("closed", 10 ** 6) is None  # once per process
+
+
+_SIGNATURES = r"""
+import json, sys, types
+import numba, numpy as np
+import lexfilter
+from lexfilter.reconstruction import _warmup
+
+def dispatchers():
+    out = {}
+    for name, mod in list(sys.modules.items()):
+        if name.startswith("lexfilter") and isinstance(mod, types.ModuleType):
+            for attr, obj in vars(mod).items():
+                if isinstance(obj, numba.core.registry.CPUDispatcher):
+                    out[f"{name}.{attr}"] = len(obj.signatures)
+    return out
+
+kind, backend, reuse = sys.argv[1], sys.argv[2], sys.argv[3] == "reuse"
+_warmup.start_warm_up(kind, 10 ** 6, reuse=reuse).join()
+before = dispatchers()
+rng = np.random.default_rng(0)
+p = rng.normal(size=(3000, 3))
+p /= np.linalg.norm(p, axis=1, keepdims=True)
+if kind == "closed" and reuse:
+    lexfilter.Reconstructor(p, backend=backend).closed()
+elif kind == "closed":
+    lexfilter.reconstruct_closed(p, backend=backend)
+else:
+    t = np.linspace(0, 2 * np.pi, 32, endpoint=False)
+    cap = np.r_[np.c_[np.cos(t), np.sin(t), np.zeros(32)], p[p[:, 2] > 0.1]]
+    lexfilter.reconstruct_open(cap, boundary=np.r_[np.arange(32), 0], backend=backend)
+after = dispatchers()
+print(json.dumps({k: after[k] - before.get(k, 0) for k in after if after[k] != before.get(k, 0)}))
+"""
+
+
+@pytest.mark.parametrize("kind,reuse", [("closed", "once"), ("closed", "reuse"),
+                                        ("open", "once")])
+@pytest.mark.parametrize("backend", ["qhull", "cgal"])
+def test_warm_up_loads_every_kernel_the_pipeline_needs(kind, reuse, backend):
+    from lexfilter.geometry._delaunay import _cgal_built
+
+    if backend == "cgal" and not _cgal_built():
+        pytest.skip("CGAL extension not built")
+    env = dict(os.environ, LEXFILTER_THREADS="2", PYTHONPATH=REPO)
+    out = subprocess.run([sys.executable, "-c", _SIGNATURES, kind, backend, reuse], env=env,
+                         capture_output=True, text=True, timeout=300, check=True)
+    # a kernel typed differently on the real cloud would show up here
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == {}
