@@ -10,7 +10,6 @@ import time
 import numpy as np
 import pytest
 
-import lexfilter
 from lexfilter.reconstruction import _warmup
 from lexfilter.reconstruction._reconstructor import Reconstructor
 
