@@ -4,6 +4,8 @@ import itertools
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial import Delaunay
 
 from lexfilter import DegenerateInputError, InvalidInputError, LexfilterWarning
@@ -72,6 +74,18 @@ def test_delaunay_reports_duplicates():
         t = delaunay_3d(p, backend="qhull")
     assert t.dropped.size == 5
     assert np.all(np.linalg.norm(p[t.dropped] - p[t.represented_by], axis=1) == 0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(*[st.sampled_from([-1.0, -0.0, 0.0, 0.5, 2.0])] * 3),
+                min_size=1, max_size=40))
+def test_duplicate_check_is_a_full_row_comparison(rows):
+    from lexfilter.geometry._delaunay import _has_duplicates
+
+    p = np.array(rows, dtype=np.float64)
+    # reference: every pair of rows, +0.0 equal to -0.0 as in ==
+    want = any(np.array_equal(p[i], p[j]) for i in range(len(p)) for j in range(i))
+    assert _has_duplicates(p) == want
 
 
 @pytest.mark.parametrize("bad, err, match", [

@@ -63,17 +63,30 @@ def _cgal_built():
     return cgal_available()
 
 
+def _has_duplicates(points):
+    """Whether two rows are equal (``-0.0 == 0.0``).
+
+    One sort of the first coordinate, then a full lexsort of only the rows
+    sharing it (none, usually): 0.1 s at 1M points instead of 0.7 s for a
+    lexsort of everything (np.unique with axis=0 costs seconds).
+    """
+    o = np.argsort(points[:, 0])
+    x = points[o, 0]
+    same = x[1:] == x[:-1]
+    if not same.any():
+        return False
+    c = points[o[np.flatnonzero(np.r_[same, False] | np.r_[False, same])]]
+    s = c[np.lexsort((c[:, 2], c[:, 1], c[:, 0]))]
+    return bool(np.any(np.all(s[1:] == s[:-1], axis=1)))
+
+
 def _qhull(points):
     # qhull on exact duplicates may keep two copies of one point as vertices
     # (zero-length edges, flat tetrahedra) while dropping another point
     # entirely; triangulate the first copy of each distinct point instead
     # and report the other copies, as the CGAL backend does
-    # the usual case, no duplicate, is decided by one lexsort (np.unique with
-    # axis=0 costs several seconds at 1M points)
-    s = points[np.lexsort((points[:, 2], points[:, 1], points[:, 0]))]
-    if not np.any(np.all(s[1:] == s[:-1], axis=1)):
+    if not _has_duplicates(points):
         return _qhull_distinct(points)
-    del s
     _, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
     inverse = inverse.reshape(-1)
     keep = np.sort(first)
