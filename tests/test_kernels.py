@@ -98,6 +98,33 @@ def test_thread_count_setting(monkeypatch):
         thread_count()
 
 
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.one_of(st.integers(0, 2 ** 64 - 1), st.sampled_from([0, 1, 2 ** 63, 2 ** 64 - 1]),
+                          st.integers(2 ** 40, 2 ** 40 + 5)), max_size=300))
+def test_radix_sort_equals_numpy(keys):
+    from lexfilter.core._kernels import _radix_sort
+
+    x = np.array(keys, dtype=np.uint64)
+    out = _radix_sort(x.copy(), np.empty_like(x))
+    np.testing.assert_array_equal(out, np.sort(x))
+
+
+# (first half, second half) -> radix passes: (1, 0), (1, 1), (2, 1), (2, 2)
+@pytest.mark.parametrize("low, spread", [(2 ** 11, 1), (2 ** 11, 2 ** 11), (2 ** 22, 2 ** 11),
+                                         (2 ** 22, 2 ** 22)])
+def test_threaded_radix_halves_merge_wherever_they_ended(monkeypatch, low, spread):
+    # halves whose keys share different digits end in different arrays (x or scratch)
+    from lexfilter.core import _kernels
+
+    monkeypatch.setattr(_kernels, "_MIN_ROWS_PER_THREAD", 4)
+    monkeypatch.setenv("LEXFILTER_THREADS", "2")
+    rng = np.random.default_rng(spread)
+    x = np.r_[rng.integers(0, low, 500), rng.integers(0, spread, 500) * 2 ** 11 + 7]
+    x = x.astype(np.uint64)
+    np.testing.assert_array_equal(_kernels._sort_in_threads(x.copy()), np.sort(x))
+    np.testing.assert_array_equal(_kernels._sort_in_threads(x[::-1].copy()), np.sort(x))
+
+
 @pytest.mark.parametrize("m", [0, 1, 2, 7, 1001])
 def test_threaded_sort_equals_numpy(monkeypatch, m):
     from lexfilter.core import _kernels

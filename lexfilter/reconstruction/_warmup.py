@@ -47,11 +47,11 @@ def _closed_job(reuse):
     rec = _tiny_reconstructor(_sphere(200), reuse)
 
     def run():
-        from ..core._kernels import _merge
+        from ..core._kernels import _merge, _radix_sort
 
         rec.closed()  # seeds="auto": voids, cut (on the forest when reuse), output, topology
-        a = np.arange(4, dtype=np.uint64)
-        _merge(a[:2], a[2:], np.empty_like(a))  # only big sorts merge halves
+        a = np.arange(4, dtype=np.uint64)  # only big sorts radix-sort and merge halves
+        _merge(a[:2], _radix_sort(a[2:], np.empty(2, dtype=np.uint64)), np.empty_like(a))
     return run
 
 
