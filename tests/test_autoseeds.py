@@ -83,10 +83,14 @@ def test_elder_rule_matches_a_plain_reference(seed):
     # few distinct values: ties in births, fatness and edge values
     tet_values = rng.integers(1, 6, t).astype(float)
     tet_values[rng.random(t) < 0.1] = np.inf
-    fatness = rng.integers(0, 3, t).astype(float)
+    # tetrahedra on a small integer lattice: exact volumes, many equal (flat ones too)
+    points = rng.integers(0, 3, size=(12, 3)).astype(float)
+    tets = rng.integers(0, 12, size=(t, 4))
+    u, v, w = (points[tets[:, k]] - points[tets[:, 0]] for k in (1, 2, 3))
+    fatness = np.abs(np.einsum("ij,ij->i", u, np.cross(v, w))) / 6.0
     edge_values = rng.integers(0, 6, m).astype(float)
     edge_values[rng.random(m) < 0.05] = np.inf
-    dt, db, dd, dh, dn, nxt = _deaths(edges, edge_values, tet_values, fatness)
+    dt, db, dd, dh, dn, nxt = _deaths(edges, edge_values, tet_values, points, tets)
     ref = _reference_deaths(edges.tolist(), edge_values, tet_values, fatness)
     assert len(ref) == len(dt)
     for i, (tet, b, d, mem) in enumerate(ref):

@@ -136,15 +136,18 @@ def _walk_list(nxt, start, count):
     return out
 
 
-@numba.njit(cache=True, nogil=True)
-def _volumes(lo, hi, p, tets, out):
-    for i in range(lo, hi):
-        a, b, c, d = tets[i, 0], tets[i, 1], tets[i, 2], tets[i, 3]
-        ux, uy, uz = p[b, 0] - p[a, 0], p[b, 1] - p[a, 1], p[b, 2] - p[a, 2]
-        vx, vy, vz = p[c, 0] - p[a, 0], p[c, 1] - p[a, 1], p[c, 2] - p[a, 2]
-        wx, wy, wz = p[d, 0] - p[a, 0], p[d, 1] - p[a, 1], p[d, 2] - p[a, 2]
-        out[i] = abs(ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx)
-                     + uz * (vx * wy - vy * wx)) / 6.0
+@numba.njit(cache=True, inline="always")
+def _fatness(p, tets, i):
+    """Volume of tetrahedron i (``inf`` for the infinite vertex): read only to
+    break equal births, so computed then rather than for every tetrahedron."""
+    if i >= tets.shape[0]:
+        return np.inf
+    a, b, c, d = tets[i, 0], tets[i, 1], tets[i, 2], tets[i, 3]
+    ux, uy, uz = p[b, 0] - p[a, 0], p[b, 1] - p[a, 1], p[b, 2] - p[a, 2]
+    vx, vy, vz = p[c, 0] - p[a, 0], p[c, 1] - p[a, 1], p[c, 2] - p[a, 2]
+    wx, wy, wz = p[d, 0] - p[a, 0], p[d, 1] - p[a, 1], p[d, 2] - p[a, 2]
+    return abs(ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx)
+               + uz * (vx * wy - vy * wx)) / 6.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -184,7 +187,7 @@ _BIRTH, _TET, _HEAD, _TAIL = 0, 1, 2, 3
 
 
 @numba.njit(cache=True)
-def _elder_rule(edges, order, pre, infinite, edge_val, fatness, parent, root, nxt, dead,
+def _elder_rule(edges, order, pre, infinite, edge_val, p, tets, parent, root, nxt, dead,
                 dead_value):
     """One union-find pass in decreasing order; records every death and, for each
     dying component, where its members sit in a linked list of all vertices.
@@ -196,8 +199,8 @@ def _elder_rule(edges, order, pre, infinite, edge_val, fatness, parent, root, nx
     ``packed_find`` applies); ``root`` (n, 4) int64 rows
     (birth bits, birth tetrahedron, head, tail), ``nxt`` = -1. Death k is
     ``dead[k] = (birth bits, tetrahedron, head, size)`` and ``dead_value[k]``.
-    ``fatness`` (n,) is read only to break equal births. Returns the number
-    of deaths.
+    Points ``p`` and ``tets`` give the volumes that break equal births.
+    Returns the number of deaths.
 
     Members are kept as linked lists (``nxt``), the elder's list first, so the
     members of a component at the moment it dies are the ``size`` entries
@@ -210,7 +213,7 @@ def _elder_rule(edges, order, pre, infinite, edge_val, fatness, parent, root, nx
     k = 0
     for i in range(pre.shape[0]):
         ru, rv = packed_find(parent, pre[i]), packed_find(parent, infinite)
-        k = _link(ru, rv, np.inf, fatness, parent, root, nxt, dead, dead_value, k)
+        k = _link(ru, rv, np.inf, p, tets, parent, root, nxt, dead, dead_value, k)
     m = order.shape[0]
     be = np.empty(_BLOCK, dtype=np.int64)
     bu = np.empty(_BLOCK, dtype=np.int64)
@@ -238,14 +241,14 @@ def _elder_rule(edges, order, pre, infinite, edge_val, fatness, parent, root, nx
             ru = packed_find(parent, bu[j])
             rv = packed_find(parent, bv[j])
             if ru != rv:  # the edge's value is only read when it kills
-                k = _link(ru, rv, edge_val[be[j]], fatness, parent, root, nxt, dead, dead_value,
-                          k)
+                k = _link(ru, rv, edge_val[be[j]], p, tets, parent, root, nxt, dead,
+                          dead_value, k)
         hi = lo
     return k
 
 
 @numba.njit(cache=True, inline="always")
-def _link(ru, rv, value, fatness, parent, root, nxt, dead, dead_value, k):
+def _link(ru, rv, value, p, tets, parent, root, nxt, dead, dead_value, k):
     """Unite two distinct roots: the younger dies (record it), the elder's row survives."""
     if ru == rv:
         return k
@@ -256,7 +259,7 @@ def _link(ru, rv, value, fatness, parent, root, nxt, dead, dead_value, k):
     young_u = bu < bv
     if bu == bv:
         tu, tv = root[ru, _TET], root[rv, _TET]
-        fu, fv = fatness[tu], fatness[tv]
+        fu, fv = _fatness(p, tets, tu), _fatness(p, tets, tv)
         young_u = fu < fv or (fu == fv and tu > tv)
     old, young = (rv, ru) if young_u else (ru, rv)
     dead[k, 0] = root[young, _BIRTH]
@@ -285,7 +288,7 @@ def _singletons(lo, hi, birth_bits, parent, root, nxt):
         nxt[i] = -1
 
 
-def _deaths(edges, edge_values, tet_values, fatness):
+def _deaths(edges, edge_values, tet_values, points, tetrahedra):
     """Every death of the decreasing union-find pass over the dual graph.
 
     Vertices ``0 .. t-1`` are born at ``tet_values`` (flat ones, ``inf``, go
@@ -302,16 +305,14 @@ def _deaths(edges, edge_values, tet_values, fatness):
     pre = np.flatnonzero(~np.isfinite(tet_values))
     birth[pre] = -np.inf  # never the elder against infinity
     order = argsort_nonnegative(edge_values)  # visited from the end: decreasing
-    fat = np.empty(n)
-    fat[:t] = fatness
-    fat[t] = np.inf
     parent = np.empty(n, dtype=np.int32)
     root = np.empty((n, 4), dtype=np.int64)
     nxt = np.empty(n, dtype=np.int64)
     in_threads(_singletons, n, birth.view(np.int64), parent, root, nxt)
     dead = np.empty((n, 4), dtype=np.int64)
     dead_value = np.empty(n)
-    k = _elder_rule(edges, order, pre, t, edge_values, fat, parent, root, nxt, dead, dead_value)
+    k = _elder_rule(edges, order, pre, t, edge_values, points, tetrahedra, parent, root, nxt,
+                    dead, dead_value)
     dead = dead[:k]
     return (dead[:, 1], np.ascontiguousarray(dead[:, 0]).view(np.float64), dead_value[:k],
             dead[:, 2], dead[:, 3], nxt)
@@ -336,9 +337,7 @@ def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
     """
     tv, fv = values if values is not None else delaunay_radius_values(points, tetrahedra, dual)
     t = dual.n_tets
-    fat = np.empty(tetrahedra.shape[0])
-    in_threads(_volumes, fat.shape[0], points, tetrahedra, fat)
-    dt, db, dd, dh, dn, nxt = _deaths(dual.dual_edges, fv, tv, fat)
+    dt, db, dd, dh, dn, nxt = _deaths(dual.dual_edges, fv, tv, points, tetrahedra)
     keep = np.isfinite(db) & (dd > 0)
     dt, db, dd, dh, dn = dt[keep], db[keep], dd[keep], dh[keep], dn[keep]
     ratio = db / dd
