@@ -12,6 +12,9 @@ Every row runs in a fresh child process:
   resets its peak resident set (``echo 5 > /proc/self/clear_refs``), so the
   peak of a stage is its own, and all the arrays kept by earlier stages are
   inside it (that is what a stage costs in a real run).
+- ``whole/<backend>``: ``lexfilter.reconstruct_closed(points)`` in one call,
+  as users run it: the triangle order is computed beside the seeds on a
+  second core, so both stages' arrays are alive at once (only the peak).
 - ``qhull-alone``: ``scipy.spatial.Delaunay(points)`` and nothing else.
 
 Columns are bytes per input point above the child's resident set just before
@@ -59,8 +62,6 @@ def _reset_peak():
 def child_closed(backend, n, seed):
     """The closed pipeline, one stage at a time; print one JSON line."""
     sys.path.insert(0, str(ROOT))
-    import numpy as np
-
     import lexfilter  # noqa: F401  (same imports as a real run, before the baseline)
     from lexfilter.core._lexmincut import lexicographic_partition
     from lexfilter.reconstruction._closed import _cut_faces, _resolve_seeds
@@ -105,6 +106,24 @@ def child_closed(backend, n, seed):
     out["watertight"] = bool(state["topo"].watertight)
     out["genus"] = state["topo"].genus
     print(json.dumps(out))
+
+
+def child_whole(backend, n, seed):
+    """``lexfilter.reconstruct_closed`` in one call, as users run it (stages side by
+    side on two cores: the triangle order beside the seeds); print one JSON line."""
+    sys.path.insert(0, str(ROOT))
+    import lexfilter
+
+    points = noisy_sphere(n, seed)
+    os.environ["LEXFILTER_IGNORE_MEMORY_LIMIT"] = "1"  # measured here, not guarded
+    base = _status_kb("VmRSS")
+    _reset_peak()
+    t0 = time.perf_counter()
+    r = lexfilter.reconstruct_closed(points, backend=backend)
+    sec = time.perf_counter() - t0
+    print(json.dumps({"kind": f"whole/{backend}", "n": n, "base_mb": base / 2**20,
+                      "peak": _status_kb("VmHWM") - base, "seconds": sec,
+                      "tetrahedra": int(r.info.n_tetrahedra)}))
 
 
 def child_qhull(n, seed):
@@ -183,10 +202,12 @@ BASE_ALLOWANCE = 400 * 2**20  # interpreter + imports of a child (base MB column
 def _fmt_row(r, model=None):
     if "error" in r:
         return f"{r['n']:>9} {r['kind']:<13} ERROR {r['error']}"
-    if r["kind"] == "qhull-alone":
+    if r["kind"] == "qhull-alone" or r["kind"].startswith("whole/"):
         cells = " ".join(f"{'':>7}" for _ in STAGES)
         line = (f"{r['n']:>9} {r['kind']:<13} {cells} {r['peak'] / r['n']:>7.0f} "
                 f"{r['peak'] / 2**20:>8.0f} {r['base_mb']:>7.0f} {r['seconds']:>7.1f}")
+        if model is not None:
+            line += f"  est {model / r['n']:>5.0f}"
         return line
     cells = " ".join(f"{r['stages'][s]['peak'] / r['n']:>7.0f}" for s in STAGES)
     line = (f"{r['n']:>9} {r['kind']:<13} {cells} {r['peak'] / r['n']:>7.0f} "
@@ -213,6 +234,8 @@ def main(argv=None):
         c = args.child
         if c[0] == "closed":
             return child_closed(c[1], int(c[2]), int(c[3]))
+        if c[0] == "whole":
+            return child_whole(c[1], int(c[2]), int(c[3]))
         return child_qhull(int(c[1]), int(c[2]))
 
     sys.path.insert(0, str(ROOT))
@@ -229,9 +252,11 @@ def main(argv=None):
     rows = []
     for n in args.sizes:
         for b in args.backends:
-            r = run_child(["closed", b], n, args.seed)
-            rows.append(r)
-            print(_fmt_row(r, estimate_peak_bytes(n, b) if args.model else None), flush=True)
+            for kind in ("closed", "whole"):
+                r = run_child([kind, b], n, args.seed)
+                rows.append(r)
+                print(_fmt_row(r, estimate_peak_bytes(n, b) if args.model else None),
+                      flush=True)
         if not args.no_qhull_alone:
             r = run_child(["qhull"], n, args.seed)
             rows.append(r)

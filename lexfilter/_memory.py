@@ -31,22 +31,25 @@ __all__ = ["MODEL", "estimate_peak_bytes", "available_memory_bytes", "parse_size
 #: Calibrated model: peak bytes above the process' resident set before the
 #: reconstruction = ``margin * (fixed + per_point * n)`` (closed
 #: reconstruction with automatic seeds, every stage; the open patch stays
-#: below it). Fitted through the two measurements in ``measured`` (highest
-#: stage peak, bytes per point above the child's RSS before Delaunay, noisy
-#: sphere shell, ``python benchmarks/bench_memory.py``, 2 cores, 24 GB,
-#: scipy 1.17, CGAL 5.5; each a fresh child process). ``margin`` covers real
-#: scans (a few % more tetrahedra per point than the shell's 6.23 at 1e6) and
-#: run-to-run allocator noise. See docs/memory.md for the per-stage table.
+#: below it). Fitted through the two measurements in ``measured``: the higher
+#: of the stage-by-stage peak and of one ``reconstruct_closed`` call (where
+#: the triangle order is built beside the seeds, both alive at once), bytes
+#: per point above the child's RSS before Delaunay, noisy sphere shell,
+#: ``python benchmarks/bench_memory.py``, 2 cores, 24 GB, scipy 1.17, CGAL
+#: 5.5; each a fresh child process. ``fixed`` includes the compiled kernels
+#: loaded during the Delaunay stage. ``margin`` covers real scans (a few %
+#: more tetrahedra per point than the shell's 6.23 at 1e6) and run-to-run
+#: allocator noise. See docs/memory.md for the per-stage table.
 MODEL = {
     "cgal": {
-        "fixed": 89_000_000, "per_point": 1986.0,
-        "peak_stage": "seeds (automatic: filtration values + persistent voids)",
-        "measured": {100_000: 2875, 1_000_000: 2075},
+        "fixed": 122_600_000, "per_point": 2247.0,
+        "peak_stage": "seeds (automatic: filtration values + persistent voids) beside the order",
+        "measured": {100_000: 3473, 1_000_000: 2370},
     },
     "qhull": {
-        "fixed": 13_000_000, "per_point": 2182.0,
+        "fixed": 71_900_000, "per_point": 2209.0,
         "peak_stage": "delaunay (scipy.spatial.Delaunay holds ~4.8x its output transiently)",
-        "measured": {100_000: 2312, 1_000_000: 2195},
+        "measured": {100_000: 2928, 1_000_000: 2281},
     },
     "margin": 1.15,
 }
