@@ -17,7 +17,9 @@ disturbed measurement); every time is printed.
 
 Printed ratios (issue 3 targets): closed/qhull time / qhull time (<= 1.25),
 closed peak memory / qhull peak memory (<= 1.3), closed time / Poisson time
-(<= 1.0).
+(<= 1.0). Also closed/qhull time / the qhull stage of that same run: the
+floor measured in the same process, so the spread of qhull from one process
+to the next (up to 20 % on this shared machine) does not enter it.
 
 Usage::
 
@@ -116,6 +118,9 @@ def main(argv=None):
         if all("error" not in r for r in (q, cq, cc, po)):
             print(f"{'':>9} ratios: closed/qhull time / qhull alone {cq['seconds'] / q['seconds']:.3f}"
                   f" (target <= 1.25); peak {cq['peak_mb'] / q['peak_mb']:.3f} (target <= 1.3)")
+            # the same floor inside the same process: free of the run-to-run spread of qhull
+            print(f"{'':>9}         closed/qhull time / its own Delaunay stage "
+                  f"{cq['seconds'] / cq['stages']['delaunay']:.3f}")
             print(f"{'':>9}         closed/cgal time / qhull alone {cc['seconds'] / q['seconds']:.3f};"
                   f" peak {cc['peak_mb'] / q['peak_mb']:.3f}")
             print(f"{'':>9}         closed/qhull / Poisson {cq['seconds'] / po['seconds']:.3f}, "
