@@ -8,12 +8,13 @@ the cut triangles, each oriented from its inside tetrahedron outwards.
 import dataclasses
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
 
 from .._errors import InvalidInputError, LexfilterWarning, SeedError
-from ..core._kernels import argsort_nonnegative
+from ..core._kernels import argsort_nonnegative, thread_count
 from ..core._lexmincut import lexicographic_partition, partition_on_forest
 from ..core._validation import as_array, as_flag, as_points, as_real
 from ._topology import SurfaceTopology, surface_topology
@@ -291,20 +292,55 @@ def _cut_faces_kernel(cut, edges, triangles, outward_of_first, labels, out):
         out[i, 0], out[i, 1], out[i, 2] = a, b, c
 
 
-def _cut_faces(rec, partition):
-    """The cut triangles in increasing order, each facing out of its higher-labelled side.
+def _oriented_cut(rec, partition):
+    """The cut triangles in storage order, each facing out of its higher-labelled
+    side, and their ranks in the triangle order.
 
     Faces are built walking the cut in storage order (sequential reads) from
-    the kept per-triangle orientation, then put in triangle order by sorting
-    their ranks.
+    the kept per-triangle orientation.
     """
     dual = rec.dual
     cut = np.flatnonzero(partition.cut)
     faces = np.empty((cut.shape[0], 3), dtype=np.int64)
     _cut_faces_kernel(cut, dual.dual_edges, dual.triangles, rec.faces_outward,
                       partition.labels, faces)
-    by_rank = argsort_nonnegative(rec.order_rank[cut].astype(np.float64))  # ranks are exact
-    return faces[by_rank]
+    return faces, rec.order_rank[cut]
+
+
+def _in_triangle_order(faces, ranks):
+    return faces[argsort_nonnegative(ranks.astype(np.float64))]  # ranks are exact
+
+
+def _cut_faces(rec, partition):
+    """The cut triangles in increasing order, each facing out of its higher-labelled side."""
+    return _in_triangle_order(*_oriented_cut(rec, partition))
+
+
+def _faces_and_topology(rec, partition, timings):
+    """Output faces in triangle order, and their topology, side by side on two threads.
+
+    The topology does not depend on the order of the faces, so it is computed
+    from the storage-order faces while they are being sorted.
+    """
+    t0 = time.perf_counter()
+    faces, ranks = _oriented_cut(rec, partition)
+
+    def topology():
+        t = time.perf_counter()
+        topo = surface_topology(faces, rec.n_points)
+        return topo, time.perf_counter() - t
+
+    if thread_count() < 2:
+        out = _in_triangle_order(faces, ranks)
+        timings["output"] = time.perf_counter() - t0
+        topo, timings["topology"] = topology()
+        return out, topo
+    with ThreadPoolExecutor(1) as pool:
+        beside = pool.submit(topology)
+        out = _in_triangle_order(faces, ranks)
+        timings["output"] = time.perf_counter() - t0
+        topo, timings["topology"] = beside.result()  # re-raises its error here
+    return out, topo
 
 
 # stage names (timings keys) of what closed_from_reconstructor prefetches
@@ -371,12 +407,7 @@ def _closed_after_dual(rec, tt, dual, inside, outside, normals, regions, seeds, 
         part = type(part)(labels, labels[dual.dual_edges[:, 0]] != labels[dual.dual_edges[:, 1]],
                           0)
         timings["repair"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    faces = _cut_faces(rec, part)
-    timings["output"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    topo = surface_topology(faces, rec.n_points)
-    timings["topology"] = time.perf_counter() - t0
+    faces, topo = _faces_and_topology(rec, part, timings)
     # stages computed for this call (cached ones cost nothing now)
     stage = {k: v for k, v in rec.timings.items() if k not in t_start}
     stage.update(timings)

@@ -86,7 +86,7 @@ _BLOCK = 1024
 _BUCKET_BITS = 10  # vertices per bucket: 2**_BUCKET_BITS
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _count_buckets(faces, cstart, shift):
     """``cstart[b + 1]`` += corners in bucket b.
 
@@ -104,7 +104,7 @@ def _count_buckets(faces, cstart, shift):
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _scatter_buckets(faces, cstart, shift, tmp):
     """Prefix sums of ``cstart``; rows ``tmp[p] = u, nxt, prv, k * f + i`` grouped by bucket of u.
 
@@ -180,7 +180,7 @@ def _flush_unions(parent, bu, bv, pu, pv, cnt):
         _rem(parent, bu[j], bv[j])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _topology_kernel(tmp, cstart, shift, big, n, f, face_parent, vert_parent, fans, on_nm,
                      on_boundary, nm_keys, edge_face, unite):
     """The pass over the vertices; returns ``(n_edges, boundary, nm_edges, oriented, n_used)``.
@@ -390,7 +390,7 @@ def _topology_kernel(tmp, cstart, shift, big, n, f, face_parent, vert_parent, fa
     return n_edges, boundary, nm_edges, oriented, n_used
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _roots_and_loops(face_parent, face_root, vert_parent, on_boundary):
     """``face_root`` (the smallest face of each face's component); ``(components, loops)``."""
     comps = 0
@@ -408,7 +408,7 @@ def _roots_and_loops(face_parent, face_root, vert_parent, on_boundary):
     return comps, loops
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _genus(faces, face_root, edge_face, n):
     """Sum over components of (2 - chi) / 2.
 
@@ -440,7 +440,7 @@ def _genus(faces, face_root, edge_face, n):
 # the original pass over argsorted directed-edge keys, kept for faces that
 # repeat a vertex (their corners follow its rules)
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _edge_sort_kernel(faces, key, order, n_vertices):
     f = faces.shape[0]
     m = key.shape[0]
