@@ -155,6 +155,48 @@ def test_segments_that_are_not_edges_are_routed_and_reported(backend):
     assert r.topology.boundary_loops == 1
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_routing_bounded_by_the_greedy_walk_finds_the_same_paths(seed):
+    """The greedy-walk bound only shortens the search: same shortest paths as
+    the plain 4x-limited search on the whole 1-skeleton, and never below them."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from lexfilter import Reconstructor
+    from lexfilter.reconstruction._open import _delaunay_edges_near, _route
+
+    rng = np.random.default_rng(seed)
+    p = sphere(4000, seed=seed)
+    rec = Reconstructor(p, backend="qhull")
+    pts = rec.local_points
+    is_edge, graph_near, bound = _delaunay_edges_near(rec, pts)
+    from scipy.spatial import cKDTree
+
+    a = rng.choice(p.shape[0], 20, replace=False)
+    k = rng.integers(10, 400, 20)  # from a few spacings to a sizeable part of the sphere
+    _, nn = cKDTree(p).query(p[a], k=400)
+    segs = np.c_[a, nn[np.arange(20), k - 1]]
+    tets = rec.tetrahedralization.tetrahedra
+    whole = lambda a, b, r: (np.arange(p.shape[0]), _edge_graph_of(pts, tets))  # noqa: E731
+    with_bound = _route(pts, segs, is_edge, graph_near, bound)
+    plain = _route(pts, segs, is_edge, whole)
+    assert len(plain[1]) >= 10  # most segments are not edges: routed
+    np.testing.assert_array_equal(with_bound[0], plain[0])
+    assert with_bound[1] == plain[1]
+    graph = _edge_graph_of(pts, tets)
+    for a, b in segs.tolist():
+        shortest = dijkstra(graph, indices=a)[b]
+        assert np.isfinite(bound(a, b))  # greedy routing is never stuck on a Delaunay graph
+        assert bound(a, b) >= shortest * (1 - 1e-12)
+
+
+def _edge_graph_of(pts, tets):
+    from lexfilter.reconstruction._open import _edge_graph
+
+    e = np.concatenate([tets[:, [i, j]] for i in range(4) for j in range(i + 1, 4)])
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    return _edge_graph(pts, e)
+
+
 # ----------------------------------------------------------------- bad input
 @pytest.fixture(scope="module")
 def small_cap():

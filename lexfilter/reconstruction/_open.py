@@ -17,6 +17,7 @@ from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
 from .._errors import BoundaryError, InvalidInputError, NotABoundaryError
+from ..core._kernels import _sort_in_threads
 from ..core._validation import as_flag, as_index_array
 from ..geometry._orientation import smallest_first
 from ._closed import ReconstructionInfo
@@ -173,19 +174,27 @@ def _edge_graph(points, edges, vertices=None):
     """Sparse symmetric graph of `edges` weighted by length, on `vertices` (local ids)."""
     if vertices is None:
         vertices = np.arange(points.shape[0])
-    local = np.searchsorted(vertices, edges)
+        local = edges
+    else:
+        renumber = np.empty(points.shape[0], dtype=np.int64)
+        renumber[vertices] = np.arange(vertices.size)
+        local = renumber[edges]
     w = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
     k = vertices.size
     g = coo_matrix((w, (local[:, 0], local[:, 1])), shape=(k, k)).tocsr()
     return g + g.T
 
 
-def _route(points, segs, is_edge, graph_near):
+def _route(points, segs, is_edge, graph_near, path_bound=None):
     """Replace segments that are not complex edges by shortest paths.
 
     A detour longer than 4x the segment is not what the user drew, so the
-    search is limited to that length; such a path stays within 2.5x the
-    segment length of its midpoint, which bounds the subgraph searched.
+    search is limited to that length. ``path_bound(a, b)``, if given, is the
+    length of some path from a to b (inf if none known): the shortest one is
+    no longer, so the search stops there too. A path of length L from a to b
+    stays within L / 2 of the midpoint (|x - a| + |x - b| <= L), which bounds
+    the subgraph searched (with a margin). The path found is the same either
+    way: Dijkstra settles the vertices closer than the limit in the same order.
     """
     out, routed = [], []
     for a, b in segs.tolist():
@@ -193,6 +202,8 @@ def _route(points, segs, is_edge, graph_near):
             out.append((a, b))
             continue
         reach = 4.0 * float(np.linalg.norm(points[a] - points[b]))
+        if path_bound is not None:
+            reach = min(reach, path_bound(a, b) * (1.0 + 1e-9))  # rounding of the sum
         vertices, graph = graph_near(a, b, 0.625 * reach)
         ia, ib = np.searchsorted(vertices, [a, b])
         dist, pred = dijkstra(graph, indices=ia, return_predecessors=True, limit=reach)
@@ -210,8 +221,45 @@ def _route(points, segs, is_edge, graph_near):
     return np.array(out, dtype=np.int64).reshape(-1, 2), tuple(routed)
 
 
+@numba.njit(cache=True)
+def _greedy_path_length(p, tets, indptr, incident, a, b):
+    """Length of the greedy walk from a to b along Delaunay edges (always to the
+    neighbour nearest b); inf if it gets stuck.
+
+    Greedy routing towards a vertex never gets stuck in a Delaunay
+    triangulation (some neighbour is always closer to the target), so this is
+    a cheap upper bound of the shortest path; the check is kept for points
+    that are not vertices (duplicates).
+    """
+    v = a
+    length = 0.0
+    dv = 0.0
+    for k in range(p.shape[1]):
+        dv += (p[v, k] - p[b, k]) ** 2
+    while v != b:
+        best, bd = v, dv
+        for i in range(indptr[v], indptr[v + 1]):
+            t = incident[i]
+            for c in range(4):
+                w = tets[t, c]
+                d = 0.0
+                for k in range(p.shape[1]):
+                    d += (p[w, k] - p[b, k]) ** 2
+                if d < bd:
+                    best, bd = w, d
+        if best == v:
+            return np.inf
+        step = 0.0
+        for k in range(p.shape[1]):
+            step += (p[v, k] - p[best, k]) ** 2
+        length += np.sqrt(step)
+        v, dv = best, bd
+    return length
+
+
 def _delaunay_edges_near(rec, pts):
-    """`is_edge` and `graph_near` for the Delaunay 1-skeleton, local and cached-structure based."""
+    """`is_edge`, `graph_near` and `path_bound` for the Delaunay 1-skeleton, local
+    and cached-structure based."""
     tets = rec.tetrahedralization.tetrahedra
     indptr, incident = rec.vertex_tetrahedra
 
@@ -223,26 +271,43 @@ def _delaunay_edges_near(rec, pts):
     def edges_of(t):
         e = np.concatenate([t[:, [0, 1]], t[:, [0, 2]], t[:, [0, 3]], t[:, [1, 2]],
                             t[:, [1, 3]], t[:, [2, 3]]])
-        code = np.sort(np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1]))
+        code = np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])  # >= 0
+        code = _sort_in_threads(code.view(np.uint64)).view(np.int64)
         code = code[np.r_[True, code[1:] != code[:-1]]]
         return np.stack([code // n, code % n], axis=1)
 
     def whole_graph():
         return np.arange(n), _edge_graph(pts, edges_of(tets))
 
+    spent = [0.0]  # local graphs built so far in this call, in wholes
+
     def graph_near(a, b, radius):
         loc = rec.locator  # built only when a segment needs routing
         ball = loc.vertices[loc.tree.query_ball_point(0.5 * (pts[a] + pts[b]), radius)]
-        if ball.size > 0.05 * n:  # a large part of the cloud: build (once) the whole graph
+        # a local graph costs about its share of the whole one: build (once, kept)
+        # the whole graph when the local ones of this call would add up to more
+        spent[0] += ball.size / n
+        if "edge_graph" in rec.timings or spent[0] > 1.0:
             return rec._stage("edge_graph", whole_graph, ("tetrahedralization",))
-        near = np.zeros(n, dtype=bool)
-        near[ball] = True
-        near[[a, b]] = True
-        e = edges_of(tets[near[tets].any(axis=1)])
-        vertices = np.unique(e.ravel())
-        return vertices, _edge_graph(pts, e, vertices)
+        # masks, not np.unique: sorted and linear; the tetrahedra at those
+        # vertices come from the incidence lists (no pass over all of them)
+        mask = np.zeros(n, dtype=bool)
+        mask[ball] = True
+        mask[[a, b]] = True
+        near = np.flatnonzero(mask)
+        start, count = indptr[near], indptr[near + 1] - indptr[near]
+        at = np.repeat(start - np.cumsum(count) + count, count) + np.arange(count.sum())
+        tmask = np.zeros(tets.shape[0], dtype=bool)
+        tmask[incident[at]] = True
+        e = edges_of(tets[tmask])
+        mask[:] = False
+        mask[e.ravel()] = True
+        return np.flatnonzero(mask), _edge_graph(pts, e, np.flatnonzero(mask))
 
-    return is_edge, graph_near
+    def path_bound(a, b):
+        return _greedy_path_length(pts, tets, indptr, incident, a, b)
+
+    return is_edge, graph_near, path_bound
 
 
 def _pair_edges(pts, pairs):
@@ -493,9 +558,12 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
         rec.order  # noqa: B018 - computed (and timed) before the filling
     t0 = time.perf_counter()
     before = dict(rec.timings)
-    is_edge, graph_near = _pair_edges(pts, edge_list) if complex == "cech" else \
-        _delaunay_edges_near(rec, pts)
-    directed, routed = _route(pts, segs, is_edge, graph_near)
+    if complex == "cech":
+        is_edge, graph_near = _pair_edges(pts, edge_list)
+        path_bound = None
+    else:
+        is_edge, graph_near, path_bound = _delaunay_edges_near(rec, pts)
+    directed, routed = _route(pts, segs, is_edge, graph_near, path_bound)
     cycle = _cycle_mod2(directed, n)
     nested = sum(v for k, v in rec.timings.items() if k not in before)  # e.g. edge_graph
     timings["boundary"] = time.perf_counter() - t0 - nested
