@@ -34,6 +34,21 @@ def test_prefetched_result_equals_the_single_thread_one(ball, monkeypatch):
     assert two.topology.watertight and two.topology.genus == 0
 
 
+def test_open_patch_with_the_order_prefetched_equals_the_single_thread_one(ball, monkeypatch):
+    ring = np.flatnonzero(np.abs(ball[:, 2]) < 0.02)
+    ring = ring[np.argsort(np.arctan2(ball[ring, 1], ball[ring, 0]))][::6]
+    boundary = np.r_[ring, ring[:1]]
+    out = {}
+    for threads in ("2", "1"):
+        monkeypatch.setenv("LEXFILTER_THREADS", threads)
+        rec = Reconstructor(ball, backend="qhull", reuse=False)
+        out[threads] = rec.open(boundary)
+        assert "order" in rec.timings and out[threads].info.timings["boundary"] >= 0
+    np.testing.assert_array_equal(out["2"].faces, out["1"].faces)
+    assert out["2"].routed_segments == out["1"].routed_segments
+    assert out["2"].topology.boundary_loops == 1
+
+
 def test_each_stage_computed_once_and_progress_calls_never_overlap(ball, monkeypatch):
     monkeypatch.setenv("LEXFILTER_THREADS", "2")
     started, busy, overlaps = [], threading.Lock(), []

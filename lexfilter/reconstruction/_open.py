@@ -527,8 +527,6 @@ def _cech_complex(points, radius):
 
 def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, boundary_edges=None,
                             complex="delaunay", radius=None, make_manifold=False):
-    from ..core._cotree import cotree_filling
-
     if not isinstance(complex, str) or complex not in COMPLEXES:
         raise InvalidInputError(f"`complex` must be one of {COMPLEXES}, got {complex!r}")
     make_manifold = as_flag(make_manifold, "make_manifold")
@@ -541,21 +539,35 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
         radius = float(radius)
     if make_manifold and complex != "delaunay":
         raise InvalidInputError("make_manifold is available with complex='delaunay' only")
-    repair = None
     t_call = time.perf_counter()
     t_before = dict(rec.timings)
     timings = {}
     pts = rec.local_points
-    n = rec.n_points
     segs = np.concatenate(_polylines(rec.points, boundary, boundary_vertices, boundary_edges))
     if complex == "cech":
         t0 = time.perf_counter()
         tri, pairs = _cech_complex(pts, radius)
         timings["cech_complex"] = time.perf_counter() - t0
-        edge_list = pairs
     else:
-        tri = rec.dual.triangles
-        rec.order  # noqa: B018 - computed (and timed) before the filling
+        tri, pairs = rec.dual.triangles, None
+    # the triangle order (the filling's) is computed on the other core while
+    # the boundary is routed (incidence lists, KD-tree, shortest paths)
+    ahead = rec.prefetch(["order"]) if complex == "delaunay" else None
+    try:
+        return _open_after_complex(rec, tri, segs, complex, radius, make_manifold, t_call,
+                                   t_before, timings, pairs)
+    finally:
+        if ahead is not None:
+            ahead.join()
+
+
+def _open_after_complex(rec, tri, segs, complex, radius, make_manifold, t_call, t_before,
+                        timings, edge_list):
+    from ..core._cotree import cotree_filling
+
+    repair = None
+    pts = rec.local_points
+    n = rec.n_points
     t0 = time.perf_counter()
     before = dict(rec.timings)
     if complex == "cech":
@@ -565,8 +577,11 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
         is_edge, graph_near, path_bound = _delaunay_edges_near(rec, pts)
     directed, routed = _route(pts, segs, is_edge, graph_near, path_bound)
     cycle = _cycle_mod2(directed, n)
-    nested = sum(v for k, v in rec.timings.items() if k not in before)  # e.g. edge_graph
+    # stages computed inside (edge_graph, ...) count on their own; the
+    # prefetched order ran beside, not inside
+    nested = sum(v for k, v in rec.timings.items() if k not in before and k != "order")
     timings["boundary"] = time.perf_counter() - t0 - nested
+    order = rec.order if complex == "delaunay" else None  # waits for the prefetch if needed
     t0 = time.perf_counter()
     if complex == "cech":
         from ..core._chains import lexicographic_minimal_filling
@@ -586,15 +601,14 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
         chosen = chosen[np.argsort(np.argsort(order)[chosen])]
         timings["filling"] = time.perf_counter() - t0
     else:
-        mask = cotree_filling(rec.dual.n_dual_vertices, rec.dual.dual_edges, tri, rec.order,
-                              cycle)
+        mask = cotree_filling(rec.dual.n_dual_vertices, rec.dual.dual_edges, tri, order, cycle)
         timings["filling"] = time.perf_counter() - t0
         if make_manifold:
             from ._manifold import make_manifold_chain
             t0 = time.perf_counter()
             mask, repair = make_manifold_chain(rec, mask)
             timings["repair"] = time.perf_counter() - t0
-        chosen = rec.order[mask[rec.order]]
+        chosen = order[mask[order]]
     t0 = time.perf_counter()
     faces = _orient_patch(tri[chosen], directed, n)
     timings["output"] = time.perf_counter() - t0
