@@ -98,6 +98,18 @@ def test_a_stage_failing_in_the_prefetch_thread_fails_in_the_caller(ball, monkey
     assert "order" not in rec.timings
 
 
+def test_a_reconstructor_survives_pickling_with_its_stages(ball):
+    import pickle
+
+    rec = Reconstructor(ball, backend="qhull")
+    first = rec.closed()
+    again = pickle.loads(pickle.dumps(rec))
+    assert set(again.timings) == set(rec.timings)  # the kept stages came along
+    second = again.closed()
+    np.testing.assert_array_equal(second.faces, first.faces)
+    assert set(second.info.timings) == {"seeds", "cut", "output", "topology"}  # nothing recomputed
+
+
 def test_no_prefetch_thread_with_one_thread(ball, monkeypatch):
     monkeypatch.setenv("LEXFILTER_THREADS", "1")
     rec = Reconstructor(ball, backend="qhull")

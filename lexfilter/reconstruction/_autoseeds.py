@@ -348,11 +348,14 @@ def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
         dt, db, dd, dh, dn, ratio = dt[cand], db[cand], dd[cand], dh[cand], dn[cand], ratio[cand]
     best = np.lexsort((dt, -ratio))[:top]
 
-    def members(start, count):
-        m = _walk_list(nxt, start, count)
-        mask = np.zeros(t + 1, dtype=bool)  # sorted without a sort (millions of members)
-        mask[m] = True
-        return np.flatnonzero(mask[:t])  # the infinite vertex never dies, but be safe
-
     return [Void(int(dt[i]), float(db[i]), float(dd[i]), float(ratio[i]),
-                 functools.partial(members, int(dh[i]), int(dn[i]))) for i in best]
+                 functools.partial(_members, nxt, t, int(dh[i]), int(dn[i]))) for i in best]
+
+
+def _members(nxt, t, start, count):
+    """Sorted tetrahedra of a void: ``count`` links of ``nxt`` from ``start``
+    (module level, so that voids, and a Reconstructor keeping them, pickle)."""
+    m = _walk_list(nxt, start, count)
+    mask = np.zeros(t + 1, dtype=bool)  # sorted without a sort (millions of members)
+    mask[m] = True
+    return np.flatnonzero(mask[:t])  # the infinite vertex never dies, but be safe

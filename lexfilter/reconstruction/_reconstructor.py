@@ -106,6 +106,17 @@ class Reconstructor:
         self._locks_lock = threading.Lock()
         self._progress_lock = threading.Lock()
 
+    def __getstate__(self):  # picklable (joblib caches, worker processes): no locks
+        state = self.__dict__.copy()
+        for k in ("_locks", "_locks_lock", "_progress_lock"):
+            del state[k]
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._locks, self._locks_lock = {}, threading.Lock()
+        self._progress_lock = threading.Lock()
+
     def _report(self, name, seconds):
         if self.progress is not None:
             with self._progress_lock:
