@@ -88,7 +88,7 @@ def _edge_ids(tri, rows, n_points, cyc):
     return eid, int(n_edges), cycle_ids
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _edge_ids_kernel(tri, rows, cyc, rank, start, entry, eid, mark, idof, cycle_ids):
     """Edge ids of the triangles ``tri[rows]`` (slot k: (a,b), (a,c), (b,c) of the rank-sorted row).
 
@@ -192,7 +192,7 @@ def _first_bad_triangle(tri):
 _BLOCK = 512
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _cotree_kernel(parent, edges, order, cotree):
     """Maximum spanning tree for the decreasing order; ``cotree[e]`` = e not in it.
 
@@ -246,7 +246,7 @@ def _peel(eid, alive, n_edges, cyc, max_steps):
     return chain, int(steps)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _peel_kernel(eid, alive, cyc, max_steps, state, stack, chain):
     """Peel the triangles flagged in ``alive``; returns (chain, n_peeled).
 
@@ -300,7 +300,7 @@ def _peel_kernel(eid, alive, cyc, max_steps, state, stack, chain):
     return steps
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _scatter_cycle(cycle_ids, n_edges):
     cyc = np.zeros(n_edges, dtype=np.uint8)
     dup = -1

@@ -83,7 +83,7 @@ def _run_end(packed, s, shift):
     return e
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _settle(packed, values, index_bits, out):
     """Runs of equal high bits in the sorted ``packed`` (values equal up to the
     truncated mantissa) re-sorted by exact value; ``out`` holds the unpacked indices.

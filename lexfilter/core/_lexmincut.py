@@ -155,7 +155,7 @@ _BLOCK = 512
 _NO_RECORD = np.empty(0, dtype=np.int64)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _greedy_cut_kernel(parent, edges, order, seed_v, seed_l, lab, cut, merged):
     """Union-find pass in decreasing order; fills ``cut`` and ``lab`` (per vertex).
 
@@ -359,7 +359,7 @@ def lexicographic_partition(n_vertices, edges, order, seeds, labels):
     return Partition(_label_values(lab, values), cut, int(n_cut))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _cut_between_labels(edges, lab, cut):
     """``cut[e]`` iff the ends of e carry two different labels (>= 0); returns the count."""
     n_cut = 0

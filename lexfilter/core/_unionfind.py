@@ -158,7 +158,7 @@ def packed_link(parent, ra, rb, tag):
     return ra
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def packed_tags_of_all(parent, out):
     """``out[x]`` = tag of the root of x, for every x (compresses every path)."""
     n = parent.shape[0]

@@ -28,7 +28,7 @@ def _orient(p, a, b, c, q):
 _FACES = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]], dtype=np.int64)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _walk(p, tets, nbrs, queries, starts, max_steps, faces, out):
     for i in range(queries.shape[0]):
         q = queries[i]

@@ -122,7 +122,7 @@ def _circumsphere(p, idx, k, center):
     return r2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _tetrahedron_radii_kernel(p, tets, rb, rc):
     dim = p.shape[1]
     center = np.empty(dim)
@@ -246,7 +246,7 @@ def _before(i, j, r_c, simp):
     return i < j
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _settle_ties(perm, ties, r_c, simp):
     """Sort each run of equal R_B in `perm` (given by `ties`) by the tie rule (merge sort)."""
     longest = 0

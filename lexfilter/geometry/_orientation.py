@@ -22,7 +22,7 @@ def _same_cyclic(a0, a1, a2, b0, b1, b2):
     return (a0 == b0 and a1 == b1) or (a0 == b1 and a1 == b2) or (a0 == b2 and a1 == b0)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _propagate(tets, nbrs, start, start_sign, outward):
     t = tets.shape[0]
     sign = np.zeros(t, dtype=np.int8)
@@ -113,13 +113,13 @@ def outward_face_into(tets, signs, tet, opp, out, row):
     out[row, 0], out[row, 1], out[row, 2] = a, b, c
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _outward_faces_kernel(tets, signs, tet_index, opposite_vertex, out):
     for i in range(tet_index.shape[0]):
         outward_face_into(tets, signs, tet_index[i], opposite_vertex[i], out, i)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _sorted_faces_outward_kernel(tets, signs, edges, opposite, triangles, out):
     face = np.empty((1, 3), dtype=np.int64)
     for e in range(edges.shape[0]):

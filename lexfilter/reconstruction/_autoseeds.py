@@ -126,7 +126,7 @@ def delaunay_radius_values(points, tetrahedra, dual):
 _BLOCK = 512
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _walk_list(nxt, start, count):
     out = np.empty(count, dtype=np.int64)
     x = start
@@ -186,7 +186,7 @@ class Void:
 _BIRTH, _TET, _HEAD, _TAIL = 0, 1, 2, 3
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _elder_rule(edges, order, pre, infinite, edge_val, p, tets, parent, root, nxt, dead,
                 dead_value):
     """One union-find pass in decreasing order; records every death and, for each

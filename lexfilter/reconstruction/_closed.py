@@ -280,7 +280,7 @@ def _check_disjoint(tets, labels, inf):
             f"fall in the same place, {where}; move one of them")
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _cut_faces_kernel(cut, edges, triangles, outward_of_first, labels, out):
     for i in range(cut.shape[0]):
         e = cut[i]

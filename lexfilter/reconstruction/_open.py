@@ -221,7 +221,7 @@ def _route(points, segs, is_edge, graph_near, path_bound=None):
     return np.array(out, dtype=np.int64).reshape(-1, 2), tuple(routed)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _greedy_path_length(p, tets, indptr, incident, a, b):
     """Length of the greedy walk from a to b along Delaunay edges (always to the
     neighbour nearest b); inf if it gets stuck.
@@ -337,7 +337,7 @@ def _cycle_mod2(edges, n):
     return np.stack([odd // n, odd % n], axis=1)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _face_pairs(faces, n):
     """Pairs of faces across every edge in exactly two faces, in (min, max) edge order.
 
@@ -393,7 +393,7 @@ def _edge_low(faces, d):
     return min(faces[i, k], faces[i, (k + 1) % 3])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _adjacency(fa, fb, same, f):
     """CSR face adjacency (both directions), each row sorted by neighbour; weight 2 = same way."""
     indptr = np.zeros(f + 1, dtype=np.int64)
@@ -416,7 +416,7 @@ def _adjacency(fa, fb, same, f):
     return indptr, nbr, w
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _coherent_components(indptr, nbr, w, f):
     """Face components and flip bits making neighbours coherent, in one traversal.
 
@@ -447,7 +447,7 @@ def _coherent_components(indptr, nbr, w, f):
     return c, comp, flip
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _boundary_votes(out, comp, n_comp, bfrom, bto, n):
     """Per component: faces running a requested boundary edge forwards, and backwards."""
     on = np.zeros(n, dtype=np.bool_)

@@ -21,7 +21,7 @@ from ..geometry._orientation import tetrahedron_signs
 __all__ = ["Reconstructor"]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _incidence(tets, n):
     """CSR of the tetrahedra around each vertex by counting sort (ascending per vertex)."""
     indptr = np.zeros(n + 1, dtype=np.int64)
