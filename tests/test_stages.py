@@ -156,9 +156,10 @@ if kind == "closed" and reuse:
 elif kind == "closed":
     lexfilter.reconstruct_closed(p, backend=backend)
 else:
-    t = np.linspace(0, 2 * np.pi, 32, endpoint=False)
-    cap = np.r_[np.c_[np.cos(t), np.sin(t), np.zeros(32)], p[p[:, 2] > 0.1]]
-    lexfilter.reconstruct_open(cap, boundary=np.r_[np.arange(32), 0], backend=backend)
+    ring = np.flatnonzero(np.abs(p[:, 2]) < 0.03)
+    ring = ring[np.argsort(np.arctan2(p[ring, 1], p[ring, 0]))][::5]
+    r = lexfilter.reconstruct_open(p, boundary=np.r_[ring, ring[:1]], backend=backend)
+    assert r.routed_segments  # the routing kernels ran too
 after = dispatchers()
 print(json.dumps({k: after[k] - before.get(k, 0) for k in after if after[k] != before.get(k, 0)}))
 """

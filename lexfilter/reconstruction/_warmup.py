@@ -43,15 +43,19 @@ def _tiny_reconstructor(points, reuse):
     return rec
 
 
+def _big_sorts():
+    from ..core._kernels import _merge, _radix_sort
+
+    a = np.arange(4, dtype=np.uint64)  # only big sorts radix-sort and merge halves
+    _merge(a[:2], _radix_sort(a[2:], np.empty(2, dtype=np.uint64)), np.empty_like(a))
+
+
 def _closed_job(reuse):
     rec = _tiny_reconstructor(_sphere(200), reuse)
 
     def run():
-        from ..core._kernels import _merge, _radix_sort
-
         rec.closed()  # seeds="auto": voids, cut (on the forest when reuse), output, topology
-        a = np.arange(4, dtype=np.uint64)  # only big sorts radix-sort and merge halves
-        _merge(a[:2], _radix_sort(a[2:], np.empty(2, dtype=np.uint64)), np.empty_like(a))
+        _big_sorts()
     return run
 
 
@@ -65,7 +69,14 @@ def _open_job(reuse):
     rec = _tiny_reconstructor(pts, reuse)
 
     def run():
+        from ._open import _greedy_path_length
+
         rec.open(np.r_[np.arange(ring), 0])  # a closed polyline: first vertex repeated
+        # the ring's segments are all edges here: the routing kernel on its own
+        indptr, incident = rec.vertex_tetrahedra
+        _greedy_path_length(rec.local_points, rec.tetrahedralization.tetrahedra, indptr,
+                            incident, 0, ring + 1)
+        _big_sorts()
     return run
 
 
