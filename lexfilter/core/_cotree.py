@@ -25,7 +25,7 @@ import numba
 import numpy as np
 
 from .._errors import InvalidInputError, NotABoundaryError, NotACycleError
-from ._unionfind import packed_find, packed_link
+from ._unionfind import load_block, packed_find, packed_link
 from ._kernels import sort3
 from ._validation import as_array, as_index_array, as_order, as_vertex_count
 
@@ -211,21 +211,7 @@ def _cotree_kernel(parent, edges, order, cotree):
     while hi > 0:
         lo = max(hi - _BLOCK, 0)
         cnt = hi - lo
-        for j in range(cnt):
-            e = order[hi - 1 - j]
-            be[j] = e
-            bu[j] = edges[e, 0]
-            bv[j] = edges[e, 1]
-        for j in range(cnt):
-            pu[j] = parent[bu[j]]
-            pv[j] = parent[bv[j]]
-        for j in range(cnt):
-            a = pu[j]
-            if a >= 0:
-                pu[j] = parent[a]
-            b = pv[j]
-            if b >= 0:
-                pv[j] = parent[b]
+        load_block(order, hi, cnt, edges, parent, be, bu, bv, pu, pv)
         for j in range(cnt):
             ru = packed_find(parent, bu[j])
             rv = packed_find(parent, bv[j])

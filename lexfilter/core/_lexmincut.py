@@ -43,8 +43,8 @@ import numba
 import numpy as np
 
 from .._errors import InvalidInputError, SeedError
-from ._unionfind import (MAX_TAG, packed_find, packed_link, packed_root_code, packed_tag,
-                         packed_tags_of_all)
+from ._unionfind import (MAX_TAG, load_block, packed_find, packed_link, packed_root_code,
+                         packed_tag, packed_tags_of_all)
 from ._validation import as_array, as_index_array, as_order, as_vertex_count
 
 __all__ = ["MinCut", "Partition", "lexicographic_min_cut", "lexicographic_partition",
@@ -196,21 +196,7 @@ def _greedy_cut_kernel(parent, edges, order, seed_v, seed_l, lab, cut, merged):
     while hi > 0:
         lo = max(hi - _BLOCK, 0)
         cnt = hi - lo
-        for j in range(cnt):
-            e = order[hi - 1 - j]
-            be[j] = e
-            bu[j] = edges[e, 0]
-            bv[j] = edges[e, 1]
-        for j in range(cnt):  # touch parents (prefetch)
-            pu[j] = parent[bu[j]]
-            pv[j] = parent[bv[j]]
-        for j in range(cnt):  # touch grandparents (prefetch)
-            a = pu[j]
-            if a >= 0:
-                pu[j] = parent[a]
-            b = pv[j]
-            if b >= 0:
-                pv[j] = parent[b]
+        load_block(order, hi, cnt, edges, parent, be, bu, bv, pu, pv)
         for j in range(cnt):
             ru = packed_find(parent, bu[j])
             rv = packed_find(parent, bv[j])

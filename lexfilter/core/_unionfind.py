@@ -30,7 +30,7 @@ import numpy as np
 
 __all__ = ["make_sets", "find", "find_compress", "union", "union_roots", "roots_of",
            "RANK_BITS", "MAX_TAG", "packed_sets", "packed_root_code", "packed_find", "packed_tag",
-           "packed_link", "packed_tags_of_all"]
+           "packed_link", "packed_tags_of_all", "load_block"]
 
 
 @numba.njit(cache=True)
@@ -156,6 +156,33 @@ def packed_link(parent, ra, rb, tag):
         ka += 1
     parent[ra] = -1 - (((tag + 1) << RANK_BITS) | ka)
     return ra
+
+
+@numba.njit(cache=True, inline="always")
+def load_block(order, hi, cnt, edges, parent, be, bu, bv, pu, pv):
+    """Edges ``order[hi - 1], ..., order[hi - cnt]`` (largest first) into ``be``, their
+    endpoints into ``bu``, ``bv``, and their endpoints' parents then grandparents
+    touched into ``pu``, ``pv`` (a root, negative, stays itself).
+
+    The loads are independent, so many cache misses are in flight at once;
+    the block's finds and unions then run on warm lines. Shared by every
+    union-find pass over edges in decreasing order.
+    """
+    for j in range(cnt):
+        e = order[hi - 1 - j]
+        be[j] = e
+        bu[j] = edges[e, 0]
+        bv[j] = edges[e, 1]
+    for j in range(cnt):  # parents
+        pu[j] = parent[bu[j]]
+        pv[j] = parent[bv[j]]
+    for j in range(cnt):  # grandparents
+        a = pu[j]
+        if a >= 0:
+            pu[j] = parent[a]
+        b = pv[j]
+        if b >= 0:
+            pv[j] = parent[b]
 
 
 @numba.njit(cache=True, nogil=True)

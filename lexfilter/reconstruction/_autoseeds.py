@@ -25,7 +25,7 @@ import numba
 import numpy as np
 
 from ..core._kernels import argsort_nonnegative, in_threads
-from ..core._unionfind import packed_find
+from ..core._unionfind import load_block, packed_find
 
 __all__ = ["Void", "persistent_voids", "delaunay_radius_values"]
 
@@ -224,19 +224,7 @@ def _elder_rule(edges, order, pre, infinite, edge_val, p, tets, parent, root, nx
     while hi > 0:
         lo = max(hi - _BLOCK, 0)
         cnt = hi - lo
-        for j in range(cnt):
-            e = order[hi - 1 - j]
-            be[j] = e
-            bu[j] = edges[e, 0]
-            bv[j] = edges[e, 1]
-        for j in range(cnt):  # touch parents (prefetch)
-            pu[j] = parent[bu[j]]
-            pv[j] = parent[bv[j]]
-        for j in range(cnt):  # touch grandparents (prefetch)
-            if pu[j] >= 0:
-                pu[j] = parent[pu[j]]
-            if pv[j] >= 0:
-                pv[j] = parent[pv[j]]
+        load_block(order, hi, cnt, edges, parent, be, bu, bv, pu, pv)
         for j in range(cnt):
             ru = packed_find(parent, bu[j])
             rv = packed_find(parent, bv[j])
