@@ -126,16 +126,6 @@ def delaunay_radius_values(points, tetrahedra, dual):
 _BLOCK = 512
 
 
-@numba.njit(cache=True, nogil=True)
-def _walk_list(nxt, start, count):
-    out = np.empty(count, dtype=np.int64)
-    x = start
-    for i in range(count):
-        out[i] = x
-        x = nxt[x]
-    return out
-
-
 @numba.njit(cache=True, inline="always")
 def _fatness(p, tets, i):
     """Volume of tetrahedron i (``inf`` for the infinite vertex): read only to
@@ -166,11 +156,11 @@ class Void:
     Methods
     -------
     members()
-        The tetrahedra of the void just before it fills up (recorded during
-        the pass as a run of a linked list): the inside seeds of the automatic closed reconstruction.
-        A single tetrahedron would not do on (nearly) cospherical input,
-        where every circumradius ties up to rounding and the "oldest" may be
-        a sliver at the surface.
+        The sorted tetrahedra of the void just before it fills up: the
+        inside seeds of the automatic closed reconstruction. A single
+        tetrahedron would not do on (nearly) cospherical input, where every
+        circumradius ties up to rounding and the "oldest" may be a sliver at
+        the surface.
     """
 
     tetrahedron: int
@@ -180,46 +170,36 @@ class Void:
     members: object = dataclasses.field(default=None, repr=False, compare=False)
 
 
-# columns of the per-root rows: one 32-byte row (one cache line) per root;
-# births as the int64 view of their double, which orders like the double for
-# the values met here (>= 0, inf, or -inf)
-_BIRTH, _TET, _HEAD, _TAIL = 0, 1, 2, 3
-
-
 @numba.njit(cache=True, nogil=True)
-def _elder_rule(edges, order, pre, infinite, edge_val, p, tets, parent, root, nxt, dead,
-                dead_value):
-    """One union-find pass in decreasing order; records every death and, for each
-    dying component, where its members sit in a linked list of all vertices.
+def _elder_rule(edges, order, pre, infinite, birth, p, tets, parent, dead):
+    """One union-find pass in decreasing order; records every death.
 
-    ``order`` is ascending and visited from its end; the tetrahedra in ``pre``
-    are joined to ``infinite`` first (value inf). Work arrays come from the
-    caller (NumPy allocations get transparent huge pages): ``parent`` (n,)
-    int32 all -1 (a root holds minus its size, so the packed form's
-    ``packed_find`` applies); ``root`` (n, 4) int64 rows
-    (birth bits, birth tetrahedron, head, tail), ``nxt`` = -1. Death k is
-    ``dead[k] = (birth bits, tetrahedron, head, size)`` and ``dead_value[k]``.
-    Points ``p`` and ``tets`` give the volumes that break equal births.
-    Returns the number of deaths.
+    ``order`` is ascending and visited from its end; the vertices in ``pre``
+    are joined to ``infinite`` first (value inf, edge -1). ``parent`` (n,)
+    int32 comes in holding every vertex's root code (:func:`_birth_codes`;
+    allocated by the caller: NumPy allocations get transparent huge pages). Death k is ``dead[k] = (vertex, edge)``, the
+    dying component's eldest vertex and the edge that killed it. Points ``p`` and ``tets`` give the volumes that break
+    equal births. Returns the number of deaths.
 
-    Members are kept as linked lists (``nxt``), the elder's list first, so the
-    members of a component at the moment it dies are the ``size`` entries
-    from its ``head``: later unions append whole lists at the ends and never
-    split that run. Union by size keeps the trees shallow; the elder's row
-    moves to whichever root survives. Edges are handled in blocks whose
-    endpoints and parents are loaded first (independent loads, many cache
-    misses in flight), as in the min cut.
+    The younger root is always linked under the elder, so a component's root
+    *is* its eldest vertex and a link reads nothing but the two births (no
+    per-root rows, no member lists: the members of the few voids wanted are
+    found afterwards, :class:`_VoidMembers`). Linking by age is linking by a
+    priority unrelated to the trees' shapes, which with path halving keeps
+    them shallow. Edges are handled in blocks whose endpoints and parents
+    are loaded first (independent loads, many cache misses in flight), as in
+    the min cut.
     """
     k = 0
     for i in range(pre.shape[0]):
         ru, rv = packed_find(parent, pre[i]), packed_find(parent, infinite)
-        k = _link(ru, rv, np.inf, p, tets, parent, root, nxt, dead, dead_value, k)
+        k = _link(ru, rv, -1, birth, p, tets, parent, dead, k)
     m = order.shape[0]
     be = np.empty(_BLOCK, dtype=np.int64)
-    bu = np.empty(_BLOCK, dtype=np.int64)
-    bv = np.empty(_BLOCK, dtype=np.int64)
-    pu = np.empty(_BLOCK, dtype=np.int64)
-    pv = np.empty(_BLOCK, dtype=np.int64)
+    bu = np.empty(_BLOCK, dtype=np.int32)
+    bv = np.empty(_BLOCK, dtype=np.int32)
+    pu = np.empty(_BLOCK, dtype=np.int32)
+    pv = np.empty(_BLOCK, dtype=np.int32)
     hi = m
     while hi > 0:
         lo = max(hi - _BLOCK, 0)
@@ -228,62 +208,63 @@ def _elder_rule(edges, order, pre, infinite, edge_val, p, tets, parent, root, nx
         for j in range(cnt):
             ru = packed_find(parent, bu[j])
             rv = packed_find(parent, bv[j])
-            if ru != rv:  # the edge's value is only read when it kills
-                k = _link(ru, rv, edge_val[be[j]], p, tets, parent, root, nxt, dead,
-                          dead_value, k)
+            if ru != rv:
+                k = _link(ru, rv, be[j], birth, p, tets, parent, dead, k)
         hi = lo
     return k
 
 
 @numba.njit(cache=True, inline="always")
-def _link(ru, rv, value, p, tets, parent, root, nxt, dead, dead_value, k):
-    """Unite two distinct roots: the younger dies (record it), the elder's row survives."""
+def _link(ru, rv, e, birth, p, tets, parent, dead, k):
+    """Unite two distinct roots: the younger dies (record it) and goes under the elder."""
     if ru == rv:
         return k
-    # the younger (smaller birth) dies; equal births (cospherical input): the
-    # thinner birth tetrahedron dies, so a void is represented by a fat, central
-    # tetrahedron rather than a sliver at the surface; then the larger index
-    bu, bv = root[ru, _BIRTH], root[rv, _BIRTH]
-    young_u = bu < bv
-    if bu == bv:
-        tu, tv = root[ru, _TET], root[rv, _TET]
-        fu, fv = _fatness(p, tets, tu), _fatness(p, tets, tv)
-        young_u = fu < fv or (fu == fv and tu > tv)
+    # a root's code orders like its birth (see _birth_codes): equal codes only
+    # are settled on the exact births. The younger (smaller birth) dies; equal
+    # births (cospherical input): the thinner birth tetrahedron dies, so a
+    # void is represented by a fat, central tetrahedron rather than a sliver
+    # at the surface; then the larger index
+    cu, cv = parent[ru], parent[rv]
+    young_u = cu > cv
+    if cu == cv:
+        bu, bv = birth[ru], birth[rv]
+        young_u = bu < bv
+        if bu == bv:
+            fu, fv = _fatness(p, tets, ru), _fatness(p, tets, rv)
+            young_u = fu < fv or (fu == fv and ru > rv)
     old, young = (rv, ru) if young_u else (ru, rv)
-    dead[k, 0] = root[young, _BIRTH]
-    dead[k, 1] = root[young, _TET]
-    dead[k, 2] = root[young, _HEAD]
-    dead[k, 3] = -parent[young]
-    dead_value[k] = value
-    nxt[root[old, _TAIL]] = root[young, _HEAD]  # the elder's members first
-    birth, tet = root[old, _BIRTH], root[old, _TET]
-    first, last = root[old, _HEAD], root[young, _TAIL]
-    if parent[ru] > parent[rv]:  # ru is the smaller tree
-        ru, rv = rv, ru
-    parent[ru] += parent[rv]
-    parent[rv] = ru
-    root[ru, _BIRTH], root[ru, _TET], root[ru, _HEAD], root[ru, _TAIL] = birth, tet, first, last
+    dead[k, 0] = young
+    dead[k, 1] = e
+    parent[young] = old
     return k + 1
 
 
-@numba.njit(cache=True, nogil=True)
-def _singletons(lo, hi, birth_bits, parent, root, nxt):
-    """Vertices lo..hi-1 as singleton components (one pass instead of four column fills)."""
-    for i in range(lo, hi):
-        parent[i] = -1
-        root[i, _BIRTH] = birth_bits[i]
-        root[i, _TET] = root[i, _HEAD] = root[i, _TAIL] = i
-        nxt[i] = -1
+def _birth_codes(birth):
+    """Packed-root codes (negative int32) that order like the births, reversed.
+
+    A root's code is ``-1 - b`` with ``b`` the bits of its birth rounded to
+    float32 (-inf as 0), which never decreases with the birth; so the link
+    decides from the two codes it has already loaded, and reads the exact
+    births only when the codes are equal.
+    """
+    with np.errstate(over="ignore"):  # beyond float32: inf, still in order
+        b = birth.astype(np.float32)
+    np.maximum(b, 0.0, out=b)  # -inf (flat tetrahedra, joined up front) as 0
+    b += 0.0  # and -0.0 as +0.0: the sign bit would make the code positive
+    bits = b.view(np.int32)
+    np.subtract(-1, bits, out=bits)
+    return bits
 
 
-def _deaths(edges, edge_values, tet_values, points, tetrahedra):
+def _elder_pass(edges, edge_values, tet_values, points, tetrahedra):
     """Every death of the decreasing union-find pass over the dual graph.
 
     Vertices ``0 .. t-1`` are born at ``tet_values`` (flat ones, ``inf``, go
     to the infinite vertex ``t`` first); ``edges`` enter at ``edge_values``,
-    largest first, ties by larger index first. Returns ``(tet, birth, death,
-    head, size, nxt)``: per death the dying component's birth tetrahedron and
-    values, and its members as ``size`` links of ``nxt`` from ``head``.
+    largest first, ties by larger index first. Returns ``(dead, birth)``:
+    ``dead[k] = (tet, edge)``, the dying component's birth tetrahedron and
+    the edge that killed it (``-1`` for the flat tetrahedra joined to the
+    infinite vertex up front), and the births per dual vertex.
     """
     t = tet_values.shape[0]
     n = t + 1
@@ -293,26 +274,122 @@ def _deaths(edges, edge_values, tet_values, points, tetrahedra):
     pre = np.flatnonzero(~np.isfinite(tet_values))
     birth[pre] = -np.inf  # never the elder against infinity
     order = argsort_nonnegative(edge_values)  # visited from the end: decreasing
-    parent = np.empty(n, dtype=np.int32)
-    root = np.empty((n, 4), dtype=np.int64)
-    nxt = np.empty(n, dtype=np.int64)
-    in_threads(_singletons, n, birth.view(np.int64), parent, root, nxt)
-    dead = np.empty((n, 4), dtype=np.int64)
-    dead_value = np.empty(n)
-    k = _elder_rule(edges, order, pre, t, edge_values, points, tetrahedra, parent, root, nxt,
-                    dead, dead_value)
-    dead = dead[:k]
-    return (dead[:, 1], np.ascontiguousarray(dead[:, 0]).view(np.float64), dead_value[:k],
-            dead[:, 2], dead[:, 3], nxt)
+    parent = _birth_codes(birth)
+    dead = np.empty((n, 2), dtype=np.int64)
+    k = _elder_rule(edges, order, pre, t, birth, points, tetrahedra, parent, dead)
+    return dead[:k], birth
 
 
-def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
+def _deaths(edges, edge_values, tet_values, points, tetrahedra):
+    """:func:`_elder_pass` as ``(tet, birth, death value, edge)`` per death."""
+    dead, birth = _elder_pass(edges, edge_values, tet_values, points, tetrahedra)
+    tet, edge = dead[:, 0], dead[:, 1]
+    value = np.full(tet.shape[0], np.inf)
+    value[edge >= 0] = edge_values[edge[edge >= 0]]
+    return tet, birth[tet], value, edge
+
+
+@numba.njit(cache=True, nogil=True)
+def _ratios(lo, hi, dead, birth, edge_values, out):
+    """Persistence ``birth / death`` of deaths lo..hi-1 into ``out``; ``-inf`` for
+    those that are no void (infinite birth: flat; zero death value) (rows
+    independent: see in_threads). One pass instead of a gather per column."""
+    for i in range(lo, hi):
+        b = birth[dead[i, 0]]
+        e = dead[i, 1]
+        d = edge_values[e] if e >= 0 else np.inf
+        out[i] = b / d if np.isfinite(b) and d > 0 else -np.inf
+
+
+@numba.njit(cache=True, nogil=True)
+def _face_offsets(nbrs):
+    """Row of the first dual triangle each tetrahedron lists (the layout of
+    :func:`lexfilter.geometry.delaunay_dual_graph`: faces towards a larger
+    neighbour or the hull, in face order)."""
+    t = nbrs.shape[0]
+    start = np.empty(t + 1, dtype=np.int64)
+    start[0] = 0
+    for i in range(t):
+        c = 0
+        for k in range(4):
+            j = nbrs[i, k]
+            if j < 0 or j > i:
+                c += 1
+        start[i + 1] = start[i] + c
+    return start
+
+
+@numba.njit(cache=True, inline="always")
+def _face_triangle(nbrs, start, x, k):
+    """Dual triangle (edge) index of face k of tetrahedron x."""
+    y = nbrs[x, k]
+    owner, kk = x, k
+    if 0 <= y < x:  # listed by the smaller neighbour, at its face towards x
+        owner = y
+        for m in range(4):
+            if nbrs[y, m] == x:
+                kk = m
+    e = start[owner]
+    for m in range(kk):
+        j = nbrs[owner, m]
+        if j < 0 or j > owner:
+            e += 1
+    return e
+
+
+@numba.njit(cache=True, nogil=True)
+def _flood(nbrs, start, values, tet, edge, inside, stack):
+    """Mark in ``inside`` the tetrahedra joined to ``tet`` by triangles the pass
+    met before ``edge`` (larger value, or equal value and larger index); the
+    hull is never crossed (a dying component never holds the infinite vertex)."""
+    dv = values[edge]
+    inside[tet] = True
+    stack[0] = tet
+    top = 1
+    while top > 0:
+        top -= 1
+        x = stack[top]
+        for k in range(4):
+            y = nbrs[x, k]
+            if y < 0 or inside[y]:
+                continue
+            e = _face_triangle(nbrs, start, x, k)
+            w = values[e]
+            if w > dv or (w == dv and e > edge):
+                inside[y] = True
+                stack[top] = y
+                top += 1
+
+
+class _VoidMembers:
+    """The members of the voids of one pass, found on demand by a flood fill
+    from the birth tetrahedron (a plain class at module level, so voids, and a
+    Reconstructor keeping them, pickle)."""
+
+    def __init__(self, neighbors, triangle_values):
+        self.neighbors = neighbors
+        self.triangle_values = triangle_values
+        self._start = None
+
+    def __call__(self, tet, edge):
+        nbrs = self.neighbors
+        if self._start is None:
+            self._start = _face_offsets(nbrs)
+        inside = np.zeros(nbrs.shape[0], dtype=bool)
+        _flood(nbrs, self._start, self.triangle_values, tet, edge, inside,
+               np.empty(nbrs.shape[0], dtype=np.int64))
+        return np.flatnonzero(inside)  # sorted without a sort (millions of members)
+
+
+def persistent_voids(points, tetrahedra, neighbors, dual, *, values=None, top=16):
     """Enclosed voids of the Delaunay filtration, most persistent first.
 
     Parameters
     ----------
     points : (n, 3) float64
-    tetrahedra : (t, 4) int64
+    tetrahedra, neighbors : (t, 4) int64
+        The tetrahedralisation ``dual`` was built from (the void members are
+        found by walking it).
     dual : DualGraph
     values : tuple, optional
         ``(tet_values, triangle_values)`` if already computed.
@@ -324,26 +401,16 @@ def persistent_voids(points, tetrahedra, dual, *, values=None, top=16):
     list of Void
     """
     tv, fv = values if values is not None else delaunay_radius_values(points, tetrahedra, dual)
-    t = dual.n_tets
-    dt, db, dd, dh, dn, nxt = _deaths(dual.dual_edges, fv, tv, points, tetrahedra)
-    keep = np.isfinite(db) & (dd > 0)
-    dt, db, dd, dh, dn = dt[keep], db[keep], dd[keep], dh[keep], dn[keep]
-    ratio = db / dd
-    if ratio.size > top:  # only the few most persistent are wanted: no full sort
-        cand = np.argpartition(-ratio, top - 1)[:top]
-        cut = ratio[cand].min()
-        cand = np.flatnonzero(ratio >= cut)  # keep every tie at the cut
-        dt, db, dd, dh, dn, ratio = dt[cand], db[cand], dd[cand], dh[cand], dn[cand], ratio[cand]
+    dead, birth = _elder_pass(dual.dual_edges, fv, tv, points, tetrahedra)
+    ratio = np.empty(dead.shape[0])
+    in_threads(_ratios, ratio.shape[0], dead, birth, fv, ratio)
+    cand = np.flatnonzero(ratio > -np.inf)
+    if cand.size > top:  # only the few most persistent are wanted: no full sort
+        part = np.argpartition(-ratio, top - 1)[:top]
+        cand = np.flatnonzero(ratio >= ratio[part].min())  # keep every tie at the cut
+    dt, de, ratio = dead[cand, 0], dead[cand, 1], ratio[cand]
+    db, dd = birth[dt], fv[de]
     best = np.lexsort((dt, -ratio))[:top]
-
+    members = _VoidMembers(np.ascontiguousarray(neighbors, dtype=np.int64), fv)
     return [Void(int(dt[i]), float(db[i]), float(dd[i]), float(ratio[i]),
-                 functools.partial(_members, nxt, t, int(dh[i]), int(dn[i]))) for i in best]
-
-
-def _members(nxt, t, start, count):
-    """Sorted tetrahedra of a void: ``count`` links of ``nxt`` from ``start``
-    (module level, so that voids, and a Reconstructor keeping them, pickle)."""
-    m = _walk_list(nxt, start, count)
-    mask = np.zeros(t + 1, dtype=bool)  # sorted without a sort (millions of members)
-    mask[m] = True
-    return np.flatnonzero(mask[:t])  # the infinite vertex never dies, but be safe
+                 functools.partial(members, int(dt[i]), int(de[i]))) for i in best]

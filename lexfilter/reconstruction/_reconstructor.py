@@ -248,9 +248,10 @@ class Reconstructor:
 
     def voids(self, top=16):
         from ._autoseeds import persistent_voids
+        t = self.tetrahedralization
         return self._stage(f"voids_{top}", lambda: persistent_voids(
-            self._local, self.tetrahedralization.tetrahedra, self.dual,
-            values=self.filtration_values, top=top), ("filtration_values",))
+            self._local, t.tetrahedra, t.neighbors, self.dual, values=self.filtration_values,
+            top=top), ("filtration_values",))
 
     @property
     def locator(self):
