@@ -124,6 +124,34 @@ def test_dual_graph_counts_and_euler():
         assert np.array_equal(full, np.sort(t.tetrahedra[tets], axis=1))
 
 
+
+def test_int32_dual_graph_gives_the_int64_results_without_copies():
+    # the dual graph is int32 (memory); the core takes it as is and answers as for int64
+    from lexfilter.core import (cotree_filling, lexicographic_partition,
+                                maximum_spanning_forest, partition_on_forest)
+    from lexfilter.core._lexmincut import _validate_graph
+    from lexfilter.geometry import triangle_order
+
+    p = np.random.default_rng(4).random((800, 3))
+    t = delaunay_3d(p, backend="qhull")
+    g = delaunay_dual_graph(t.tetrahedra, t.neighbors)
+    assert g.triangles.dtype == g.dual_edges.dtype == g.opposite.dtype == np.int32
+    order = triangle_order(p, g.triangles)
+    assert _validate_graph(g.n_dual_vertices, g.dual_edges, order)[1] is g.dual_edges
+    wide = g.dual_edges.astype(np.int64)
+    seeds, labels = [0, 5, g.n_tets], [1, 1, 0]
+    a = lexicographic_partition(g.n_dual_vertices, g.dual_edges, order, seeds, labels)
+    b = lexicographic_partition(g.n_dual_vertices, wide, order, seeds, labels)
+    assert np.array_equal(a.cut, b.cut) and np.array_equal(a.labels, b.labels) and a.n_cut
+    c = partition_on_forest(maximum_spanning_forest(g.n_dual_vertices, g.dual_edges, order),
+                            seeds, labels)
+    assert np.array_equal(a.cut, c.cut)
+    tri = g.triangles[order[:1]].astype(np.int64)[0]  # a triangle's boundary is a cycle
+    cycle = np.array([[tri[0], tri[1]], [tri[1], tri[2]], [tri[0], tri[2]]])
+    f32 = cotree_filling(g.n_dual_vertices, g.dual_edges, g.triangles, order, cycle)
+    f64 = cotree_filling(g.n_dual_vertices, wide, g.triangles.astype(np.int64), order, cycle)
+    assert np.array_equal(f32, f64) and f32.sum() >= 1
+
 def test_dual_graph_rejects_asymmetric_neighbors():
     tets = np.array([[0, 1, 2, 3], [1, 2, 3, 4]])
     nbrs = np.array([[1, -1, -1, -1], [-1, -1, -1, -1]])

@@ -318,8 +318,8 @@ def _validate(n_dual_vertices, dual_edges, triangles, order, cycle_edges):
         raise InvalidInputError("`triangles` is empty")
     if tri.shape[0] >= 2**31 // 3:
         raise InvalidInputError(f"{tri.shape[0]} triangles exceed the int32 index range")
-    de = as_index_array(de, "dual_edges", ndim=2, width=2, upper=n)
-    tri = as_index_array(tri, "triangles", ndim=2, width=3, upper=2**31 - 1)
+    de = as_index_array(de, "dual_edges", ndim=2, width=2, upper=n, keep_int32=True)
+    tri = as_index_array(tri, "triangles", ndim=2, width=3, upper=2**31 - 1, keep_int32=True)
     o = as_order(order, tri.shape[0], "order")
     cy = as_array(cycle_edges, "cycle_edges")
     if cy.size == 0:
@@ -368,11 +368,11 @@ def cotree_filling(n_dual_vertices, dual_edges, triangles, order, cycle_edges, *
     ----------
     n_dual_vertices : int
         Tetrahedra plus one outside vertex (``DualGraph.n_dual_vertices``).
-    dual_edges : (f, 2) int64
+    dual_edges : (f, 2) int64 or int32
         The two dual vertices (tetrahedra, or the outside vertex) on either
         side of each triangle (``DualGraph.dual_edges``; parallel edges
         allowed).
-    triangles : (f, 3) int64
+    triangles : (f, 3) int64 or int32
         Vertex indices of the triangles, row ``e`` dual to ``dual_edges[e]``;
         these are *all* the triangles of the ball.
     order : (f,) int64

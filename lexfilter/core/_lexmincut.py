@@ -105,7 +105,7 @@ def _validate_graph(n_vertices, edges, order):
     e = as_array(edges, "edges")
     if e.ndim != 2 or e.shape[1] != 2:
         raise InvalidInputError(f"`edges` must have shape (m, 2), got shape {e.shape}")
-    e = as_index_array(e, "edges", ndim=2, width=2, upper=n)
+    e = as_index_array(e, "edges", ndim=2, width=2, upper=n, keep_int32=True)
     o = as_order(order, e.shape[0], "order")
     return n, e, o
 
@@ -297,7 +297,7 @@ def lexicographic_partition(n_vertices, edges, order, seeds, labels):
     Parameters
     ----------
     n_vertices : int
-    edges : (m, 2) int64
+    edges : (m, 2) int64 or int32
         Parallel edges and self-loops allowed.
     order : (m,) int64
         The edges from smallest to largest.
@@ -376,7 +376,7 @@ class SpanningForest:
     Attributes
     ----------
     n_vertices : int
-    edges : (m, 2) int64
+    edges : (m, 2) int64 or int32
         The whole graph (referenced, not copied).
     tree : (k, 2) int32
         Endpoints of the forest edges, smallest first.
@@ -393,7 +393,7 @@ def maximum_spanning_forest(n_vertices, edges, order):
     Parameters
     ----------
     n_vertices : int
-    edges : (m, 2) int64
+    edges : (m, 2) int64 or int32
         Parallel edges and self-loops allowed.
     order : (m,) int64
         The edges from smallest to largest.

@@ -64,8 +64,13 @@ def as_flag(value, name):
     raise InvalidInputError(f"`{name}` must be True or False, got {value!r}")
 
 
-def as_index_array(value, name, *, ndim=1, width=None, upper=None, allow_empty=True):
+def as_index_array(value, name, *, ndim=1, width=None, upper=None, allow_empty=True,
+                   keep_int32=False):
     """Return `value` as a C-contiguous int64 array of indices in [0, upper).
+
+    With ``keep_int32``, an int32 array stays int32 (not copied when already
+    C-contiguous): the pipelines' dual graphs are int32, and a copy of their
+    edges would cost hundreds of megabytes.
 
     Raises InvalidInputError naming `name` for non-integers, wrong shape,
     negative or out-of-range entries.
@@ -94,8 +99,8 @@ def as_index_array(value, name, *, ndim=1, width=None, upper=None, allow_empty=T
         raise InvalidInputError(
             f"`{name}` must have shape (m, {width}), got shape {arr.shape}")
     # empty arrays of any dtype (e.g. complex) become int64 without a cast
-    arr = np.ascontiguousarray(arr, dtype=np.int64) if arr.size else np.zeros(arr.shape,
-                                                                              np.int64)
+    dtype = np.int32 if keep_int32 and arr.dtype == np.int32 else np.int64
+    arr = np.ascontiguousarray(arr, dtype=dtype) if arr.size else np.zeros(arr.shape, np.int64)
     if arr.size:
         if arr.min() < 0:
             raise InvalidInputError(f"`{name}` has a negative index ({arr.min()})")

@@ -25,15 +25,20 @@ class DualGraph:
 
     Attributes
     ----------
-    triangles : (f, 3) int64
+    triangles : (f, 3) int32
         Vertex indices, each row sorted ascending.
-    dual_edges : (f, 2) int64
+    dual_edges : (f, 2) int32
         ``dual_edges[e] = (u, v)`` with ``u < v``: the two tetrahedra on
         either side of triangle ``e``; ``v == n_tets`` (the infinite vertex)
         for a hull triangle.
-    opposite : (f, 2) int64
+    opposite : (f, 2) int32
         The vertex of tetrahedron ``u`` (resp. ``v``) not on the triangle;
         ``-1`` for the infinite side.
+
+    The three arrays are int32 (half the memory and memory traffic of the
+    13 triangles per point that every later stage reads) unless a
+    tetrahedron or vertex index does not fit, then int64. Triangle indices
+    (orders, masks) are int64 everywhere.
     n_tets : int
         Number of finite tetrahedra; the infinite dual vertex is ``n_tets``.
     """
@@ -130,9 +135,11 @@ def delaunay_dual_graph(tetrahedra, neighbors):
     start = np.zeros(tets.shape[0] + 1, dtype=np.int64)
     np.cumsum(count, out=start[1:])
     f = int(start[-1])
-    tri = np.empty((f, 3), dtype=np.int64)
-    edges = np.empty((f, 2), dtype=np.int64)
-    opp = np.empty((f, 2), dtype=np.int64)
+    small = tets.shape[0] < 2**31 - 1 and (tets.size == 0 or int(tets.max()) < 2**31 - 1)
+    index = np.int32 if small else np.int64
+    tri = np.empty((f, 3), dtype=index)
+    edges = np.empty((f, 2), dtype=index)
+    opp = np.empty((f, 2), dtype=index)
     bad = np.zeros(tets.shape[0], dtype=np.bool_)
     in_threads(_dual_kernel, tets.shape[0], tets, nbrs, start, tri, edges, opp, bad)
     if bad.any():
