@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -105,7 +105,23 @@ def test_radix_sort_equals_numpy(keys):
     from lexfilter.core._kernels import _radix_sort
 
     x = np.array(keys, dtype=np.uint64)
-    out = _radix_sort(x.copy(), np.empty_like(x))
+    out = _radix_sort(x.copy(), np.empty_like(x), 0)
+    np.testing.assert_array_equal(out, np.sort(x))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 30), st.lists(st.integers(0, 2 ** 34 - 1), max_size=300),
+       st.integers(0, 3))
+def test_radix_sort_skips_the_digits_the_keys_come_sorted_by(bits, high, spread):
+    # keys (high << bits) | position, as argsort_nonnegative packs them: the
+    # passes over position bits alone are skipped, the result is still sorted
+    from lexfilter.core._kernels import _radix_sort
+
+    m = len(high)
+    assume(m <= 2 ** bits)
+    hi = (np.array(high, dtype=np.uint64) >> np.uint64(spread * 10)) << np.uint64(bits)
+    x = hi | np.arange(m, dtype=np.uint64)
+    out = _radix_sort(x.copy(), np.empty_like(x), bits)
     np.testing.assert_array_equal(out, np.sort(x))
 
 

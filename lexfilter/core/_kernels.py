@@ -153,24 +153,29 @@ _DIGIT = 11  # 2048 buckets: six passes cover 64 bits, the counts stay in L1
 
 
 @numba.njit(cache=True, nogil=True)
-def _radix_sort(x, buf):
+def _radix_sort(x, buf, sorted_bits):
     """Sort the uint64 keys ``x`` ascending (LSD radix); returns whichever of
     ``x`` and ``buf`` (same shape, scratch) holds the result.
 
     The counts of every digit come from one read; a digit that every key
     shares (the exponent bits of values of one magnitude) costs no pass.
+    ``sorted_bits``: the keys already come in the order of their low
+    ``sorted_bits`` bits wherever the higher bits agree (packed keys whose
+    low bits are the position, see :func:`argsort_nonnegative`), so the
+    digits made of those bits alone cost no pass either (LSD is stable).
     """
     n = x.shape[0]
     radix = 1 << _DIGIT
     mask = np.uint64(radix - 1)
     passes = (64 + _DIGIT - 1) // _DIGIT
+    first = sorted_bits // _DIGIT  # passes below it would keep the order they find
     count = np.zeros((passes, radix), dtype=np.int64)
     for i in range(n):
         k = x[i]
-        for p in range(passes):
+        for p in range(first, passes):
             count[p, (k >> np.uint64(p * _DIGIT)) & mask] += 1
     src, dst = x, buf
-    for p in range(passes):
+    for p in range(first, passes):
         c = count[p]
         if n == 0 or c[(src[0] >> np.uint64(p * _DIGIT)) & mask] == n:
             continue
@@ -187,20 +192,22 @@ def _radix_sort(x, buf):
     return src
 
 
-def _sort_in_threads(x):
+def _sort_in_threads(x, sorted_bits=0):
     """Sorted copy of a uint64 array (``x`` is used as scratch): an LSD radix sort,
     about twice as fast as ``np.sort`` on millions of keys; on two threads the
-    halves are sorted side by side and merged. Small arrays: ``np.sort``."""
+    halves are sorted side by side and merged. Small arrays: ``np.sort``.
+    ``sorted_bits``: see :func:`_radix_sort` (it holds for any slice of x)."""
     m = x.shape[0]
     if m < _MIN_ROWS_PER_THREAD // 4:
         x.sort()
         return x
     buf = np.empty_like(x)
     if min(thread_count(), m // _MIN_ROWS_PER_THREAD) < 2:
-        return _radix_sort(x, buf)
+        return _radix_sort(x, buf, sorted_bits)
     h = m // 2
     with ThreadPoolExecutor(2) as pool:
-        fa, fb = pool.submit(_radix_sort, x[:h], buf[:h]), pool.submit(_radix_sort, x[h:], buf[h:])
+        fa = pool.submit(_radix_sort, x[:h], buf[:h], sorted_bits)
+        fb = pool.submit(_radix_sort, x[h:], buf[h:], sorted_bits)
         a, b = fa.result(), fb.result()
     # each half ended in x or in buf; merge out of the array holding both
     if np.shares_memory(a, x) != np.shares_memory(b, x):
@@ -231,7 +238,7 @@ def argsort_nonnegative(values, *, return_ties=False):
     index_bits = max(1, int(m - 1).bit_length())
     packed = np.empty(m, dtype=np.uint64)  # the sign bit dropped: 0, or -0.0
     in_threads(_pack, m, v.view(np.uint64), index_bits, packed)
-    packed = _sort_in_threads(packed)
+    packed = _sort_in_threads(packed, index_bits)  # packed[i] holds i: in index order
     out = np.empty(m, dtype=np.int64)
     in_threads(_unpack, m, packed, index_bits, out)
     ties = _settle(packed, v, index_bits, out)

@@ -47,7 +47,7 @@ def _big_sorts():
     from ..core._kernels import _merge, _radix_sort
 
     a = np.arange(4, dtype=np.uint64)  # only big sorts radix-sort and merge halves
-    _merge(a[:2], _radix_sort(a[2:], np.empty(2, dtype=np.uint64)), np.empty_like(a))
+    _merge(a[:2], _radix_sort(a[2:], np.empty(2, dtype=np.uint64), 0), np.empty_like(a))
 
 
 def _closed_job(reuse):
