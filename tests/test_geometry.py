@@ -159,6 +159,21 @@ def test_dual_graph_rejects_asymmetric_neighbors():
         delaunay_dual_graph(tets, nbrs)
 
 
+@pytest.mark.parametrize("cloud", ["random", "grid"])
+def test_trusted_dual_graph_equals_the_checked_one(cloud, backend):
+    # the pipelines skip the symmetry check on their own triangulations and
+    # take the opposite vertex from a sum: the same arrays as the checked path
+    rng = np.random.default_rng(8)
+    p = rng.random((3000, 3)) if cloud == "random" else \
+        np.stack(np.meshgrid(*[np.arange(7.0)] * 3), -1).reshape(-1, 3)
+    t = delaunay_3d(p, backend=backend)
+    a = delaunay_dual_graph(t.tetrahedra, t.neighbors)
+    b = delaunay_dual_graph(t.tetrahedra, t.neighbors, check=False)
+    for name in ("triangles", "dual_edges", "opposite"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert a.n_tets == b.n_tets
+
+
 def test_locate_matches_find_simplex():
     rng = np.random.default_rng(4)
     p = rng.random((3000, 3))

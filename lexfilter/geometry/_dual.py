@@ -70,31 +70,32 @@ def _faces_per_tet(lo, hi, nbrs, count):
 
 
 @numba.njit(cache=True, nogil=True)
-def _dual_kernel(lo, hi, tets, nbrs, start, tri, edges, opp, bad):
+def _dual_kernel(lo, hi, tets, nbrs, start, check, tri, edges, opp, bad):
     """Fill the triangles of tetrahedra lo..hi-1, those of i from row ``start[i]``
-    (rows independent: see in_threads); ``bad[i]`` where a neighbour of i does not
-    list i back."""
+    (rows independent: see in_threads).
+
+    With ``check``, the vertex of neighbour j opposite i is found where j
+    lists i back, and ``bad[i]`` is set when it does not. Without (trusted
+    neighbours), it is the sum of j's vertices minus the triangle's: one
+    row of j read instead of two, about half the time.
+    """
     t = tets.shape[0]
     for i in range(lo, hi):
         f = start[i]
+        total = tets[i, 0] + tets[i, 1] + tets[i, 2] + tets[i, 3]
         for k in range(4):
             j = nbrs[i, k]
             if not (j < 0 or j > i):
                 continue
-            c = 0
-            for m in range(4):
-                if m != k:
-                    tri[f, c] = tets[i, m]
-                    c += 1
-            tri[f, 0], tri[f, 1], tri[f, 2] = sort3(tri[f, 0], tri[f, 1], tri[f, 2])
+            a, b, c = sort3(tets[i, (k + 1) & 3], tets[i, (k + 2) & 3], tets[i, (k + 3) & 3])
+            tri[f, 0], tri[f, 1], tri[f, 2] = a, b, c
             edges[f, 0] = i
             opp[f, 0] = tets[i, k]
             if j < 0:
                 edges[f, 1] = t
                 opp[f, 1] = -1
-            else:
+            elif check:
                 edges[f, 1] = j
-                # the vertex of j opposite i
                 back = -1
                 for m in range(4):
                     if nbrs[j, m] == i:
@@ -103,10 +104,14 @@ def _dual_kernel(lo, hi, tets, nbrs, start, tri, edges, opp, bad):
                     bad[i] = True
                     back = 0
                 opp[f, 1] = tets[j, back]
+            else:
+                edges[f, 1] = j
+                opp[f, 1] = (tets[j, 0] + tets[j, 1] + tets[j, 2] + tets[j, 3]
+                             - (total - tets[i, k]))
             f += 1
 
 
-def delaunay_dual_graph(tetrahedra, neighbors):
+def delaunay_dual_graph(tetrahedra, neighbors, *, check=True):
     """Triangles and dual edges of a tetrahedralisation completed by one vertex at infinity.
 
     Parameters
@@ -115,6 +120,10 @@ def delaunay_dual_graph(tetrahedra, neighbors):
     neighbors : (t, 4) int64
         ``neighbors[i, k]`` opposite vertex ``k`` of tetrahedron ``i``, ``-1``
         across the hull (the convention of :class:`Tetrahedralization`).
+    check : bool, default True
+        Check that every neighbour lists the tetrahedron back. ``False`` for
+        neighbours known to be symmetric (from :func:`delaunay_3d`, as the
+        pipelines do): faster, and asymmetric input then gives a wrong graph.
 
     Returns
     -------
@@ -141,7 +150,7 @@ def delaunay_dual_graph(tetrahedra, neighbors):
     edges = np.empty((f, 2), dtype=index)
     opp = np.empty((f, 2), dtype=index)
     bad = np.zeros(tets.shape[0], dtype=np.bool_)
-    in_threads(_dual_kernel, tets.shape[0], tets, nbrs, start, tri, edges, opp, bad)
+    in_threads(_dual_kernel, tets.shape[0], tets, nbrs, start, bool(check), tri, edges, opp, bad)
     if bad.any():
         raise InvalidInputError(
             f"`neighbors` is not symmetric: tetrahedron {int(np.argmax(bad))} lists a neighbour "

@@ -197,7 +197,7 @@ class Reconstructor:
     def dual(self):
         def build():
             t = self.tetrahedralization
-            return delaunay_dual_graph(t.tetrahedra, t.neighbors)
+            return delaunay_dual_graph(t.tetrahedra, t.neighbors, check=False)  # ours: symmetric
         return self._stage("dual_graph", build, ("tetrahedralization",))
 
     @property
