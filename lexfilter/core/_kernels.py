@@ -68,10 +68,11 @@ def _pack(lo, hi, bits, index_bits, out):
 
 
 @numba.njit(cache=True, nogil=True)
-def _unpack(lo, hi, packed, index_bits, out):
-    mask = (np.uint64(1) << np.uint64(index_bits)) - np.uint64(1)
+def _unpack(lo, hi, packed, index_bits):
+    """Keep only the index bits of ``packed`` (int64 view of the keys), in place."""
+    mask = np.int64((1 << index_bits) - 1)
     for i in range(lo, hi):
-        out[i] = np.int64(packed[i] & mask)
+        packed[i] &= mask
 
 
 @numba.njit(cache=True, inline="always")
@@ -84,15 +85,17 @@ def _run_end(packed, s, shift):
 
 
 @numba.njit(cache=True, nogil=True)
-def _settle(packed, values, index_bits, out):
+def _settle(packed, values, index_bits):
     """Runs of equal high bits in the sorted ``packed`` (values equal up to the
-    truncated mantissa) re-sorted by exact value; ``out`` holds the unpacked indices.
+    truncated mantissa) re-sorted by exact value, in place (a run's keys only
+    trade places, so ``packed`` stays sorted by its high bits).
 
     A run arrives in index order, so a stable sort by value inside it gives
     the (value, index) order. Returns the runs of exactly equal values,
     ``(r, 2)`` half-open position ranges (they lie inside those runs).
     """
     shift = np.uint64(index_bits)
+    low = (np.uint64(1) << shift) - np.uint64(1)
     m = packed.shape[0]
     # pass 1: bound the number of exact-tie runs (at most half of each run)
     bound = 0
@@ -107,24 +110,24 @@ def _settle(packed, values, index_bits, out):
     while s < m:
         e = _run_end(packed, s, shift)
         if e - s > 1:
-            v0 = values[out[s]]
+            v0 = values[packed[s] & low]
             mixed = False
             for k in range(s + 1, e):
-                if values[out[k]] != v0:
+                if values[packed[k] & low] != v0:
                     mixed = True
                     break
             if mixed:  # rare: distinct values sharing the truncated bits
-                run = out[s:e].copy()
+                run = packed[s:e].copy()
                 key = np.empty(e - s)
                 for k in range(e - s):
-                    key[k] = values[run[k]]
+                    key[k] = values[run[k] & low]
                 by = np.argsort(key, kind="mergesort")
                 for k in range(e - s):
-                    out[s + k] = run[by[k]]
+                    packed[s + k] = run[by[k]]
                 a = s
                 while a < e:
                     b = a + 1
-                    while b < e and values[out[b]] == values[out[a]]:
+                    while b < e and values[packed[b] & low] == values[packed[a] & low]:
                         b += 1
                     if b - a > 1:
                         ties[r, 0], ties[r, 1] = a, b
@@ -239,7 +242,7 @@ def argsort_nonnegative(values, *, return_ties=False):
     packed = np.empty(m, dtype=np.uint64)  # the sign bit dropped: 0, or -0.0
     in_threads(_pack, m, v.view(np.uint64), index_bits, packed)
     packed = _sort_in_threads(packed, index_bits)  # packed[i] holds i: in index order
-    out = np.empty(m, dtype=np.int64)
-    in_threads(_unpack, m, packed, index_bits, out)
-    ties = _settle(packed, v, index_bits, out)
+    ties = _settle(packed, v, index_bits)
+    out = packed.view(np.int64)  # the keys become their indices in place (no copy)
+    in_threads(_unpack, m, out, index_bits)
     return (out, ties) if return_ties else out
