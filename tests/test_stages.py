@@ -84,7 +84,7 @@ def test_a_stage_failing_in_the_prefetch_thread_fails_in_the_caller(ball, monkey
 
     calls = []
 
-    def broken(points, triangles):
+    def broken(points, triangles, vertex_ids=None):
         calls.append(threading.current_thread().name)
         raise RuntimeError("order failed")
 

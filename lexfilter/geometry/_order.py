@@ -30,6 +30,9 @@ __all__ = [
 ]
 
 
+_NO_IDS = np.zeros(0, dtype=np.int64)  # no renumbering
+
+
 @numba.njit(cache=True, inline="always")
 def _sqdist(p, i, j):
     # i < j always: one expression per edge keeps equal edges bit-identical
@@ -41,10 +44,20 @@ def _sqdist(p, i, j):
 
 
 @numba.njit(cache=True, nogil=True)
-def _triangle_radii_kernel(lo, hi, p, tri, rb, rc):
+def _triangle_radii_kernel(lo, hi, p, tri, ids, rb, rc):
     dim = p.shape[1]
+    mapped = ids.shape[0] > 0
     for t in range(lo, hi):  # independent rows: see in_threads
         a, b, c = sort3(tri[t, 0], tri[t, 1], tri[t, 2])  # callers may pass unsorted rows
+        if mapped:  # vertices in the order of their numbers ``ids``: the same
+            # expressions, hence the same bits, as on the caller's numbering
+            ia, ib, ic = ids[a], ids[b], ids[c]
+            if ia > ib:
+                a, b, ia, ib = b, a, ib, ia
+            if ib > ic:
+                b, c, ib, ic = c, b, ic, ib
+            if ia > ib:
+                a, b = b, a
         eab = _sqdist(p, a, b)
         eac = _sqdist(p, a, c)
         ebc = _sqdist(p, b, c)
@@ -209,7 +222,7 @@ def triangle_radii(points, triangles):
     pts, tri = _prepare(points, triangles, 3, "triangles")
     rb = np.empty(tri.shape[0])
     rc = np.empty(tri.shape[0])
-    in_threads(_triangle_radii_kernel, tri.shape[0], pts, tri, rb, rc)
+    in_threads(_triangle_radii_kernel, tri.shape[0], pts, tri, _NO_IDS, rb, rc)
     return rb, rc
 
 
@@ -236,10 +249,31 @@ def tetrahedron_radii(points, tetrahedra):
 
 
 @numba.njit(cache=True, inline="always")
-def _before(i, j, r_c, simp):
-    """Tie rule between simplices of equal R_B: R_C descending, then sorted tuple."""
+def _sorted_ids(simp, i, ids, out):
+    """Row i of `simp` through `ids` (the caller's vertex numbering), sorted, into `out`."""
+    k = simp.shape[1]
+    for c in range(k):
+        v = ids[simp[i, c]]
+        m = c
+        while m > 0 and out[m - 1] > v:  # insertion sort of at most 4 values
+            out[m] = out[m - 1]
+            m -= 1
+        out[m] = v
+
+
+@numba.njit(cache=True, inline="always")
+def _before(i, j, r_c, simp, ids, a, b):
+    """Tie rule between simplices of equal R_B: R_C descending, then sorted tuple
+    (of the vertex numbers ``ids`` when given; rows of `simp` are sorted then)."""
     if r_c[i] != r_c[j]:
         return r_c[i] > r_c[j]
+    if ids.shape[0]:
+        _sorted_ids(simp, i, ids, a)
+        _sorted_ids(simp, j, ids, b)
+        for c in range(simp.shape[1]):
+            if a[c] != b[c]:
+                return a[c] < b[c]
+        return i < j
     for c in range(simp.shape[1]):
         if simp[i, c] != simp[j, c]:
             return simp[i, c] < simp[j, c]
@@ -247,8 +281,10 @@ def _before(i, j, r_c, simp):
 
 
 @numba.njit(cache=True, nogil=True)
-def _settle_ties(perm, ties, r_c, simp):
+def _settle_ties(perm, ties, r_c, simp, ids):
     """Sort each run of equal R_B in `perm` (given by `ties`) by the tie rule (merge sort)."""
+    ka = np.empty(simp.shape[1], dtype=np.int64)
+    kb = np.empty(simp.shape[1], dtype=np.int64)
     longest = 0
     for r in range(ties.shape[0]):
         longest = max(longest, ties[r, 1] - ties[r, 0])
@@ -264,7 +300,7 @@ def _settle_ties(perm, ties, r_c, simp):
                 hi = min(lo + 2 * width, e)
                 a, b, o = lo, mid, lo - s
                 while a < mid and b < hi:
-                    if _before(perm[b], perm[a], r_c, simp):
+                    if _before(perm[b], perm[a], r_c, simp, ids, ka, kb):
                         buf[o] = perm[b]
                         b += 1
                     else:
@@ -285,16 +321,19 @@ def _settle_ties(perm, ties, r_c, simp):
             width *= 2
 
 
-def order_from_keys(r_b, r_c, simplices, *, rows_sorted=False):
+def order_from_keys(r_b, r_c, simplices, *, rows_sorted=False, vertex_ids=None):
     """Indices sorting simplices by ``(r_b asc, r_c desc, sorted vertex tuple asc)``.
 
     One full sort on ``r_b``; only the runs of exactly equal ``r_b`` are then
     sorted by the tie rule, so the result does not depend on the order in
-    which the simplices were given.
+    which the simplices were given. ``vertex_ids`` (n,) int64: the tuples
+    compared are those of ``vertex_ids[simplex]`` (the caller's numbering
+    of vertices renumbered internally).
     """
     simp = simplices if rows_sorted else np.sort(simplices, axis=1)
+    ids = _NO_IDS if vertex_ids is None else np.ascontiguousarray(vertex_ids, dtype=np.int64)
     perm, ties = argsort_nonnegative(r_b, return_ties=True)  # radii are >= 0
-    _settle_ties(perm, ties, r_c, np.ascontiguousarray(simp))
+    _settle_ties(perm, ties, r_c, np.ascontiguousarray(simp), ids)
     return perm
 
 
@@ -346,13 +385,15 @@ def triangle_order(points, triangles):
     return order_from_keys(r_b, r_c, as_simplices(triangles, "triangles", allow_empty=True))
 
 
-def sorted_triangle_order(points, triangles):
+def sorted_triangle_order(points, triangles, vertex_ids=None):
     """:func:`triangle_order` for trusted input: finite points, rows already sorted.
 
     The pipelines' dual graphs satisfy this; skipping validation saves two
-    full passes over ~13 triangles per point.
+    full passes over ~13 triangles per point. ``vertex_ids``: see
+    :func:`order_from_keys`.
     """
     rb = np.empty(triangles.shape[0])
     rc = np.empty(triangles.shape[0])
-    in_threads(_triangle_radii_kernel, triangles.shape[0], points, triangles, rb, rc)
-    return order_from_keys(rb, rc, triangles, rows_sorted=True)
+    ids = _NO_IDS if vertex_ids is None else np.ascontiguousarray(vertex_ids, dtype=np.int64)
+    in_threads(_triangle_radii_kernel, triangles.shape[0], points, triangles, ids, rb, rc)
+    return order_from_keys(rb, rc, triangles, rows_sorted=True, vertex_ids=ids)

@@ -174,7 +174,7 @@ def _normal_seeds(rec, normals, max_seeds):
     idx = idx[np.linspace(0, idx.size - 1, min(max_seeds, idx.size)).astype(np.int64)]
     # offset by half the distance to the nearest other point: stays in the
     # first tetrahedron layer on each side of the sample
-    dist, _ = cKDTree(rec.local_points).query(rec.local_points[idx], k=2)
+    dist, _ = cKDTree(rec.local_points).query(rec.local_points[rec.to_internal(idx)], k=2)
     eps = 0.5 * dist[:, 1]
     unit = nrm[idx] / length[idx, None]
     inside = rec.points[idx] - eps[:, None] * unit
@@ -307,6 +307,18 @@ def _oriented_cut(rec, partition):
     return faces, rec.order_rank[cut]
 
 
+@numba.njit(cache=True, nogil=True)
+def _to_input_rows(faces, ids, out):
+    """``ids[faces]`` rotated so each row starts at its smallest entry (orientation kept)."""
+    for i in range(faces.shape[0]):
+        a, b, c = ids[faces[i, 0]], ids[faces[i, 1]], ids[faces[i, 2]]
+        if b < a and b < c:
+            a, b, c = b, c, a
+        elif c < a and c < b:
+            a, b, c = c, a, b
+        out[i, 0], out[i, 1], out[i, 2] = a, b, c
+
+
 def _in_triangle_order(faces, ranks):
     return faces[argsort_nonnegative(ranks.astype(np.float64))]  # ranks are exact
 
@@ -330,14 +342,19 @@ def _faces_and_topology(rec, partition, timings):
         topo = surface_topology(faces, rec.n_points)
         return topo, time.perf_counter() - t
 
+    def output():  # in the input numbering, smallest vertex first as before
+        out = np.empty_like(faces)
+        _to_input_rows(_in_triangle_order(faces, ranks), rec.point_ids, out)
+        return out
+
     if thread_count() < 2:
-        out = _in_triangle_order(faces, ranks)
+        out = output()
         timings["output"] = time.perf_counter() - t0
         topo, timings["topology"] = topology()
         return out, topo
     with ThreadPoolExecutor(1) as pool:
         beside = pool.submit(topology)
-        out = _in_triangle_order(faces, ranks)
+        out = output()
         timings["output"] = time.perf_counter() - t0
         topo, timings["topology"] = beside.result()  # re-raises its error here
     return out, topo
@@ -421,7 +438,7 @@ def _closed_after_dual(rec, tt, dual, inside, outside, normals, regions, seeds, 
         warnings.warn(msg, LexfilterWarning, stacklevel=3)
         notes.append(msg)
     info = ReconstructionInfo(tt.backend, rec.n_points, int(tt.tetrahedra.shape[0]),
-                              int(dual.triangles.shape[0]), tt.dropped, used, share, stage,
+                              int(dual.triangles.shape[0]), rec.dropped_points, used, share, stage,
                               rec.centroid.copy(), repair, tuple(notes),
                               time.perf_counter() - t_call)
     return ClosedReconstruction(faces, labels[:dual.n_tets].copy(), report, topo, info)

@@ -185,8 +185,10 @@ def _edge_graph(points, edges, vertices=None):
     return g + g.T
 
 
-def _route(points, segs, is_edge, graph_near, path_bound=None):
+def _route(points, segs, is_edge, graph_near, path_bound=None, ids=None):
     """Replace segments that are not complex edges by shortest paths.
+
+    ``ids`` maps the vertices to the input rows, for error messages.
 
     A detour longer than 4x the segment is not what the user drew, so the
     search is limited to that length. ``path_bound(a, b)``, if given, is the
@@ -208,6 +210,8 @@ def _route(points, segs, is_edge, graph_near, path_bound=None):
         ia, ib = np.searchsorted(vertices, [a, b])
         dist, pred = dijkstra(graph, indices=ia, return_predecessors=True, limit=reach)
         if not np.isfinite(dist[ib]):
+            if ids is not None:
+                a, b = int(ids[a]), int(ids[b])
             raise NotABoundaryError(
                 f"boundary segment ({a}, {b}) is not an edge of the complex and no path through "
                 f"its edges is shorter than 4x the segment; add intermediate boundary vertices "
@@ -542,31 +546,33 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
     t_call = time.perf_counter()
     t_before = dict(rec.timings)
     timings = {}
-    pts = rec.local_points
     segs = np.concatenate(_polylines(rec.points, boundary, boundary_vertices, boundary_edges))
-    if complex == "cech":
+    if complex == "cech":  # in the input numbering throughout
+        pts, ids = rec.local_points[rec.internal_ids], None
         t0 = time.perf_counter()
         tri, pairs = _cech_complex(pts, radius)
         timings["cech_complex"] = time.perf_counter() - t0
-    else:
+    else:  # in the Reconstructor's numbering, mapped back at the end
+        pts, ids = rec.local_points, rec.point_ids
+        segs = rec.to_internal(segs)
         tri, pairs = rec.dual.triangles, None
     # the triangle order (the filling's) is computed on the other core while
     # the boundary is routed (incidence lists, KD-tree, shortest paths)
     ahead = rec.prefetch(["order"]) if complex == "delaunay" else None
     try:
-        return _open_after_complex(rec, tri, segs, complex, radius, make_manifold, t_call,
-                                   t_before, timings, pairs)
+        return _open_after_complex(rec, pts, ids, tri, segs, complex, radius, make_manifold,
+                                   t_call, t_before, timings, pairs)
     finally:
         if ahead is not None:
             ahead.join()
 
 
-def _open_after_complex(rec, tri, segs, complex, radius, make_manifold, t_call, t_before,
-                        timings, edge_list):
+def _open_after_complex(rec, pts, ids, tri, segs, complex, radius, make_manifold, t_call,
+                        t_before, timings, edge_list):
+    """The open patch in the numbering of `pts` (`ids` maps it to the input rows, or None)."""
     from ..core._cotree import cotree_filling
 
     repair = None
-    pts = rec.local_points
     n = rec.n_points
     t0 = time.perf_counter()
     before = dict(rec.timings)
@@ -575,7 +581,7 @@ def _open_after_complex(rec, tri, segs, complex, radius, make_manifold, t_call, 
         path_bound = None
     else:
         is_edge, graph_near, path_bound = _delaunay_edges_near(rec, pts)
-    directed, routed = _route(pts, segs, is_edge, graph_near, path_bound)
+    directed, routed = _route(pts, segs, is_edge, graph_near, path_bound, ids)
     cycle = _cycle_mod2(directed, n)
     # stages computed inside (edge_graph, ...) count on their own; the
     # prefetched order ran beside, not inside
@@ -610,7 +616,13 @@ def _open_after_complex(rec, tri, segs, complex, radius, make_manifold, t_call, 
             timings["repair"] = time.perf_counter() - t0
         chosen = order[mask[order]]
     t0 = time.perf_counter()
-    faces = _orient_patch(tri[chosen], directed, n)
+    faces = tri[chosen]
+    if ids is not None:  # back to the input numbering, where the orientation is chosen
+        faces = np.sort(ids[faces], axis=1)
+        directed = ids[directed]
+        routed = tuple((int(ids[a]), int(ids[b]), tuple(int(v) for v in ids[list(path)]))
+                       for a, b, path in routed)
+    faces = _orient_patch(faces, directed, n)
     timings["output"] = time.perf_counter() - t0
     topo = surface_topology(faces, n)
     stage = {k: v for k, v in rec.timings.items() if k not in t_before}
@@ -618,7 +630,7 @@ def _open_after_complex(rec, tri, segs, complex, radius, make_manifold, t_call, 
     used = int(np.count_nonzero(np.bincount(faces.ravel(), minlength=n)))
     tt = rec.tetrahedralization
     info = ReconstructionInfo(tt.backend, n, int(tt.tetrahedra.shape[0]), int(tri.shape[0]),
-                              tt.dropped, used, used / n, stage, rec.centroid.copy(), repair,
+                              rec.dropped_points, used, used / n, stage, rec.centroid.copy(), repair,
                               seconds=time.perf_counter() - t_call)
     return OpenReconstruction(faces, directed, routed, topo, info, complex)
 

@@ -45,9 +45,11 @@ class Reconstructor:
     Parameters
     ----------
     points : (n, 3) float64
-        Finite coordinates. They are copied and translated to their centroid
-        before triangulating (numerical robustness for scans far from the
-        origin); output faces index the original rows.
+        Finite coordinates. They are copied, translated to their centroid
+        (numerical robustness for scans far from the origin) and renumbered
+        along a space-filling curve before triangulating (memory locality:
+        :func:`lexfilter.geometry.spatial_order`); results (faces,
+        boundaries, dropped points) index the original rows.
     backend : {"auto", "cgal", "qhull"}
         Delaunay backend, see :func:`lexfilter.geometry.delaunay_3d`.
     progress : callable, optional
@@ -76,6 +78,15 @@ class Reconstructor:
         When the Delaunay stage starts (first access of a stage) and the
         estimated peak of the reconstruction exceeds the limit.
 
+    Notes
+    -----
+    The stages (:attr:`tetrahedralization`, :attr:`dual`,
+    :attr:`local_points`, :attr:`vertex_tetrahedra`, tetrahedron labels)
+    use the internal numbering of the points: internal vertex ``i`` is input
+    row ``point_ids[i]``, input row ``j`` is internal vertex
+    ``internal_ids[j]``. The triangle order breaks its ties on the input
+    numbering, so the results do not depend on the renumbering.
+
     Examples
     --------
     >>> import numpy as np
@@ -90,10 +101,15 @@ class Reconstructor:
 
     def __init__(self, points, *, backend="auto", progress=None, max_memory=None,
                  check_memory=None, reuse=True):
+        from ..geometry._spatial import spatial_order
+
         pts = as_points(points, "points")
         self.points = pts
         self.centroid = pts.mean(axis=0)
-        self._local = pts - self.centroid
+        self.point_ids = spatial_order(pts)  # internal vertex -> input row
+        self.internal_ids = np.empty_like(self.point_ids)
+        self.internal_ids[self.point_ids] = np.arange(pts.shape[0])
+        self._local = pts[self.point_ids] - self.centroid
         self.backend_requested = backend
         self.timings = {}
         self._cache = {}
@@ -175,8 +191,22 @@ class Reconstructor:
 
     @property
     def local_points(self):
-        """The points translated to their centroid (what the geometry sees)."""
+        """The points translated to their centroid, in the internal numbering
+        (what the geometry sees)."""
         return self._local
+
+    @property
+    def dropped_points(self):
+        """Input rows that are not vertices of the triangulation (sorted)."""
+        return np.sort(self.to_input(self.tetrahedralization.dropped))
+
+    def to_input(self, vertices):
+        """Input rows of internal vertex indices (any shape)."""
+        return self.point_ids[vertices]
+
+    def to_internal(self, rows):
+        """Internal vertex indices of input rows (any shape)."""
+        return self.internal_ids[rows]
 
     @property
     def tetrahedralization(self):
@@ -203,8 +233,8 @@ class Reconstructor:
     @property
     def order(self):
         """Triangle order (indices into ``dual.triangles``, smallest first)."""
-        return self._stage("order", lambda: sorted_triangle_order(self._local, self.dual.triangles),
-                           ("dual",))
+        return self._stage("order", lambda: sorted_triangle_order(
+            self._local, self.dual.triangles, vertex_ids=self.point_ids), ("dual",))
 
     @property
     def order_rank(self):
