@@ -6,7 +6,7 @@ import pytest
 
 from lexfilter import LexfilterWarning, Reconstructor, reconstruct_closed, reconstruct_open
 from lexfilter.geometry import simplex_order
-from lexfilter.geometry._spatial import spatial_order
+from lexfilter.geometry import spatial_order
 from lexfilter.geometry._orientation import smallest_first
 
 from _clouds import sphere
