@@ -42,14 +42,14 @@ __all__ = ["MODEL", "estimate_peak_bytes", "available_memory_bytes", "parse_size
 #: allocator noise. See docs/memory.md for the per-stage table.
 MODEL = {
     "cgal": {
-        "fixed": 122_600_000, "per_point": 2247.0,
+        "fixed": 125_600_000, "per_point": 1688.4,
         "peak_stage": "seeds (automatic: filtration values + persistent voids) beside the order",
-        "measured": {100_000: 3473, 1_000_000: 2370},
+        "measured": {100_000: 2944, 1_000_000: 1814},
     },
     "qhull": {
-        "fixed": 71_900_000, "per_point": 2209.0,
+        "fixed": 50_000_000, "per_point": 2247.0,
         "peak_stage": "delaunay (scipy.spatial.Delaunay holds ~4.8x its output transiently)",
-        "measured": {100_000: 2928, 1_000_000: 2281},
+        "measured": {100_000: 2747, 1_000_000: 2297},
     },
     "margin": 1.15,
 }
