@@ -177,9 +177,10 @@ def _elder_rule(edges, order, pre, infinite, birth, p, tets, parent, dead):
     ``order`` is ascending and visited from its end; the vertices in ``pre``
     are joined to ``infinite`` first (value inf, edge -1). ``parent`` (n,)
     int32 comes in holding every vertex's root code (:func:`_birth_codes`;
-    allocated by the caller: NumPy allocations get transparent huge pages). Death k is ``dead[k] = (vertex, edge)``, the
-    dying component's eldest vertex and the edge that killed it. Points ``p`` and ``tets`` give the volumes that break
-    equal births. Returns the number of deaths.
+    allocated by the caller: NumPy allocations get transparent huge pages).
+    Death k is ``dead[k] = (vertex, edge)``, the dying component's eldest
+    vertex and the edge that killed it. Points ``p`` and ``tets`` give the
+    volumes that break equal births. Returns the number of deaths.
 
     The younger root is always linked under the elder, so a component's root
     *is* its eldest vertex and a link reads nothing but the two births (no

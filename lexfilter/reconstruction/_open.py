@@ -630,8 +630,8 @@ def _open_after_complex(rec, pts, ids, tri, segs, complex, radius, make_manifold
     used = int(np.count_nonzero(np.bincount(faces.ravel(), minlength=n)))
     tt = rec.tetrahedralization
     info = ReconstructionInfo(tt.backend, n, int(tt.tetrahedra.shape[0]), int(tri.shape[0]),
-                              rec.dropped_points, used, used / n, stage, rec.centroid.copy(), repair,
-                              seconds=time.perf_counter() - t_call)
+                              rec.dropped_points, used, used / n, stage, rec.centroid.copy(),
+                              repair, seconds=time.perf_counter() - t_call)
     return OpenReconstruction(faces, directed, routed, topo, info, complex)
 
 
