@@ -156,8 +156,9 @@ class Void:
     Methods
     -------
     members()
-        The sorted tetrahedra of the void just before it fills up: the
-        inside seeds of the automatic closed reconstruction. A single
+        The sorted tetrahedra of the void just before it fills up (a fresh
+        int32 array at each call): the inside seeds of the automatic closed
+        reconstruction. A single
         tetrahedron would not do on (nearly) cospherical input, where every
         circumradius ties up to rounding and the "oldest" may be a sliver at
         the surface.
@@ -339,17 +340,19 @@ def _face_triangle(nbrs, start, x, k):
 
 
 @numba.njit(cache=True, nogil=True)
-def _flood(nbrs, start, values, tet, edge, inside, stack):
+def _flood(nbrs, start, values, tet, edge, inside, queue):
     """Mark in ``inside`` the tetrahedra joined to ``tet`` by triangles the pass
     met before ``edge`` (larger value, or equal value and larger index); the
-    hull is never crossed (a dying component never holds the infinite vertex)."""
+    hull is never crossed (a dying component never holds the infinite vertex).
+    They are also the first entries of ``queue`` (breadth first); returns
+    their number."""
     dv = values[edge]
     inside[tet] = True
-    stack[0] = tet
-    top = 1
-    while top > 0:
-        top -= 1
-        x = stack[top]
+    queue[0] = tet
+    head, tail = 0, 1
+    while head < tail:
+        x = queue[head]
+        head += 1
         for k in range(4):
             y = nbrs[x, k]
             if y < 0 or inside[y]:
@@ -358,28 +361,36 @@ def _flood(nbrs, start, values, tet, edge, inside, stack):
             w = values[e]
             if w > dv or (w == dv and e > edge):
                 inside[y] = True
-                stack[top] = y
-                top += 1
+                queue[tail] = y
+                tail += 1
+    return tail
 
 
 class _VoidMembers:
-    """The members of the voids of one pass, found on demand by a flood fill
-    from the birth tetrahedron (a plain class at module level, so voids, and a
-    Reconstructor keeping them, pickle)."""
+    """The members of voids of one pass: a flood fill from the birth
+    tetrahedron through the triangles met before the death."""
 
     def __init__(self, neighbors, triangle_values):
         self.neighbors = neighbors
         self.triangle_values = triangle_values
-        self._start = None
+        self._start = _face_offsets(neighbors)
+        self._inside = np.zeros(neighbors.shape[0], dtype=bool)  # kept all False between calls
+        self._queue = np.empty(neighbors.shape[0], dtype=np.int64)
 
     def __call__(self, tet, edge):
-        nbrs = self.neighbors
-        if self._start is None:
-            self._start = _face_offsets(nbrs)
-        inside = np.zeros(nbrs.shape[0], dtype=bool)
-        _flood(nbrs, self._start, self.triangle_values, tet, edge, inside,
-               np.empty(nbrs.shape[0], dtype=np.int64))
-        return np.flatnonzero(inside)  # sorted without a sort (millions of members)
+        count = _flood(self.neighbors, self._start, self.triangle_values, tet, edge,
+                       self._inside, self._queue)
+        if 32 * count < self._inside.shape[0]:  # a small void: sort its few members
+            m = np.sort(self._queue[:count])
+        else:  # sorted without a sort (millions of members)
+            m = np.flatnonzero(self._inside)
+        self._inside[m] = False
+        return m
+
+
+def _copy_of(members):
+    """A void's members (module level, so voids, and a Reconstructor keeping them, pickle)."""
+    return members.copy()
 
 
 def persistent_voids(points, tetrahedra, neighbors, dual, *, values=None, top=16):
@@ -412,6 +423,10 @@ def persistent_voids(points, tetrahedra, neighbors, dual, *, values=None, top=16
     dt, de, ratio = dead[cand, 0], dead[cand, 1], ratio[cand]
     db, dd = birth[dt], fv[de]
     best = np.lexsort((dt, -ratio))[:top]
+    # members now, stored as int32: a lazy flood fill would keep the
+    # neighbours and triangle values alive as long as the result is kept
     members = _VoidMembers(np.ascontiguousarray(neighbors, dtype=np.int64), fv)
+    small = np.int32 if dual.n_tets < 2**31 else np.int64
     return [Void(int(dt[i]), float(db[i]), float(dd[i]), float(ratio[i]),
-                 functools.partial(members, int(dt[i]), int(de[i]))) for i in best]
+                 functools.partial(_copy_of, members(int(dt[i]), int(de[i])).astype(small)))
+            for i in best]
