@@ -111,6 +111,17 @@ def _dual_kernel(lo, hi, tets, nbrs, start, check, tri, edges, opp, bad):
             f += 1
 
 
+def triangle_offsets(neighbors):
+    """(t + 1,) int64: the row of the first dual triangle each tetrahedron lists
+    (the layout of :func:`delaunay_dual_graph`; the last entry is the count)."""
+    nbrs = np.ascontiguousarray(neighbors, dtype=np.int64)
+    count = np.empty(nbrs.shape[0], dtype=np.int64)
+    in_threads(_faces_per_tet, nbrs.shape[0], nbrs, count)
+    start = np.zeros(nbrs.shape[0] + 1, dtype=np.int64)
+    np.cumsum(count, out=start[1:])
+    return start
+
+
 def delaunay_dual_graph(tetrahedra, neighbors, *, check=True):
     """Triangles and dual edges of a tetrahedralisation completed by one vertex at infinity.
 
@@ -139,10 +150,7 @@ def delaunay_dual_graph(tetrahedra, neighbors, *, check=True):
             f"{tets.shape} and {nbrs.shape}")
     if nbrs.size and (nbrs.min() < -1 or nbrs.max() >= tets.shape[0]):
         raise InvalidInputError("`neighbors` has an index out of range [-1, t)")
-    count = np.empty(tets.shape[0], dtype=np.int64)
-    in_threads(_faces_per_tet, tets.shape[0], nbrs, count)
-    start = np.zeros(tets.shape[0] + 1, dtype=np.int64)
-    np.cumsum(count, out=start[1:])
+    start = triangle_offsets(nbrs)
     f = int(start[-1])
     small = tets.shape[0] < 2**31 - 1 and (tets.size == 0 or int(tets.max()) < 2**31 - 1)
     index = np.int32 if small else np.int64

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..core._kernels import argsort_nonnegative, in_threads
 from ..core._unionfind import load_block, packed_find
+from ..geometry._dual import triangle_offsets
 
 __all__ = ["Void", "persistent_voids", "delaunay_radius_values"]
 
@@ -303,24 +304,6 @@ def _ratios(lo, hi, dead, birth, edge_values, out):
         out[i] = b / d if np.isfinite(b) and d > 0 else -np.inf
 
 
-@numba.njit(cache=True, nogil=True)
-def _face_offsets(nbrs):
-    """Row of the first dual triangle each tetrahedron lists (the layout of
-    :func:`lexfilter.geometry.delaunay_dual_graph`: faces towards a larger
-    neighbour or the hull, in face order)."""
-    t = nbrs.shape[0]
-    start = np.empty(t + 1, dtype=np.int64)
-    start[0] = 0
-    for i in range(t):
-        c = 0
-        for k in range(4):
-            j = nbrs[i, k]
-            if j < 0 or j > i:
-                c += 1
-        start[i + 1] = start[i] + c
-    return start
-
-
 @numba.njit(cache=True, inline="always")
 def _face_triangle(nbrs, start, x, k):
     """Dual triangle (edge) index of face k of tetrahedron x."""
@@ -373,7 +356,7 @@ class _VoidMembers:
     def __init__(self, neighbors, triangle_values):
         self.neighbors = neighbors
         self.triangle_values = triangle_values
-        self._start = _face_offsets(neighbors)
+        self._start = triangle_offsets(neighbors)
         self._inside = np.zeros(neighbors.shape[0], dtype=bool)  # kept all False between calls
         self._queue = np.empty(neighbors.shape[0], dtype=np.int64)
 
