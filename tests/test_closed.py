@@ -33,8 +33,8 @@ def test_noisy_sphere_200k_is_watertight_genus0(fast_backend):
     assert t.watertight and t.boundary_edges == 0 and t.oriented
     assert t.euler_characteristic == 2 and t.components == 1
     # measured 0.9815 (seed 7): at this density the noise is a quarter of the spacing and
-    # the lexicographic optimum bypasses ~2% of the points (issue 3 asks 99%: not met)
-    assert r.info.point_share >= 0.98
+    # the lexicographic optimum bypasses ~2% of the points (the extreme noise values)
+    assert 0.98 <= r.info.point_share < 0.99
     # oriented outwards: positive enclosed volume, close to the ball's
     assert _signed_volume(p, r.faces) == pytest.approx(4 / 3 * np.pi, rel=0.01)
     # the optimum need not be 2-manifold; the repair option makes it so
@@ -42,6 +42,13 @@ def test_noisy_sphere_200k_is_watertight_genus0(fast_backend):
     assert fixed.topology.manifold and fixed.topology.genus == 0 and fixed.topology.watertight
     assert fixed.info.repair["nonmanifold_edges_before"] == t.nonmanifold_edges
     assert fixed.info.repair["nonmanifold_edges_after"] == 0
+    # issue 3's target (>= 99 % of the points, genus 0): both clean-ups
+    full = reconstruct_closed(p, inside=[0, 0, 0], backend=fast_backend, make_manifold=True,
+                              insert_skipped_points=True)
+    ft = full.topology
+    assert ft.watertight and ft.boundary_edges == 0 and ft.manifold and ft.genus == 0
+    assert full.info.point_share >= 0.99
+    assert full.info.points_used == fixed.info.points_used + full.info.insertion["points_inserted"]
 
 
 def test_noise_free_sphere_normals_all_point_out(backend):

@@ -82,6 +82,9 @@ class ReconstructionInfo:
         The centroid subtracted before triangulating.
     repair : dict or None
         What ``make_manifold=True`` changed.
+    insertion : dict or None
+        What ``insert_skipped_points=True`` changed (see
+        :func:`lexfilter.reconstruction.insert_skipped_points`), else None.
     warnings : tuple of str
     seconds : float
         Wall time of the call, the stages it computed included.
@@ -99,6 +102,7 @@ class ReconstructionInfo:
     repair: "dict | None" = None
     warnings: tuple = ()
     seconds: float = float("nan")
+    insertion: "dict | None" = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -132,6 +136,7 @@ class ClosedReconstruction:
                  n_dropped_points=int(self.info.dropped_points.size), backend=self.info.backend,
                  seed_source=self.seeds.source, n_seeds=int(self.seeds.tetrahedra.size),
                  seed_message=self.seeds.message,
+                 points_inserted=int((self.info.insertion or {}).get("points_inserted", 0)),
                  total_seconds=float(self.info.seconds))
         d.update({f"seconds_{k}": v for k, v in self.info.timings.items()})
         return d
@@ -366,13 +371,15 @@ _AHEAD = frozenset(("order", "forest", "orientation", "faces_outward", "order_ra
 
 def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, regions=None,
                               seeds="auto", min_persistence=2.0, make_manifold=False,
-                              min_point_share=0.5, max_normal_seeds=4096):
+                              insert_skipped_points=False, min_point_share=0.5,
+                              max_normal_seeds=4096):
     if not isinstance(seeds, str) or seeds not in SEED_SOURCES:  # before any geometry is computed
         raise InvalidInputError(f"`seeds` must be one of {SEED_SOURCES}, got {seeds!r}")
     # persistence is a ratio birth / death >= 1; below 1 every void qualifies
     min_persistence = as_real(min_persistence, "min_persistence", low=1.0)
     min_point_share = as_real(min_point_share, "min_point_share", low=0.0, high=1.0)
     make_manifold = as_flag(make_manifold, "make_manifold")
+    insert_skipped_points = as_flag(insert_skipped_points, "insert_skipped_points")
     if isinstance(max_normal_seeds, (bool, np.bool_)) or not isinstance(
             max_normal_seeds, (int, np.integer)) or max_normal_seeds < 1:
         raise InvalidInputError(
@@ -387,15 +394,16 @@ def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, r
                          + ["signs", "faces_outward", "order_rank"])  # see _AHEAD
     try:
         return _closed_after_dual(rec, tt, dual, inside, outside, normals, regions, seeds,
-                                  min_persistence, make_manifold, min_point_share,
-                                  max_normal_seeds, t_call, t_start)
+                                  min_persistence, make_manifold, insert_skipped_points,
+                                  min_point_share, max_normal_seeds, t_call, t_start)
     finally:
         if ahead is not None:
             ahead.join()
 
 
 def _closed_after_dual(rec, tt, dual, inside, outside, normals, regions, seeds, min_persistence,
-                       make_manifold, min_point_share, max_normal_seeds, t_call, t_start):
+                       make_manifold, insert_skipped_points, min_point_share, max_normal_seeds,
+                       t_call, t_start):
     timings = {}
     t0 = time.perf_counter()
     before = dict(rec.timings)
@@ -421,9 +429,16 @@ def _closed_after_dual(rec, tt, dual, inside, outside, normals, regions, seeds, 
         from ._manifold import make_manifold_labels
         t0 = time.perf_counter()
         labels, repair = make_manifold_labels(rec, labels)
-        part = type(part)(labels, labels[dual.dual_edges[:, 0]] != labels[dual.dual_edges[:, 1]],
-                          0)
         timings["repair"] = time.perf_counter() - t0
+    insertion = None
+    if insert_skipped_points:  # after the repair: its moves keep a 2-manifold one
+        from ._interpolate import insert_skipped_points as insert
+        t0 = time.perf_counter()
+        labels, insertion = insert(rec, labels, report.tetrahedra)
+        timings["insertion"] = time.perf_counter() - t0
+    if labels is not part.labels:
+        cut = labels[dual.dual_edges[:, 0]] != labels[dual.dual_edges[:, 1]]
+        part = type(part)(labels, cut, int(np.count_nonzero(cut)))
     faces, topo = _faces_and_topology(rec, part, timings)
     # stages computed for this call (cached ones cost nothing now)
     stage = {k: v for k, v in rec.timings.items() if k not in t_start}
@@ -440,13 +455,13 @@ def _closed_after_dual(rec, tt, dual, inside, outside, normals, regions, seeds, 
     info = ReconstructionInfo(tt.backend, rec.n_points, int(tt.tetrahedra.shape[0]),
                               int(dual.triangles.shape[0]), rec.dropped_points, used, share, stage,
                               rec.centroid.copy(), repair, tuple(notes),
-                              time.perf_counter() - t_call)
+                              time.perf_counter() - t_call, insertion)
     return ClosedReconstruction(faces, labels[:dual.n_tets].copy(), report, topo, info)
 
 
 def reconstruct_closed(points, *, inside=None, outside=None, normals=None, seeds="auto",
                        regions=None, backend="auto", min_persistence=2.0, make_manifold=False,
-                       min_point_share=0.5):
+                       insert_skipped_points=False, min_point_share=0.5):
     """Watertight triangle mesh through the points: lexicographic min cut (paper §6.1).
 
     Parameters
@@ -478,6 +493,13 @@ def reconstruct_closed(points, *, inside=None, outside=None, normals=None, seeds
         Relabel tetrahedra around non-manifold edges and vertices until the
         surface is a 2-manifold (reported in ``info.repair``). Off by default
         so that the lexicographic optimum stays visible.
+    insert_skipped_points : bool
+        Put on the surface the points the optimum passes by (noise outliers),
+        each by relabelling one tetrahedron: a triangle ``abc`` over the
+        point ``p`` becomes ``pab, pbc, pca``. Watertightness, manifoldness
+        and genus are unchanged (reported in ``info.insertion``; applied
+        after `make_manifold`). Off by default: the result is then no longer
+        the lexicographic optimum.
     min_point_share : float
         Warn when fewer than this share of the points end up on the surface.
 
@@ -519,4 +541,5 @@ def reconstruct_closed(points, *, inside=None, outside=None, normals=None, seeds
     rec = Reconstructor(points, backend=backend, reuse=False)
     return rec.closed(inside=inside, outside=outside, normals=normals, seeds=seeds,
                       regions=regions, min_persistence=min_persistence,
-                      make_manifold=make_manifold, min_point_share=min_point_share)
+                      make_manifold=make_manifold, insert_skipped_points=insert_skipped_points,
+                      min_point_share=min_point_share)
