@@ -85,6 +85,9 @@ def _closed_options(p, *, backend=True):
                         f"(default: {_default('closed', 'minpersistence')})")
     g.add_argument("--make-manifold", action="store_true", default=None,
                    help="repair non-manifold edges/vertices of the optimum")
+    g.add_argument("--insert-skipped-points", action="store_true", default=None,
+                   help="put the points the optimum passes by on the surface, one "
+                        "tetrahedron each (topology unchanged)")
     g.add_argument("--min-point-share", type=float, metavar="X", default=None,
                    help="warn when fewer than this share of the points are on the surface "
                         f"(default: {_default('closed', 'minpointshare')})")
@@ -252,7 +255,9 @@ def _closed_params(a):
             raise _Usage("--pp goes with --seeds pickpoints")
         out["seedsource"] = _SEEDS[a.seeds]
     for opt, name in (("selection_side", "selectionside"), ("min_persistence", "minpersistence"),
-                      ("make_manifold", "makemanifold"), ("min_point_share", "minpointshare"),
+                      ("make_manifold", "makemanifold"),
+                      ("insert_skipped_points", "insertskippedpoints"),
+                      ("min_point_share", "minpointshare"),
                       ("backend", "backend")):
         v = getattr(a, opt, None)
         if v is not None:
@@ -321,6 +326,8 @@ def _describe_measures(m):
         bits.append(f"genus {m['topology_genus']}")
     if "topology_boundary_loops" in m and not m.get("topology_watertight"):
         bits.append(f"{m['topology_boundary_loops']} boundary loop(s)")
+    if m.get("points_inserted"):
+        bits.append(f"{m['points_inserted']} skipped points inserted")
     return ", ".join(bits)
 
 

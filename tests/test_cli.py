@@ -33,7 +33,7 @@ def test_top_help(capsys):
 
 @pytest.mark.parametrize("cmd, expected", [
     ("closed", ["--seeds {auto,selection,pickpoints,normals}", "--pp FILE", "--min-persistence",
-                "--make-manifold", "--backend", "-o OUTPUT"]),
+                "--make-manifold", "--insert-skipped-points", "--backend", "-o OUTPUT"]),
     ("open", ["--boundary selection|pickpoints|FILE", "--snap-distance", "--complex",
               "--radius"]),
     ("script", ["SCRIPT.mlx", "INPUT [INPUT ...]", "-o OUTDIR", "-j N", "--resume"]),
@@ -88,6 +88,22 @@ def test_closed_writes_output_and_project(scan, tmp_path, capsys):
     assert "exists; pass --overwrite" in err and len(err.strip().splitlines()) == 1
     assert main(["closed", scan, "-o", str(out), "--overwrite", "-q"]) == 0
     assert capsys.readouterr().out == ""
+
+
+def test_closed_inserting_skipped_points(scan, tmp_path, capsys):
+    plain, full = tmp_path / "plain.ply", tmp_path / "full.ply"
+    assert main(["closed", scan, "-o", str(plain), "--backend", "qhull"]) == 0
+    assert "inserted" not in capsys.readouterr().out
+    assert main(["closed", scan, "-o", str(full), "--backend", "qhull",
+                 "--insert-skipped-points"]) == 0
+    said = capsys.readouterr().out
+    k = int(said.split(" skipped points inserted")[0].split()[-1])
+    used = []
+    for path in (plain, full):
+        ms = pymeshlab.MeshSet()
+        ms.load_new_mesh(str(path))
+        used.append(np.unique(ms.current_mesh().face_matrix()).size)
+    assert k > 0 and used[1] == used[0] + k
 
 
 def test_closed_pickpoints_default_file_and_missing_one(scan, tmp_path, capsys):

@@ -92,6 +92,22 @@ def test_closed_filter_with_pickpoints_and_enum_as_int(tmp_path):
     assert out["seed_source"] == "explicit" and out["topology_genus"] == 1
 
 
+def test_closed_filter_inserting_skipped_points():
+    p = sphere(6000, sigma=0.02, seed=4)
+    ms = _meshset(p)
+    plain = ms.generate_surface_reconstruction_lexicographic_closed(makemanifold=True)
+    ms.set_current_mesh(0)
+    out = ms.generate_surface_reconstruction_lexicographic_closed(makemanifold=True,
+                                                                  insertskippedpoints=True)
+    assert ms.mesh_number() == 3 and np.array_equal(ms.current_mesh().vertex_matrix(), p)
+    used = np.unique(ms.current_mesh().face_matrix()).size
+    assert plain["points_inserted"] == 0 < out["points_inserted"]
+    assert used == out["points_used"] == plain["points_used"] + out["points_inserted"]
+    topo = ms.get_topological_measures()
+    assert topo["boundary_edges"] == 0 and topo["genus"] == 0
+    assert topo["non_two_manifold_edges"] == 0 and topo["non_two_manifold_vertices"] == 0
+
+
 def test_closed_filter_with_selected_markers():
     p = sphere(5000, seed=2)
     pts = np.vstack([p, [[0.0, 0.0, 0.0]]])  # one marker vertex at the centre

@@ -238,6 +238,7 @@ def test_points_refused_not_repaired(cloud, kind, match):
     (dict(min_point_share="x"), "`min_point_share` must be a real number"),
     (dict(make_manifold="yes"), "`make_manifold` must be True or False"),
     (dict(make_manifold=None), "`make_manifold` must be True or False"),
+    (dict(insert_skipped_points="yes"), "`insert_skipped_points` must be True or False"),
     (dict(seeds=np.array(["auto", "x"])), "`seeds` must be one of"),
     (dict(seeds=None), "`seeds` must be one of"),
     (dict(backend=["qhull"]), "`backend` must be"),
@@ -329,7 +330,8 @@ def test_filter_parameters_validated(cloud):
     for kw, match in [(dict(seedsource=7), "is not one of"), (dict(minpersistence="a"),
                                                                "expected a number"),
                       (dict(minpersistence=np.nan), "NaN"), (dict(bogus=1), "no parameter"),
-                      (dict(makemanifold="maybe"), "expected a bool")]:
+                      (dict(makemanifold="maybe"), "expected a bool"),
+                      (dict(insertskippedpoints=2), "expected a bool")]:
         with pytest.raises(FilterScriptError, match=match):
             ms.generate_surface_reconstruction_lexicographic_closed(**kw)
     with pytest.raises(InvalidInputError, match="`min_persistence` must be >= 1"):

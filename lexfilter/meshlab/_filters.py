@@ -62,6 +62,7 @@ def apply_closed(ms, params, *, loaded_from=None):
     points = np.asarray(m.vertex_matrix(), dtype=np.float64)
     source = params["seedsource"]
     kwargs = dict(min_persistence=params["minpersistence"], make_manifold=params["makemanifold"],
+                  insert_skipped_points=params["insertskippedpoints"],
                   min_point_share=params["minpointshare"])
     cloud = points
     keep = None
