@@ -8,35 +8,36 @@ time after the Delaunay stage). Results are mapped back to the caller's
 numbering at the boundary (:class:`lexfilter.Reconstructor`).
 """
 
-import numba
 import numpy as np
 
 __all__ = ["spatial_order"]
 
 _BITS = 21  # per axis: 63-bit codes
+# (shift, mask) steps moving the 21 low bits of x to every third bit (bit i -> bit 3i)
+_SPREAD = [(32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF), (8, 0x100F00F00F00F00F),
+           (4, 0x10C30C30C30C30C3), (2, 0x1249249249249249)]
 
 
-@numba.njit(cache=True, inline="always")
-def _spread(x):
-    """The 21 low bits of x moved to every third bit (bit i -> bit 3i)."""
-    x &= np.uint64(0x1FFFFF)
-    x = (x | (x << np.uint64(32))) & np.uint64(0x1F00000000FFFF)
-    x = (x | (x << np.uint64(16))) & np.uint64(0x1F0000FF0000FF)
-    x = (x | (x << np.uint64(8))) & np.uint64(0x100F00F00F00F00F)
-    x = (x | (x << np.uint64(4))) & np.uint64(0x10C30C30C30C30C3)
-    x = (x | (x << np.uint64(2))) & np.uint64(0x1249249249249249)
-    return x
+def _morton_codes(p, lo, scale):
+    """(n,) uint64 codes of the points quantised to 21 bits per axis of their box.
 
-
-@numba.njit(cache=True, nogil=True)
-def _morton_codes(p, lo, scale, out):
+    NumPy rather than a numba kernel: this runs before the Delaunay stage, and
+    a process's first numba call costs about 0.2 s of set-up that the warm-up
+    thread otherwise pays during the triangulation (``_warmup``); NumPy takes
+    0.06 s at 1M points.
+    """
     top = float((1 << _BITS) - 1)
-    for i in range(p.shape[0]):
-        c = np.uint64(0)
-        for k in range(3):
-            q = min(max((p[i, k] - lo[k]) * scale, 0.0), top)
-            c |= _spread(np.uint64(q)) << np.uint64(k)
-        out[i] = c
+    out = np.zeros(p.shape[0], dtype=np.uint64)
+    for k in range(3):
+        q = (p[:, k] - lo[k]) * scale
+        np.clip(q, 0.0, top, out=q)
+        x = q.astype(np.uint64)
+        for shift, mask in _SPREAD:
+            x |= x << np.uint64(shift)
+            x &= np.uint64(mask)
+        x <<= np.uint64(k)
+        out |= x
+    return out
 
 
 def spatial_order(points):
@@ -51,6 +52,4 @@ def spatial_order(points):
     lo = p.min(axis=0)
     extent = float((p.max(axis=0) - lo).max())
     scale = ((1 << _BITS) - 1) / extent if extent > 0 else 0.0
-    codes = np.empty(p.shape[0], dtype=np.uint64)
-    _morton_codes(p, lo, scale, codes)
-    return np.argsort(codes, kind="stable")
+    return np.argsort(_morton_codes(p, lo, scale), kind="stable")
