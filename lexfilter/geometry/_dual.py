@@ -111,6 +111,26 @@ def _dual_kernel(lo, hi, tets, nbrs, start, check, tri, edges, opp, bad):
             f += 1
 
 
+@numba.njit(cache=True, inline="always")
+def face_triangle(nbrs, start, x, k):
+    """Row in ``dual.triangles`` of face ``k`` of tetrahedron ``x``, with ``start``
+    from :func:`triangle_offsets` (a face is listed by the smaller of its two
+    tetrahedra, or by its only one on the hull)."""
+    y = nbrs[x, k]
+    owner, kk = x, k
+    if 0 <= y < x:  # listed by the smaller neighbour, at its face towards x
+        owner = y
+        for m in range(4):
+            if nbrs[y, m] == x:
+                kk = m
+    e = start[owner]
+    for m in range(kk):
+        j = nbrs[owner, m]
+        if j < 0 or j > owner:
+            e += 1
+    return e
+
+
 def triangle_offsets(neighbors):
     """(t + 1,) int64: the row of the first dual triangle each tetrahedron lists
     (the layout of :func:`delaunay_dual_graph`; the last entry is the count)."""

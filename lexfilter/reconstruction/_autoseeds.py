@@ -26,7 +26,7 @@ import numpy as np
 
 from ..core._kernels import argsort_nonnegative, in_threads
 from ..core._unionfind import load_block, packed_find
-from ..geometry._dual import triangle_offsets
+from ..geometry._dual import face_triangle, triangle_offsets
 
 __all__ = ["Void", "persistent_voids", "delaunay_radius_values"]
 
@@ -304,24 +304,6 @@ def _ratios(lo, hi, dead, birth, edge_values, out):
         out[i] = b / d if np.isfinite(b) and d > 0 else -np.inf
 
 
-@numba.njit(cache=True, inline="always")
-def _face_triangle(nbrs, start, x, k):
-    """Dual triangle (edge) index of face k of tetrahedron x."""
-    y = nbrs[x, k]
-    owner, kk = x, k
-    if 0 <= y < x:  # listed by the smaller neighbour, at its face towards x
-        owner = y
-        for m in range(4):
-            if nbrs[y, m] == x:
-                kk = m
-    e = start[owner]
-    for m in range(kk):
-        j = nbrs[owner, m]
-        if j < 0 or j > owner:
-            e += 1
-    return e
-
-
 @numba.njit(cache=True, nogil=True)
 def _flood(nbrs, start, values, tet, edge, inside, queue):
     """Mark in ``inside`` the tetrahedra joined to ``tet`` by triangles the pass
@@ -340,7 +322,7 @@ def _flood(nbrs, start, values, tet, edge, inside, queue):
             y = nbrs[x, k]
             if y < 0 or inside[y]:
                 continue
-            e = _face_triangle(nbrs, start, x, k)
+            e = face_triangle(nbrs, start, x, k)
             w = values[e]
             if w > dv or (w == dv and e > edge):
                 inside[y] = True

@@ -21,30 +21,9 @@ neighbour). Seed tetrahedra keep their labels.
 import numba
 import numpy as np
 
-from ..geometry._dual import triangle_offsets
+from ..geometry._dual import face_triangle, triangle_offsets
 
 __all__ = ["insert_skipped_points"]
-
-
-@numba.njit(cache=True, nogil=True)
-def _face_row(i, k, nbrs, start):
-    """Row in ``dual.triangles`` of face ``k`` of tetrahedron ``i`` (the dual
-    graph's layout: a face is listed by its smaller tetrahedron, or by its
-    only one on the hull)."""
-    j = nbrs[i, k]
-    if j < 0 or j > i:
-        owner, local = i, k
-    else:
-        owner, local = j, 0
-        for m in range(4):
-            if nbrs[j, m] == i:
-                local = m
-    row = start[owner]
-    for m in range(local):
-        jj = nbrs[owner, m]
-        if jj < 0 or jj > owner:
-            row += 1
-    return row
 
 
 @numba.njit(cache=True, nogil=True)
@@ -78,7 +57,7 @@ def _insert_pass(visit, indptr, incident, tets, nbrs, start, rank, labels, fixed
             for k in range(4):
                 if k == kp:
                     continue
-                r = np.int64(rank[_face_row(t, k, nbrs, start)])
+                r = np.int64(rank[face_triangle(nbrs, start, t, k)])
                 if r > r0:
                     r0, r1, r2 = r, r0, r1
                 elif r > r1:
