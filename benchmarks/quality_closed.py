@@ -2,7 +2,8 @@
 
 Not a test. For each sample, the mesh's vertices (no faces, no normals) go to
 ``reconstruct_closed(points)`` with the default ``seeds="auto"``; printed:
-points used, topology, the voids used as seeds. For the bunny, the
+points used, topology, the voids used as seeds, and what the optional
+``make_manifold`` / ``insert_skipped_points`` clean-ups change. For the bunny, the
 Hausdorff distance to the original ``bunny.obj`` both ways, through
 PyMeshLab's ``get_hausdorff_distance`` (mean and max, as a fraction of the
 bounding-box diagonal), and the share of our triangles that are triangles of
@@ -58,6 +59,14 @@ def main():
             rm = lexfilter.reconstruct_closed(pts, make_manifold=True)
             print(f"    make_manifold=True: manifold={rm.topology.manifold}, genus={rm.topology.genus}, "
                   f"points used {100 * rm.info.point_share:.2f}%, repair {rm.info.repair}")
+        if r.info.point_share < 0.99:
+            with warnings.catch_warnings():  # the same warnings as the first call, shown above
+                warnings.simplefilter("ignore")
+                ri = lexfilter.reconstruct_closed(pts, insert_skipped_points=True)
+            ti = ri.topology
+            print(f"    insert_skipped_points=True: points used {100 * ri.info.point_share:.2f}%, "
+                  f"watertight={ti.watertight}, manifold={ti.manifold}, chi={ti.euler_characteristic}, "
+                  f"{ri.info.insertion}")
         if name == "bunny.obj":
             orig = np.sort(np.array(m.face_matrix()), axis=1)
             ours = np.sort(r.faces, axis=1)
