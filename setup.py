@@ -31,6 +31,8 @@ from setuptools.command.build_py import build_py as _build_py
 
 HERE = Path(__file__).resolve().parent
 EXT_NAME = "lexfilter.geometry._cgal_delaunay"
+ENGINE_NAME = "lexfilter._engine"
+ENGINE_APT = "apt-get install g++ libcgal-dev libgmp-dev libtbb-dev"
 MANIFEST = "plugin_manifest.json"
 
 
@@ -91,6 +93,32 @@ def _cgal_extension():
     )
 
 
+def _version():
+    text = (HERE / "lexfilter" / "__init__.py").read_text()
+    return next(line.split('"')[1] for line in text.splitlines()
+                if line.startswith("__version__ ="))
+
+
+def _engine_extension():
+    """The C++ engine (engine/) and its Python binding (bindings/python/): required."""
+    sources = sorted(glob.glob("engine/src/*.cpp")) + sorted(glob.glob("bindings/python/*.cpp"))
+    ext = _cgal_extension()
+    return Pybind11Extension(
+        ENGINE_NAME,
+        sources,
+        cxx_std=17,
+        include_dirs=["engine/include"] + ext.include_dirs,
+        define_macros=ext.define_macros + [("LEXFILTER_VERSION", f'"{_version()}"')],
+        libraries=ext.libraries,
+        extra_compile_args=["-O3"],
+    )
+
+
+def _engine_failure(reason):
+    """One line saying why the engine cannot be built and what to install."""
+    raise SystemExit(f"lexfilter: cannot build the C++ engine: {reason}; {ENGINE_APT}")
+
+
 def _skip_message(reason):
     return f"lexfilter: CGAL backend not built: {reason}; the qhull backend will be used"
 
@@ -109,14 +137,27 @@ class build_ext(_pybind11_build_ext):
         self.extensions = [e for e in self.extensions if e.name != EXT_NAME]
 
     def build_extensions(self):
+        if not _find_header("CGAL/Delaunay_triangulation_3.h"):
+            _engine_failure("CGAL headers not found (CGAL/Delaunay_triangulation_3.h)")
+        engine = [e for e in self.extensions if e.name == ENGINE_NAME]
+        self.extensions = [e for e in self.extensions if e.name != ENGINE_NAME]
+        try:
+            for ext in engine:
+                self.build_extension(ext)
+        except Exception as exc:  # CompileError, LinkError, missing compiler...
+            # the compiler's own output is above; this is the line to act on
+            _engine_failure(f"compilation failed ({type(exc).__name__})")
+        finally:
+            self.extensions = engine + self.extensions
+        self._build_optional_cgal()
+
+    def _build_optional_cgal(self):
         if _env_flag("LEXFILTER_NO_CGAL"):
             return self._skip("LEXFILTER_NO_CGAL is set")
-        if not _find_header("CGAL/Delaunay_triangulation_3.h"):
-            return self._skip(
-                "CGAL headers not found (CGAL/Delaunay_triangulation_3.h; "
-                "apt-get install libcgal-dev libgmp-dev libtbb-dev)")
+        optional = [e for e in self.extensions if e.name == EXT_NAME]
         try:
-            super().build_extensions()
+            for ext in optional:
+                self.build_extension(ext)
         except Exception as exc:  # CompileError, LinkError, missing compiler...
             text = " ".join(str(exc).split())
             if len(text) > 120:  # the compiler's own output is above
@@ -168,6 +209,6 @@ class build_py(_build_py):
 
 
 setup(
-    ext_modules=[_cgal_extension()],
+    ext_modules=[_engine_extension(), _cgal_extension()],
     cmdclass={"build_ext": build_ext, "build_py": build_py},
 )

@@ -1,0 +1,8 @@
+// One bind_* function per engine topic; module.cpp calls them all.
+#pragma once
+
+#include <pybind11/pybind11.h>
+
+namespace lexfilter_python {
+void bind_errors(pybind11::module_& m);
+}  // namespace lexfilter_python

@@ -1,0 +1,10 @@
+// lexfilter._engine: the Python face of the C++ engine (engine/).
+// Only conversions live here (NumPy <-> arrays); no algorithm.
+#include "bind.hpp"
+#include "lexfilter/version.hpp"
+
+PYBIND11_MODULE(_engine, m) {
+  m.doc() = "The lexfilter C++ engine (CGAL); use it through the lexfilter API.";
+  m.def("version", &lexfilter::engine_version, "The engine's version (lexfilter.__version__).");
+  lexfilter_python::bind_errors(m);
+}
