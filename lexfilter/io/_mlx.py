@@ -53,7 +53,7 @@ import xml.parsers.expat
 import xml.sax.saxutils as su
 
 from .._errors import FilterScriptError, FileFormatError
-from ._xml import parse_xml
+from ._xml import parse_xml, read_bounded
 
 __all__ = ["ScriptParam", "FilterStep", "FilterScript", "read_filter_script",
            "validate_filter_script", "apply_filter_script", "write_filter_script",
@@ -185,6 +185,8 @@ def _float(text, where, what="a number"):
         raise FilterScriptError(f"{where}: expected {what}, got {text!r}") from None
     if math.isnan(x):
         raise FilterScriptError(f"{where}: NaN is not allowed")
+    if math.isinf(x):  # else every file would fail at run time, after the up-front check
+        raise FilterScriptError(f"{where}: expected a finite number, got {text!r}")
     return x
 
 
@@ -250,12 +252,10 @@ def read_filter_script(path=None, *, text=None):
     from ..meshlab._manifest import load_manifest
 
     shown = os.fspath(path) if path is not None else "<string>"
+    if text is None:  # read once (bounded, regular files only), parsed from memory
+        text = read_bounded(path, what="filter script")
     root = parse_xml(path, what="filter script", root_tag="FilterScript", text=text)
-    if text is None:
-        with open(path, "rb") as fh:
-            data = fh.read()
-    else:
-        data = text.encode() if isinstance(text, str) else bytes(text)
+    data = text.encode() if isinstance(text, str) else bytes(text)
     line_of = {id(e): n for e, n in zip(root.iter(), _lines_of_elements(data))}
     ours = {}
     for spec in load_manifest()["filters"]:

@@ -25,7 +25,11 @@ from .._errors import FileFormatError
 from ._xml import parse_xml
 
 __all__ = ["PickedPoints", "read_pickpoints", "write_pickpoints", "split_seeds",
-           "default_pp_path"]
+           "default_pp_path", "MAX_PICKED_POINTS"]
+
+#: Most points a .pp file may hold (issue 21: 800k picked points under the
+#: size cap cost 43 s on a 2k-point cloud); far more than anyone picks.
+MAX_PICKED_POINTS = 10_000
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,12 +57,18 @@ def read_pickpoints(path, *, require_points=True):
     Raises
     ------
     FileFormatError
-        Not a PickPoints file, a point without numeric x/y/z, or (with
-        `require_points`) no active point at all.
+        Not a regular file (a device, FIFO or folder), over the size cap,
+        more than :data:`MAX_PICKED_POINTS` points, not a PickPoints file, a
+        point without numeric x/y/z, or (with `require_points`) no active
+        point at all.
     """
     root = parse_xml(path, what="PickPoints file", root_tag="PickedPoints")
     pts, names, inactive = [], [], 0
     for i, el in enumerate(root.iter("point")):
+        if i >= MAX_PICKED_POINTS:
+            raise FileFormatError(
+                f"PickPoints file {os.fspath(path)!r} has more than {MAX_PICKED_POINTS:,} "
+                f"points; seeds and boundaries are picked by hand: thin them out")
         if el.get("active", "1").strip() == "0":
             inactive += 1
             continue

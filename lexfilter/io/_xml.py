@@ -59,6 +59,44 @@ def _parse_refusing_entities(data):
     return ET.fromstring(data)
 
 
+def read_bounded(path, *, what, limit=MAX_XML_BYTES):
+    """The bytes of a regular file of at most `limit` bytes.
+
+    A device (``/dev/zero``), a FIFO or a folder is refused without reading
+    (opening with ``O_NONBLOCK`` so a FIFO without writer does not block),
+    and at most ``limit + 1`` bytes are ever read, whatever the size the
+    file system reports.
+
+    Raises FileFormatError naming the file and the problem.
+    """
+    import stat
+
+    name = os.fspath(path)
+    try:
+        fd = os.open(name, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        raise FileFormatError(f"{what} {name!r} cannot be read: {exc.strerror}") from None
+    try:
+        st = os.fstat(fd)
+        mode = st.st_mode
+        if not stat.S_ISREG(mode):
+            kind = ("a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                    else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+                    else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+            raise FileFormatError(f"{what} {name!r} is {kind}, not a regular file; refused")
+        if st.st_size > limit:
+            raise FileFormatError(
+                f"{what} {name!r} is {st.st_size} bytes, over the {limit}-byte limit")
+    except BaseException:
+        os.close(fd)
+        raise
+    with open(fd, "rb", closefd=True) as fh:
+        data = fh.read(limit + 1)
+    if len(data) > limit:  # grew since fstat
+        raise FileFormatError(f"{what} {name!r} is over the {limit}-byte limit")
+    return data
+
+
 def parse_xml(path, *, what, root_tag=None, text=None):
     """Parse an XML file (or `text`) safely; return the root element.
 
@@ -66,15 +104,7 @@ def parse_xml(path, *, what, root_tag=None, text=None):
     """
     name = os.fspath(path) if path is not None else "<string>"
     if text is None:
-        try:
-            size = os.path.getsize(path)
-        except OSError as exc:
-            raise FileFormatError(f"{what} {name!r} cannot be read: {exc.strerror}") from None
-        if size > MAX_XML_BYTES:
-            raise FileFormatError(
-                f"{what} {name!r} is {size} bytes, over the {MAX_XML_BYTES}-byte limit")
-        with open(path, "rb") as fh:
-            data = fh.read()
+        data = read_bounded(path, what=what)
     else:
         data = text.encode() if isinstance(text, str) else bytes(text)
         if len(data) > MAX_XML_BYTES:
