@@ -180,7 +180,7 @@ def _normal_seeds(rec, normals, max_seeds):
     # offset by half the distance to the nearest other point: stays in the
     # first tetrahedron layer on each side of the sample
     dist, _ = cKDTree(rec.local_points).query(rec.local_points[rec.to_internal(idx)], k=2)
-    eps = 0.5 * dist[:, 1]
+    eps = 0.5 * dist[:, 1] / rec.scale  # local lengths are in scaled units
     unit = nrm[idx] / length[idx, None]
     inside = rec.points[idx] - eps[:, None] * unit
     outside = rec.points[idx] + eps[:, None] * unit

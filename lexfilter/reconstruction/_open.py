@@ -550,7 +550,7 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
     if complex == "cech":  # in the input numbering throughout
         pts, ids = rec.local_points[rec.internal_ids], None
         t0 = time.perf_counter()
-        tri, pairs = _cech_complex(pts, radius)
+        tri, pairs = _cech_complex(pts, radius * rec.scale)  # in the scaled local units
         timings["cech_complex"] = time.perf_counter() - t0
     else:  # in the Reconstructor's numbering, mapped back at the end
         pts, ids = rec.local_points, rec.point_ids

@@ -39,6 +39,30 @@ def _incidence(tets, n):
     return indptr, out
 
 
+#: Extent (largest absolute centred coordinate) inside which the geometry runs on
+#: the coordinates as given; outside it they are scaled into [1, 2) first.
+SAFE_EXTENT = (2.0 ** -64, 2.0 ** 64)
+
+
+def _power_of_two_scale(local):
+    """1.0 for a cloud of safe extent, else the power of two taking it into [1, 2).
+
+    The geometry multiplies up to six coordinates together (circumradii,
+    orientation and in-sphere determinants), so below ~1e-50 products
+    underflow to zero or to subnormals and above ~1e50 they overflow: a unit
+    sphere scaled to 1e-55 lost 153 of its 2000 points (issue 21). Scaling by
+    a power of two is exact (no rounding, until subnormals), every later
+    product and ratio is the same up to that power, and every tolerance in
+    the geometry is relative, so the results (indices) are those of the
+    scaled cloud. Clouds of ordinary extent are left untouched, so their
+    results stay bit-for-bit those of earlier versions.
+    """
+    extent = float(np.abs(local).max()) if local.size else 0.0
+    if extent == 0.0 or SAFE_EXTENT[0] <= extent <= SAFE_EXTENT[1]:
+        return 1.0
+    return float(np.ldexp(1.0, -np.frexp(extent)[1] + 1))
+
+
 class Reconstructor:
     """Delaunay complex of a point cloud, with its triangle order, kept for reuse.
 
@@ -46,7 +70,9 @@ class Reconstructor:
     ----------
     points : (n, 3) float64
         Finite coordinates. They are copied, translated to their centroid
-        (numerical robustness for scans far from the origin) and renumbered
+        (numerical robustness for scans far from the origin), scaled by a
+        power of two when their extent is tiny or huge (:attr:`scale`,
+        outside :data:`SAFE_EXTENT`; exact) and renumbered
         along a space-filling curve before triangulating (memory locality:
         :func:`lexfilter.geometry.spatial_order`); results (faces,
         boundaries, dropped points) index the original rows.
@@ -110,6 +136,9 @@ class Reconstructor:
         self.internal_ids = np.empty_like(self.point_ids)
         self.internal_ids[self.point_ids] = np.arange(pts.shape[0])
         self._local = pts[self.point_ids] - self.centroid
+        self.scale = _power_of_two_scale(self._local)
+        if self.scale != 1.0:
+            self._local *= self.scale  # exact: a power of two
         self.backend_requested = backend
         self.timings = {}
         self._cache = {}
@@ -191,8 +220,8 @@ class Reconstructor:
 
     @property
     def local_points(self):
-        """The points translated to their centroid, in the internal numbering
-        (what the geometry sees)."""
+        """The points translated to their centroid (and multiplied by :attr:`scale`), in the
+        internal numbering (what the geometry sees)."""
         return self._local
 
     @property
@@ -301,7 +330,10 @@ class Reconstructor:
     def locate(self, queries):
         """Tetrahedron containing each query point (original coordinates); -1 outside."""
         q = as_points(queries, "queries", min_points=0)
-        return self.locator(q - self.centroid)
+        local = q - self.centroid
+        if self.scale != 1.0:
+            local *= self.scale
+        return self.locator(local)
 
     def closed(self, inside=None, outside=None, **kwargs):
         """Watertight reconstruction; see :func:`lexfilter.reconstruct_closed`."""
