@@ -24,7 +24,8 @@ import re
 from ._errors import InvalidInputError, MemoryBudgetError
 
 __all__ = ["MODEL", "estimate_peak_bytes", "available_memory_bytes", "parse_size",
-           "format_size", "memory_budget", "memory_limit", "check_memory"]
+           "format_size", "memory_budget", "memory_limit", "check_memory", "resident_bytes",
+           "check_load_memory"]
 
 # ----------------------------------------------------------------------------- the model
 
@@ -40,6 +41,11 @@ __all__ = ["MODEL", "estimate_peak_bytes", "available_memory_bytes", "parse_size
 #: loaded during the Delaunay stage. ``margin`` covers real scans (a few %
 #: more tetrahedra per point than the shell's 6.23 at 1e6) and run-to-run
 #: allocator noise. See docs/memory.md for the per-stage table.
+#: ``cold_cache`` (added after the margin, issue 21) is what the first run
+#: after an install costs on top: it compiles the numba kernels instead of
+#: loading them from their cache (``lexfilter closed`` on 100k points, CGAL:
+#: 397 MiB peak above the RSS at the guard with an empty cache, 304 MiB with
+#: it; peaks of whole commands, docs/memory.md).
 MODEL = {
     "cgal": {
         "fixed": 125_600_000, "per_point": 1688.4,
@@ -52,6 +58,7 @@ MODEL = {
         "measured": {100_000: 2747, 1_000_000: 2297},
     },
     "margin": 1.15,
+    "cold_cache": 100 * 2**20,
 }
 
 
@@ -87,7 +94,7 @@ def estimate_peak_bytes(n_points, backend="auto"):
     if n < 0:
         raise InvalidInputError(f"`n_points` must be >= 0, got {n_points}")
     m = MODEL[_backend_of(backend)]
-    return int(MODEL["margin"] * (m["fixed"] + m["per_point"] * n))
+    return int(MODEL["margin"] * (m["fixed"] + m["per_point"] * n) + MODEL["cold_cache"])
 
 
 # ----------------------------------------------------------------------------- the limit
@@ -207,6 +214,11 @@ def check_memory(n_points, backend="auto", *, max_memory=None, check=None):
     Returns
     -------
     (estimate, limit) : (int, int or None)
+        With an explicit limit (`max_memory`, :func:`memory_budget`,
+        ``LEXFILTER_MAX_MEMORY``) the estimate is of the whole process: its
+        resident set now plus the reconstruction's peak, since such a limit
+        bounds the process; against ``MemAvailable`` only the
+        reconstruction's peak counts.
 
     Raises
     ------
@@ -219,14 +231,62 @@ def check_memory(n_points, backend="auto", *, max_memory=None, check=None):
     if not check:
         return est, None
     limit, source = memory_limit(max_memory)
-    if limit is not None and est > limit:
+    # an explicit limit bounds the whole process (what /usr/bin/time, ulimit and
+    # cgroups see); MemAvailable is what is left besides what it holds already
+    held = 0 if source == "MemAvailable" else resident_bytes()
+    if limit is not None and held + est > limit:
         b = _backend_of(backend)
+        also = f" on top of the {format_size(held)} this process holds" if held else ""
         raise MemoryBudgetError(
             f"reconstructing {int(n_points):,} points with backend {b!r} needs an estimated "
-            f"{format_size(est)} of memory (model in docs/memory.md), more than the limit "
+            f"{format_size(est)} of memory (model in docs/memory.md){also}, more than the limit "
             f"{format_size(limit)} ({source}); free memory, raise the limit (--max-memory / "
             f"max_memory=), {'use the CGAL backend, ' if b == 'qhull' else ''}subsample the "
             f"cloud, or override with "
             f"--ignore-memory-limit (Python: check_memory=False; environment: "
             f"LEXFILTER_IGNORE_MEMORY_LIMIT=1)")
-    return est, limit
+    return held + est, limit
+
+
+def resident_bytes():
+    """Resident set size of this process now (bytes; 0 where ``/proc`` is missing)."""
+    try:
+        with open("/proc/self/statm") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
+#: Bytes PyMeshLab holds per loaded vertex and face (``load_new_mesh`` of a
+#: binary PLY: 81 B per vertex of a cloud, 68 B more per face of a mesh,
+#: measured on 300k points and their 582k-face reconstruction), rounded up for
+#: the optional attributes (normals, colours, quality) a file may declare.
+LOAD_MODEL = {"per_vertex": 128, "per_face": 96}
+
+
+def check_load_memory(path, n_vertices, n_faces=0, *, max_memory=None, check=None):
+    """Raise MemoryBudgetError when loading a file that declares these counts would not fit.
+
+    The counts come from the file's header (read before PyMeshLab allocates
+    them); the limit and the override are those of :func:`check_memory`.
+
+    Returns
+    -------
+    (estimate, limit) : (int, int or None)
+    """
+    if check is None:
+        check = _SETTING["check"] if _SETTING["check"] is not None else _env_check()
+    est = int(MODEL["margin"] * (LOAD_MODEL["per_vertex"] * int(n_vertices)
+                                 + LOAD_MODEL["per_face"] * int(n_faces)))
+    if not check:
+        return est, None
+    limit, source = memory_limit(max_memory)
+    held = 0 if source == "MemAvailable" else resident_bytes()
+    if limit is not None and held + est > limit:
+        also = f" on top of the {format_size(held)} this process holds" if held else ""
+        raise MemoryBudgetError(
+            f"{os.fspath(path)!r} declares {int(n_vertices):,} vertices and {int(n_faces):,} "
+            f"faces: loading them needs an estimated {format_size(est)} of memory{also}, more "
+            f"than the limit {format_size(limit)} ({source}); check the file's header, raise the "
+            f"limit (--max-memory) or override with --ignore-memory-limit")
+    return held + est, limit

@@ -23,7 +23,7 @@ def test_model_reproduces_its_measurements(backend):
     for n, per_point in m["measured"].items():
         fit = m["fixed"] + m["per_point"] * n
         assert fit == pytest.approx(per_point * n, rel=0.01)
-        assert estimate_peak_bytes(n, backend) == int(MODEL["margin"] * fit)
+        assert estimate_peak_bytes(n, backend) == int(MODEL["margin"] * fit + MODEL["cold_cache"])
 
 
 def test_estimate_is_linear_and_auto_is_a_backend():
