@@ -47,7 +47,8 @@ import warnings
 from ._errors import FileFormatError, FilterScriptError, LexfilterError
 
 __all__ = ["Task", "FileResult", "BatchReport", "MESH_EXTENSIONS", "discover_inputs",
-           "plan_outputs", "process_file", "run_batch", "write_report", "clean_stale_temps"]
+           "plan_outputs", "process_file", "run_batch", "write_report", "clean_stale_temps",
+           "check_report_path"]
 
 #: Extensions taken from a folder (PyMeshLab loads more; name files explicitly or by glob).
 MESH_EXTENSIONS = ("ply", "obj", "off", "stl", "xyz", "pts", "ptx", "e57", "asc", "3ds", "dae",
@@ -55,6 +56,7 @@ MESH_EXTENSIONS = ("ply", "obj", "off", "stl", "xyz", "pts", "ptx", "e57", "asc"
 
 RECORD_DIR = ".lexfilter"
 _TEMP_RE = re.compile(r"^\..+\.tmp-(\d+)(\.[^.]+)?$")
+_RECORD_TEMP_RE = re.compile(r"^.+\.json\.tmp(\d+)$")
 
 
 # ----------------------------------------------------------------------------- jobs
@@ -171,10 +173,47 @@ def _jsonable(x):
 
 def _atomic_json(path, data):
     tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as fh:
-        json.dump(_jsonable(data), fh, indent=1, sort_keys=False)
-        fh.write("\n")
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(_jsonable(data), fh, indent=1, sort_keys=False)
+            fh.write("\n")
+        os.replace(tmp, path)
+    except OSError as exc:  # e.g. a full disk: leave no partial temp file behind
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        raise FileFormatError(f"cannot write {os.fspath(path)!r}: {exc.strerror}") from None
+
+
+def _is_report(path):
+    """True when `path` holds a JSON report written by lexfilter (safe to replace)."""
+    from .io._xml import read_bounded
+    try:
+        data = json.loads(read_bounded(path, what="report", limit=1 << 30))
+    except (LexfilterError, ValueError):
+        return False
+    return isinstance(data, dict) and "lexfilter_report" in data
+
+
+def check_report_path(report, inputs, outputs, *, project=False):
+    """Refuse a report path that would replace an input, an output or any other file.
+
+    An existing file is replaced only when it is an earlier lexfilter report.
+    Raises FileFormatError before any file is processed.
+    """
+    real = os.path.realpath(report)
+    mine = {os.path.realpath(f): "an input" for f in inputs}
+    for o in outputs:
+        mine[os.path.realpath(o)] = "an output"
+        if project:
+            mine[os.path.realpath(os.path.splitext(o)[0] + ".mlp")] = "a project file"
+    if real in mine:
+        raise FileFormatError(f"--report {os.fspath(report)!r} is {mine[real]} of this batch; "
+                              f"refusing to replace it with the report")
+    if os.path.lexists(report) and not _is_report(report):
+        mesh = os.path.splitext(os.fspath(report))[1].lstrip(".").lower() in MESH_EXTENSIONS
+        raise FileFormatError(f"--report {os.fspath(report)!r} exists and is not a lexfilter "
+                              f"report; refusing to replace it (remove it or name another file"
+                              + ("; a shell glob right after --report?" if mesh else "") + ")")
 
 
 def write_report(report, path):
@@ -217,9 +256,17 @@ def discover_inputs(specs):
 def plan_outputs(inputs, outdir, *, ext="ply", suffix=""):
     """Output path of every input: ``<outdir>/<stem><suffix>.<ext>``.
 
-    Raises FileFormatError when two inputs would write the same output.
+    Raises FileFormatError when two inputs would write the same output, or when
+    `suffix` or `ext` holds a path separator (the output would leave `outdir`).
     """
     ext = ext.lstrip(".")
+    for what, value in (("--suffix", suffix), ("--ext", ext)):
+        bad = [c for c in (os.sep, os.altsep, "\0") if c and c in value]
+        if bad:
+            raise FileFormatError(f"{what} {value!r} holds {bad[0]!r}: output names must stay "
+                                  f"inside the output folder")
+    if not ext or ext in (".", ".."):
+        raise FileFormatError(f"--ext {ext!r} is not a file extension; give e.g. ply, obj, off")
     outs, taken = [], {}
     for f in inputs:
         stem = os.path.splitext(os.path.basename(f))[0]
@@ -242,16 +289,29 @@ def _pid_alive(pid):
     return True
 
 
-def clean_stale_temps(outdir):
-    """Remove ``.<name>.tmp-<pid>.<ext>`` files left by killed batches; return their names."""
+def clean_stale_temps(outdir, *, output=None):
+    """Remove temp files of killed runs whose pid is no longer alive; return their names.
+
+    These are ``.<name>.tmp-<pid>.<ext>`` outputs in `outdir` and
+    ``<name>.json.tmp<pid>`` records in ``outdir/.lexfilter/``. With `output`
+    (a path in `outdir`) only that output's temp file and record are looked at
+    (what the one-file commands do in a folder that is not theirs alone).
+    """
     removed = []
-    with contextlib.suppress(FileNotFoundError):
-        for f in os.listdir(outdir):
-            m = _TEMP_RE.match(f)
-            if m and not _pid_alive(int(m.group(1))):
-                with contextlib.suppress(OSError):
-                    os.remove(os.path.join(outdir, f))
-                    removed.append(f)
+    if output is not None:
+        stem, ext = os.path.splitext(os.path.basename(output))
+        mine = re.compile(rf"^\.{re.escape(stem)}\.tmp-(\d+){re.escape(ext)}$")
+        mine_rec = re.compile(rf"^{re.escape(os.path.basename(output))}\.json\.tmp(\d+)$")
+    for folder, pattern in ((outdir, mine if output is not None else _TEMP_RE),
+                            (os.path.join(outdir, RECORD_DIR),
+                             mine_rec if output is not None else _RECORD_TEMP_RE)):
+        with contextlib.suppress(OSError):
+            for f in os.listdir(folder):
+                m = pattern.match(f)
+                if m and not _pid_alive(int(m.group(1))):
+                    with contextlib.suppress(OSError):
+                        os.remove(os.path.join(folder, f))
+                        removed.append(f)
     return removed
 
 
@@ -317,21 +377,12 @@ _TEXT_POINT_FORMATS = (".xyz", ".asc", ".pts", ".txt", ".obj", ".off", ".apts")
 _NONFINITE = re.compile(rb"(?<![A-Za-z_])[+-]?(nan|inf)(inity)?(?![A-Za-z_])", re.I)
 
 
-def _ply_vertex_count(path):
-    with open(path, "rb") as fh:
-        head = fh.read(64 * 1024)
-    if not head.startswith(b"ply"):
-        return None
-    m = re.search(rb"^element\s+vertex\s+(\d+)\s*$", head.split(b"end_header")[0], re.M)
-    return int(m.group(1)) if m else None
-
-
-def _check_nothing_dropped(ms, path):
+def _check_nothing_dropped(ms, path, counts):
     """PyMeshLab silently drops vertices with NaN/inf coordinates; refuse such files."""
     ext = os.path.splitext(path)[1].lower()
     n = ms.current_mesh().vertex_number()
     if ext == ".ply":
-        declared = _ply_vertex_count(path)
+        declared = (counts or {}).get("vertex")
         if declared is not None and declared != n:
             raise FileFormatError(
                 f"{path!r} declares {declared} vertices but {n} were loaded: PyMeshLab drops "
@@ -352,8 +403,16 @@ def _one_line(text):
 
 def _load(ms, path):
     """Load `path` as a new current layer; PyMeshLab's messages silenced, cwd kept."""
+    from ._memory import check_load_memory
+    from .io._header import declared_counts
     from .io._mlx import captured_native_stdout
     path = os.path.abspath(os.fspath(path))
+    try:  # the header's counts, checked before PyMeshLab allocates them
+        counts = declared_counts(path)
+    except OSError as exc:
+        raise FileFormatError(f"cannot read {path!r}: {exc.strerror}") from None
+    if counts:
+        check_load_memory(path, counts.get("vertex", 0), counts.get("face", 0))
     cwd = os.getcwd()
     try:
         with captured_native_stdout():
@@ -365,7 +424,16 @@ def _load(ms, path):
             os.chdir(cwd)
     if ms.current_mesh().vertex_number() == 0:
         raise FileFormatError(f"{path!r} has no vertex")
-    _check_nothing_dropped(ms, path)
+    _check_nothing_dropped(ms, path, counts)
+
+
+def _disk_full(folder):
+    """True when the file system holding `folder` has (almost) no space left for us."""
+    try:
+        st = os.statvfs(folder)
+    except OSError:
+        return False
+    return st.f_bavail * st.f_frsize < (1 << 20)
 
 
 def _save(ms, path):
@@ -375,6 +443,10 @@ def _save(ms, path):
         with captured_native_stdout():
             ms.save_current_mesh(os.fspath(path))
     except Exception as exc:
+        folder = os.path.dirname(os.path.abspath(os.fspath(path)))
+        if _disk_full(folder):  # PyMeshLab only says "Output Stream Error"
+            raise FileFormatError(f"cannot save {os.fspath(path)!r}: the disk is full (no space "
+                                  f"left in {folder!r})") from None
         raise FileFormatError(f"cannot save {os.fspath(path)!r}: {_one_line(exc)}") from None
     finally:
         if os.getcwd() != cwd:
@@ -410,9 +482,24 @@ def process_file(input, output, task, *, key=None, project=False, overwrite=Fals
         real_out = os.path.realpath(output)
         if real_out == os.path.realpath(input) or real_out in forbidden:
             raise FileFormatError(f"refusing to write {output!r}: it is an input of this batch")
+        if os.path.isdir(output):
+            raise FileFormatError(f"output {output!r} is a folder; give a file name with the "
+                                  f"format's extension, e.g. {os.path.join(output, 'mesh.ply')!r}")
+        if not os.path.splitext(output)[1]:
+            raise FileFormatError(f"output {output!r} has no extension; it names the format "
+                                  f"(.ply, .obj, .off, .stl, ...)")
         if os.path.exists(output) and not overwrite:
             raise FileFormatError(f"output {output!r} exists; pass --overwrite to replace it "
                                   f"(or --resume to skip complete outputs)")
+        mlp = os.path.splitext(output)[0] + ".mlp" if project else None
+        if mlp is not None:
+            real_mlp = os.path.realpath(mlp)
+            if real_mlp == os.path.realpath(input) or real_mlp in forbidden:
+                raise FileFormatError(f"refusing to write the project {mlp!r}: it is an input "
+                                      f"of this batch")
+            if os.path.lexists(mlp) and not overwrite:
+                raise FileFormatError(f"project {mlp!r} exists; pass --overwrite to replace it")
+        clean_stale_temps(os.path.dirname(output), output=output)  # of killed earlier runs
         record["input_fingerprint"] = _fingerprint(input)
         ms = pymeshlab.MeshSet()
         from ._memory import memory_budget
@@ -453,9 +540,8 @@ def process_file(input, output, task, *, key=None, project=False, overwrite=Fals
         os.replace(tmp, output)
         if project:
             from .io._project import write_project
-            root = os.path.splitext(output)[0]
             res.project = write_project(
-                root + ".mlp", [(os.path.basename(input), input),
+                mlp, [(os.path.basename(input), input),
                                 (os.path.basename(output), output)])
         res.status = "ok"
     except Exception as exc:  # reported per file; the batch goes on
@@ -667,10 +753,12 @@ def run_batch(inputs, outdir, task, *, jobs=1, resume=False, retry_failed=False,
     """
     t0 = time.perf_counter()
     key = task.validate()
-    os.makedirs(outdir, exist_ok=True)
-    clean_stale_temps(outdir)
     outputs = plan_outputs(inputs, outdir, ext=ext, suffix=suffix)
     forbidden = frozenset(os.path.realpath(f) for f in inputs)
+    if report:
+        check_report_path(report, inputs, outputs, project=project)
+    os.makedirs(outdir, exist_ok=True)  # only once the plan holds: no empty folder left
+    clean_stale_temps(outdir)
     results = [FileResult(os.fspath(i), o) for i, o in zip(inputs, outputs)]
     todo = []
     for i, (inp, out) in enumerate(zip(inputs, outputs)):
@@ -733,13 +821,18 @@ def run_batch(inputs, outdir, task, *, jobs=1, resume=False, retry_failed=False,
     return rep
 
 
+def _printable(text):
+    """`text` with control characters escaped (a newline in a file name stays on its row)."""
+    return re.sub(r"[\x00-\x1f\x7f]", lambda m: repr(m.group())[1:-1], str(text))
+
+
 def summary_table(report, *, width=None):
     """The end-of-batch table, as text."""
     rows = [("status", "seconds", "input", "output / error")]
     for f in report.files:
         what = f.error if f.status == "failed" else (f.output if f.status == "ok"
                                                       else f"{f.output} ({f.detail})")
-        rows.append((f.status, f"{f.seconds:.2f}", f.input, what or ""))
+        rows.append((f.status, f"{f.seconds:.2f}", _printable(f.input), _printable(what or "")))
     w = [max(len(r[k]) for r in rows) for k in range(3)]
     lines = [f"{r[0]:<{w[0]}}  {r[1]:>{w[1]}}  {r[2]:<{w[2]}}  {r[3]}" for r in rows]
     c = report.counts

@@ -61,7 +61,8 @@ def test_batch_good_files_written_broken_ones_reported(batch_run):
     for name in ("broken_truncated.ply", "broken_nans.ply", "broken_two.xyz"):
         assert by_name[name]["status"] == "failed"
         assert name in p.stdout                      # listed in the summary table
-    assert "Unexpected EOF" in by_name["broken_truncated.ply"]["error"]
+    # found from the header before loading (issue 21); was PyMeshLab's "Unexpected EOF"
+    assert "fewer than declared: the file is truncated" in by_name["broken_truncated.ply"]["error"]
     assert "NaN" in by_name["broken_nans.ply"]["error"]
     assert "at least 4 points" in by_name["broken_two.xyz"]["error"]
     outputs = sorted(f for f in os.listdir(out) if not f.startswith("."))
