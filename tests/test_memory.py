@@ -119,9 +119,11 @@ def test_batch_fails_only_the_file_that_does_not_fit(tmp_path):
     from lexfilter.batch import Task, run_batch
     d = tmp_path / "in"
     d.mkdir()
-    write_ply(d / "big.ply", sphere(60_000), binary=True)
+    write_ply(d / "big.ply", sphere(200_000), binary=True)
     write_ply(d / "small.ply", sphere(1000, seed=1), binary=True)
-    limit = (estimate_peak_bytes(1000) + estimate_peak_bytes(60_000)) // 2
+    # an explicit limit bounds the whole worker: ~210-250 MiB held (interpreter, PyMeshLab,
+    # the cloud) plus the estimate; the two files' totals are ~390 MB apart
+    limit = 250 * 2**20 + (estimate_peak_bytes(1000) + estimate_peak_bytes(200_000)) // 2
     rep = run_batch([str(d / "big.ply"), str(d / "small.ply")], str(tmp_path / "o"),
                     Task("closed"), jobs=1, progress=False, max_memory=limit)
     big, small = rep.files
