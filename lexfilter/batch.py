@@ -188,7 +188,7 @@ def _is_report(path):
     """True when `path` holds a JSON report written by lexfilter (safe to replace)."""
     from .io._xml import read_bounded
     try:
-        data = json.loads(read_bounded(path, what="report", limit=1 << 30))
+        data = json.loads(read_bounded(path, what="report", limit=256 << 20))
     except (LexfilterError, ValueError):
         return False
     return isinstance(data, dict) and "lexfilter_report" in data
@@ -265,7 +265,7 @@ def plan_outputs(inputs, outdir, *, ext="ply", suffix=""):
         if bad:
             raise FileFormatError(f"{what} {value!r} holds {bad[0]!r}: output names must stay "
                                   f"inside the output folder")
-    if not ext or ext in (".", ".."):
+    if not ext:
         raise FileFormatError(f"--ext {ext!r} is not a file extension; give e.g. ply, obj, off")
     outs, taken = [], {}
     for f in inputs:
