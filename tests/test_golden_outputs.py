@@ -23,22 +23,33 @@ import numpy as np
 import pytest
 
 import _golden
-from lexfilter.geometry._delaunay import _cgal_built
+import lexfilter
 
 CASES, CLOUDS, FACES = _golden.load_golden()
 RUN_ALL = bool(os.environ.get("LEXFILTER_GOLDEN_ALL"))
 
 
+def _backend_built(backend):
+    """Asked through the public API, so the check outlives any implementation."""
+    tetrahedron = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    try:
+        lexfilter.reconstruct_closed(tetrahedron, inside=[[0.1, 0.1, 0.1]], backend=backend)
+    except lexfilter.BackendUnavailableError:
+        return False
+    return True
+
+
 def _selected():
     out = []
+    built = {b: _backend_built(b) for b in sorted({b for c in CASES for b in c["backends"]})}
     for i, case in enumerate(CASES):
         per_backend = "all" not in case["expected"]
         cech_only = all(call.get("kwargs", {}).get("complex") == "cech" for call in case["calls"])
         for backend in case["backends"]:
             # the Cech variant triangulates nothing the answer depends on: one backend is enough
             default = backend == "cgal" or per_backend or (i % 3 == 0 and not cech_only)
-            marks = [] if backend != "cgal" or _cgal_built() else [pytest.mark.skip(
-                reason="CGAL backend not built")]
+            marks = [] if built[backend] else [pytest.mark.skip(
+                reason=f"Delaunay backend {backend!r} not available")]
             if default or RUN_ALL:
                 out.append(pytest.param(case, backend, id=f"{case['id']}-{backend}", marks=marks))
     return out

@@ -293,7 +293,7 @@ def build_cases(include_samples=True):
         p, nrm = torus(n, R, r, sigma, 40 + i)
         key = f"torus-n{n}-r{r:g}-s{sigma:g}"
         closed_seed_variants(c, "torus", key, p, nrm, core_circle(4 + i),
-                             sources=["auto", "explicit", "normals", "manifold"]
+                             sources=["auto", "explicit", "normals", "manifold", "persistence-1.5"]
                              + (["insert", "auto-manifold"] if i % 2 == 0 else []))
         c.closed(f"{key}-explicit-outside-hole", "torus", key,
                  inside=c.array(f"{key}/inside", core_circle(4 + i)),
@@ -328,7 +328,7 @@ def build_cases(include_samples=True):
         key = f"capsule-n{n}-r{radius:g}"
         closed_seed_variants(c, "capsule", key, p, nrm,
                              [[0.25 * length, 0, 0], [0.75 * length, 0, 0]],
-                             sources=["auto", "explicit", "normals", "manifold"])
+                             sources=["auto", "explicit", "normals", "manifold", "persistence-1.5"])
     for i, (n, size, sigma) in enumerate([(2000, (2.0, 2.0, 0.05), 0.02),
                                           (3000, (1.0, 1.0, 0.02), 0.0)]):
         p, nrm = box_surface(n, size, sigma, 70 + i)
@@ -633,8 +633,8 @@ def build_cases(include_samples=True):
     c.closed("error-min-persistence-huge", E, key, min_persistence=1e9)
     c.closed("error-normals-wrong-count", E, key, normals=c.array("err/normals3", np.ones((3, 3))))
     c.closed("error-normals-zero", E, key, normals=c.array("err/normals0", np.zeros((600, 3))))
-    c.closed("error-normals-inward", E, key,
-             normals=c.array("err/normals-in", -np.asarray(c.arrays[f"{key}/normals"])))
+    c.closed("sphere-n600-s0.005-normals-inward", "sphere", key,
+             normals=c.array("sphere-n600-s0.005/normals-inward", -np.asarray(c.arrays[f"{key}/normals"])))
     c.closed("error-make-manifold-not-bool", E, key, make_manifold="yes")
     c.array("err/coplanar", np.c_[np.random.default_rng(170).uniform(size=(50, 2)), np.zeros(50)])
     c.closed("error-coplanar", E, "err/coplanar")
