@@ -524,6 +524,8 @@ UNTRUSTED = {
     "parameter_entity": (PARAM_ENTITY, "refused for safety"),
     "billion_laughs_utf16": (LAUGHS, "refused for safety"),
     "external_entity_utf16": (EXTERNAL, "refused for safety"),
+    "billion_laughs_utf16be": (LAUGHS.replace('<?xml version="1.0"?>\n', ""), "refused for safety"),
+    "external_dtd_utf16be": (EXTERNAL_DTD, "refused for safety"),
     "malformed": ("<{root}><point x='1'", "not well-formed"),
     "wrong_root": ("<Other><point x='1' y='2' z='3'/></Other>", "expected <{root}>"),
     "binary_garbage": (None, "not well-formed"),
@@ -543,10 +545,33 @@ def test_untrusted_xml_refused(tmp_path, kind, root):
                          .tobytes())
     else:
         text = text.format(root=root)
-        path.write_bytes(text.encode("utf-16") if kind.endswith("utf16") else text.encode())
+        # utf16: with a BOM; utf16be: no BOM, no XML declaration (found by the first bytes)
+        encoding = {"utf16": "utf-16", "utf16be": "utf-16-be"}.get(kind.rsplit("_", 1)[-1],
+                                                                    "utf-8")
+        path.write_bytes(text.encode(encoding))
     reader = read_pickpoints if root == "PickedPoints" else read_filter_script
     with pytest.raises(FileFormatError, match=match.format(root=root)):
         reader(path)
+
+
+@pytest.mark.parametrize("encoding", ["utf-8", "utf-16", "utf-16-be"])
+def test_meshlab_bare_doctype_is_read_in_any_encoding(tmp_path, encoding):
+    path = tmp_path / "s.pp"
+    path.write_bytes('<!DOCTYPE PickedPoints>\n<PickedPoints><point x="1" y="2" z="3" '
+                     'name="in"/></PickedPoints>\n'.encode(encoding))
+    np.testing.assert_array_equal(read_pickpoints(path).points, [[1.0, 2.0, 3.0]])
+
+
+def test_xml_refusals_are_defusedxml_s():
+    """Issue 20 item 10: the parser is defusedxml's, not a hand-written expat pass."""
+    from defusedxml.ElementTree import DefusedXMLParser
+
+    from lexfilter.io import _xml
+
+    assert issubclass(_xml._MeshLabXMLParser, DefusedXMLParser)
+    with pytest.raises(FileFormatError, match="declares entities .*; refused for safety"):
+        parse_xml(None, what="PickPoints file",
+                  text='<!DOCTYPE P [<!ENTITY a "b">]><P>&a;</P>')
 
 
 def test_oversize_xml_refused_before_reading(tmp_path):

@@ -1,62 +1,43 @@
 """Safe parsing of the small XML files users exchange (.pp, .mlx, .mlp).
 
 They come from other people: no entity declarations (billion laughs), no
-external references, a size cap; nothing in them is ever executed.
+external references, no internal DTD subset, a size cap; nothing in them is
+ever executed. The refusals are defusedxml's; MeshLab's own files start with
+a bare ``<!DOCTYPE FilterScript>`` (or ``PickedPoints``, ``MeshLabDocument``),
+which stays allowed.
 """
 
 import os
-import re
 import xml.etree.ElementTree as ET
-import xml.parsers.expat
+
+from defusedxml import DTDForbidden, EntitiesForbidden, ExternalReferenceForbidden
+from defusedxml.ElementTree import DefusedXMLParser
 
 from .._errors import FileFormatError
 
 MAX_XML_BYTES = 32 * 1024 * 1024
-# fast byte-level refusal for the common (ASCII/UTF-8) spelling; the expat
-# pass below is the real guard. Only DTD syntax is matched, so text such as
-# name="SYSTEM 'A'" in an attribute is not a false alarm.
-_FORBIDDEN = re.compile(rb"<!ENTITY|<!DOCTYPE[^>]*(\[|\sSYSTEM\s|\sPUBLIC\s)", re.I)
 
 
-class _Refused(Exception):
-    pass
+class _MeshLabXMLParser(DefusedXMLParser):
+    """defusedxml's parser, letting through a DOCTYPE that only names the root element."""
 
+    def __init__(self):
+        super().__init__(target=ET.TreeBuilder(), forbid_dtd=True, forbid_entities=True,
+                         forbid_external=True)
 
-def _parse_refusing_entities(data):
-    """ElementTree parse after an expat pass whose handlers refuse any DTD content.
-
-    The byte-level check in :func:`parse_xml` misses other encodings (a
-    UTF-16 file spells ``<!ENTITY`` with NUL bytes in between), so a first
-    expat pass, which decodes whatever the file declares, refuses an internal
-    DTD subset, entity and notation declarations and external entity
-    references (the technique of defusedxml); only then does ElementTree
-    build the tree.
-    """
-    expat = xml.parsers.expat.ParserCreate()
-
-    def doctype(name, sysid, pubid, has_internal_subset):
+    def defused_start_doctype_decl(self, name, sysid, pubid, has_internal_subset):
         if has_internal_subset or sysid or pubid:
-            raise _Refused("has a DOCTYPE with an internal subset or an external reference")
+            super().defused_start_doctype_decl(name, sysid, pubid, has_internal_subset)
 
-    def entity(name, *args):
-        raise _Refused(f"declares the entity {name!r}")
 
-    def notation(name, *args):
-        raise _Refused(f"declares the notation {name!r}")
-
-    def external(context, base, sysid, pubid):
-        raise _Refused(f"references the external entity {sysid!r}")
-
-    expat.StartDoctypeDeclHandler = doctype
-    expat.EntityDeclHandler = entity
-    expat.UnparsedEntityDeclHandler = entity
-    expat.NotationDeclHandler = notation
-    expat.ExternalEntityRefHandler = external
-    try:
-        expat.Parse(data, True)
-    except xml.parsers.expat.ExpatError as exc:
-        raise ET.ParseError(str(exc)) from None
-    return ET.fromstring(data)
+def _refusal(exc):
+    """Why a defusedxml exception refused the file, in our words."""
+    if isinstance(exc, EntitiesForbidden):
+        return f"declares the entity {exc.name!r}"
+    if isinstance(exc, ExternalReferenceForbidden):
+        return f"references the external entity {exc.sysid!r}"
+    return ("declares entities or external references (a DOCTYPE with an internal subset or "
+            "an external DTD)")
 
 
 def parse_xml(path, *, what, root_tag=None, text=None):
@@ -79,13 +60,12 @@ def parse_xml(path, *, what, root_tag=None, text=None):
         data = text.encode() if isinstance(text, str) else bytes(text)
         if len(data) > MAX_XML_BYTES:
             raise FileFormatError(f"{what} is over the {MAX_XML_BYTES}-byte limit")
-    if _FORBIDDEN.search(data):
-        raise FileFormatError(
-            f"{what} {name!r} declares entities or external references; refused for safety")
+    parser = _MeshLabXMLParser()
     try:
-        root = _parse_refusing_entities(data)
-    except _Refused as exc:
-        raise FileFormatError(f"{what} {name!r} {exc}; refused for safety") from None
+        parser.feed(data)
+        root = parser.close()
+    except (DTDForbidden, EntitiesForbidden, ExternalReferenceForbidden) as exc:
+        raise FileFormatError(f"{what} {name!r} {_refusal(exc)}; refused for safety") from None
     except ET.ParseError as exc:
         raise FileFormatError(f"{what} {name!r} is not well-formed XML: {exc}") from None
     if root_tag is not None and root.tag != root_tag:
