@@ -318,14 +318,14 @@ def _say(a, *lines, err=False):
 
 def _describe_measures(m):
     bits = []
-    if "n_faces" in m:
-        bits.append(f"{m['n_faces']} faces")
-    if m.get("topology_watertight") is not None:
-        bits.append("watertight" if m["topology_watertight"] else "not watertight")
-    if "topology_genus" in m and m.get("topology_genus") is not None:
-        bits.append(f"genus {m['topology_genus']}")
-    if "topology_boundary_loops" in m and not m.get("topology_watertight"):
-        bits.append(f"{m['topology_boundary_loops']} boundary loop(s)")
+    if "faces_number" in m:
+        bits.append(f"{m['faces_number']} faces")
+    if m.get("is_watertight") is not None:
+        bits.append("watertight" if m["is_watertight"] else "not watertight")
+    if m.get("genus") is not None:
+        bits.append(f"genus {m['genus']}")
+    if "boundary_loops" in m and not m.get("is_watertight"):
+        bits.append(f"{m['boundary_loops']} boundary loop(s)")
     if m.get("points_inserted"):
         bits.append(f"{m['points_inserted']} skipped points inserted")
     return ", ".join(bits)

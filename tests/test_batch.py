@@ -68,10 +68,10 @@ def test_batch_good_files_written_broken_ones_reported(batch_run):
     assert outputs == [f"scan{i:02d}.ply" for i in range(20)]
     for f in rep["files"]:
         if f["status"] == "ok":
-            assert f["measures"]["topology_watertight"] is True and f["seconds"] > 0
+            assert f["measures"]["is_watertight"] is True and f["seconds"] > 0
             ms = pymeshlab.MeshSet()
             ms.load_new_mesh(f["output"])
-            assert ms.current_mesh().face_number() == f["measures"]["n_faces"]
+            assert ms.current_mesh().face_number() == f["measures"]["faces_number"]
     assert "20 ok, 3 failed, 0 skipped" in p.stdout
     assert "Traceback" not in p.stderr
 

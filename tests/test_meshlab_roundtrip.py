@@ -91,16 +91,16 @@ def test_closed_filter_from_meshlab_selection_markers():
     # the markers are seeds, not surface points; every sphere point is on the surface
     assert not np.isin(faces, MARKERS).any()
     assert np.unique(faces).size == N_SPHERE
-    assert out["topology_watertight"] and out["topology_genus"] == 0
-    assert out["n_faces"] == 2 * N_SPHERE - 4 == faces.shape[0]
+    assert out["is_watertight"] and out["genus"] == 0
+    assert out["faces_number"] == 2 * N_SPHERE - 4 == faces.shape[0]
 
 
 def test_open_filter_from_meshlab_selection_ring():
     ms = load(data("sphere_ring_meshlab.ply"))
     out = ms.generate_surface_reconstruction_lexicographic_open(boundarysource="selection")
     faces = ms.current_mesh().face_matrix()
-    assert out["topology_boundary_loops"] == 1 and out["topology_manifold"]
-    assert out["topology_euler_characteristic"] == 1  # a disc
+    assert out["boundary_loops"] == 1 and out["is_mesh_two_manifold"]
+    assert out["euler_characteristic"] == 1  # a disc
     assert np.isin(RING, faces).all()
     # the patch is a cap: all of it on one side of the equator
     z = ms.current_mesh().vertex_matrix()[np.unique(faces), 2]
@@ -121,7 +121,7 @@ def test_closed_filter_from_pp():
     ms = load(data("sphere_ring.ply"))
     out = ms.generate_surface_reconstruction_lexicographic_closed(
         seedsource="pickpoints", ppfile=data("sphere_ring_picked_points.pp"))
-    assert out["topology_watertight"] and out["topology_genus"] == 0
+    assert out["is_watertight"] and out["genus"] == 0
     assert out["points_used"] == N_SPHERE + RING.size
 
 
@@ -130,7 +130,7 @@ def test_open_filter_from_pp_snaps_and_routes():
     out = ms.generate_surface_reconstruction_lexicographic_open(
         boundarysource="pickpoints", ppfile=data("sphere_ring_boundary.pp"))
     faces = ms.current_mesh().face_matrix()
-    assert out["topology_boundary_loops"] == 1 and out["topology_euler_characteristic"] == 1
+    assert out["boundary_loops"] == 1 and out["euler_characteristic"] == 1
     assert np.isin(RING[::2], faces).all()  # the 8 picked ring points, snapped
 
 
@@ -175,7 +175,7 @@ def test_meshlabserver_round_trip_closed(tmp_path):
     project = str(tmp_path / "back.mlp")
     log = run_meshlabserver("-i", result, "-o", back, "-w", project)
     nv, nf = map(int, re.search(r"\((\d+) vn (\d+) fn\)", log).groups())
-    assert (nv, nf) == (N_SPHERE + MARKERS.size, out["n_faces"])
+    assert (nv, nf) == (N_SPHERE + MARKERS.size, out["faces_number"])
     assert os.path.exists(project)
     ms_back = load(back)
     np.testing.assert_array_equal(ms_back.current_mesh().face_matrix(),

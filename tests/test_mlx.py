@@ -128,10 +128,10 @@ def test_mixed_script_runs_native_then_ours(tmp_path, monkeypatch):
     ms = meshset(sphere(1200, sigma=0.01))
     results = apply_filter_script(ms, "mixed.mlx")
     assert [r["lexfilter"] for r in results] == [False, True]
-    assert results[1]["result"]["topology_watertight"] is True
+    assert results[1]["result"]["is_watertight"] is True
     assert ms.mesh_number() == 2
     assert ms.mesh(0).vertex_normal_matrix().any()      # the native filter ran on the cloud
-    assert ms.current_mesh().face_number() == results[1]["result"]["n_faces"] > 0
+    assert ms.current_mesh().face_number() == results[1]["result"]["faces_number"] > 0
 
 
 @pytest.mark.parametrize("name, params", [

@@ -70,8 +70,8 @@ def test_closed_filter_as_a_user_runs_it(tmp_path):
     # the cloud layer is left untouched
     assert np.array_equal(ms.mesh(0).vertex_matrix(), v0)
     assert np.array_equal(ms.mesh(0).face_matrix(), f0)
-    assert out["topology_watertight"] and out["topology_genus"] == 0
-    assert out["n_faces"] == new.face_number() == 56172
+    assert out["is_watertight"] and out["genus"] == 0
+    assert out["faces_number"] == new.face_number() == 56172
     assert out["seed_source"] == "persistence"
     # PyMeshLab agrees on the topology of the new layer
     topo = ms.get_topological_measures()
@@ -89,7 +89,7 @@ def test_closed_filter_with_pickpoints_and_enum_as_int(tmp_path):
     ms = _meshset(p)
     out = ms.generate_surface_reconstruction_lexicographic_closed(
         seedsource=2, ppfile=str(pp), makemanifold=True, backend="qhull")
-    assert out["seed_source"] == "explicit" and out["topology_genus"] == 1
+    assert out["seed_source"] == "explicit" and out["genus"] == 1
 
 
 def test_closed_filter_inserting_skipped_points():
@@ -116,8 +116,52 @@ def test_closed_filter_with_selected_markers():
     assert ms.current_mesh().selected_vertex_number() == 1
     out = ms.generate_surface_reconstruction_lexicographic_closed(seedsource="selection")
     faces = ms.current_mesh().face_matrix()
-    assert out["topology_watertight"] and 5000 not in faces  # the marker is no surface vertex
+    assert out["is_watertight"] and 5000 not in faces  # the marker is no surface vertex
     assert ms.current_mesh().vertex_number() == 5001
+
+
+# keys the filters share with PyMeshLab's get_topological_measures (issue 20, item 8)
+PYMESHLAB_TOPOLOGY_KEYS = ("faces_number", "edges_number", "vertices_number",
+                           "unreferenced_vertices", "boundary_edges", "non_two_manifold_edges",
+                           "non_two_manifold_vertices", "connected_components_number",
+                           "is_mesh_two_manifold")
+
+
+@pytest.mark.parametrize("kind", ["closed_markers", "closed_nonmanifold", "open"])
+def test_returned_topology_uses_pymeshlab_names_and_values(tmp_path, kind):
+    """The returned dict says what ms.get_topological_measures() says on the new layer,
+    under the same names; no duplicate face count, no argument in a stage name."""
+    if kind == "open":  # a cap bounded by a picked ring
+        p = sphere(900, sigma=0.01, seed=1)
+        t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+        ring = np.c_[np.cos(t), np.sin(t), np.zeros_like(t)]
+        write_pickpoints(tmp_path / "ring.pp", ring)
+        ms = _meshset(np.r_[p[p[:, 2] > 0.05], ring])
+        out = ms.generate_surface_reconstruction_lexicographic_open(
+            boundarysource="pickpoints", ppfile=str(tmp_path / "ring.pp"), backend="qhull")
+        assert out["boundary_loops"] == 1 and out["boundary_cycle_edges"] == 24
+    else:
+        p = sphere(4000, sigma=0.02 if kind == "closed_nonmanifold" else 0.0, seed=6)
+        ms = _meshset(np.vstack([p, [[0.0, 0.0, 0.0]]]))  # a marker, left out of the mesh
+        ms.compute_selection_by_condition_per_vertex(condselect="(x*x+y*y+z*z) < 0.01")
+        out = ms.generate_surface_reconstruction_lexicographic_closed(seedsource="selection",
+                                                                      backend="qhull")
+    theirs = ms.get_topological_measures()
+    faces = ms.current_mesh().face_matrix()
+    edges = np.sort(np.r_[faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]], axis=1)
+    per_edge = np.unique(edges, axis=0, return_counts=True)[1]
+    assert out["non_two_manifold_edges"] == np.count_nonzero(per_edge > 2)
+    # PyMeshLab's own count of an edge in 4+ faces varies between runs (1 or 3 for the
+    # same mesh), so that key is compared on the counted edges above only
+    keys = [k for k in PYMESHLAB_TOPOLOGY_KEYS if k != "non_two_manifold_edges"
+            or per_edge.max() <= 3]
+    assert {k: out[k] for k in keys} == {k: theirs[k] for k in keys}
+    if kind == "closed_nonmanifold":
+        assert not out["is_mesh_two_manifold"] and out["genus"] is None
+    if kind == "closed_markers":
+        assert out["unreferenced_vertices"] >= 1 and out["genus"] == theirs["genus"] == 0
+    assert not [k for k in out if k.startswith("topology_") or k == "n_faces"]
+    assert not [k for k in out if k.startswith("seconds_") and k[-1].isdigit()]
 
 
 def test_closed_filter_with_normals():
@@ -125,7 +169,7 @@ def test_closed_filter_with_normals():
     ms = pymeshlab.MeshSet()
     ms.add_mesh(pymeshlab.Mesh(vertex_matrix=p, v_normals_matrix=p / np.linalg.norm(p, axis=1)[:, None]))
     out = ms.generate_surface_reconstruction_lexicographic_closed(seedsource="normals")
-    assert out["seed_source"] == "normals" and out["topology_watertight"]
+    assert out["seed_source"] == "normals" and out["is_watertight"]
 
 
 def test_open_filter_from_selection_pickpoints_and_edge_layer(tmp_path):
@@ -141,7 +185,7 @@ def test_open_filter_from_selection_pickpoints_and_edge_layer(tmp_path):
     ms.compute_selection_by_condition_per_vertex(condselect="abs(z) < 1e-9")
     a = ms.generate_surface_reconstruction_lexicographic_open()
     fa = ms.current_mesh().face_matrix()
-    assert a["topology_boundary_loops"] == 1 and a["topology_euler_characteristic"] == 1
+    assert a["boundary_loops"] == 1 and a["euler_characteristic"] == 1
 
     pp = tmp_path / "rim.pp"
     write_pickpoints(pp, rim + 1e-4)  # picked near, snapped onto the cloud
@@ -149,7 +193,7 @@ def test_open_filter_from_selection_pickpoints_and_edge_layer(tmp_path):
     b = ms.generate_surface_reconstruction_lexicographic_open(boundarysource="pickpoints",
                                                               ppfile=str(pp))
     fb = ms.current_mesh().face_matrix()
-    assert b["topology_boundary_loops"] == 1
+    assert b["boundary_loops"] == 1
     assert {tuple(sorted(f)) for f in fa} == {tuple(sorted(f)) for f in fb}
 
     edges = np.stack([np.arange(rim_n), (np.arange(rim_n) + 1) % rim_n], axis=1)
@@ -158,7 +202,7 @@ def test_open_filter_from_selection_pickpoints_and_edge_layer(tmp_path):
     ms.set_current_mesh(0)
     c = ms.generate_surface_reconstruction_lexicographic_open(boundarysource="edgelayer",
                                                               boundarymesh=rim_id)
-    assert c["topology_boundary_loops"] == 1
+    assert c["boundary_loops"] == 1
     assert {tuple(sorted(f)) for f in ms.current_mesh().face_matrix()} == \
         {tuple(sorted(f)) for f in fa}
     assert ms.mesh_number() == 5

@@ -96,7 +96,9 @@ def apply_closed(ms, params, *, loaded_from=None):
     faces = result.faces if keep is None else keep[result.faces]
     _new_layer(ms, points, faces, f"{label} lexicographic closed")
     out = result.measures()
-    out["n_faces"] = int(faces.shape[0])
+    # the new layer also holds the seed markers left out of the triangulation
+    out.update(vertices_number=int(points.shape[0]),
+               unreferenced_vertices=int(points.shape[0]) - int(np.unique(faces).size))
     return out
 
 
@@ -150,9 +152,7 @@ def apply_open(ms, params, *, loaded_from=None):
     result = reconstruct_open(points, complex=params["complex"], radius=radius,
                               backend=params["backend"], **boundary)
     _new_layer(ms, points, result.faces, f"{label} lexicographic open")
-    out = result.measures()
-    out["n_faces"] = int(result.faces.shape[0])
-    return out
+    return result.measures()
 
 
 FILTERS = {

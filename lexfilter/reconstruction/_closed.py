@@ -130,16 +130,30 @@ class ClosedReconstruction:
     info: ReconstructionInfo
 
     def measures(self):
-        """Flat dict of scalar measures (what the PyMeshLab filter returns)."""
-        d = {f"topology_{k}": v for k, v in self.topology.as_dict().items()}
+        """Flat dict of scalar measures (what the PyMeshLab filter returns).
+
+        Topology under PyMeshLab's names (:meth:`SurfaceTopology.measures`),
+        then the run: points used, seeds, ``seconds_<stage>`` per stage.
+        """
+        d = self.topology.measures(self.info.n_points)
         d.update(points_used=self.info.points_used, point_share=self.info.point_share,
                  n_dropped_points=int(self.info.dropped_points.size), backend=self.info.backend,
                  seed_source=self.seeds.source, n_seeds=int(self.seeds.tetrahedra.size),
                  seed_message=self.seeds.message,
                  points_inserted=int((self.info.insertion or {}).get("points_inserted", 0)),
                  total_seconds=float(self.info.seconds))
-        d.update({f"seconds_{k}": v for k, v in self.info.timings.items()})
+        d.update(stage_seconds(self.info.timings))
         return d
+
+
+def stage_seconds(timings):
+    """``seconds_<stage>`` measures; a stage cached per argument (``voids_16``: the 16
+    most persistent voids) is reported under its plain name."""
+    out = {}
+    for k, v in timings.items():
+        name = "voids" if k.startswith("voids_") else k
+        out[f"seconds_{name}"] = out.get(f"seconds_{name}", 0.0) + v
+    return out
 
 
 def _points_or_none(value, name):

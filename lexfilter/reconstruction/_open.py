@@ -55,13 +55,17 @@ class OpenReconstruction:
     complex: str
 
     def measures(self):
-        d = {f"topology_{k}": v for k, v in self.topology.as_dict().items()}
+        """Flat dict of scalar measures (what the PyMeshLab filter returns); topology
+        under PyMeshLab's names, see :meth:`SurfaceTopology.measures`."""
+        from ._closed import stage_seconds
+
+        d = self.topology.measures(self.info.n_points)
         d.update(points_used=self.info.points_used, point_share=self.info.point_share,
                  backend=self.info.backend, complex=self.complex,
-                 boundary_edges=int(self.boundary_edges.shape[0]),
+                 boundary_cycle_edges=int(self.boundary_edges.shape[0]),
                  routed_segments=len(self.routed_segments),
                  total_seconds=float(self.info.seconds))
-        d.update({f"seconds_{k}": v for k, v in self.info.timings.items()})
+        d.update(stage_seconds(self.info.timings))
         return d
 
 

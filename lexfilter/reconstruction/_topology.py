@@ -59,6 +59,31 @@ class SurfaceTopology:
     def as_dict(self):
         return dataclasses.asdict(self)
 
+    def measures(self, n_vertices):
+        """Flat measures under PyMeshLab's ``get_topological_measures`` names.
+
+        Keys that PyMeshLab also returns mean the same there, on a layer of
+        `n_vertices` vertices holding these faces: ``faces_number``,
+        ``edges_number``, ``vertices_number``, ``unreferenced_vertices``,
+        ``boundary_edges``, ``non_two_manifold_edges``,
+        ``non_two_manifold_vertices``, ``connected_components_number``,
+        ``is_mesh_two_manifold``. Ours only: ``is_watertight``,
+        ``is_oriented``, ``euler_characteristic``, ``boundary_loops`` and
+        ``genus``, which is None unless the surface is a closed orientable
+        2-manifold (PyMeshLab's ``genus`` and ``number_holes`` mean something
+        else on open or non-manifold meshes, so they are not reused).
+        """
+        return dict(faces_number=self.n_faces, edges_number=self.n_edges,
+                    vertices_number=int(n_vertices),
+                    unreferenced_vertices=int(n_vertices) - self.n_vertices,
+                    boundary_edges=self.boundary_edges,
+                    non_two_manifold_edges=self.nonmanifold_edges,
+                    non_two_manifold_vertices=self.nonmanifold_vertices,
+                    connected_components_number=self.components,
+                    is_mesh_two_manifold=self.manifold, is_watertight=self.watertight,
+                    is_oriented=self.oriented, euler_characteristic=self.euler_characteristic,
+                    boundary_loops=self.boundary_loops, genus=self.genus)
+
 
 # --------------------------------------------------------------------------
 # the edge table by a counting sort of the corners around each vertex
