@@ -38,6 +38,7 @@ import hashlib
 import json
 import os
 import re
+import shutil
 import signal
 import sys
 import time
@@ -46,12 +47,20 @@ import warnings
 
 from ._errors import FileFormatError, FilterScriptError, LexfilterError
 
-__all__ = ["Task", "FileResult", "BatchReport", "MESH_EXTENSIONS", "discover_inputs",
+__all__ = ["Task", "FileResult", "BatchReport", "MESH_EXTENSIONS", "FACE_FORMATS",
+           "POINT_FORMATS", "check_output_format", "discover_inputs",
            "plan_outputs", "process_file", "run_batch", "write_report", "clean_stale_temps"]
 
 #: Extensions taken from a folder (PyMeshLab loads more; name files explicitly or by glob).
 MESH_EXTENSIONS = ("ply", "obj", "off", "stl", "xyz", "pts", "ptx", "e57", "asc", "3ds", "dae",
-                   "gts", "tri", "vmi", "wrl", "x3d", "x3dv", "ctm", "apts", "nxs", "nxz")
+                   "gts", "tri", "vmi", "wrl", "x3d", "x3dv", "ctm", "apts", "nxs", "nxz", "npy")
+
+#: Output formats PyMeshLab writes with the faces (each checked by a save and a reload,
+#: dxf by its 3DFACE records: PyMeshLab cannot read it back).
+FACE_FORMATS = ("ply", "obj", "off", "stl", "wrl", "x3d", "dae", "3ds", "ctm", "3mf", "dxf")
+#: Output formats PyMeshLab writes with the points only: fine for a script that keeps a
+#: cloud, never for our reconstructions.
+POINT_FORMATS = ("xyz", "e57")
 
 RECORD_DIR = ".lexfilter"
 _TEMP_RE = re.compile(r"^\..+\.tmp-(\d+)(\.[^.]+)?$")
@@ -232,6 +241,31 @@ def plan_outputs(inputs, outdir, *, ext="ply", suffix=""):
     return outs
 
 
+def check_output_format(output, kind, *, project=False):
+    """Refuse, before any work, an output format that PyMeshLab cannot write or that
+    would lose the faces of a reconstruction (`kind` ``"closed"`` / ``"open"``).
+
+    Raises FileFormatError naming the extension and the formats that work.
+    """
+    ext = os.path.splitext(os.fspath(output))[1].lower().lstrip(".")
+    faces = ", ".join(FACE_FORMATS)
+    if kind in ("closed", "open") and ext in POINT_FORMATS:
+        raise FileFormatError(
+            f"output {os.fspath(output)!r}: .{ext} holds points only, the faces of the {kind} "
+            f"reconstruction would be lost; use one of {faces}")
+    if ext not in FACE_FORMATS + POINT_FORMATS:
+        raise FileFormatError(
+            f"output {os.fspath(output)!r}: "
+            + (f"unknown output format '.{ext}'" if ext else "no extension to choose a format")
+            + f"; use one of {faces}" + ("" if kind in ("closed", "open") else
+                                         f" (points only: {', '.join(POINT_FORMATS)})"))
+    if project and ext == "obj":
+        raise FileFormatError(
+            "--project with an .obj output: MeshLab 2020.09 (meshlabserver and the GUI's "
+            "importer) aborts on every OBJ file with faces, its own included, so the project "
+            "would not open there; write .ply (or drop --project)")
+
+
 def _pid_alive(pid):
     try:
         os.kill(pid, 0)
@@ -250,7 +284,11 @@ def clean_stale_temps(outdir):
             m = _TEMP_RE.match(f)
             if m and not _pid_alive(int(m.group(1))):
                 with contextlib.suppress(OSError):
-                    os.remove(os.path.join(outdir, f))
+                    p = os.path.join(outdir, f)
+                    if os.path.isdir(p):  # the folder of a save under the final name
+                        shutil.rmtree(p)
+                    else:
+                        os.remove(p)
                     removed.append(f)
     return removed
 
@@ -350,39 +388,140 @@ def _one_line(text):
     return " ".join(str(text).split())
 
 
+def _ply_vertex_properties(path):
+    """Property names of a PLY's vertex element (None if not a readable PLY header)."""
+    with open(path, "rb") as fh:
+        head = fh.read(64 * 1024)
+    if not head.startswith(b"ply"):
+        return None
+    names, in_vertex = [], False
+    for line in head.split(b"end_header")[0].splitlines():
+        words = line.split()
+        if words[:1] == [b"element"]:
+            in_vertex = words[1:2] == [b"vertex"]
+        elif in_vertex and words[:1] == [b"property"] and len(words) >= 3:
+            names.append(words[-1].decode("ascii", "replace"))
+    return names
+
+
+def _why_no_points(path):
+    """Why PyMeshLab read no 3D vertex from `path`, when the file says it (else None)."""
+    ext = os.path.splitext(path)[1].lower()
+    try:
+        if ext == ".ply":
+            props = _ply_vertex_properties(path)
+            if props is not None and not {"x", "y", "z"} <= set(props):
+                return (f"its PLY vertices have properties ({', '.join(props) or 'none'}) "
+                        f"without all of x, y, z: lexfilter needs 3D points")
+        elif ext in _TEXT_POINT_FORMATS and ext not in (".obj", ".off"):
+            with open(path, "rb") as fh:
+                for line in fh:
+                    cols = line.split()
+                    if cols and not cols[0].startswith(b"#"):
+                        if len(cols) < 3:
+                            return (f"its first row has {len(cols)} column(s); PyMeshLab reads "
+                                    f"{ext} files as 'x y z [nx ny nz]' per line: lexfilter "
+                                    f"needs 3D points")
+                        break
+    except OSError:
+        pass
+    return None
+
+
+def _load_npy(ms, path):
+    """An ``(n, 3)`` array saved by ``np.save`` as a new layer (what the viewer reads)."""
+    import numpy as np
+    import pymeshlab
+
+    try:
+        points = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise FileFormatError(f"cannot load {path!r}: {_one_line(exc)}") from None
+    if points.ndim != 2 or points.shape[1] != 3 or points.dtype.kind not in "fiu":
+        raise FileFormatError(f"{path!r} holds a {points.dtype} array of shape {points.shape}; "
+                              f"expected (n, 3) coordinates")
+    bad = np.flatnonzero(~np.isfinite(points).all(axis=1))
+    if bad.size:
+        raise FileFormatError(f"{path!r} row {int(bad[0])}: non-finite coordinate "
+                              f"({points[bad[0]].tolist()}); fix or remove it first")
+    if points.shape[0] == 0:
+        raise FileFormatError(f"{path!r} has no point")
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=np.ascontiguousarray(points, dtype=np.float64)),
+                os.path.basename(path))
+
+
 def _load(ms, path):
-    """Load `path` as a new current layer; PyMeshLab's messages silenced, cwd kept."""
+    """Load `path` as a new current layer; PyMeshLab's messages silenced, cwd kept.
+
+    Also reads ``.npy`` arrays of shape ``(n, 3)``.
+    """
     from .io._mlx import captured_native_stdout
     path = os.path.abspath(os.fspath(path))
+    if os.path.isdir(path):
+        raise FileFormatError(f"{path!r} is a folder, not a scan (batch takes folders)")
+    if not os.path.exists(path):
+        raise FileFormatError(f"{path!r} does not exist")
+    if path.lower().endswith(".npy"):
+        _load_npy(ms, path)
+        return
     cwd = os.getcwd()
     try:
         with captured_native_stdout():
             ms.load_new_mesh(path)
     except Exception as exc:  # PyMeshLabException
-        raise FileFormatError(f"cannot load {path!r}: {_one_line(exc)}") from None
+        why = _why_no_points(path)
+        raise FileFormatError(f"cannot load {path!r}: "
+                              + (why if why else _one_line(exc))) from None
     finally:
         if os.getcwd() != cwd:   # MeshLab's loaders change directory (and not back on errors)
             os.chdir(cwd)
     if ms.current_mesh().vertex_number() == 0:
-        raise FileFormatError(f"{path!r} has no vertex")
+        why = _why_no_points(path)
+        raise FileFormatError(f"{path!r} has no vertex" + (f": {why}" if why else ""))
     _check_nothing_dropped(ms, path)
 
 
-def _save(ms, path):
+def _save(ms, path, name=None):
+    """Save the current layer to `path`. Writers that put the file name in the file (the
+    OBJ header's ``# Object``) see `name`: the mesh is written as `name` in a private
+    folder next to `path`, then moved onto it."""
     from .io._mlx import captured_native_stdout
+    path = os.fspath(path)
     cwd = os.getcwd()
+    folder = None
+    target = path
+    if name:
+        folder = os.path.splitext(path)[0] + ".d"  # .<stem>.tmp-<pid>.d: clean_stale_temps
+        os.makedirs(folder, exist_ok=True)
+        target = os.path.join(folder, name)
     try:
         with captured_native_stdout():
-            ms.save_current_mesh(os.fspath(path))
+            ms.save_current_mesh(target)
+        if folder:
+            os.replace(target, path)
     except Exception as exc:
-        raise FileFormatError(f"cannot save {os.fspath(path)!r}: {_one_line(exc)}") from None
+        raise FileFormatError(f"cannot save {name or path!r}: {_one_line(exc)}") from None
     finally:
         if os.getcwd() != cwd:
             os.chdir(cwd)
+        if folder:
+            shutil.rmtree(folder, ignore_errors=True)
+
+
+def _staged(progress, stage, fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` reported to `progress` as one stage."""
+    if progress is None:
+        return fn(*args, **kwargs)
+    progress(stage, None)
+    t0 = time.perf_counter()
+    out = fn(*args, **kwargs)
+    progress(stage, time.perf_counter() - t0)
+    return out
 
 
 def process_file(input, output, task, *, key=None, project=False, overwrite=False,
-                 forbidden=(), record=True, max_memory=None, check_memory=None, commit=None):
+                 forbidden=(), record=True, max_memory=None, check_memory=None, commit=None,
+                 progress=None):
     """Load `input`, apply `task`, save `output` atomically; return a FileResult.
 
     Never raises for a problem with the file: it is reported in the result.
@@ -392,7 +531,9 @@ def process_file(input, output, task, *, key=None, project=False, overwrite=Fals
     called once the temp file is complete, before the record and the rename;
     when it returns False the output is left to another attempt of the same
     file (distributed batches): nothing is renamed or recorded and the result
-    says ``detail="superseded"``.
+    says ``detail="superseded"``. `progress(stage, seconds)`, if given, is called before
+    (``seconds=None``) and after each stage: ``"load"``, the reconstruction's stages
+    (:class:`~lexfilter.Reconstructor`), ``"save"``.
     """
     import pymeshlab
 
@@ -407,6 +548,7 @@ def process_file(input, output, task, *, key=None, project=False, overwrite=Fals
     keep = record
     record = dict(input=os.path.abspath(input), output=os.path.abspath(output), settings=key)
     try:
+        check_output_format(output, task.kind, project=project)
         real_out = os.path.realpath(output)
         if real_out == os.path.realpath(input) or real_out in forbidden:
             raise FileFormatError(f"refusing to write {output!r}: it is an input of this batch")
@@ -419,7 +561,7 @@ def process_file(input, output, task, *, key=None, project=False, overwrite=Fals
         with warnings.catch_warnings(record=True) as caught, \
                 memory_budget(max_memory, check=check_memory):
             warnings.simplefilter("always")
-            _load(ms, input)
+            _staged(progress, "load", _load, ms, input)
             if task.kind == "script":
                 from .io._mlx import apply_filter_script
                 steps = apply_filter_script(ms, task.script, loaded_from=input)
@@ -437,11 +579,12 @@ def process_file(input, output, task, *, key=None, project=False, overwrite=Fals
                     kw.update(boundarysource="edgelayer", boundarymesh=ms.current_mesh_id())
                     ms.set_current_mesh(cloud_id)
                 params = coerce_parameters(spec, kw)
-                measures = FILTERS[spec["python_name"]](ms, params, loaded_from=input)
+                measures = FILTERS[spec["python_name"]](ms, params, loaded_from=input,
+                                                        progress=progress)
         res.warnings = [str(w.message) for w in caught]
         res.measures = _jsonable(measures)
         os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
-        _save(ms, tmp)
+        _staged(progress, "save", _save, ms, tmp, name=os.path.basename(output))
         if commit is not None and not commit(res):
             res.status, res.detail = "ok", "superseded"
             return res
@@ -667,6 +810,7 @@ def run_batch(inputs, outdir, task, *, jobs=1, resume=False, retry_failed=False,
     """
     t0 = time.perf_counter()
     key = task.validate()
+    check_output_format(f"<name>{suffix}.{ext.lstrip('.')}", task.kind, project=project)
     os.makedirs(outdir, exist_ok=True)
     clean_stale_temps(outdir)
     outputs = plan_outputs(inputs, outdir, ext=ext, suffix=suffix)

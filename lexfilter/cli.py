@@ -6,9 +6,11 @@ filter options come from ``plugin_manifest.json``, like the PyMeshLab filters.
 """
 
 import argparse
+import contextlib
 import json
 import os
 import sys
+import threading
 import traceback
 import warnings
 
@@ -18,22 +20,27 @@ from ._errors import LexfilterError
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_PARTIAL", "EXIT_FAILED"]
 
 EXIT_OK, EXIT_USAGE, EXIT_PARTIAL, EXIT_FAILED = 0, 1, 2, 3
+EXIT_PIPE = 141  # what a shell reports for a program killed by SIGPIPE
 
 EPILOG = """\
 exit codes:
   0  success: every file ok (or skipped by --resume)
-  1  usage error: bad arguments, an invalid filter script, no input found;
+  1  usage error, found before any work: bad arguments, an invalid filter
+     script, no input found, an output that exists (without --overwrite) or
+     whose format cannot hold the result; view: polyscope missing, no display;
      nothing was processed
   2  partial failure: some files failed, the others were written (see the
      summary table and --report)
   3  failure: every file that was processed failed (for closed/open/info:
      the one file failed)
+  141 stdout was closed early (e.g. piped into head)
 
 errors print one line; add --verbose or --debug for the traceback.
 """
 
-_SEEDS = {"auto": "automatic", "selection": "selection", "pickpoints": "pickpoints",
-          "normals": "normals"}
+# the filter's seedsource values; "auto" stays accepted (the CLI's name before 2026-12)
+_SEEDS = {"automatic": "automatic", "auto": "automatic", "selection": "selection",
+          "pickpoints": "pickpoints", "normals": "normals"}
 
 
 def _default(filter_kind, name):
@@ -71,10 +78,12 @@ def _backend_option(g):
 def _closed_options(p, *, backend=True):
     g = p.add_argument_group("closed reconstruction")
     g.add_argument("--seeds", choices=list(_SEEDS), default=None,
-                   help="where inside/outside seeds come from: auto (most persistent voids), "
+                   metavar="{" + ",".join(k for k in _SEEDS if k != "auto") + "}",
+                   help="where inside/outside seeds come from (the filter's seedsource): "
+                        "automatic (most persistent voids; 'auto' is accepted too), "
                         "selection (selected vertices), pickpoints (a .pp file, default "
                         "'<scan>_picked_points.pp' next to the scan), normals (offsets along "
-                        "vertex normals) (default: auto)")
+                        "vertex normals) (default: automatic)")
     g.add_argument("--selection-side", choices=["inside", "outside"], default=None,
                    help="with --seeds selection: the selected vertices mark this side "
                         "(default: inside)")
@@ -102,7 +111,7 @@ def _open_options(p, *, required, backend=True):
                    help="the boundary cycle: selection (selected vertices, ordered into a "
                         "cycle), pickpoints ('<scan>_picked_points.pp'), a .pp FILE (points in "
                         "order), or a mesh FILE whose edges are the polyline"
-                        + ("" if required else " (default: selection)"))
+                        + ("" if required else "; required with --filter open"))
     g.add_argument("--snap-distance", type=float, metavar="D", default=None,
                    help="farthest a boundary point may be from the cloud, absolute; "
                         "0 = automatic, 1%% of the bounding box diagonal (default: 0)")
@@ -139,7 +148,9 @@ def _batch_options(p):
                    help="also write OUTDIR/<stem>.mlp, a MeshLab project with the cloud "
                         "and the result as layers")
     g.add_argument("--ext", default="ply", metavar="EXT",
-                   help="output format by extension: ply, obj, off, stl, ... (default: ply)")
+                   help="output format by extension: ply, obj, off, stl, ...; formats that "
+                        "hold points only (xyz, e57) are refused for closed/open, and obj "
+                        "with --project (MeshLab 2020.09 cannot open OBJ) (default: ply)")
     g.add_argument("--suffix", default="", metavar="S",
                    help="output names are <stem><S>.<EXT> (default: none)")
     g.add_argument("--timeout", type=float, metavar="SECONDS", default=None,
@@ -268,7 +279,10 @@ def _closed_params(a):
 def _open_params(a, *, allow_mesh):
     out, mesh = {}, None
     b = a.boundary
-    if b in (None, "selection"):
+    if b is None:  # batch: required there too, like the open subcommand's
+        raise _Usage("--filter open needs --boundary: selection or pickpoints (each scan's "
+                     "'<scan>_picked_points.pp')")
+    if b == "selection":
         out["boundarysource"] = "selection"
     elif b == "pickpoints":
         out["boundarysource"] = "pickpoints"
@@ -333,6 +347,92 @@ def _describe_measures(m):
 
 # ----------------------------------------------------------------------------- commands
 
+class _StageBar:
+    """A tqdm bar over the stages of one reconstruction (``progress(stage, seconds)``).
+
+    The number of stages is a guess until the end (it depends on the seeds):
+    the bar's total grows when more come, and reaches it when the file is done.
+    """
+
+    # what each stage is called on the bar; "voids_16" is cached per argument
+    _LABELS = {"load": "loading", "delaunay": "Delaunay triangulation",
+               "dual_graph": "dual graph", "order": "triangle order",
+               "filtration_values": "filtration values", "voids": "persistent voids",
+               "orientation": "orienting tetrahedra", "faces_outward": "outward faces",
+               "order_rank": "triangle ranks", "locator": "seed location", "save": "saving"}
+
+    def __init__(self, expected):
+        from tqdm.auto import tqdm
+        try:  # a terminal that reports no size (a bare pty) would hide tqdm's bar
+            size = os.get_terminal_size(sys.stderr.fileno())
+            width, height = size.columns or 80, size.lines or 24
+        except OSError:
+            width, height = 80, 24
+        self.bar = tqdm(total=expected, unit="stage", file=sys.stderr, leave=False, ncols=width,
+                        nrows=height,
+                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n}/{total} stages "
+                                   "[{elapsed}]")
+        self.started = set()
+        # the elapsed time keeps moving during a long stage (tqdm redraws only on updates)
+        self._stop = threading.Event()
+        self._ticker = threading.Thread(target=self._tick, name="lexfilter-bar", daemon=True)
+        self._ticker.start()
+
+    def _tick(self):
+        while not self._stop.wait(0.5):
+            self.bar.refresh()
+
+    def __call__(self, stage, seconds):
+        name = "voids" if stage.startswith("voids_") else stage
+        if seconds is None:
+            self.started.add(stage)
+            if len(self.started) > self.bar.total:
+                self.bar.total = len(self.started)
+            self.bar.set_description_str(self._LABELS.get(name, name.replace("_", " ")))
+        else:
+            self.bar.update(1)
+
+    def close(self):
+        self._stop.set()
+        self._ticker.join()
+        self.bar.close()
+
+
+def _stage_bar(a, kind, params):
+    """The stage bar when stderr is a terminal and not --quiet, else None."""
+    if a.quiet or not sys.stderr.isatty():
+        return None
+    # load, save and the Reconstructor stages of a typical run of each pipeline
+    expected = {"closed": 10 if params.get("seedsource", "automatic") == "automatic" else 9,
+                "open": 6}[kind]
+    return _StageBar(expected)
+
+
+def _check_single_paths(a, kind):
+    """Usage problems of closed/open, found before any work (exit code 1)."""
+    from .batch import check_output_format
+
+    if os.path.isdir(a.input):
+        raise _Usage(f"input {a.input!r} is a folder; closed/open take one scan, "
+                     f"'lexfilter batch {a.input} -o OUTDIR --filter {kind}' takes a folder")
+    if not os.path.isfile(a.input):
+        raise _Usage(f"input {a.input!r} does not exist")
+    try:
+        check_output_format(a.output, kind, project=a.project)
+    except LexfilterError as exc:
+        raise _Usage(str(exc)) from None
+    if os.path.exists(a.output) and os.path.realpath(a.output) == os.path.realpath(a.input):
+        raise _Usage(f"-o {a.output!r} is the input file; write the result under another name")
+    if os.path.isdir(a.output):
+        raise _Usage(f"-o {a.output!r} is a folder; give a file name such as "
+                     f"{os.path.join(a.output, 'mesh.ply')!r}")
+    if os.path.exists(a.output) and not a.overwrite:
+        raise _Usage(f"output {a.output!r} exists; pass --overwrite to replace it")
+    out_dir = os.path.dirname(os.path.abspath(a.output))
+    if not os.path.isdir(out_dir):
+        raise _Usage(f"output folder {out_dir!r} does not exist")
+
+
 def _cmd_single(a, kind):
     from .batch import Task, process_file
 
@@ -341,14 +441,16 @@ def _cmd_single(a, kind):
     else:
         params, mesh = _open_params(a, allow_mesh=True)
         task = Task("open", params, boundary_mesh=mesh)
-    if not os.path.isfile(a.input):
-        raise _Usage(f"input {a.input!r} does not exist")
+    _check_single_paths(a, kind)
     key = task.validate()
-    out_dir = os.path.dirname(os.path.abspath(a.output))
-    if not os.path.isdir(out_dir):
-        raise _Usage(f"output folder {out_dir!r} does not exist")
-    r = process_file(a.input, a.output, task, key=key, project=a.project,
-                     overwrite=a.overwrite, record=False, **_memory_kwargs(a))
+    mem = _memory_kwargs(a)
+    bar = _stage_bar(a, kind, task.params)
+    try:
+        r = process_file(a.input, a.output, task, key=key, project=a.project,
+                         overwrite=a.overwrite, record=False, progress=bar, **mem)
+    finally:
+        if bar is not None:
+            bar.close()
     if a.verbose or a.debug:
         for w in r.warnings:
             print(f"lexfilter: warning: {w}", file=sys.stderr)
@@ -386,6 +488,14 @@ def _cmd_batch(a, task, specs):
             raise _Usage("--timeout is not supported with --scheduler yet")
         dask = dict(scheduler=a.scheduler, retries=a.retries)
     inputs = discover_inputs(specs)
+    if not (a.overwrite or a.resume):  # else every file would fail with "exists", late
+        from .batch import plan_outputs
+        existing = [o for o in plan_outputs(inputs, a.output, ext=a.ext, suffix=a.suffix)
+                    if os.path.exists(o)]
+        if existing:
+            raise _Usage(f"{len(existing)} of the {len(inputs)} outputs exist already (first: "
+                         f"{existing[0]!r}); pass --resume to skip the complete ones or "
+                         f"--overwrite to replace them")
     rep = run_batch(inputs, a.output, task, jobs=a.jobs, resume=a.resume,
                     retry_failed=a.retry_failed, overwrite=a.overwrite, project=a.project,
                     ext=a.ext, suffix=a.suffix, progress=not a.quiet, timeout=a.timeout,
@@ -479,7 +589,7 @@ def scan_info(path, pp=None):
                         picked_outside=int(len(outside)))
         except LexfilterError as exc:
             info["pickpoints_error"] = str(exc)
-    seeds = ["auto"]
+    seeds = ["automatic"]
     if sel:
         seeds.append("selection")
     if info.get("picked_inside"):
@@ -531,6 +641,19 @@ _COMMANDS = {"closed": lambda a: _cmd_single(a, "closed"), "open": lambda a: _cm
              "script": _cmd_script, "batch": _cmd_batchfilter, "info": _cmd_info}
 
 
+def _stdout_closed():
+    """The reader of our stdout went away (``lexfilter info --json | head``): stop quietly.
+
+    Python would report the error again when it flushes stdout at exit; point
+    stdout at /dev/null first (the recipe of Python's signal documentation).
+    """
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    with contextlib.suppress(OSError, ValueError):
+        os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+    return EXIT_PIPE
+
+
 def main(argv=None):
     """Entry point of the ``lexfilter`` console script; returns the exit code."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -545,6 +668,8 @@ def main(argv=None):
     warnings.simplefilter("default")
     try:
         return _COMMANDS[args.command](args)
+    except BrokenPipeError:
+        return _stdout_closed()
     except _Usage as exc:
         print(f"lexfilter {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

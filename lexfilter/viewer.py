@@ -29,6 +29,7 @@ Launch with ``lexfilter view INPUT`` or ``python -m lexfilter.viewer INPUT``
 """
 
 import argparse
+import contextlib
 import os
 import sys
 import threading
@@ -586,12 +587,16 @@ class SeedingViewer:
 
 
 def _load_points(path):
-    if path.endswith(".npy"):
-        return np.load(path)
+    """The points of a scan (anything :func:`lexfilter.batch._load` reads, ``.npy`` included).
+
+    Raises FileFormatError (a LexfilterError) naming the file and the problem.
+    """
     import pymeshlab
 
+    from .batch import _load
+
     ms = pymeshlab.MeshSet()
-    ms.load_new_mesh(path)
+    _load(ms, path)
     return np.array(ms.current_mesh().vertex_matrix(), dtype=np.float64)
 
 
@@ -602,12 +607,65 @@ def _import_polyscope():
         raise ImportError(_POLYSCOPE_HINT) from exc
 
 
+#: --polyscope-backend values; polyscope 2.6 refuses anything else (an empty string too)
+POLYSCOPE_BACKENDS = ("auto", "openGL3_glfw", "openGL3_egl", "openGL_mock")
+
+
+def _no_display_reason(backend):
+    """Why `backend` cannot open a window here (None when it may): on Linux, glfw needs
+    an X11 or Wayland display; EGL and the mock backend need none."""
+    if backend not in ("auto", "openGL3_glfw") or not sys.platform.startswith("linux"):
+        return None
+    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+        return None
+    return ("no display to open the viewer's window on (DISPLAY and WAYLAND_DISPLAY are "
+            "unset); run it in a desktop session, over ssh -X, or under xvfb-run")
+
+
+def _init_polyscope(ps, backend):
+    """``ps.init(backend)`` with polyscope's own messages kept off the terminal; returns
+    None, or the one line that says why it failed."""
+    from .io._mlx import captured_native_stdout
+
+    try:
+        with captured_native_stdout() as said:
+            ps.init(backend)
+    except RuntimeError:
+        # polyscope's exit handler raises again unless something was initialised
+        with contextlib.suppress(Exception), captured_native_stdout():
+            ps.init("openGL_mock")
+        lines = [ln.strip() for ln in "".join(said).splitlines() if "EXCEPTION" in ln]
+        detail = lines[-1].split("]")[-1].strip() if lines else "no backend could start"
+        return f"polyscope could not open a window with backend {backend!r}: {detail}"
+    return None
+
+
+class _ViewParser(argparse.ArgumentParser):
+    """Bad arguments exit with 1, the code ``lexfilter`` documents for usage errors."""
+
+    def error(self, message):
+        from .cli import EXIT_USAGE
+
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
 def main(argv=None):
-    """``lexfilter view INPUT``: the seeding viewer. Returns an exit status."""
-    ap = argparse.ArgumentParser(
+    """``lexfilter view INPUT``: the seeding viewer. Returns an exit status.
+
+    0 when the window was closed; 1 when nothing could be shown (bad
+    arguments, a missing input, polyscope not installed, no display);
+    3 when the scan could not be read. Errors print one line.
+    """
+    from .cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+
+    ap = _ViewParser(
         prog="lexfilter view", description="Interactive seeding viewer: click inside/outside "
         "seeds or boundary vertices on a point cloud and run the lexicographic closed "
-        "reconstruction or open patch (polyscope).")
+        "reconstruction or open patch (polyscope).",
+        epilog="exit codes: 0 window closed; 1 usage error, nothing shown (bad arguments, "
+               "missing input, polyscope not installed, no display); 3 the scan could not "
+               "be read.")
     ap.add_argument("input", help="point cloud (anything PyMeshLab reads, or .npy)")
     ap.add_argument("--pp", help="PickPoints file of seeds to start from (out* = outside)")
     ap.add_argument("--boundary-pp", help="PickPoints file of boundary vertices, in order")
@@ -615,15 +673,28 @@ def main(argv=None):
     ap.add_argument("--backend", choices=("auto", "cgal", "qhull"), default="auto")
     ap.add_argument("--point-radius", type=float, default=None,
                     help="point radius relative to the scene size")
-    ap.add_argument("--polyscope-backend", default="",
-                    help="e.g. openGL3_egl or openGL_mock (default: polyscope's choice)")
+    ap.add_argument("--polyscope-backend", choices=POLYSCOPE_BACKENDS, default="auto",
+                    help="polyscope's rendering backend: auto (a window through glfw), "
+                         "openGL3_glfw, openGL3_egl (headless), openGL_mock (no drawing) "
+                         "(default: auto)")
     ap.add_argument("--run", action="store_true", help="run once before showing")
     args = ap.parse_args(argv)
+
+    def fail(message, code):
+        print(f"lexfilter view: error: {message}", file=sys.stderr)
+        return code
+
     try:
         _import_polyscope()
     except ImportError as exc:
-        print(f"lexfilter view: {exc}", file=sys.stderr)
-        return 2
+        return fail(exc, EXIT_USAGE)
+    for path in (args.input, args.pp, args.boundary_pp):
+        if path is not None and not os.path.isfile(path):
+            return fail(f"{path!r} " + ("is a folder, not a scan" if os.path.isdir(path)
+                                        else "does not exist"), EXIT_USAGE)
+    reason = _no_display_reason(args.polyscope_backend)
+    if reason:
+        return fail(reason, EXIT_USAGE)
     import polyscope as ps
 
     try:
@@ -632,18 +703,19 @@ def main(argv=None):
             session.load_pp(args.pp, "seeds")
         if args.boundary_pp:
             session.load_pp(args.boundary_pp, "boundary")
-    except (LexfilterError, OSError, RuntimeError) as exc:
-        print(f"lexfilter view: {exc}", file=sys.stderr)
-        return 1
+    except (LexfilterError, OSError) as exc:
+        return fail(" ".join(str(exc).split()), EXIT_FAILED)
     viewer = SeedingViewer(session, point_radius=args.point_radius)
     viewer.run_mode = args.mode
     ps.set_program_name("lexfilter view")
-    ps.init(args.polyscope_backend)
+    reason = _init_polyscope(ps, args.polyscope_backend)
+    if reason:
+        return fail(reason, EXIT_USAGE)
     viewer.register()
     if args.run:
         viewer.on_run()
     ps.show()
-    return 0
+    return EXIT_OK
 
 
 if __name__ == "__main__":

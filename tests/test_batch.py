@@ -240,3 +240,15 @@ def test_worker_processes_share_the_cores(monkeypatch):
     with _threads_split(2):
         assert os.environ["LEXFILTER_THREADS"] == "3"
     assert os.environ["LEXFILTER_THREADS"] == "3"
+
+
+def test_stale_save_folders_are_cleaned_too(tmp_path):
+    """A save goes through ``.<stem>.tmp-<pid>.d/<name>`` (so the file is written under its
+    own name); a killed save leaves that folder, which the next batch removes."""
+    stale = tmp_path / ".k.tmp-999999999.d"
+    stale.mkdir()
+    (stale / "k.obj").write_text("partial")
+    live = tmp_path / f".x.tmp-{os.getpid()}.d"
+    live.mkdir()
+    assert clean_stale_temps(str(tmp_path)) == [".k.tmp-999999999.d"]
+    assert not stale.exists() and live.is_dir()

@@ -12,6 +12,13 @@ from ._manifest import coerce_parameters, filter_spec
 __all__ = ["apply_closed", "apply_open", "FILTERS"]
 
 
+# a selection survives in a file only as PLY vertex flags; most "no selection" reports
+# are a file saved without them
+_SELECTION_HINT = (" (a file keeps the selection only as PLY vertex flags: tick Vert > Flags in "
+                   "MeshLab's PLY export dialog, use meshlabserver -m vf, or "
+                   "save_current_mesh(path, save_vertex_flag=True) in PyMeshLab)")
+
+
 def _bbox_diagonal(points):
     return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
 
@@ -53,8 +60,11 @@ def _new_layer(ms, points, faces, name):
     ms.add_mesh(mesh, mesh_name=name, set_as_current=True)
 
 
-def apply_closed(ms, params, *, loaded_from=None):
-    """Run the closed reconstruction on the current mesh of `ms`; add a layer."""
+def apply_closed(ms, params, *, loaded_from=None, progress=None):
+    """Run the closed reconstruction on the current mesh of `ms`; add a layer.
+
+    `progress(stage, seconds)`: see :class:`~lexfilter.Reconstructor`.
+    """
     from ..reconstruction._reconstructor import Reconstructor
 
     m = _current_mesh(ms, "Lexicographic closed reconstruction")
@@ -70,7 +80,7 @@ def apply_closed(ms, params, *, loaded_from=None):
         sel = np.asarray(m.vertex_selection_array(), dtype=bool)
         if not sel.any():
             raise SeedError(f"seedsource='selection' but layer {label!r} has no selected vertex; "
-                            f"select the seed markers first")
+                            f"select the seed markers first{_SELECTION_HINT}")
         keep = np.flatnonzero(~sel)
         cloud = points[keep]
         side = {params["selectionside"]: points[sel]}
@@ -91,7 +101,8 @@ def apply_closed(ms, params, *, loaded_from=None):
         kwargs.update(normals=nrm, seeds="normals")
     else:
         kwargs.update(seeds="persistence")
-    rec = Reconstructor(cloud, backend=params["backend"], reuse=False)  # one reconstruction
+    rec = Reconstructor(cloud, backend=params["backend"], reuse=False,  # one reconstruction
+                        progress=progress)
     result = rec.closed(**kwargs)
     faces = result.faces if keep is None else keep[result.faces]
     _new_layer(ms, points, faces, f"{label} lexicographic closed")
@@ -102,8 +113,9 @@ def apply_closed(ms, params, *, loaded_from=None):
     return out
 
 
-def apply_open(ms, params, *, loaded_from=None):
-    """Run the open patch on the current mesh of `ms`; add a layer."""
+def apply_open(ms, params, *, loaded_from=None, progress=None):
+    """Run the open patch on the current mesh of `ms`; add a layer (`progress`: as for
+    :func:`apply_closed`)."""
     from scipy.spatial import cKDTree
 
     from ..reconstruction._open import reconstruct_open
@@ -129,7 +141,8 @@ def apply_open(ms, params, *, loaded_from=None):
         sel = np.flatnonzero(np.asarray(m.vertex_selection_array(), dtype=bool))
         if sel.size == 0:
             raise BoundaryError(f"boundarysource='selection' but layer {label!r} has no "
-                                f"selected vertex; select the boundary vertices first")
+                                f"selected vertex; select the boundary vertices first"
+                                f"{_SELECTION_HINT}")
         boundary = dict(boundary_vertices=sel)
     elif source == "pickpoints":
         picked = _pp_file(params, ms, loaded_from)
@@ -150,7 +163,7 @@ def apply_open(ms, params, *, loaded_from=None):
     if params["complex"] == "cech":
         radius = resolve_length(params["radius"], points, None)
     result = reconstruct_open(points, complex=params["complex"], radius=radius,
-                              backend=params["backend"], **boundary)
+                              backend=params["backend"], progress=progress, **boundary)
     _new_layer(ms, points, result.faces, f"{label} lexicographic open")
     return result.measures()
 

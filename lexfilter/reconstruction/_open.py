@@ -98,7 +98,9 @@ def order_boundary_vertices(points, vertices):
         raise BoundaryError(
             f"the {v.size} boundary vertices cannot be ordered into a cycle unambiguously: "
             f"vertex {int(v[bad[0]])} has {int(deg[bad[0]])} mutual nearest neighbours in the "
-            f"set instead of 2; give an ordered polyline (boundary=[...]) or a PickPoints file")
+            f"set instead of 2; give the boundary in order instead: a PickPoints .pp file "
+            f"(command line: --boundary FILE.pp), a polyline layer or file with edges, or "
+            f"from Python an ordered list of vertex indices")
     adj = [[] for _ in range(v.size)]
     for x, y in zip(ea.tolist(), eb.tolist()):
         adj[x].append(y)
@@ -640,7 +642,8 @@ def _open_after_complex(rec, pts, ids, tri, segs, complex, radius, make_manifold
 
 
 def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_edges=None,
-                     complex="delaunay", radius=None, make_manifold=False, backend="auto"):
+                     complex="delaunay", radius=None, make_manifold=False, backend="auto",
+                     progress=None):
     """Triangulated patch through the points, bounded exactly by a given cycle.
 
     Parameters
@@ -665,6 +668,9 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
         boundaries of small tetrahedron wedges (the boundary is unchanged);
         reported in ``info.repair``. Off by default: the optimum as is.
     backend : {"auto", "cgal", "qhull"}
+    progress : callable, optional
+        ``progress(stage, seconds)`` before and after each stage (see
+        :class:`~lexfilter.Reconstructor`).
 
     Returns
     -------
@@ -694,7 +700,7 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
     """
     from ._reconstructor import Reconstructor
 
-    rec = Reconstructor(points, backend=backend, reuse=False)
+    rec = Reconstructor(points, backend=backend, reuse=False, progress=progress)
     return rec.open(boundary, boundary_vertices=boundary_vertices,
                     boundary_edges=boundary_edges, complex=complex, radius=radius,
                     make_manifold=make_manifold)
