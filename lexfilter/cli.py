@@ -606,6 +606,8 @@ def scan_info(path, pp=None):
 
 
 def _cmd_info(a):
+    if os.path.isdir(a.input):
+        raise _Usage(f"input {a.input!r} is a folder; info takes one scan")
     if not os.path.isfile(a.input):
         raise _Usage(f"input {a.input!r} does not exist")
     if a.pp and not os.path.isfile(a.pp):

@@ -328,6 +328,7 @@ def _flat_ply(path):
 @pytest.mark.parametrize("make, argv, code, match", [
     (lambda d: (d / "scans").mkdir(), ["closed", "scans", "-o", "m.ply"], 1,
      "is a folder; closed/open take one scan, 'lexfilter batch scans"),
+    (lambda d: (d / "scans").mkdir(), ["info", "scans"], 1, "is a folder; info takes one scan"),
     (lambda d: (d / "two.xyz").write_text("0 0\n1 0\n0 1\n1 1\n"),
      ["closed", "two.xyz", "-o", "m.ply"], 3, "first row has 2 column(s)"),
     (_flat_ply, ["closed", "flat.ply", "-o", "m.ply"], 3,
