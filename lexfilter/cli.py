@@ -17,7 +17,8 @@ import warnings
 from . import __version__
 from ._errors import LexfilterError
 
-__all__ = ["main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_PARTIAL", "EXIT_FAILED"]
+__all__ = ["main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_PARTIAL", "EXIT_FAILED",
+           "EXIT_PIPE"]
 
 EXIT_OK, EXIT_USAGE, EXIT_PARTIAL, EXIT_FAILED = 0, 1, 2, 3
 EXIT_PIPE = 141  # what a shell reports for a program killed by SIGPIPE
