@@ -55,13 +55,17 @@ class OpenReconstruction:
     complex: str
 
     def measures(self):
-        d = {f"topology_{k}": v for k, v in self.topology.as_dict().items()}
+        """Flat dict of scalar measures (what the PyMeshLab filter returns); topology
+        under PyMeshLab's names, see :meth:`SurfaceTopology.measures`."""
+        from ._closed import stage_seconds
+
+        d = self.topology.measures(self.info.n_points)
         d.update(points_used=self.info.points_used, point_share=self.info.point_share,
                  backend=self.info.backend, complex=self.complex,
-                 boundary_edges=int(self.boundary_edges.shape[0]),
+                 boundary_cycle_edges=int(self.boundary_edges.shape[0]),
                  routed_segments=len(self.routed_segments),
                  total_seconds=float(self.info.seconds))
-        d.update({f"seconds_{k}": v for k, v in self.info.timings.items()})
+        d.update(stage_seconds(self.info.timings))
         return d
 
 
@@ -94,7 +98,9 @@ def order_boundary_vertices(points, vertices):
         raise BoundaryError(
             f"the {v.size} boundary vertices cannot be ordered into a cycle unambiguously: "
             f"vertex {int(v[bad[0]])} has {int(deg[bad[0]])} mutual nearest neighbours in the "
-            f"set instead of 2; give an ordered polyline (boundary=[...]) or a PickPoints file")
+            f"set instead of 2; give the boundary in order instead: a PickPoints .pp file "
+            f"(command line: --boundary FILE.pp), a polyline layer or file with edges, or "
+            f"from Python an ordered list of vertex indices")
     adj = [[] for _ in range(v.size)]
     for x, y in zip(ea.tolist(), eb.tolist()):
         adj[x].append(y)
@@ -636,7 +642,8 @@ def _open_after_complex(rec, pts, ids, tri, segs, complex, radius, make_manifold
 
 
 def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_edges=None,
-                     complex="delaunay", radius=None, make_manifold=False, backend="auto"):
+                     complex="delaunay", radius=None, make_manifold=False, backend="auto",
+                     progress=None):
     """Triangulated patch through the points, bounded exactly by a given cycle.
 
     Parameters
@@ -661,6 +668,9 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
         boundaries of small tetrahedron wedges (the boundary is unchanged);
         reported in ``info.repair``. Off by default: the optimum as is.
     backend : {"auto", "cgal", "qhull"}
+    progress : callable, optional
+        ``progress(stage, seconds)`` before and after each stage (see
+        :class:`~lexfilter.Reconstructor`).
 
     Returns
     -------
@@ -690,7 +700,7 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
     """
     from ._reconstructor import Reconstructor
 
-    rec = Reconstructor(points, backend=backend, reuse=False)
+    rec = Reconstructor(points, backend=backend, reuse=False, progress=progress)
     return rec.open(boundary, boundary_vertices=boundary_vertices,
                     boundary_edges=boundary_edges, complex=complex, radius=radius,
                     make_manifold=make_manifold)
