@@ -118,11 +118,11 @@ def test_invariant_under_permuting_triangles_dual_vertices_and_points(seed):
 
 def test_outputs_only_cotree_triangles_and_the_chain_is_unique_there():
     """Γ avoids the maximum spanning tree of the dual graph (Fact 2)."""
-    from lexfilter.core._cotree import _cotree_kernel
+    from lexfilter import _engine
 
     _, _, dual, order = delaunay_cloud(1200, 11, "cube")
-    cot = np.ones(dual.triangles.shape[0], dtype=bool)
-    _cotree_kernel(np.full(dual.n_dual_vertices, -1, np.int32), dual.dual_edges, order, cot)
+    cot = ~_engine.maximum_spanning_forest_mask(dual.n_dual_vertices, dual.dual_edges, order)
+    assert cot.sum() == dual.triangles.shape[0] - (dual.n_dual_vertices - 1)
     rng = np.random.default_rng(0)
     for _ in range(5):
         chain = _fill(dual, order, random_loop(dual.triangles, rng))

@@ -17,8 +17,7 @@ from lexfilter.core._chains import lexicographic_optimal_homologous_chain
 from lexfilter.core._lexmincut import (MinCut, Partition, lexicographic_min_cut,
                                        lexicographic_partition, maximum_spanning_forest,
                                        partition_on_forest, spanning_forest_labelling)
-from lexfilter.core._unionfind import (find, packed_find, packed_link, packed_sets,
-                                       packed_tag, packed_tags_of_all, roots_of, union)
+from lexfilter.core._unionfind import find
 
 
 # ----------------------------------------------------------- brute force
@@ -85,33 +84,51 @@ def test_parallel_edges_are_cut_separately():
 
 # ------------------------------------------------------------ union-find
 @pytest.mark.parametrize("seed", range(5))
-def test_union_find_kernels_match_scipy_components(seed):
+def test_union_find_matches_scipy_components(seed):
+    """The engine's packed disjoint sets (union_find.hpp) and numba's `find`
+    (still used by the topology measures) against SciPy's components."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
+
+    from lexfilter import _engine
 
     rng = np.random.default_rng(seed)
     n = 300
     pairs = rng.integers(0, n, size=(250, 2))
-    parent = np.arange(n).astype(np.int32)
-    rank = np.zeros(n, np.int8)
-    packed = packed_sets(n)
-    for a, b in pairs:
-        union(parent, rank, a, b)
-        ra, rb = packed_find(packed, a), packed_find(packed, b)
-        if ra != rb:
-            packed_link(packed, ra, rb, int(min(ra, rb)) % 7)
+    tags = rng.integers(-1, 7, size=250).astype(np.int32)
+    roots, set_tags = _engine._disjoint_sets_for_test(n, pairs, tags)
     _, comp = connected_components(
         coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)),
         directed=False)
-    roots = roots_of(parent)
-    assert all(find(parent, x) == roots[x] for x in range(n))
-    proots = np.array([packed_find(packed, x) for x in range(n)])
-    for r in (roots, proots):  # same partition as scipy
-        assert np.unique(np.c_[r, comp], axis=0).shape[0] == comp.max() + 1
-    tags = np.empty(n, np.int32)
-    packed_tags_of_all(packed, tags)
-    assert all(tags[x] == packed_tag(packed, proots[x]) for x in range(n))
-    assert rank.max() <= int(np.log2(n)) + 1
+    # the same partition as SciPy's, each set named by one of its members
+    assert np.unique(np.c_[roots, comp], axis=0).shape[0] == comp.max() + 1
+    assert (roots[roots] == roots).all()
+    # a set's tag is the one given with the last union that joined two of its parts
+    want = np.full(n, -1)
+    last = {}  # root of a naive forest -> tag of its set
+    parent = list(range(n))
+
+    def root(x):
+        while parent[x] != x:
+            x = parent[x]
+        return x
+
+    for (a, b), t in zip(pairs.tolist(), tags.tolist()):
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[rb] = ra
+            last[ra] = t
+            last.pop(rb, None)
+    for x in range(n):
+        want[x] = last.get(root(x), -1)
+    np.testing.assert_array_equal(set_tags, want)
+    numba_parent = np.arange(n).astype(np.int32)
+    for a, b in pairs:
+        ra, rb = find(numba_parent, a), find(numba_parent, b)
+        if ra != rb:
+            numba_parent[rb] = ra
+    numba_roots = np.array([find(numba_parent, x) for x in range(n)])
+    assert np.unique(np.c_[numba_roots, comp], axis=0).shape[0] == comp.max() + 1
 
 
 # ------------------------------------------------------- agreement on 3D

@@ -16,6 +16,11 @@ set is the lex-minimal 2-chain homologous to ∂τ1 in M ∖ {τ1, τ2}
 
 Four entry points, three implementations:
 
+The first three run in the C++ engine (``engine/include/lexfilter/lexmincut.hpp``,
+one union-find pass with the GIL released); int32 or int64 edges and orders
+are read in place, and the engine checks every index and the permutation as
+it reads them.
+
 - :func:`lexicographic_min_cut` — Alg 5 exactly: union-find over the edges in
   decreasing order, the sources pre-merged and the sinks pre-merged; an edge
   is cut iff it joins the source and the sink components, otherwise its ends
@@ -39,17 +44,19 @@ chains and applications to point cloud triangulations*, SoCG 2020, Alg. 5.
 
 import dataclasses
 
-import numba
 import numpy as np
 
+from .. import _engine
 from .._errors import InvalidInputError, SeedError
-from ._unionfind import (MAX_TAG, load_block, packed_find, packed_link, packed_root_code,
-                         packed_tag, packed_tags_of_all)
 from ._validation import as_array, as_index_array, as_order, as_vertex_count
 
 __all__ = ["MinCut", "Partition", "lexicographic_min_cut", "lexicographic_partition",
            "spanning_forest_labelling", "SpanningForest", "maximum_spanning_forest",
            "partition_on_forest"]
+
+#: Most distinct seed labels a partition takes (the engine packs a label
+#: with the union-find rank in one int32).
+MAX_TAG = _engine.MAX_LABEL
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,13 +107,20 @@ class Partition:
 # validation
 
 
-def _validate_graph(n_vertices, edges, order):
+def _validate_graph(n_vertices, edges, order, *, check_indices=True):
+    """``(n, edges, order)`` converted; int32 arrays are kept as they are.
+
+    With ``check_indices=False`` the index ranges and the permutation are
+    left to the engine, which checks them during its pass (same messages,
+    one read of the arrays instead of three).
+    """
     n = as_vertex_count(n_vertices, "n_vertices")
     e = as_array(edges, "edges")
     if e.ndim != 2 or e.shape[1] != 2:
         raise InvalidInputError(f"`edges` must have shape (m, 2), got shape {e.shape}")
-    e = as_index_array(e, "edges", ndim=2, width=2, upper=n, keep_int32=True)
-    o = as_order(order, e.shape[0], "order")
+    e = as_index_array(e, "edges", ndim=2, width=2, upper=n, keep_int32=True,
+                       check_range=check_indices)
+    o = as_order(order, e.shape[0], "order", check_permutation=check_indices)
     return n, e, o
 
 
@@ -144,78 +158,7 @@ def _validate_labelled_seeds(seeds, labels, n):
     values, dense = np.unique(lab, return_inverse=True)
     if values.size > MAX_TAG:
         raise InvalidInputError(f"`labels` has {values.size} distinct values; at most {MAX_TAG}")
-    by_label = np.argsort(dense, kind="stable")  # the kernel merges runs of one label
-    return s[by_label], dense[by_label].astype(np.int64), values
-
-
-# --------------------------------------------------------------------------
-# the greedy kernel (Alg 5 with k labels)
-
-_BLOCK = 512
-_NO_RECORD = np.empty(0, dtype=np.int64)
-
-
-@numba.njit(cache=True, nogil=True)
-def _greedy_cut_kernel(parent, edges, order, seed_v, seed_l, lab, cut, merged):
-    """Union-find pass in decreasing order; fills ``cut`` and ``lab`` (per vertex).
-
-    ``parent`` (n,) int32 comes in all -1 (packed singletons; allocated by
-    the caller with NumPy, which gets transparent huge pages, numba's
-    allocator does not). ``seed_l`` are dense labels 0..k-1 (k <= MAX_TAG), runs
-    of one label contiguous. ``lab`` (n,) leaves
-    holding the label of every vertex's component (-1 for none). If
-    ``merged`` is not empty (size m), the edges that united two components
-    are written to it, largest first (the maximum spanning forest when there
-    are no seeds). Returns the numbers of cut and of merged edges.
-
-    Packed union-find (one int32 array, the label lives in the root's code).
-    The edges are handled in blocks: first the block's edge ids and
-    endpoints are gathered and the endpoints' first two ancestors touched —
-    independent loads, so many cache misses are in flight at once — then the
-    block's finds and unions run on warm lines.
-    """
-    for i in range(seed_v.shape[0]):  # distinct seeds, still singletons
-        parent[seed_v[i]] = packed_root_code(seed_l[i], 0)
-    # pre-merge the seeds of each label
-    for i in range(1, seed_v.shape[0]):
-        if seed_l[i] == seed_l[i - 1]:
-            ra = packed_find(parent, seed_v[i - 1])
-            rb = packed_find(parent, seed_v[i])
-            if ra != rb:
-                packed_link(parent, ra, rb, seed_l[i])
-    m = order.shape[0]
-    bu = np.empty(_BLOCK, dtype=np.int32)
-    bv = np.empty(_BLOCK, dtype=np.int32)
-    pu = np.empty(_BLOCK, dtype=np.int32)
-    pv = np.empty(_BLOCK, dtype=np.int32)
-    be = np.empty(_BLOCK, dtype=np.int64)
-    n_cut = 0
-    n_merged = 0
-    record = merged.shape[0] > 0
-    hi = m  # ranks hi-1 down to lo
-    while hi > 0:
-        lo = max(hi - _BLOCK, 0)
-        cnt = hi - lo
-        load_block(order, hi, cnt, edges, parent, be, bu, bv, pu, pv)
-        for j in range(cnt):
-            ru = packed_find(parent, bu[j])
-            rv = packed_find(parent, bv[j])
-            if ru == rv:
-                continue
-            lu = packed_tag(parent, ru)
-            lv = packed_tag(parent, rv)
-            if lu >= 0 and lv >= 0:
-                # seeds of one label are pre-merged: two labelled roots differ
-                cut[be[j]] = True
-                n_cut += 1
-            else:
-                packed_link(parent, ru, rv, lu if lu >= 0 else lv)
-                if record:
-                    merged[n_merged] = be[j]
-                n_merged += 1
-        hi = lo
-    packed_tags_of_all(parent, lab)
-    return n_cut, n_merged
+    return s.astype(np.int32), dense.astype(np.int32), values
 
 
 # --------------------------------------------------------------------------
@@ -274,7 +217,7 @@ def lexicographic_min_cut(n_vertices, edges, order, sources, sinks):
     >>> r.cut.tolist(), r.side.tolist()
     ([False, False, False, True], [0, 0, 0, 1])
     """
-    n, e, o = _validate_graph(n_vertices, edges, order)
+    n, e, o = _validate_graph(n_vertices, edges, order, check_indices=False)
     src = np.unique(_seed_array(sources, "sources", n))
     snk = np.unique(_seed_array(sinks, "sinks", n))
     both = np.intersect1d(src, snk)
@@ -282,12 +225,9 @@ def lexicographic_min_cut(n_vertices, edges, order, sources, sinks):
         raise SeedError(
             f"vertex {int(both[0])} is both a source and a sink "
             f"({both.size} vertex/vertices in both)")
-    seed_v = np.concatenate([src, snk])
-    seed_l = np.concatenate([np.zeros(src.size, np.int64), np.ones(snk.size, np.int64)])
-    side = np.full(n, -1, dtype=np.int8)
-    cut = np.zeros(e.shape[0], dtype=bool)
-    n_cut, _ = _greedy_cut_kernel(np.full(n, -1, np.int32), e, o, seed_v, seed_l, side, cut,
-                                  _NO_RECORD)
+    seed_v = np.concatenate([src, snk]).astype(np.int32)
+    seed_l = np.concatenate([np.zeros(src.size, np.int32), np.ones(snk.size, np.int32)])
+    side, cut, n_cut = _engine.lexicographic_partition(n, e, o, seed_v, seed_l, np.dtype(np.int8))
     return MinCut(cut, side, int(n_cut))
 
 
@@ -336,30 +276,21 @@ def lexicographic_partition(n_vertices, edges, order, seeds, labels):
     >>> p.labels.tolist(), p.cut.tolist()
     ([7, 8, 8, 9, 9], [True, False, True, False])
     """
-    n, e, o = _validate_graph(n_vertices, edges, order)
+    n, e, o = _validate_graph(n_vertices, edges, order, check_indices=False)
     seed_v, dense, values = _validate_labelled_seeds(seeds, labels, n)
-    lab = np.full(n, -1, dtype=np.int32)
-    cut = np.zeros(e.shape[0], dtype=bool)
-    n_cut, _ = _greedy_cut_kernel(np.full(n, -1, np.int32), e, o, seed_v, dense, lab, cut,
-                                  _NO_RECORD)
+    lab, cut, n_cut = _engine.lexicographic_partition(n, e, o, seed_v, dense,
+                                                      _labels_dtype(values))
     return Partition(_label_values(lab, values), cut, int(n_cut))
 
 
-@numba.njit(cache=True, nogil=True)
-def _cut_between_labels(edges, lab, cut):
-    """``cut[e]`` iff the ends of e carry two different labels (>= 0); returns the count."""
-    n_cut = 0
-    for e in range(edges.shape[0]):
-        a, b = lab[edges[e, 0]], lab[edges[e, 1]]
-        c = a != b and a >= 0 and b >= 0
-        cut[e] = c
-        n_cut += c
-    return n_cut
+def _labels_dtype(values):
+    """int64 when the engine's dense labels 0..k-1 are the values (0, 1 in the pipeline)."""
+    return np.dtype(np.int64 if np.array_equal(values, np.arange(values.size)) else np.int32)
 
 
 def _label_values(lab, values):
-    if np.array_equal(values, np.arange(values.size)):  # dense already (0, 1 in the pipeline)
-        return lab.astype(np.int64)
+    if lab.dtype == np.int64:  # dense already
+        return lab
     out = np.full(lab.shape[0], -1, dtype=np.int64)
     hit = lab >= 0
     out[hit] = values[lab[hit]]
@@ -403,13 +334,8 @@ def maximum_spanning_forest(n_vertices, edges, order):
     SpanningForest
         Reused by :func:`partition_on_forest` for any number of seedings.
     """
-    n, e, o = _validate_graph(n_vertices, edges, order)
-    merged = np.empty(max(e.shape[0], 1), dtype=np.int64)
-    _, k = _greedy_cut_kernel(np.full(n, -1, np.int32), e, o, np.empty(0, np.int64),
-                              np.empty(0, np.int64), np.empty(n, np.int32),
-                              np.empty(0, np.bool_), merged)
-    tree = e[merged[:k][::-1]].astype(np.int32)
-    return SpanningForest(n, e, tree)
+    n, e, o = _validate_graph(n_vertices, edges, order, check_indices=False)
+    return SpanningForest(n, e, _engine.maximum_spanning_forest(n, e, o))
 
 
 def partition_on_forest(forest, seeds, labels):
@@ -446,12 +372,8 @@ def partition_on_forest(forest, seeds, labels):
             f"`forest` must come from maximum_spanning_forest, got {type(forest).__name__}")
     n, e = forest.n_vertices, forest.edges
     seed_v, dense, values = _validate_labelled_seeds(seeds, labels, n)
-    lab = np.full(n, -1, dtype=np.int32)
-    k = forest.tree.shape[0]
-    _greedy_cut_kernel(np.full(n, -1, np.int32), forest.tree, np.arange(k), seed_v, dense, lab,
-                       np.zeros(k, dtype=np.bool_), _NO_RECORD)
-    cut = np.empty(e.shape[0], dtype=np.bool_)
-    n_cut = _cut_between_labels(e, lab, cut)
+    lab, cut, n_cut = _engine.partition_on_forest(n, forest.tree, e, seed_v, dense,
+                                                  _labels_dtype(values))
     return Partition(_label_values(lab, values), cut, int(n_cut))
 
 

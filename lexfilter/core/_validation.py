@@ -65,12 +65,14 @@ def as_flag(value, name):
 
 
 def as_index_array(value, name, *, ndim=1, width=None, upper=None, allow_empty=True,
-                   keep_int32=False):
+                   keep_int32=False, check_range=True):
     """Return `value` as a C-contiguous int64 array of indices in [0, upper).
 
     With ``keep_int32``, an int32 array stays int32 (not copied when already
     C-contiguous): the pipelines' dual graphs are int32, and a copy of their
-    edges would cost hundreds of megabytes.
+    edges would cost hundreds of megabytes. With ``check_range=False`` the
+    entries are not compared with 0 and `upper`: for arguments handed to an
+    engine pass that checks every index as it reads it, with these messages.
 
     Raises InvalidInputError naming `name` for non-integers, wrong shape,
     negative or out-of-range entries.
@@ -101,7 +103,7 @@ def as_index_array(value, name, *, ndim=1, width=None, upper=None, allow_empty=T
     # empty arrays of any dtype (e.g. complex) become int64 without a cast
     dtype = np.int32 if keep_int32 and arr.dtype == np.int32 else np.int64
     arr = np.ascontiguousarray(arr, dtype=dtype) if arr.size else np.zeros(arr.shape, np.int64)
-    if arr.size:
+    if arr.size and check_range:
         if arr.min() < 0:
             raise InvalidInputError(f"`{name}` has a negative index ({arr.min()})")
         if upper is not None and arr.max() >= upper:
@@ -133,12 +135,20 @@ def as_simplices(value, name, *, min_vertices=1, allow_empty=False):
     return arr
 
 
-def as_order(value, m, name="order"):
-    """Return `value` as an int64 permutation of range(m) (smallest first)."""
-    arr = as_index_array(value, name, ndim=1, upper=max(m, 0))
+def as_order(value, m, name="order", *, check_permutation=True):
+    """Return `value` as an int64 permutation of range(m) (smallest first).
+
+    With ``check_permutation=False``: only the dtype, shape and length are
+    checked, an int32 array stays int32, and the entries are left to an
+    engine pass that checks them as it reads them (same messages).
+    """
+    arr = as_index_array(value, name, ndim=1, upper=max(m, 0),
+                         keep_int32=not check_permutation, check_range=check_permutation)
     if arr.shape[0] != m:
         raise InvalidInputError(
             f"`{name}` must rank all {m} simplices, got length {arr.shape[0]}")
+    if not check_permutation:
+        return arr
     seen = np.zeros(m, dtype=bool)
     seen[arr] = True
     if not seen.all():

@@ -1,0 +1,65 @@
+// Lexicographic minimal filling of a 1-cycle in a triangulated 3-ball by the co-tree.
+//
+// shared/DESIGN.md §4 Fact 2. The ball D is given through its dual graph:
+// one dual vertex per tetrahedron plus one outside vertex, one dual edge per
+// triangle (parallel edges allowed). Let T* be the maximum spanning tree of
+// the dual graph for the decreasing order of the triangles and N the
+// triangles not in T*. Then ∂ restricted to chains on N is a bijection onto
+// the 1-cycles of D, and the lex-minimal 2-chain Γ with ∂Γ = A is the unique
+// chain on N with boundary A. It is found by peeling: an edge lying on
+// exactly one remaining N-triangle fixes that triangle's coefficient (the
+// current value of A on the edge); add its boundary to A if 1, remove it,
+// repeat. If peeling stalls with triangles left (a non-collapsible core,
+// not observed on random clouds), the exact Z/2 reduction (the paper's
+// Alg 4: reduce the boundary matrix of the core, then the cycle) finishes.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "lexfilter/lexmincut.hpp"
+#include "lexfilter/types.hpp"
+
+namespace lexfilter {
+
+// What cotree_filling did.
+struct CotreeInfo {
+  std::int64_t n_edges = 0;   // distinct edges of the co-tree triangles N
+  std::int64_t n_tree = 0;    // triangles in the maximum spanning tree T*
+  std::int64_t n_cotree = 0;  // triangles of N (n_edges - n_points + 1 in a 3-ball)
+  std::int64_t n_peeled = 0;  // N-triangles decided by peeling
+  std::int64_t n_core = 0;    // N-triangles left to the exact reduction
+  bool fallback = false;      // whether the exact reduction ran
+};
+
+// The lex-minimal 2-chain with boundary `cycle_edges`.
+//
+// Inputs: `dual` = the dual graph (n_dual_vertices, dual_edges: 2 f entries,
+// order: the f triangles from smallest to largest); `triangles`: 3 f vertex
+// indices, row e dual to dual edge e (all the triangles of the ball);
+// `cycle_edges`: 2 r vertex indices, each edge of the 1-cycle once, in any
+// order and orientation (r may be 0). max_peel_steps < 0: no limit; else at
+// most that many triangles are peeled and the rest goes to the exact
+// reduction (a test hook for the fallback).
+//
+// Output: chain[t] = 1 iff triangle t is in Γ (f entries, all written).
+//
+// Throws InvalidInputError (an index out of range, `order` not a
+// permutation, a triangle repeating a vertex, no triangles, sizes),
+// NotABoundaryError (a cycle edge on no triangle), NotACycleError (the
+// cycle does not bound: left over after peeling or on the core; the complex
+// is then not a 3-ball or the input not a cycle). The odd-degree and
+// duplicate-edge checks of the cycle are the caller's (the Python API does
+// them); here a cycle edge listed twice cancels, as over Z/2.
+//
+// Trusted, not checked: that dual_edges match triangles and form a 3-ball.
+// Complexity: O(f + n_points + r) for the edge ids (one counting sort of the
+// N-triangles' edges by their smaller vertex, vertices renumbered by first
+// appearance for locality), one union-find pass, one peeling pass; the
+// exact fallback is a sparse Z/2 reduction of the core only.
+template <class Index, class Rank>
+CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> triangles,
+                          View<std::int64_t> cycle_edges, std::int64_t max_peel_steps,
+                          std::uint8_t* chain);
+
+}  // namespace lexfilter

@@ -1,0 +1,276 @@
+// The greedy union-find pass behind lexmincut.hpp (and the co-tree of cotree.hpp).
+#include "lexfilter/lexmincut.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include "lexfilter/errors.hpp"
+#include "lexfilter/large_array.hpp"
+#include "lexfilter/union_find.hpp"
+#include "graph_checks.hpp"
+
+namespace lexfilter {
+namespace {
+
+static_assert(kMaxLabel == PackedDisjointSets::kMaxTag, "labels are union-find tags");
+
+// Edges are visited in a software pipeline, `kAhead` ranks deep: the edge
+// row of rank p - 2 kAhead is prefetched, the row of rank p - kAhead is read
+// (its ends' cells prefetched), the parents of rank p - kAhead / 2 are
+// prefetched, and rank p is processed on warm lines. The loads of different
+// edges are independent, so many cache misses are in flight at once.
+constexpr std::int64_t kAhead = 32;
+constexpr std::int64_t kRing = 2 * kAhead;  // slots of ranks p - kAhead .. p; a power of two
+
+struct Slot {
+  std::int64_t e;
+  std::int32_t u, v;
+};
+
+// Calls visit(e, ru, rv) for every edge, largest first, whose two ends lie
+// in different components at its turn (ru != rv, their roots); visit may
+// unite them. Checks every index and that `order` is a permutation; throws
+// InvalidInputError (Python's messages) otherwise.
+template <class Index, class Rank, class Visit>
+void greedy_pass(const OrderedGraph<Index, Rank>& g, PackedDisjointSets& sets, Visit&& visit) {
+  const std::int64_t m = static_cast<std::int64_t>(g.n_edges());
+  if (m == 0) return;
+  const std::uint64_t um = static_cast<std::uint64_t>(m);
+  const std::uint64_t un = static_cast<std::uint64_t>(g.n_vertices);
+  const Rank* order = g.order.data;
+  const Index* edges = g.edges.data;
+  // one bit per edge: seen in `order` (1.6 MB at 13M edges, stays in L2)
+  LargeArray<std::uint64_t> seen((um + 63) / 64, 0);
+  std::uint64_t* seen_bits = seen.data();
+  Slot ring[kRing];
+  auto load = [&](std::int64_t p) {
+    const std::uint64_t e = static_cast<std::uint64_t>(order[p]);
+    bool ok = e < um;
+    std::uint64_t a = 0, b = 0;
+    if (ok) {
+      std::uint64_t& word = seen_bits[e >> 6];
+      const std::uint64_t bit = std::uint64_t{1} << (e & 63);
+      ok = !(word & bit);
+      word |= bit;
+      a = static_cast<std::uint64_t>(edges[2 * e]);
+      b = static_cast<std::uint64_t>(edges[2 * e + 1]);
+      ok = ok && a < un && b < un;
+    }
+    if (__builtin_expect(!ok, 0)) detail::throw_graph_error(g);
+    Slot& s = ring[p & (kRing - 1)];
+    s.e = static_cast<std::int64_t>(e);
+    s.u = static_cast<std::int32_t>(a);
+    s.v = static_cast<std::int32_t>(b);
+    sets.prefetch(s.u);
+    sets.prefetch(s.v);
+  };
+  for (std::int64_t p = m - 1; p >= std::max<std::int64_t>(m - kAhead, 0); --p) load(p);
+  for (std::int64_t p = m - 1; p >= 0; --p) {
+    const std::int64_t far = p - 2 * kAhead;
+    if (far >= 0) {
+      const std::uint64_t e = static_cast<std::uint64_t>(order[far]);
+      __builtin_prefetch(edges + 2 * (e < um ? e : 0));
+    }
+    if (p - kAhead >= 0) load(p - kAhead);
+    const std::int64_t mid = p - kAhead / 2;
+    if (mid >= 0) {
+      const Slot& s = ring[mid & (kRing - 1)];
+      sets.prefetch_parent(s.u);
+      sets.prefetch_parent(s.v);
+    }
+    const Slot& s = ring[p & (kRing - 1)];
+    const std::int32_t ru = sets.find(s.u);
+    const std::int32_t rv = sets.find(s.v);
+    if (ru != rv) visit(s.e, ru, rv);
+  }
+}
+
+// Tags the seed vertices and pre-merges the seeds of each label.
+void plant_seeds(PackedDisjointSets& sets, std::int64_t n, const LabelledSeeds& seeds) {
+  if (seeds.labels.size != seeds.vertices.size)
+    throw InvalidInputError("`labels` (shape (" + std::to_string(seeds.labels.size) +
+                            ",)) must have one label per seed, like `seeds` (shape (" +
+                            std::to_string(seeds.vertices.size) + ",))");
+  std::int32_t max_label = -1;
+  for (std::size_t i = 0; i < seeds.vertices.size; ++i) {
+    const std::int32_t v = seeds.vertices[i], l = seeds.labels[i];
+    if (v < 0) throw InvalidInputError("`seeds` has a negative index (" + std::to_string(v) + ")");
+    if (v >= n)
+      throw InvalidInputError("`seeds` has index " + std::to_string(v) +
+                              ", out of range for size " + std::to_string(n));
+    if (l < 0) throw InvalidInputError("`labels` has a negative index (" + std::to_string(l) + ")");
+    if (l > kMaxLabel)
+      throw InvalidInputError("`labels` has label " + std::to_string(l) + "; at most " +
+                              std::to_string(kMaxLabel));
+    max_label = std::max(max_label, l);
+  }
+  std::vector<std::int32_t> first(static_cast<std::size_t>(max_label + 1), -1);
+  for (std::size_t i = 0; i < seeds.vertices.size; ++i) {
+    const std::int32_t v = seeds.vertices[i], l = seeds.labels[i];
+    const std::int32_t rv = sets.find(v);
+    const std::int32_t old = sets.tag(rv);
+    if (old >= 0 && old != l)
+      throw SeedError("vertex " + std::to_string(v) + " is seeded with two labels (" +
+                      std::to_string(old) + " and " + std::to_string(l) + ")");
+    if (old == l) continue;  // listed twice with one label
+    // an untagged vertex is still a singleton: seeds are planted before any edge
+    sets.set_tag(rv, l);
+    std::int32_t& rep = first[static_cast<std::size_t>(l)];
+    if (rep < 0) {
+      rep = v;
+    } else {
+      const std::int32_t ra = sets.find(rep);
+      if (ra != rv) sets.link(ra, rv, l);
+    }
+  }
+}
+
+}  // namespace
+
+template <class Index, class Rank, class L>
+std::int64_t lexicographic_partition(const OrderedGraph<Index, Rank>& graph,
+                                     const LabelledSeeds& seeds, L* labels,
+                                     std::uint8_t* cut) {
+  detail::check_sizes(graph);
+  PackedDisjointSets sets(static_cast<std::size_t>(graph.n_vertices));
+  plant_seeds(sets, graph.n_vertices, seeds);
+  std::memset(cut, 0, graph.n_edges());
+  std::int64_t n_cut = 0;
+  greedy_pass(graph, sets, [&](std::int64_t e, std::int32_t ru, std::int32_t rv) {
+    const std::int32_t lu = sets.tag(ru), lv = sets.tag(rv);
+    if (lu >= 0 && lv >= 0) {  // the seeds of a label are pre-merged: lu != lv
+      cut[e] = 1;
+      ++n_cut;
+    } else {
+      sets.link(ru, rv, lu >= 0 ? lu : lv);
+    }
+  });
+  sets.tags_of_all(labels);
+  return n_cut;
+}
+
+template <class Index, class Rank>
+PartitionResult lexicographic_partition(const OrderedGraph<Index, Rank>& graph,
+                                        const LabelledSeeds& seeds) {
+  detail::check_sizes(graph);
+  PartitionResult out;
+  out.labels.resize(static_cast<std::size_t>(graph.n_vertices));
+  out.cut.resize(graph.n_edges());
+  out.n_cut = lexicographic_partition(graph, seeds, out.labels.data(), out.cut.data());
+  return out;
+}
+
+template <class Index, class Rank>
+std::int64_t maximum_spanning_forest(const OrderedGraph<Index, Rank>& graph,
+                                     std::int32_t* tree) {
+  detail::check_sizes(graph);
+  PackedDisjointSets sets(static_cast<std::size_t>(graph.n_vertices));
+  std::int64_t k = 0;
+  const Index* edges = graph.edges.data;
+  greedy_pass(graph, sets, [&](std::int64_t e, std::int32_t ru, std::int32_t rv) {
+    sets.link(ru, rv, -1);
+    tree[2 * k] = static_cast<std::int32_t>(edges[2 * e]);
+    tree[2 * k + 1] = static_cast<std::int32_t>(edges[2 * e + 1]);
+    ++k;
+  });
+  // found largest first; the forest is stored smallest first
+  for (std::int64_t i = 0, j = k - 1; i < j; ++i, --j) {
+    std::swap(tree[2 * i], tree[2 * j]);
+    std::swap(tree[2 * i + 1], tree[2 * j + 1]);
+  }
+  return k;
+}
+
+template <class Index, class Rank>
+std::int64_t maximum_spanning_forest_mask(const OrderedGraph<Index, Rank>& graph,
+                                          std::uint8_t* in_forest) {
+  detail::check_sizes(graph);
+  PackedDisjointSets sets(static_cast<std::size_t>(graph.n_vertices));
+  std::memset(in_forest, 0, graph.n_edges());
+  std::int64_t k = 0;
+  greedy_pass(graph, sets, [&](std::int64_t e, std::int32_t ru, std::int32_t rv) {
+    sets.link(ru, rv, -1);
+    in_forest[e] = 1;
+    ++k;
+  });
+  return k;
+}
+
+template <class Index, class L>
+std::int64_t partition_on_forest(std::int64_t n_vertices, View<std::int32_t> tree,
+                                 View<Index> edges, const LabelledSeeds& seeds, L* labels,
+                                 std::uint8_t* cut) {
+  detail::check_vertex_count(n_vertices);
+  if (tree.size % 2 || edges.size % 2)
+    throw InvalidInputError("`forest` edges must be vertex pairs");
+  const std::uint64_t un = static_cast<std::uint64_t>(n_vertices);
+  PackedDisjointSets sets(static_cast<std::size_t>(n_vertices));
+  plant_seeds(sets, n_vertices, seeds);
+  for (std::size_t i = tree.size / 2; i-- > 0;) {
+    const std::int32_t a = tree[2 * i], b = tree[2 * i + 1];
+    if (static_cast<std::uint64_t>(a) >= un || static_cast<std::uint64_t>(b) >= un)
+      throw InvalidInputError("`forest` has a tree edge out of range for its " +
+                              std::to_string(n_vertices) + " vertices");
+    const std::int32_t ra = sets.find(a), rb = sets.find(b);
+    if (ra == rb) continue;
+    const std::int32_t la = sets.tag(ra), lb = sets.tag(rb);
+    if (la < 0 || lb < 0) sets.link(ra, rb, la >= 0 ? la : lb);
+  }
+  sets.tags_of_all(labels);
+  std::int64_t n_cut = 0;
+  const std::size_t m = edges.size / 2;
+  for (std::size_t e = 0; e < m; ++e) {
+    const std::uint64_t a = static_cast<std::uint64_t>(edges[2 * e]);
+    const std::uint64_t b = static_cast<std::uint64_t>(edges[2 * e + 1]);
+    if (a >= un || b >= un)
+      throw InvalidInputError("`forest` has an edge out of range for its " +
+                              std::to_string(n_vertices) + " vertices");
+    const L la = labels[a], lb = labels[b];
+    const bool c = la != lb && la >= 0 && lb >= 0;
+    cut[e] = c;
+    n_cut += c;
+  }
+  return n_cut;
+}
+
+// ---------------------------------------------------------------- instances
+#define LEXFILTER_GRAPH_INSTANCES(I, R)                                                      \
+  template std::int64_t lexicographic_partition(const OrderedGraph<I, R>&,                   \
+                                                const LabelledSeeds&, std::int8_t*,          \
+                                                std::uint8_t*);                              \
+  template std::int64_t lexicographic_partition(const OrderedGraph<I, R>&,                   \
+                                                const LabelledSeeds&, std::int32_t*,         \
+                                                std::uint8_t*);                              \
+  template std::int64_t lexicographic_partition(const OrderedGraph<I, R>&,                   \
+                                                const LabelledSeeds&, std::int64_t*,         \
+                                                std::uint8_t*);                              \
+  template PartitionResult lexicographic_partition(const OrderedGraph<I, R>&,                \
+                                                   const LabelledSeeds&);                    \
+  template std::int64_t maximum_spanning_forest(const OrderedGraph<I, R>&, std::int32_t*);   \
+  template std::int64_t maximum_spanning_forest_mask(const OrderedGraph<I, R>&,              \
+                                                     std::uint8_t*);
+
+LEXFILTER_GRAPH_INSTANCES(std::int32_t, std::int32_t)
+LEXFILTER_GRAPH_INSTANCES(std::int32_t, std::int64_t)
+LEXFILTER_GRAPH_INSTANCES(std::int64_t, std::int32_t)
+LEXFILTER_GRAPH_INSTANCES(std::int64_t, std::int64_t)
+#undef LEXFILTER_GRAPH_INSTANCES
+
+#define LEXFILTER_FOREST_INSTANCES(I)                                                        \
+  template std::int64_t partition_on_forest(std::int64_t, View<std::int32_t>, View<I>,      \
+                                            const LabelledSeeds&, std::int8_t*,             \
+                                            std::uint8_t*);                                 \
+  template std::int64_t partition_on_forest(std::int64_t, View<std::int32_t>, View<I>,      \
+                                            const LabelledSeeds&, std::int32_t*,            \
+                                            std::uint8_t*);                                 \
+  template std::int64_t partition_on_forest(std::int64_t, View<std::int32_t>, View<I>,      \
+                                            const LabelledSeeds&, std::int64_t*,            \
+                                            std::uint8_t*);
+
+LEXFILTER_FOREST_INSTANCES(std::int32_t)
+LEXFILTER_FOREST_INSTANCES(std::int64_t)
+#undef LEXFILTER_FOREST_INSTANCES
+
+}  // namespace lexfilter
