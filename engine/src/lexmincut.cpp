@@ -41,24 +41,27 @@ void greedy_pass(const OrderedGraph<Index, Rank>& g, PackedDisjointSets& sets, V
   const std::uint64_t un = static_cast<std::uint64_t>(g.n_vertices);
   const Rank* order = g.order.data;
   const Index* edges = g.edges.data;
-  // one bit per edge: seen in `order` (1.6 MB at 13M edges, stays in L2)
-  LargeArray<std::uint64_t> seen((um + 63) / 64, 0);
-  std::uint64_t* seen_bits = seen.data();
+  // `order` a permutation: every rank in range, and m distinct ones (one bit
+  // per edge, 1.7 MB at 13.5M edges). A pass of its own: fused into the
+  // pass below, the bitmap's read-modify-writes slowed it by about 15 %.
+  {
+    LargeArray<std::uint64_t> seen((um + 63) / 64, 0);
+    std::uint64_t* bits = seen.data();
+    for (std::int64_t p = 0; p < m; ++p) {
+      const std::uint64_t e = static_cast<std::uint64_t>(order[p]);
+      if (__builtin_expect(e >= um, 0)) detail::throw_graph_error(g);
+      bits[e >> 6] |= std::uint64_t{1} << (e & 63);
+    }
+    std::uint64_t distinct = 0;
+    for (std::size_t w = 0; w < seen.size(); ++w) distinct += __builtin_popcountll(bits[w]);
+    if (distinct != um) detail::throw_graph_error(g);
+  }
   Slot ring[kRing];
   auto load = [&](std::int64_t p) {
-    const std::uint64_t e = static_cast<std::uint64_t>(order[p]);
-    bool ok = e < um;
-    std::uint64_t a = 0, b = 0;
-    if (ok) {
-      std::uint64_t& word = seen_bits[e >> 6];
-      const std::uint64_t bit = std::uint64_t{1} << (e & 63);
-      ok = !(word & bit);
-      word |= bit;
-      a = static_cast<std::uint64_t>(edges[2 * e]);
-      b = static_cast<std::uint64_t>(edges[2 * e + 1]);
-      ok = ok && a < un && b < un;
-    }
-    if (__builtin_expect(!ok, 0)) detail::throw_graph_error(g);
+    const std::uint64_t e = static_cast<std::uint64_t>(order[p]);  // < m: checked above
+    const std::uint64_t a = static_cast<std::uint64_t>(edges[2 * e]);
+    const std::uint64_t b = static_cast<std::uint64_t>(edges[2 * e + 1]);
+    if (__builtin_expect(a >= un || b >= un, 0)) detail::throw_graph_error(g);
     Slot& s = ring[p & (kRing - 1)];
     s.e = static_cast<std::int64_t>(e);
     s.u = static_cast<std::int32_t>(a);
@@ -70,8 +73,8 @@ void greedy_pass(const OrderedGraph<Index, Rank>& g, PackedDisjointSets& sets, V
   for (std::int64_t p = m - 1; p >= 0; --p) {
     const std::int64_t far = p - 2 * kAhead;
     if (far >= 0) {
-      const std::uint64_t e = static_cast<std::uint64_t>(order[far]);
-      __builtin_prefetch(edges + 2 * (e < um ? e : 0));
+      const std::size_t e = static_cast<std::size_t>(order[far]);
+      __builtin_prefetch(edges + 2 * e);
     }
     if (p - kAhead >= 0) load(p - kAhead);
     const std::int64_t mid = p - kAhead / 2;

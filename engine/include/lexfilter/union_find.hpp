@@ -91,7 +91,12 @@ class PackedDisjointSets {
   void tags_of_all(L* out) {
     std::int32_t* c = cells_.data();
     const std::int32_t n = static_cast<std::int32_t>(size());
+    constexpr std::int32_t kAhead = 32;  // parents are random: prefetch them ahead
     for (std::int32_t x = 0; x < n; ++x) {
+      if (x + kAhead < n) {
+        const std::int32_t q = c[x + kAhead];
+        if (q >= 0) __builtin_prefetch(c + q);
+      }
       std::int32_t r = x;
       while (c[r] >= 0) r = c[r];
       std::int32_t y = x;
