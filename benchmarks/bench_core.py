@@ -17,8 +17,11 @@ the same run:
   visits the triangles in order.
 
 Each time is the best of several runs (``--repeat`` at 1e5 points, scaled
-by 1e5/n, at least 2; numba compilation is done first, on a tiny graph). Prints a table, the ratios to argsort, and the log-log
-slope of time against size fitted over the sizes given.
+by 1e5/n, at least 2; a first call on a tiny graph loads the C++ engine).
+Prints a table, the ratios to argsort, the log-log slope of time against
+size fitted over the sizes given, and last the issue-17 figure: the
+union-find cut on the largest dual graph / one ``np.argsort`` of as many
+keys (target <= 0.3 at 1M points).
 
 Usage::
 
@@ -209,6 +212,10 @@ def main(argv=None):
         f"{1e9 * r['gather'] / r['tri']:.0f}, lmc {1e9 * r['lmc'] / r['tri']:.0f}, cotree "
         f"{1e9 * r['cotree'] / r['tri']:.0f}" for r in rows))
     print("targets at 1e6: lmc <= 1.5x argsort, cotree <= 3.0x argsort, slope <= 1.15")
+    big = rows[-1]
+    print(f"the union-find cut on a {big['n']}-point dual graph ({big['tri']} edges) / one "
+          f"np.argsort of the same number of keys: {big['lmc'] / big['argsort']:.3f} wall, "
+          f"{big['lmc_cpu'] / big['argsort_cpu']:.3f} CPU (issue 17 target at 1M: <= 0.3)")
 
 
 if __name__ == "__main__":

@@ -14,12 +14,10 @@ tetrahedron, one dual edge per triangle), and the lex-minimal separating edge
 set is the lex-minimal 2-chain homologous to ∂τ1 in M ∖ {τ1, τ2}
 (shared/DESIGN.md §2 Alg 5, §4 Fact 1).
 
-Four entry points, three implementations:
-
-The first three run in the C++ engine (``engine/include/lexfilter/lexmincut.hpp``,
-one union-find pass with the GIL released); int32 or int64 edges and orders
-are read in place, and the engine checks every index and the permutation as
-it reads them.
+Four entry points, three implementations (the first three entries run in
+the C++ engine, ``engine/include/lexfilter/lexmincut.hpp``, with the GIL
+released; int32 or int64 edges and orders are read in place, and the engine
+checks every index and the permutation as it reads them):
 
 - :func:`lexicographic_min_cut` — Alg 5 exactly: union-find over the edges in
   decreasing order, the sources pre-merged and the sinks pre-merged; an edge
