@@ -2,8 +2,8 @@
 
 Agreement with scipy's qhull on general-position clouds, validity on
 degenerate clouds (grid, cospherical, duplicates), clear errors, and a
-canonical output that sequential and parallel insertion share. Skipped when
-the optional extension was not built.
+canonical output that sequential and parallel insertion share. The backend
+is the engine's Delaunay (engine/src/delaunay.cpp, ``lexfilter._engine``).
 """
 
 import numpy as np
@@ -14,7 +14,7 @@ from lexfilter._errors import BackendUnavailableError, DegenerateInputError, Inv
 from lexfilter.geometry import _cgal
 from lexfilter.geometry._cgal import cgal_available, cgal_delaunay
 
-SKIP_REASON = ("CGAL extension lexfilter.geometry._cgal_delaunay not built "
+SKIP_REASON = ("the engine lexfilter._engine does not import "
                "(apt-get install libcgal-dev libgmp-dev libtbb-dev && "
                "pip install --force-reinstall .)")
 
@@ -24,10 +24,10 @@ def ext():
     # importorskip-style, but also for a built module that fails to import
     # (pytest >= 8.2 importorskip only skips on ModuleNotFoundError)
     try:
-        from lexfilter.geometry import _cgal_delaunay
+        from lexfilter import _engine
     except ImportError as exc:
         pytest.skip(f"{SKIP_REASON}: {exc}")
-    return _cgal_delaunay
+    return _engine
 
 
 # ---------------------------------------------------------------- helpers
@@ -229,21 +229,22 @@ def test_bad_input(ext, points, error, match):
         cgal_delaunay(points)
 
 
-@pytest.mark.parametrize("points, match", [
-    (np.eye(3), "at least 4 points"),
-    (np.c_[np.eye(5)[:, :2], np.zeros(5)], "coplanar"),
-    (np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [np.nan, 0, 0]]), "NaN"),
-    (np.zeros((5, 2)), r"shape \(n, 3\)"),
+@pytest.mark.parametrize("points, error, match", [
+    (np.eye(3), DegenerateInputError, "at least 4 points"),
+    (np.c_[np.eye(5)[:, :2], np.zeros(5)], DegenerateInputError, "coplanar"),
+    (np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [np.nan, 0, 0]]), InvalidInputError,
+     "NaN"),
+    (np.zeros((5, 2)), ValueError, r"shape \(n, 3\)"),
 ])
-def test_extension_raises_value_error(ext, points, match):
-    """The raw module raises plain ValueError (nothing silently repaired)."""
-    with pytest.raises(ValueError, match=match):
-        ext.delaunay_3d(points, False)
+def test_engine_raises_typed_errors(ext, points, error, match):
+    """The raw engine call raises the typed errors (nothing silently repaired)."""
+    with pytest.raises(error, match=match):
+        ext.delaunay_3d(points, 1)
 
 
 def test_unavailable_backend_has_install_hint(monkeypatch):
     monkeypatch.setattr(_cgal, "_module", None)
-    monkeypatch.setattr(_cgal, "_import_error", ImportError("no module _cgal_delaunay"))
+    monkeypatch.setattr(_cgal, "_import_error", ImportError("no module _engine"))
     assert not cgal_available()
     with pytest.raises(BackendUnavailableError,
                        match="apt-get install libcgal-dev libgmp-dev libtbb-dev"):

@@ -5,4 +5,5 @@
 
 namespace lexfilter_python {
 void bind_errors(pybind11::module_& m);
+void bind_geometry(pybind11::module_& m);
 }  // namespace lexfilter_python

@@ -7,4 +7,5 @@ PYBIND11_MODULE(_engine, m) {
   m.doc() = "The lexfilter C++ engine (CGAL); use it through the lexfilter API.";
   m.def("version", &lexfilter::engine_version, "The engine's version (lexfilter.__version__).");
   lexfilter_python::bind_errors(m);
+  lexfilter_python::bind_geometry(m);
 }

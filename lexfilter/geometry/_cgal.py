@@ -1,13 +1,14 @@
-"""The CGAL Delaunay backend: a thin wrapper over ``_cgal_delaunay``.
+"""The CGAL Delaunay backend: a thin wrapper over the engine's ``delaunay_3d``.
 
-The compiled module is optional (see setup.py); :func:`cgal_available` says
-whether it was built. :func:`cgal_delaunay` returns the same arrays as the
+The engine (``lexfilter._engine``, engine/src/delaunay.cpp) is built with
+the package (see setup.py); :func:`cgal_available` says whether it imports. :func:`cgal_delaunay` returns the same arrays as the
 qhull path, in scipy.spatial.Delaunay's conventions, so the rest of the
 pipeline does not care which backend ran (shared/DESIGN.md §3).
 """
 
+import numpy as np
 
-from .._errors import BackendUnavailableError, DegenerateInputError
+from .._errors import BackendUnavailableError, DegenerateInputError, LexfilterError
 from ..core._validation import as_points
 
 __all__ = ["cgal_available", "cgal_delaunay", "cgal_info"]
@@ -24,11 +25,11 @@ def _load():
     global _module, _import_error
     if _module is None and _import_error is None:
         try:
-            from . import _cgal_delaunay
+            from .. import _engine
         except ImportError as exc:
             _import_error = exc
         else:
-            _module = _cgal_delaunay
+            _module = _engine
     return _module
 
 
@@ -50,17 +51,20 @@ def cgal_info():
     return {"cgal_version": str(mod.CGAL_VERSION), "tbb": bool(mod.HAS_TBB)}
 
 
-def cgal_delaunay(points, *, parallel=True):
+def cgal_delaunay(points, *, parallel=None):
     """3D Delaunay triangulation of `points` on CGAL.
 
     Parameters
     ----------
     points : (n, 3) array_like of float
         Finite coordinates, n >= 4, not all coplanar.
-    parallel : bool, default True
-        Insert in parallel (CGAL ``Parallel_tag``, TBB, all cores) when the
-        module was built with TBB; otherwise ignored. The result is the same
-        either way.
+    parallel : bool, optional
+        True: insert in parallel (CGAL ``Parallel_tag``, TBB) on
+        ``LEXFILTER_THREADS`` threads, else the usable cores; False: one
+        thread. Default: the engine's rule (``LEXFILTER_THREADS`` when set,
+        else parallel only from 500k points and when a core is idle, so that
+        a busy machine is not slowed down). Ignored without TBB. The result
+        is the same either way.
 
     Returns
     -------
@@ -119,7 +123,20 @@ def cgal_delaunay(points, *, parallel=True):
         raise DegenerateInputError(
             f"`points` needs at least 4 points for a 3D Delaunay triangulation, got {n}")
     try:
-        tets, nbrs, rep = mod.delaunay_3d(pts, bool(parallel))
+        tets, nbrs, rep, _, _ = mod.delaunay_3d(pts, _threads(parallel))
+    except LexfilterError:  # the engine's typed errors carry today's messages
+        raise
     except ValueError as exc:
         raise DegenerateInputError(f"`points`: {exc}") from None
-    return tets, nbrs, rep
+    # the engine works in int32; this API has always returned int64
+    return tets.astype(np.int64), nbrs.astype(np.int64), rep.astype(np.int64)
+
+
+def _threads(parallel):
+    """The engine's ``threads`` argument for ``parallel`` (0: its default)."""
+    if parallel is None:
+        return 0
+    if not parallel:
+        return 1
+    from ..core._kernels import thread_count
+    return thread_count()

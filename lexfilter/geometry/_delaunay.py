@@ -115,7 +115,7 @@ def _qhull_distinct(points):
     return tets, nbrs, cop[:, 0].copy(), cop[:, 2].copy()
 
 
-def _cgal(points, parallel=False):
+def _cgal(points, parallel=None):
     from ._cgal import cgal_delaunay
 
     tets, nbrs, vertex_of_point = cgal_delaunay(points, parallel=parallel)
@@ -133,12 +133,12 @@ def delaunay_3d(points, *, backend="auto", parallel=None):
     backend : {"auto", "cgal", "qhull"}
         ``"auto"`` uses the CGAL extension when it was built, else qhull.
     parallel : bool, optional
-        CGAL only: parallel insertion with TBB (all cores). Default: on when
-        more than one thread is allowed (``LEXFILTER_THREADS``, else the
-        usable cores; ``LEXFILTER_THREADS=1`` keeps it sequential). 1M
-        points on 2 cores: 4.0 s instead of 5.8 s (``bench_delaunay.py``);
-        it loses when the cores are busy with other work. The output is
-        identical either way.
+        CGAL only: True inserts in parallel with TBB (``LEXFILTER_THREADS``
+        threads, else the usable cores), False on one thread. Default: the
+        engine's rule, ``LEXFILTER_THREADS`` when set, else parallel only
+        from 500k points and when a core is idle (on busy cores the
+        parallel insertion loses: 9-13 s against 4.3 s at 200k points on 2
+        loaded cores). The output is identical either way.
 
     Returns
     -------
@@ -169,11 +169,8 @@ def delaunay_3d(points, *, backend="auto", parallel=None):
         raise BackendUnavailableError(
             "backend='cgal' requested but the CGAL extension is not built; install "
             "libcgal-dev libgmp-dev libtbb-dev and reinstall lexfilter, or use backend='qhull'")
-    if parallel is None:
-        from ..core._kernels import thread_count
-        parallel = thread_count() > 1
     t0 = time.perf_counter()
-    tets, nbrs, dropped, rep = _cgal(pts, bool(parallel)) if backend == "cgal" else _qhull(pts)
+    tets, nbrs, dropped, rep = _cgal(pts, parallel) if backend == "cgal" else _qhull(pts)
     seconds = time.perf_counter() - t0
     if tets.shape[0] == 0:
         raise DegenerateInputError("`points` are coplanar: the triangulation has no tetrahedra")
