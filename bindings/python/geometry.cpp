@@ -5,7 +5,10 @@
 #include <pybind11/pybind11.h>
 
 #include "bind.hpp"
+#include "lexfilter/closed.hpp"
 #include "lexfilter/delaunay.hpp"
+#include "lexfilter/dual.hpp"
+#include "lexfilter/order.hpp"
 #include "lexfilter/threads.hpp"
 #include "numpy_util.hpp"
 
@@ -41,6 +44,142 @@ py::tuple delaunay_3d(CArray<double> points, int threads, py::object queries) {
                         to_numpy(std::move(tt.located), {py::ssize_t(options.n_queries)}), used);
 }
 
+// (rows, 3) int32 triangles with every index below n
+CArray<std::int32_t> checked_triangles(py::object triangles, std::size_t n, py::ssize_t width,
+                                       const char* name) {
+  auto tri = CArray<std::int32_t>::ensure(triangles);
+  if (!tri) throw py::error_already_set();
+  require_shape(tri, width, name);
+  const std::int32_t* p = tri.data();
+  for (py::ssize_t i = 0; i < tri.size(); ++i)
+    if (p[i] < 0 || std::size_t(p[i]) >= n)
+      throw py::value_error(std::string("`") + name + "` has vertex " + std::to_string(p[i]) +
+                            " outside [0, " + std::to_string(n) + ")");
+  return tri;
+}
+
+py::tuple triangle_radii(CArray<double> points, py::object triangles, int threads) {
+  require_shape(points, 3, "points");
+  auto tri = checked_triangles(triangles, std::size_t(points.shape(0)), 3, "triangles");
+  const auto m = static_cast<std::size_t>(tri.shape(0));
+  std::vector<double> rb(m), rc(m);
+  {
+    py::gil_scoped_release nogil;
+    lexfilter::triangle_radii(points.data(), tri.data(), m, rb.data(), rc.data(),
+                              lexfilter::stage_threads(threads, m));
+  }
+  return py::make_tuple(to_numpy(std::move(rb), {py::ssize_t(m)}),
+                        to_numpy(std::move(rc), {py::ssize_t(m)}));
+}
+
+py::array_t<std::int32_t> triangle_order(CArray<double> points, py::object triangles,
+                                         int threads) {
+  require_shape(points, 3, "points");
+  auto tri = checked_triangles(triangles, std::size_t(points.shape(0)), 3, "triangles");
+  const auto m = static_cast<std::size_t>(tri.shape(0));
+  std::vector<std::int32_t> order;
+  {
+    py::gil_scoped_release nogil;
+    order = lexfilter::triangle_order(points.data(), tri.data(), m,
+                                      lexfilter::stage_threads(threads, m));
+  }
+  return to_numpy(std::move(order), {py::ssize_t(m)});
+}
+
+py::tuple dual_graph(py::object tetrahedra, py::object neighbors, int threads) {
+  auto tets = CArray<std::int32_t>::ensure(tetrahedra);
+  auto nbrs = CArray<std::int32_t>::ensure(neighbors);
+  if (!tets || !nbrs) throw py::error_already_set();
+  require_shape(tets, 4, "tetrahedra");
+  require_shape(nbrs, 4, "neighbors");
+  if (tets.shape(0) != nbrs.shape(0))
+    throw py::value_error("`tetrahedra` and `neighbors` must have the same number of rows");
+  const auto t = static_cast<std::size_t>(tets.shape(0));
+  lexfilter::DualGraph g;
+  {
+    py::gil_scoped_release nogil;
+    g = lexfilter::dual_graph(tets.data(), nbrs.data(), t, lexfilter::stage_threads(threads, t));
+  }
+  const auto f = static_cast<py::ssize_t>(g.n_triangles());
+  return py::make_tuple(to_numpy(std::move(g.triangles), {f, 3}),
+                        to_numpy(std::move(g.dual_edges), {f, 2}),
+                        to_numpy(std::move(g.opposite), {f, 2}), g.n_tets);
+}
+
+py::dict topology_dict(const lexfilter::Topology& t) {
+  py::dict d;
+  d["n_faces"] = t.n_faces;
+  d["n_edges"] = t.n_edges;
+  d["n_vertices"] = t.n_vertices;
+  d["boundary_edges"] = t.boundary_edges;
+  d["nonmanifold_edges"] = t.non_manifold_edges;
+  d["nonmanifold_vertices"] = t.non_manifold_vertices;
+  d["components"] = t.connected_components;
+  d["euler_characteristic"] = t.euler_characteristic;
+  d["boundary_loops"] = t.boundary_loops;
+  d["watertight"] = t.watertight;
+  d["manifold"] = t.two_manifold;
+  d["oriented"] = t.oriented;
+  d["genus"] = t.genus < 0 ? py::object(py::none()) : py::object(py::int_(t.genus));
+  return d;
+}
+
+py::dict surface_topology(py::object faces) {
+  auto f = CArray<std::int32_t>::ensure(faces);
+  if (!f) throw py::error_already_set();
+  require_shape(f, 3, "faces");
+  for (py::ssize_t i = 0; i < f.size(); ++i)
+    if (f.data()[i] < 0) throw py::value_error("`faces` has a negative vertex index");
+  lexfilter::Topology t;
+  {
+    py::gil_scoped_release nogil;
+    t = lexfilter::surface_topology(f.data(), std::size_t(f.shape(0)));
+  }
+  return topology_dict(t);
+}
+
+std::vector<double> marker_vector(py::object markers, const char* name) {
+  if (markers.is_none()) return {};
+  auto a = CArray<double>::ensure(markers);
+  if (!a) throw py::error_already_set();
+  if (a.ndim() == 1 && a.shape(0) == 3) return {a.data(), a.data() + 3};
+  require_shape(a, 3, name);
+  return {a.data(), a.data() + a.size()};
+}
+
+py::dict reconstruct_closed(CArray<double> points, py::object inside, py::object outside,
+                            int threads) {
+  require_shape(points, 3, "points");
+  lexfilter::ClosedInput input;
+  input.points = points.data();
+  input.n_points = static_cast<std::size_t>(points.shape(0));
+  input.inside = marker_vector(inside, "inside");
+  input.outside = marker_vector(outside, "outside");
+  input.threads = threads;
+  lexfilter::ClosedResult r;
+  {
+    py::gil_scoped_release nogil;
+    r = lexfilter::reconstruct_closed(input);
+  }
+  py::dict d;
+  const auto m = static_cast<py::ssize_t>(r.faces.size() / 3);
+  d["faces"] = to_numpy(std::move(r.faces), {m, 3});
+  d["points_used"] = r.points_used;
+  d["points_dropped"] = r.points_dropped;
+  const auto k = static_cast<py::ssize_t>(r.dropped_points.size());
+  d["dropped_points"] = to_numpy(std::move(r.dropped_points), {k});
+  d["inside_seeds"] = r.inside_seeds;
+  d["outside_seeds"] = r.outside_seeds;
+  d["seed_message"] = r.seed_message;
+  d["n_tetrahedra"] = r.n_tetrahedra;
+  d["n_triangles"] = r.n_triangles;
+  d["topology"] = topology_dict(r.topology);
+  py::dict timings;
+  for (const auto& [name, seconds] : r.timings) timings[py::str(name)] = seconds;
+  d["timings"] = timings;
+  return d;
+}
+
 }  // namespace
 
 void bind_geometry(py::module_& m) {
@@ -55,6 +194,25 @@ sorted vertex tuple), the same for any thread count. `located` is the
 tetrahedron containing each query point (-1 beyond the hull). threads=0:
 the engine's default (LEXFILTER_THREADS, else parallel only for large
 inputs on idle cores).)doc");
+  m.def("triangle_radii", &triangle_radii, py::arg("points"), py::arg("triangles"),
+        py::arg("threads") = 1,
+        "R_B and R_C (float64) of (m, 3) triangles, the arithmetic of lexfilter's _order.");
+  m.def("triangle_order", &triangle_order, py::arg("points"), py::arg("triangles"),
+        py::arg("threads") = 1,
+        "Indices (int32) of the triangles, smallest first: (R_B asc, R_C desc, sorted triple).");
+  m.def("dual_graph", &dual_graph, py::arg("tetrahedra"), py::arg("neighbors"),
+        py::arg("threads") = 1,
+        "(triangles, dual_edges, opposite, n_tets) of the tetrahedralisation plus infinity.");
+  m.def("surface_topology", &surface_topology, py::arg("faces"),
+        "Topology measures of a triangle mesh (the fields of SurfaceTopology).");
+  m.def("reconstruct_closed", &reconstruct_closed, py::arg("points"), py::arg("inside"),
+        py::arg("outside") = py::none(), py::arg("threads") = 0,
+        R"doc(The engine's closed pipeline with inside/outside marker seeds.
+
+Returns a dict: faces (m, 3) int32 (oriented outwards, in the triangle
+order), points_used, points_dropped, dropped_points, inside_seeds,
+outside_seeds, seed_message, n_tetrahedra, n_triangles, topology (dict),
+timings (seconds per stage).)doc");
   m.def("stage_threads", &lexfilter::stage_threads, py::arg("requested"), py::arg("work"),
         "Threads the engine uses for `work` items when `requested` (0 = default).");
   m.attr("HAS_TBB") = lexfilter::has_tbb();

@@ -251,7 +251,7 @@ Tetrahedralization build(const double* xyz, std::size_t n, const DelaunayOptions
 
 }  // namespace
 
-void check_points(const double* xyz, std::size_t n, const char* name) {
+void check_points(const double* xyz, std::size_t n, const char* name, std::size_t min_points) {
   std::size_t non_finite = 0, big = 0, first_non_finite = 0, first_big = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const double* p = xyz + 3 * i;
@@ -272,7 +272,7 @@ void check_points(const double* xyz, std::size_t n, const char* name) {
                             std::to_string(first_big) + ", " +
                             detail::python_point(xyz + 3 * first_big) +
                             "); squared distances would overflow: rescale the cloud");
-  if (n < 4)
+  if (n < min_points)
     throw DegenerateInputError(arg + " needs at least 4 points for a 3D triangulation, got " +
                                std::to_string(n));
 }

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace lexfilter {
@@ -44,6 +45,9 @@ struct Topology {
   std::int64_t genus = -1;           // -1 when not a closed orientable 2-manifold
   bool watertight = false;
   bool two_manifold = false;
+  // added with the engine's closed pipeline (as lexfilter's SurfaceTopology)
+  std::int64_t boundary_loops = 0;   // connected components of the boundary edges
+  bool oriented = true;              // every 2-face edge run in opposite directions
 };
 
 struct ClosedResult {
@@ -56,7 +60,16 @@ struct ClosedResult {
   std::int64_t outside_seeds = 0;
   std::string seed_message;          // which seeds were used, for the log
   Topology topology;
+  // added with the engine's closed pipeline
+  std::int64_t n_tetrahedra = 0;     // finite Delaunay tetrahedra
+  std::int64_t n_triangles = 0;      // Delaunay triangles (dual edges)
+  std::vector<std::int32_t> dropped_points;  // input rows that are not vertices, ascending
+  std::vector<std::pair<std::string, double>> timings;  // seconds per stage, in run order
 };
+
+// The topology measures of a triangle mesh (m faces, rows of 3 vertex
+// indices), as lexfilter.reconstruction.surface_topology computes them.
+Topology surface_topology(const std::int32_t* faces, std::size_t m);
 
 // Throws InvalidInputError (NaN/inf, bad sizes), DegenerateInputError
 // (fewer than 4 points, coplanar), SeedError (marker outside the hull, inside

@@ -33,11 +33,12 @@ struct Tetrahedralization {
   std::size_t n_tetrahedra() const { return tetrahedra.size() / 4; }
 };
 
-// Checks the cloud as the Python API does: InvalidInputError for a NaN or
+// Checks points as the Python API does: InvalidInputError for a NaN or
 // infinite coordinate or one beyond +-1e50 (with today's messages; `name`
-// is the argument's name in them), DegenerateInputError for fewer than 4
-// points.
-void check_points(const double* xyz, std::size_t n, const char* name = "points");
+// is the argument's name in them), DegenerateInputError for fewer than
+// `min_points` points (4: a cloud to triangulate).
+void check_points(const double* xyz, std::size_t n, const char* name = "points",
+                  std::size_t min_points = 4);
 
 // The Delaunay triangulation of the n points xyz (row-major (n, 3)).
 //

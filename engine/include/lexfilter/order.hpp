@@ -1,0 +1,29 @@
+// The triangle order of shared/DESIGN.md §1:
+//   key = (R_B ascending, R_C descending, sorted vertex triple ascending)
+// with the arithmetic of lexfilter/geometry/_order.py, so that the ranks
+// are identical bit for bit.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "lexfilter/delaunay.hpp"
+
+namespace lexfilter {
+
+// R_B (smallest enclosing ball radius) and R_C (circumradius, +inf for a
+// flat triangle) of the m triangles (rows of 3 indices into the (n, 3)
+// points, in any vertex order). Every edge length is computed from the
+// sorted vertex pair by one expression, so triangles sharing a longest edge
+// get exactly equal R_B and the tie rule decides between them.
+void triangle_radii(const double* points, const Index* triangles, std::size_t m, double* r_b,
+                    double* r_c, int threads = 1);
+
+// Indices of the m triangles from the smallest to the largest in the §1
+// order. O(m log m); any thread count gives the same permutation (the key
+// is a total order on distinct triangles; equal triangles keep their index
+// order).
+std::vector<Index> triangle_order(const double* points, const Index* triangles, std::size_t m,
+                                  int threads = 1);
+
+}  // namespace lexfilter

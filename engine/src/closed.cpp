@@ -1,0 +1,267 @@
+// The closed pipeline with marker seeds (lexfilter/reconstruction/_closed.py,
+// seeds="explicit"): Delaunay -> dual graph -> triangle order -> seeds ->
+// lexicographic min cut (union-find, Alg 5) -> cut triangles oriented out of
+// their inside tetrahedron, in the triangle order.
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "format.hpp"
+#include "lexfilter/closed.hpp"
+#include "lexfilter/delaunay.hpp"
+#include "lexfilter/dual.hpp"
+#include "lexfilter/errors.hpp"
+#include "lexfilter/order.hpp"
+#include "lexfilter/threads.hpp"
+
+namespace lexfilter {
+
+namespace {
+
+// ---------------------------------------------------------------------------
+// A small local lexicographic min cut (k labels, union-find in decreasing
+// order). To be replaced by the general one of lexmincut.hpp (branch graph)
+// once merged: same contract, so only this block changes.
+namespace local_lmc {
+
+class LabelledUnionFind {
+ public:
+  explicit LabelledUnionFind(std::size_t n) : parent_(n), size_(n, 1), label_(n, -1) {
+    for (std::size_t i = 0; i < n; ++i) parent_[i] = Index(i);
+  }
+  Index find(Index x) {
+    while (parent_[x] != x) {
+      parent_[x] = parent_[parent_[x]];  // path halving
+      x = parent_[x];
+    }
+    return x;
+  }
+  // unite two roots; the union carries `label`
+  void link(Index a, Index b, int label) {
+    if (size_[a] < size_[b]) std::swap(a, b);
+    parent_[b] = a;
+    size_[a] += size_[b];
+    label_[a] = label;
+  }
+  int& label(Index root) { return label_[root]; }
+
+ private:
+  std::vector<Index> parent_;
+  std::vector<Index> size_;
+  std::vector<int> label_;
+};
+
+// Greedy in decreasing order (DESIGN §4 Fact 1): an edge is cut iff it
+// joins two components carrying different labels, otherwise the components
+// are united (the label, if any, passes to the union). `seeds`/`labels`:
+// seed vertices and their labels (>= 0; a vertex listed once). Returns the
+// label of every vertex (-1 where no seed is reached) and fills `cut`.
+std::vector<int> partition(std::size_t n_vertices, const std::vector<Index>& edges,
+                           const std::vector<Index>& order, const std::vector<Index>& seeds,
+                           const std::vector<int>& labels, std::vector<char>& cut) {
+  LabelledUnionFind uf(n_vertices);
+  std::vector<Index> first_of_label;  // pre-merge the seeds of each label
+  for (std::size_t i = 0; i < seeds.size(); ++i) {
+    const int l = labels[i];
+    if (std::size_t(l) >= first_of_label.size()) first_of_label.resize(l + 1, -1);
+    Index r = uf.find(seeds[i]);
+    if (first_of_label[l] < 0) {
+      first_of_label[l] = seeds[i];
+      uf.label(r) = l;
+    } else {
+      const Index q = uf.find(first_of_label[l]);
+      if (q != r) uf.link(q, r, l);
+    }
+  }
+  cut.assign(order.size(), 0);
+  for (std::size_t i = order.size(); i-- > 0;) {
+    const Index e = order[i];
+    const Index ru = uf.find(edges[2 * std::size_t(e)]);
+    const Index rv = uf.find(edges[2 * std::size_t(e) + 1]);
+    if (ru == rv) continue;
+    const int lu = uf.label(ru), lv = uf.label(rv);
+    if (lu >= 0 && lv >= 0) {
+      cut[e] = 1;  // seeds of one label are pre-merged: two labelled roots differ
+    } else {
+      uf.link(ru, rv, lu >= 0 ? lu : lv);
+    }
+  }
+  std::vector<int> out(n_vertices);
+  for (std::size_t v = 0; v < n_vertices; ++v) out[v] = uf.label(uf.find(Index(v)));
+  return out;
+}
+
+}  // namespace local_lmc
+// ---------------------------------------------------------------------------
+
+using Clock = std::chrono::steady_clock;
+
+struct Stages {
+  const Progress& progress;
+  std::vector<std::pair<std::string, double>>& timings;
+  const char* name = nullptr;
+  Clock::time_point t0;
+  void start(const char* stage) {
+    stop();
+    if (progress && !progress(stage, 0.0)) throw Error("cancelled");
+    name = stage;
+    t0 = Clock::now();
+  }
+  void stop() {
+    if (name == nullptr) return;
+    timings.emplace_back(name, std::chrono::duration<double>(Clock::now() - t0).count());
+    if (progress && !progress(name, 1.0)) throw Error("cancelled");
+    name = nullptr;
+  }
+};
+
+void check_markers(const std::vector<double>& xyz, const char* name) {
+  if (xyz.size() % 3 != 0)
+    throw InvalidInputError(std::string("`") + name + "` must have shape (n, 3), got " +
+                            std::to_string(xyz.size()) + " coordinates");
+  const std::size_t k = xyz.size() / 3;
+  if (k) check_points(xyz.data(), k, name, 0);
+}
+
+std::vector<Index> sorted_unique(std::vector<Index> v) {
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+  return v;
+}
+
+// Positions of the outward face of a positively oriented tetrahedron
+// opposite its vertex k: (k+1, k+2, k+3) faces out for even k, in for odd.
+inline void outward_face(const Index* tet, int k, Index out[3]) {
+  out[0] = tet[(k + 1) & 3];
+  out[1] = tet[(k + 2) & 3];
+  out[2] = tet[(k + 3) & 3];
+  if (k & 1) std::swap(out[1], out[2]);
+  // rotate (orientation kept) so the smallest is first
+  if (out[1] < out[0] && out[1] < out[2]) {
+    std::rotate(out, out + 1, out + 3);
+  } else if (out[2] < out[0] && out[2] < out[1]) {
+    std::rotate(out, out + 2, out + 3);
+  }
+}
+
+}  // namespace
+
+ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progress) {
+  ClosedResult result;
+  Stages stages{progress, result.timings};
+  const std::size_t n = input.n_points;
+  check_points(input.points, n, "points");
+  check_markers(input.inside, "inside");
+  check_markers(input.outside, "outside");
+  if (input.make_manifold || input.insert_skipped_points)
+    throw Error("make_manifold and insert_skipped_points are not in the engine yet");
+  const std::size_t n_inside = input.inside.size() / 3;
+  const std::size_t n_outside = input.outside.size() / 3;
+  if (n_inside == 0)
+    throw SeedError(
+        "the engine has no automatic seeds yet: give at least one `inside` point");
+
+  // translated to the centroid (summed in row order, as NumPy's mean over
+  // axis 0), as the Python pipeline triangulates
+  stages.start("delaunay");
+  double centroid[3] = {0.0, 0.0, 0.0};
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) centroid[k] += input.points[3 * i + k];
+  for (int k = 0; k < 3; ++k) centroid[k] /= double(n);
+  std::vector<double> local(3 * n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) local[3 * i + k] = input.points[3 * i + k] - centroid[k];
+  std::vector<double> queries;
+  queries.reserve(3 * (n_inside + n_outside));
+  for (const auto* markers : {&input.inside, &input.outside})
+    for (std::size_t i = 0; i < markers->size(); ++i)
+      queries.push_back((*markers)[i] - centroid[i % 3]);
+  const int threads = stage_threads(input.threads, n);
+  DelaunayOptions options;
+  options.threads = threads;
+  options.queries = queries.data();
+  options.n_queries = n_inside + n_outside;
+  Tetrahedralization tt = delaunay_3d(local.data(), n, options);
+  const std::size_t t = tt.n_tetrahedra();
+  result.n_tetrahedra = std::int64_t(t);
+  for (std::size_t i = 0; i < n; ++i)
+    if (tt.vertex_of_point[i] != Index(i)) result.dropped_points.push_back(Index(i));
+  result.points_dropped = std::int64_t(result.dropped_points.size());
+  std::vector<Index>().swap(tt.vertex_of_point);
+
+  stages.start("seeds");
+  const Index infinite = Index(t);
+  std::vector<Index> in_tets(tt.located.begin(), tt.located.begin() + n_inside);
+  for (std::size_t i = 0; i < n_inside; ++i)
+    if (in_tets[i] < 0)
+      throw SeedError("`inside` seed " + std::to_string(i) + " at " +
+                      detail::python_point(input.inside.data() + 3 * i) +
+                      " lies outside the convex hull of the cloud, so it cannot be inside the "
+                      "object; move it inside or drop it");
+  in_tets = sorted_unique(std::move(in_tets));
+  std::vector<Index> out_tets{infinite};
+  for (std::size_t i = n_inside; i < n_inside + n_outside; ++i)
+    out_tets.push_back(tt.located[i] < 0 ? infinite : tt.located[i]);
+  out_tets = sorted_unique(std::move(out_tets));
+  std::vector<Index> both;
+  std::set_intersection(in_tets.begin(), in_tets.end(), out_tets.begin(), out_tets.end(),
+                        std::back_inserter(both));
+  if (!both.empty())
+    throw SeedError("seeds with different labels (0 and 1) fall in the same place, " +
+                    (both[0] == infinite ? std::string("the outside (beyond the hull)")
+                                         : "tetrahedron " + std::to_string(both[0])) +
+                    "; move one of them");
+  result.inside_seeds = std::int64_t(in_tets.size());
+  result.outside_seeds = std::int64_t(out_tets.size());
+  result.seed_message = std::to_string(n_inside) + " inside point(s) in " +
+                        std::to_string(in_tets.size()) + " tetrahedra; outside = infinity + " +
+                        std::to_string(out_tets.size() - 1);
+
+  stages.start("dual_graph");
+  DualGraph dual = dual_graph(tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
+  std::vector<Index>().swap(tt.neighbors);
+  const std::size_t f = dual.n_triangles();
+  result.n_triangles = std::int64_t(f);
+
+  stages.start("order");
+  const std::vector<Index> order = triangle_order(local.data(), dual.triangles.data(), f, threads);
+
+  stages.start("cut");
+  std::vector<Index> seeds(in_tets);
+  seeds.insert(seeds.end(), out_tets.begin(), out_tets.end());
+  std::vector<int> labels(in_tets.size(), 1);
+  labels.resize(seeds.size(), 0);
+  std::vector<char> cut;
+  const std::vector<int> tet_labels =
+      local_lmc::partition(t + 1, dual.dual_edges, order, seeds, labels, cut);
+
+  stages.start("output");
+  // in the triangle order, each facing out of its higher-labelled side
+  for (std::size_t i = 0; i < f; ++i) {
+    const Index e = order[i];
+    if (!cut[e]) continue;
+    const Index u = dual.dual_edges[2 * std::size_t(e)];
+    const Index v = dual.dual_edges[2 * std::size_t(e) + 1];
+    const bool first = tet_labels[u] > tet_labels[v];
+    const Index x = first ? u : v;  // the inside: never the infinite vertex (label 0)
+    const Index o = dual.opposite[2 * std::size_t(e) + (first ? 0 : 1)];
+    const Index* tet = tt.tetrahedra.data() + 4 * std::size_t(x);
+    int k = 0;
+    while (tet[k] != o) ++k;
+    Index face[3];
+    outward_face(tet, k, face);
+    result.faces.insert(result.faces.end(), face, face + 3);
+  }
+  stages.start("topology");
+  const std::size_t m = result.faces.size() / 3;
+  result.topology = surface_topology(result.faces.data(), m);
+  std::vector<char> on_face(n, 0);
+  for (Index v : result.faces) on_face[v] = 1;
+  result.points_used = std::count(on_face.begin(), on_face.end(), 1);
+  stages.stop();
+  return result;
+}
+
+}  // namespace lexfilter
