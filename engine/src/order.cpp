@@ -8,10 +8,6 @@
 
 #include "parallel.hpp"
 
-#ifdef CGAL_LINKED_WITH_TBB
-#include <tbb/parallel_sort.h>
-#include <tbb/task_arena.h>
-#endif
 
 namespace lexfilter {
 
@@ -53,10 +49,7 @@ inline void radii(const double* p, Index a, Index b, Index c, double& r_b, doubl
   r_c = rc;
 }
 
-struct Entry {
-  double r_b;
-  Index row;
-};
+
 
 }  // namespace
 
@@ -68,39 +61,76 @@ void triangle_radii(const double* points, const Index* triangles, std::size_t m,
   });
 }
 
+namespace {
+
+// LSD radix sort of (key, row) pairs by key, 11 bits a pass; a pass whose
+// digit is the same for every key is skipped. Stable: equal keys keep
+// their row order.
+void radix_sort(std::vector<std::uint64_t>& key, std::vector<Index>& row) {
+  constexpr int kBits = 11;
+  constexpr std::size_t kBuckets = std::size_t(1) << kBits;
+  constexpr int kPasses = (64 + kBits - 1) / kBits;
+  const std::size_t m = key.size();
+  std::vector<std::size_t> count(kPasses * kBuckets, 0);
+  for (std::size_t i = 0; i < m; ++i)
+    for (int p = 0; p < kPasses; ++p) ++count[p * kBuckets + ((key[i] >> (p * kBits)) & (kBuckets - 1))];
+  std::vector<std::uint64_t> key2(m);
+  std::vector<Index> row2(m);
+  for (int p = 0; p < kPasses; ++p) {
+    std::size_t* c = count.data() + p * kBuckets;
+    if (m == 0 || c[(key[0] >> (p * kBits)) & (kBuckets - 1)] == m) continue;  // one digit
+    std::size_t sum = 0;
+    for (std::size_t b = 0; b < kBuckets; ++b) {
+      const std::size_t k = c[b];
+      c[b] = sum;
+      sum += k;
+    }
+    for (std::size_t i = 0; i < m; ++i) {
+      const std::size_t at = c[(key[i] >> (p * kBits)) & (kBuckets - 1)]++;
+      key2[at] = key[i];
+      row2[at] = row[i];
+    }
+    key.swap(key2);
+    row.swap(row2);
+  }
+}
+
+}  // namespace
+
 std::vector<Index> triangle_order(const double* points, const Index* triangles, std::size_t m,
                                   int threads) {
+  // R_B >= 0, so its IEEE bits order as the values do (+0 first)
   std::vector<double> r_c(m);
-  std::vector<Entry> entries(m);
+  std::vector<std::uint64_t> key(m);
+  std::vector<Index> order(m);
   detail::for_each_index(threads, m, [&](std::size_t t) {
     const Index* q = triangles + 3 * t;
     double rb;
     radii(points, q[0], q[1], q[2], rb, r_c[t]);
-    entries[t] = {rb, Index(t)};
+    std::memcpy(&key[t], &rb, sizeof rb);
+    order[t] = Index(t);
   });
-  // the tie rule of _order._before: R_C descending, sorted triple, index
-  auto before = [&](const Entry& x, const Entry& y) {
-    if (x.r_b != y.r_b) return x.r_b < y.r_b;
-    const double cx = r_c[x.row], cy = r_c[y.row];
+  radix_sort(key, order);
+  // runs of exactly equal R_B by the tie rule of _order._before: R_C
+  // descending, sorted triple, then the row
+  auto before = [&](Index x, Index y) {
+    const double cx = r_c[x], cy = r_c[y];
     if (cx != cy) return cx > cy;
     Index a[3], b[3];
-    std::memcpy(a, triangles + 3 * std::size_t(x.row), sizeof a);
-    std::memcpy(b, triangles + 3 * std::size_t(y.row), sizeof b);
+    std::memcpy(a, triangles + 3 * std::size_t(x), sizeof a);
+    std::memcpy(b, triangles + 3 * std::size_t(y), sizeof b);
     sort3(a[0], a[1], a[2]);
     sort3(b[0], b[1], b[2]);
     for (int k = 0; k < 3; ++k)
       if (a[k] != b[k]) return a[k] < b[k];
-    return x.row < y.row;
+    return x < y;
   };
-#ifdef CGAL_LINKED_WITH_TBB
-  if (threads > 1) {
-    tbb::task_arena arena(threads);
-    arena.execute([&] { tbb::parallel_sort(entries.begin(), entries.end(), before); });
-  } else
-#endif
-    std::sort(entries.begin(), entries.end(), before);
-  std::vector<Index> order(m);
-  for (std::size_t i = 0; i < m; ++i) order[i] = entries[i].row;
+  for (std::size_t lo = 0; lo < m;) {
+    std::size_t hi = lo + 1;
+    while (hi < m && key[hi] == key[lo]) ++hi;
+    if (hi - lo > 1) std::sort(order.begin() + lo, order.begin() + hi, before);
+    lo = hi;
+  }
   return order;
 }
 
