@@ -90,6 +90,7 @@ def test_a_stage_failing_in_the_prefetch_thread_fails_in_the_caller(ball, monkey
 
     monkeypatch.setenv("LEXFILTER_THREADS", "2")
     monkeypatch.setattr(module, "sorted_triangle_order", broken)
+    monkeypatch.setattr(module, "engine_sorted_triangle_order", broken)  # what runs today
     rec = Reconstructor(ball, backend="qhull", reuse=False)
     with pytest.raises(RuntimeError, match="order failed"):
         rec.closed()

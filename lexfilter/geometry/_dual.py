@@ -184,3 +184,16 @@ def delaunay_dual_graph(tetrahedra, neighbors, *, check=True):
             f"`neighbors` is not symmetric: tetrahedron {int(np.argmax(bad))} lists a neighbour "
             f"that does not list it back")
     return DualGraph(tri, edges, opp, tets.shape[0])
+
+
+def engine_dual_graph(tetrahedra, neighbors):
+    """:func:`delaunay_dual_graph` computed by the C++ engine (engine/src/dual.cpp).
+
+    Same layout and arrays (int32), for trusted symmetric neighbours of at
+    most 2**31 - 2 tetrahedra (the pipelines' own triangulations); tests
+    check it equals :func:`delaunay_dual_graph` array for array.
+    """
+    from .. import _engine
+
+    tri, edges, opp, n_tets = _engine.dual_graph(tetrahedra, neighbors, threads=0)
+    return DualGraph(tri, edges, opp, int(n_tets))

@@ -397,3 +397,22 @@ def sorted_triangle_order(points, triangles, vertex_ids=None):
     ids = _NO_IDS if vertex_ids is None else np.ascontiguousarray(vertex_ids, dtype=np.int64)
     in_threads(_triangle_radii_kernel, triangles.shape[0], points, triangles, ids, rb, rc)
     return order_from_keys(rb, rc, triangles, rows_sorted=True, vertex_ids=ids)
+
+
+def engine_sorted_triangle_order(points, triangles, vertex_ids):
+    """:func:`sorted_triangle_order` computed by the C++ engine (engine/src/order.cpp).
+
+    ``points`` (n, 3) in the internal numbering, ``triangles`` (f, 3) rows
+    sorted, ``vertex_ids`` (n,) the caller's number of each internal vertex
+    (the tie rule compares those). The engine sees the triangles in the
+    caller's numbering and the points in that order, so it evaluates the
+    same expressions on the same vertex order, bit for bit; returns int64
+    indices into `triangles`, smallest first.
+    """
+    from .. import _engine
+
+    ids = np.asarray(vertex_ids)
+    local = np.empty_like(points)
+    local[ids] = points  # row ids[i] is internal vertex i
+    tri = ids.astype(np.int32)[triangles]
+    return _engine.triangle_order(local, tri, threads=0).astype(np.int64)

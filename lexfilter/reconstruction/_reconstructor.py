@@ -14,8 +14,8 @@ import numpy as np
 
 from ..core._validation import as_flag, as_points
 from ..geometry._delaunay import delaunay_3d
-from ..geometry._dual import delaunay_dual_graph
-from ..geometry._order import sorted_triangle_order
+from ..geometry._dual import delaunay_dual_graph, engine_dual_graph
+from ..geometry._order import engine_sorted_triangle_order, sorted_triangle_order
 from ..geometry._orientation import tetrahedron_signs
 
 __all__ = ["Reconstructor"]
@@ -37,6 +37,11 @@ def _incidence(tets, n):
             out[fill[v]] = t
             fill[v] += 1
     return indptr, out
+
+
+def _fits_engine(n_simplices, n_points):
+    """Whether the engine's int32 stages can take the arrays (indices < 2**31 - 1)."""
+    return max(n_simplices, n_points) < 2**31 - 2
 
 
 class Reconstructor:
@@ -227,14 +232,20 @@ class Reconstructor:
     def dual(self):
         def build():
             t = self.tetrahedralization
+            if _fits_engine(t.tetrahedra.shape[0], self.n_points):  # C++, same arrays
+                return engine_dual_graph(t.tetrahedra, t.neighbors)
             return delaunay_dual_graph(t.tetrahedra, t.neighbors, check=False)  # ours: symmetric
         return self._stage("dual_graph", build, ("tetrahedralization",))
 
     @property
     def order(self):
         """Triangle order (indices into ``dual.triangles``, smallest first)."""
-        return self._stage("order", lambda: sorted_triangle_order(
-            self._local, self.dual.triangles, vertex_ids=self.point_ids), ("dual",))
+        def build():
+            tri = self.dual.triangles
+            if _fits_engine(tri.shape[0], self.n_points):  # C++, the same permutation
+                return engine_sorted_triangle_order(self._local, tri, self.point_ids)
+            return sorted_triangle_order(self._local, tri, vertex_ids=self.point_ids)
+        return self._stage("order", build, ("dual",))
 
     @property
     def order_rank(self):
