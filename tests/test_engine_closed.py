@@ -309,3 +309,25 @@ def test_inside_and_outside_in_one_tetrahedron():
 def test_no_inside_marker_is_refused_not_guessed():
     with pytest.raises(SeedError, match="no automatic seeds yet"):
         _engine.reconstruct_closed(sphere(300, seed=1), None)
+
+
+@pytest.mark.parametrize("name", ["grid-shell", "far-sphere", "duplicates"])
+def test_reconstructor_stages_from_the_engine_equal_the_references(name):
+    """The Reconstructor's engine-backed dual graph and order (Morton-numbered
+    internally, ties on the input numbering) equal the numba references."""
+    from lexfilter.geometry._order import sorted_triangle_order
+    from lexfilter.reconstruction import Reconstructor
+
+    p = {"grid-shell": lambda: grid_shell(9),
+         "far-sphere": lambda: sphere(3000, seed=5) * 10 + 1e4,
+         "duplicates": lambda: with_duplicates(sphere(2000, seed=6), 6)}[name]()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LexfilterWarning)
+        rec = Reconstructor(p, backend="cgal", reuse=False)
+        tt = rec.tetrahedralization
+    ref = delaunay_dual_graph(tt.tetrahedra, tt.neighbors)
+    for a, b in [(rec.dual.triangles, ref.triangles), (rec.dual.dual_edges, ref.dual_edges),
+                 (rec.dual.opposite, ref.opposite)]:
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(
+        rec.order, sorted_triangle_order(rec.local_points, ref.triangles, vertex_ids=rec.point_ids))
