@@ -38,6 +38,10 @@ def _face_hash(faces):
 
 
 def _points(n, seed):
+    # both children import the same modules before their baseline, so the
+    # "job alone" memory is the job's (lexfilter imports numba, pymeshlab...)
+    import lexfilter  # noqa: F401
+    from lexfilter import _engine  # noqa: F401
     return {"points": noisy_sphere(n, seed)}
 
 
