@@ -46,6 +46,13 @@ class LabelledUnionFind {
     label_[a] = label;
   }
   int& label(Index root) { return label_[root]; }
+  void prefetch(Index x) const {
+#if defined(__GNUC__) || defined(__clang__)
+    __builtin_prefetch(&parent_[x]);
+#else
+    (void)x;
+#endif
+  }
 
  private:
   std::vector<Index> parent_;
@@ -76,17 +83,34 @@ std::vector<int> partition(std::size_t n_vertices, const std::vector<Index>& edg
     }
   }
   cut.assign(order.size(), 0);
-  for (std::size_t i = order.size(); i-- > 0;) {
-    const Index e = order[i];
-    const Index ru = uf.find(edges[2 * std::size_t(e)]);
-    const Index rv = uf.find(edges[2 * std::size_t(e) + 1]);
-    if (ru == rv) continue;
-    const int lu = uf.label(ru), lv = uf.label(rv);
-    if (lu >= 0 && lv >= 0) {
-      cut[e] = 1;  // seeds of one label are pre-merged: two labelled roots differ
-    } else {
-      uf.link(ru, rv, lu >= 0 ? lu : lv);
+  // in blocks: the block's endpoints are gathered and their parents touched
+  // first (independent loads, many cache misses in flight), then the finds
+  // and unions of the block run on warm lines
+  constexpr std::size_t kBlock = 256;
+  Index bu[kBlock], bv[kBlock], be[kBlock];
+  for (std::size_t hi = order.size(); hi > 0;) {
+    const std::size_t lo = hi > kBlock ? hi - kBlock : 0;
+    const std::size_t cnt = hi - lo;
+    for (std::size_t j = 0; j < cnt; ++j) {
+      const Index e = order[hi - 1 - j];
+      be[j] = e;
+      bu[j] = edges[2 * std::size_t(e)];
+      bv[j] = edges[2 * std::size_t(e) + 1];
+      uf.prefetch(bu[j]);
+      uf.prefetch(bv[j]);
     }
+    for (std::size_t j = 0; j < cnt; ++j) {
+      const Index ru = uf.find(bu[j]);
+      const Index rv = uf.find(bv[j]);
+      if (ru == rv) continue;
+      const int lu = uf.label(ru), lv = uf.label(rv);
+      if (lu >= 0 && lv >= 0) {
+        cut[be[j]] = 1;  // seeds of one label are pre-merged: two labelled roots differ
+      } else {
+        uf.link(ru, rv, lu >= 0 ? lu : lv);
+      }
+    }
+    hi = lo;
   }
   std::vector<int> out(n_vertices);
   for (std::size_t v = 0; v < n_vertices; ++v) out[v] = uf.label(uf.find(Index(v)));

@@ -46,20 +46,26 @@ Topology surface_topology(const std::int32_t* faces, std::size_t f) {
   const std::size_t m = 3 * f;
   auto tail = [&](std::size_t d) { return std::int64_t(faces[3 * (d % f) + d / f]); };
   auto head = [&](std::size_t d) { return std::int64_t(faces[3 * (d % f) + (d / f + 1) % 3]); };
-  // (key, d) pairs sorted: the order of a stable argsort of the keys, read
-  // sequentially (an index sort with key look-ups was 4x slower)
-  std::vector<std::pair<std::int64_t, std::int64_t>> sorted(m);
+  // the order of a stable argsort of the keys min * n + max: a counting
+  // sort of the directed edges by their smaller end (sequential), then each
+  // vertex's few edges by (larger end, d) (a global sort was 3x slower)
+  std::vector<std::int64_t> start(std::size_t(n) + 1, 0);
+  for (std::size_t d = 0; d < m; ++d) ++start[std::min(tail(d), head(d)) + 1];
+  for (std::int64_t v = 0; v < n; ++v) start[v + 1] += start[v];
+  std::vector<std::int64_t> order(m);
+  {
+    std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t d = 0; d < m; ++d) order[fill[std::min(tail(d), head(d))]++] = std::int64_t(d);
+  }
+  std::vector<std::int64_t> key(m);
   for (std::size_t d = 0; d < m; ++d) {
     const auto a = tail(d), b = head(d);
-    sorted[d] = {std::min(a, b) * n + std::max(a, b), std::int64_t(d)};
+    key[d] = std::min(a, b) * n + std::max(a, b);
   }
-  std::sort(sorted.begin(), sorted.end());
-  std::vector<std::int64_t> key(m), order(m);
-  for (std::size_t i = 0; i < m; ++i) {
-    order[i] = sorted[i].second;
-    key[order[i]] = sorted[i].first;
-  }
-  std::vector<std::pair<std::int64_t, std::int64_t>>().swap(sorted);
+  for (std::int64_t v = 0; v < n; ++v)  // d ascending already within a bucket: stable
+    std::stable_sort(order.begin() + start[v], order.begin() + start[v + 1],
+                     [&](std::int64_t x, std::int64_t y) { return key[x] < key[y]; });
+  std::vector<std::int64_t>().swap(start);
 
   UnionFind face_uf(f), corner_uf(3 * f), vert_uf{static_cast<std::size_t>(n)};
   std::vector<char> on_nm(n, 0), on_boundary(n, 0);
