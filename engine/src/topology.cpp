@@ -62,9 +62,15 @@ Topology surface_topology(const std::int32_t* faces, std::size_t f) {
     const auto a = tail(d), b = head(d);
     key[d] = std::min(a, b) * n + std::max(a, b);
   }
-  for (std::int64_t v = 0; v < n; ++v)  // d ascending already within a bucket: stable
-    std::stable_sort(order.begin() + start[v], order.begin() + start[v + 1],
-                     [&](std::int64_t x, std::int64_t y) { return key[x] < key[y]; });
+  // d ascending already within a bucket; a stable insertion sort of its
+  // few entries (std::stable_sort allocated a buffer per vertex)
+  for (std::int64_t v = 0; v < n; ++v)
+    for (std::int64_t i = start[v] + 1; i < start[v + 1]; ++i) {
+      const std::int64_t d = order[i];
+      std::int64_t j = i;
+      for (; j > start[v] && key[order[j - 1]] > key[d]; --j) order[j] = order[j - 1];
+      order[j] = d;
+    }
   std::vector<std::int64_t>().swap(start);
 
   UnionFind face_uf(f), corner_uf(3 * f), vert_uf{static_cast<std::size_t>(n)};
