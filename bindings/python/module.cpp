@@ -8,4 +8,5 @@ PYBIND11_MODULE(_engine, m) {
   m.def("version", &lexfilter::engine_version, "The engine's version (lexfilter.__version__).");
   lexfilter_python::bind_errors(m);
   lexfilter_python::bind_graph(m);
+  lexfilter_python::bind_geometry(m);
 }
