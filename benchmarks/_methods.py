@@ -32,6 +32,9 @@ METHODS = {
     "lexfilter_open": ("lexfilter open patch", "lexfilter", False, True,
                        "reconstruct_open with an automatic loop (36 sectors, 85th radius "
                        "percentile); open scans only"),
+    "lexfilter_labelled": ("lexfilter closed, prototype labelling", "lexfilter", False, True,
+                           "reconstruct_closed with explicit seeds from the prototype "
+                           "inside/outside labelling (benchmarks/_autoseeds_proto.py, issue 19)"),
     "ml_poisson": ("MeshLab Screened Poisson", "PyMeshLab", True, False,
                    "generate_surface_reconstruction_screened_poisson, defaults (depth 8)"),
     "ml_bpa": ("MeshLab Ball Pivoting", "PyMeshLab", False, True,
@@ -115,6 +118,13 @@ def _m_lexfilter_open(p, params, job):
     return p, r.faces, dict(r.info.timings), {
         "backend": r.info.backend, "loop_vertices": int(loop.size - 1),
         "routed_segments": len(r.routed_segments)}
+
+
+def _m_lexfilter_labelled(p, params, job):
+    from _autoseeds_proto import reconstruct_labelled
+    r, report = reconstruct_labelled(p, **params)
+    return p, r.faces, dict(r.info.timings, labelling=report["seconds"]), {
+        "backend": r.info.backend, "seeds": r.seeds.message, "labelling": report}
 
 
 def _meshset(p):
@@ -216,6 +226,7 @@ def _m_cgal_alpha_wrap(p, params, job):
 RUNNERS = {
     "lexfilter": _m_lexfilter,
     "lexfilter_open": _m_lexfilter_open,
+    "lexfilter_labelled": _m_lexfilter_labelled,
     "ml_poisson": _ml_generic("generate_surface_reconstruction_screened_poisson", True),
     "ml_bpa": _ml_generic("generate_surface_reconstruction_ball_pivoting", False),
     "ml_alpha_wrap": _ml_generic("generate_alpha_wrap", False),

@@ -1,0 +1,265 @@
+"""Automatic seeds (issue 19): lexfilter against Screened Poisson and CGAL Advancing Front
+on the closed shapes of known genus of ``benchmarks/shapes.py``.
+
+Not a test. Every method runs on every shape in a fresh child process
+(``_methods.run_in_child``), one after the other:
+
+- ``lexfilter``: ``reconstruct_closed(points)``, default seeds (``"auto"``);
+- ``lexfilter+mm``: the same with ``make_manifold=True``;
+- ``labelled`` / ``labelled+mm`` (``--prototype``): the prototype labelling of
+  ``_autoseeds_proto.py`` as explicit inside/outside seeds;
+- ``poisson``: PyMeshLab normals + Screened Poisson, defaults;
+- ``afsr``: CGAL Advancing Front, defaults.
+
+Measured per output: genus correct (closed, 2-manifold, one component, the
+truth's genus), watertight, 2-manifold, points used (share of the input
+points that are vertices of a face; interpolating methods only), two-sided
+p95 distance to the truth mesh (the larger of the two directions' 95th
+percentiles, % of the truth's bounding-box diagonal; 30k area-weighted
+samples each way, ``_metrics.MeshDistance``), time (the method's own call,
+measured in the child).
+
+Usage::
+
+    python benchmarks/bench_autoseeds.py                       # every shape, baseline methods
+    python benchmarks/bench_autoseeds.py --shapes multitorus_g3 cgal_eight --prototype
+    python benchmarks/bench_autoseeds.py --report              # also rewrite REPORT.md's section
+"""
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.dirname(HERE))
+
+from _methods import run_in_child  # noqa: E402
+from _metrics import MeshDistance, sample_mesh, weld  # noqa: E402
+
+from benchmarks.shapes import make_shape, shape_names  # noqa: E402
+
+# row label -> (runner in _methods.RUNNERS, params, interpolating)
+METHODS = {
+    "lexfilter": ("lexfilter", {}, True),
+    "lexfilter+mm": ("lexfilter", {"make_manifold": True}, True),
+    "labelled": ("lexfilter_labelled", {}, True),
+    "labelled+mm": ("lexfilter_labelled", {"make_manifold": True}, True),
+    "poisson": ("ml_poisson", {}, False),
+    "afsr": ("cgal_afsr", {}, True),
+}
+BASELINE = ["lexfilter", "lexfilter+mm", "poisson", "afsr"]
+PROTOTYPE = ["labelled", "labelled+mm"]
+SECTION = "## Automatic seeds on closed shapes of known genus (issue 19)"
+
+
+class TruthMesh:
+    """Distances to a shape's truth mesh (what ``_metrics`` calls a ground truth)."""
+
+    def __init__(self, shape, rng, n_samples=50_000):
+        self.v, self.f = shape.vertices, shape.faces
+        self.diag = shape.diagonal
+        self._md = MeshDistance(self.v, self.f, rng, n_samples=n_samples)
+
+    def sample(self, n, rng):
+        return sample_mesh(self.v, self.f, n, rng)[0]
+
+    def distance(self, q):
+        return self._md(q)
+
+
+def measure(shape, truth, res, interpolating, rng, n_samples=30_000):
+    """Metrics of one run's output (a dict of plain values)."""
+    from lexfilter.reconstruction._topology import surface_topology
+    row = {"status": res["status"], "seconds": res.get("seconds"),
+           "reason": res.get("reason", "")}
+    if res["status"] != "ok":
+        return row
+    v, f = res["vertices"], res["faces"]
+    if not interpolating:
+        v, f, _ = weld(v, f)
+    t = surface_topology(f, v.shape[0])
+    genus = t.genus
+    if genus is None and t.watertight and t.manifold:  # closed 2-manifold, not consistently
+        genus = (2 * int(t.components) - int(t.euler_characteristic)) // 2  # oriented (AFSR)
+    row.update(watertight=bool(t.watertight), manifold=bool(t.manifold),
+               components=int(t.components), genus=genus, nm_edges=int(t.nonmanifold_edges),
+               oriented=bool(t.oriented), euler=int(t.euler_characteristic),
+               faces=int(f.shape[0]))
+    row["genus_ok"] = bool(t.watertight and t.manifold and t.components == 1
+                           and genus == shape.genus)
+    if interpolating:
+        row["points_used"] = float(np.unique(f).size / shape.points.shape[0])
+    s, _ = sample_mesh(v, f, n_samples, rng)
+    d_out = truth.distance(s) / truth.diag
+    g = truth.sample(n_samples, rng)
+    d_in = MeshDistance(v, f, rng, n_samples=n_samples)(g) / truth.diag
+    row["p95"] = float(max(np.quantile(d_out, 0.95), np.quantile(d_in, 0.95)))
+    row["notes"] = res.get("notes", {})
+    return row
+
+
+def run(names, methods, jobroot, timeout, log=print):
+    rows = []
+    for name in names:
+        t0 = time.perf_counter()
+        shape = make_shape(name)
+        rng = np.random.default_rng(7)
+        truth = TruthMesh(shape, rng)
+        info = {"shape": name, "family": shape.family, "genus_truth": shape.genus,
+                "n_points": int(shape.points.shape[0]), "rho": float(shape.rho),
+                "dense": bool(shape.dense), "noise": shape.noise, "outliers": shape.outliers}
+        for label in methods:
+            runner, params, interp = METHODS[label]
+            res = run_in_child(runner, shape.points, os.path.join(jobroot, f"{name}_{label}"),
+                               params=params, timeout=timeout)
+            row = dict(info, method=label, **measure(shape, truth, res, interp, rng))
+            rows.append(row)
+            log(_line(row))
+        log(f"    ({name}: {time.perf_counter() - t0:.1f} s with the metrics)")
+    return rows
+
+
+def _fmt_pct(x, nd=3):
+    return "–" if x is None else f"{100 * x:.{nd}g}"
+
+
+def _line(r):
+    if r["status"] != "ok":
+        return (f"{r['shape']:22s} {r['method']:13s} {r['status']}: "
+                f"{(r.get('reason') or '')[:120]}")
+    return (f"{r['shape']:22s} {r['method']:13s} genus {str(r['genus']):>4s}/{r['genus_truth']:<4d}"
+            f" ok={r['genus_ok']!s:5s} wt={r['watertight']!s:5s} mf={r['manifold']!s:5s} "
+            f"cc={r['components']:3d} used={_fmt_pct(r.get('points_used'), 4):>6s}% "
+            f"p95={_fmt_pct(r['p95']):>7s}% t={r['seconds']:.2f}s")
+
+
+def table(rows, methods):
+    """Markdown: one row per shape, one cell group per method."""
+    by = {}
+    for r in rows:
+        by.setdefault(r["shape"], {})[r["method"]] = r
+    head = ["shape", "family", "genus", "points", "rho"]
+    for m in methods:
+        head += [f"{m} genus", f"{m} wt/mf", f"{m} used %", f"{m} p95 %", f"{m} s"]
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for shape, ms in by.items():
+        first = next(iter(ms.values()))
+        cells = [shape, first["family"], str(first["genus_truth"]), str(first["n_points"]),
+                 f"{first['rho']:.2f}" + ("" if first["dense"] else "*")]
+        for m in methods:
+            r = ms.get(m)
+            if r is None:
+                cells += [""] * 5
+            elif r["status"] != "ok":
+                cells += [f"{r['status']}", "", "", "", f"{r['seconds']:.2f}" if r.get("seconds")
+                          else ""]
+            else:
+                g = "–" if r["genus"] is None else str(r["genus"])
+                cells += [("**" + g + "**") if r["genus_ok"] else g,
+                          f"{'Y' if r['watertight'] else 'n'}/{'Y' if r['manifold'] else 'n'}",
+                          _fmt_pct(r.get("points_used"), 4), _fmt_pct(r["p95"]),
+                          f"{r['seconds']:.2f}"]
+        out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
+def summary(rows, methods):
+    """Per method: counts over all shapes and over the dense noise-free ones."""
+    out = ["| method | genus correct (all) | genus correct (dense) | watertight | 2-manifold | "
+           "no output | points used ≥ 99 % (noise-free) | median p95 % (dense) | "
+           "p95 ≤ 0.01 % (dense) | median time s |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for m in methods:
+        rs = [r for r in rows if r["method"] == m]
+        if not rs:
+            continue
+        ok = [r for r in rs if r["status"] == "ok"]
+        dense = [r for r in rs if r["dense"]]
+        dense_ok = [r for r in dense if r["status"] == "ok"]
+        clean = [r for r in rs if r["noise"] == 0 and r["outliers"] == 0]
+        used = [r for r in clean if r["status"] == "ok" and r.get("points_used") is not None]
+        p95 = [r["p95"] for r in dense_ok]
+        secs = [r["seconds"] for r in ok if r.get("seconds") is not None]
+        used_cell = (f"{sum(r['points_used'] >= 0.99 for r in used)}/{len(clean)}"
+                     if any(r.get("points_used") is not None for r in used) else "–")
+        out.append(
+            f"| {m} | {sum(r.get('genus_ok', False) for r in rs)}/{len(rs)} | "
+            f"{sum(r.get('genus_ok', False) for r in dense)}/{len(dense)} | "
+            f"{sum(r.get('watertight', False) for r in rs)}/{len(rs)} | "
+            f"{sum(r.get('manifold', False) for r in rs)}/{len(rs)} | {len(rs) - len(ok)} | "
+            f"{used_cell} | {_fmt_pct(float(np.median(p95)) if p95 else None)} | "
+            f"{sum(p <= 1e-4 for p in p95)}/{len(dense)} | "
+            f"{np.median(secs):.2f} |" if secs else f"| {m} | no result |")
+    return "\n".join(out)
+
+
+def clean_up_changes(rows, pairs=(("lexfilter", "lexfilter+mm"), ("labelled", "labelled+mm"))):
+    """Shapes where make_manifold changed the genus of a correct result."""
+    by = {(r["shape"], r["method"]): r for r in rows}
+    out = []
+    for a, b in pairs:
+        for (shape, m), r in by.items():
+            if m != a or not r.get("genus_ok"):
+                continue
+            rb = by.get((shape, b))
+            if rb is not None and not rb.get("genus_ok"):
+                out.append(f"{shape}: {a} genus {r['genus']} correct, {b} "
+                           f"{rb.get('genus', rb['status'])}")
+    return out
+
+
+def write_report(text, path=os.path.join(HERE, "REPORT.md")):
+    with open(path) as fh:
+        old = fh.read()
+    if SECTION in old:  # replace our section (up to the next "## " heading)
+        start = old.index(SECTION)
+        nxt = old.find("\n## ", start + len(SECTION))
+        old = old[:start].rstrip() + "\n\n" + (old[nxt + 1:] if nxt >= 0 else "")
+    with open(path, "w") as fh:
+        fh.write(old.rstrip() + "\n\n" + text.rstrip() + "\n")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--shapes", nargs="+", help="shape names (default: all)")
+    ap.add_argument("--family", help="only shapes of this family")
+    ap.add_argument("--methods", nargs="+", choices=list(METHODS), help="default: the baseline")
+    ap.add_argument("--prototype", action="store_true", help="add the prototype labelling")
+    ap.add_argument("--timeout", type=float, default=300.0)
+    ap.add_argument("--json", help="write the rows to this JSON file")
+    ap.add_argument("--from-json", nargs="+", help="print/report rows read from JSON files")
+    ap.add_argument("--report", action="store_true", help="write the section of REPORT.md")
+    args = ap.parse_args(argv)
+    methods = args.methods or (BASELINE + (PROTOTYPE if args.prototype else []))
+    if args.from_json:
+        rows = []
+        for p in args.from_json:
+            with open(p) as fh:
+                rows += json.load(fh)
+        methods = [m for m in METHODS if any(r["method"] == m for r in rows)]
+    else:
+        names = args.shapes or shape_names()
+        if args.family:
+            names = [n for n in names if make_shape(n).family == args.family]
+        print(f"{len(names)} shapes x {len(methods)} methods; load average {os.getloadavg()}")
+        with tempfile.TemporaryDirectory(prefix="bench_autoseeds_") as jobroot:
+            rows = run(names, methods, jobroot, args.timeout)
+        print(f"load average at end {os.getloadavg()}")
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump(rows, fh, indent=1, default=str)
+    text = "\n\n".join([summary(rows, methods), table(rows, methods)])
+    changes = clean_up_changes(rows)
+    text += "\n\nmake_manifold changed a correct genus: " + ("; ".join(changes) or "never")
+    print(text)
+    if args.report:
+        write_report(text)
+
+
+if __name__ == "__main__":
+    main()
