@@ -25,8 +25,16 @@ Delaunay ball, not only to the poles):
   alone connect it to the outside; its label is its parity relative to the
   outside. The confident tetrahedra are the seeds on both sides; the min cut
   decides the rest (and stays the lexicographic optimum for those seeds).
-- optional pole restriction (``poles_only``): only constraints between the
-  balls that touch the sample's poles... not used by default.
+- Power Crust's pole rule on top: the two poles of a sample (its farthest
+  incident circumcentre, or the outside on the hull, and the farthest one
+  on the other side) lie on opposite sides, a constraint of weight
+  ``pole_weight`` (0.7: above tau, below the clear ball intersections).
+  Measured on the test set: it joins detached limbs of coarse meshes
+  (extra components) and lifts the points used on noisy clouds, but adds
+  non-manifold edges there.
+- ``kappa`` (balls smaller than ``kappa`` x the local spacing carry no
+  information) and ``outlier_ratio`` (tetrahedra of isolated samples carry
+  none) were tried on the noisy shapes and did not help; off by default.
 """
 
 import time
@@ -79,7 +87,7 @@ def intersection_weights(points, tets, dual, centres, radii):
     with np.errstate(invalid="ignore", divide="ignore"):
         w[hull] = s / radii[u[hull]]
     w[~np.isfinite(w)] = 0.0  # flat tetrahedra: no information
-    return np.clip(w, -1.0, 1.0)
+    return np.clip(w, -1.0, 1.0), n, tri
 
 
 @numba.njit(cache=True)
@@ -133,6 +141,71 @@ def _signed_union_find(n, edges, signs, order, n_take):
     return roots, par, conflicts
 
 
+@numba.njit(cache=True)
+def _poles(points, centres, radii, indptr, inc, hull_dir, is_hull, inf):
+    """Power Crust's poles of every sample: p+ = the farthest incident circumcentre
+    (the outside when the sample is on the hull), p- = the farthest one on the
+    other side of p+. Returns (p+, p-) tetrahedron ids (-1 when none)."""
+    n = points.shape[0]
+    plus = np.full(n, -1, dtype=np.int64)
+    minus = np.full(n, -1, dtype=np.int64)
+    for p in range(n):
+        best = -1.0
+        dx = 0.0
+        dy = 0.0
+        dz = 0.0
+        if is_hull[p]:
+            plus[p] = inf
+            dx, dy, dz = hull_dir[p, 0], hull_dir[p, 1], hull_dir[p, 2]
+        else:
+            for k in range(indptr[p], indptr[p + 1]):
+                t = inc[k]
+                if not np.isfinite(radii[t]):
+                    continue
+                ex = centres[t, 0] - points[p, 0]
+                ey = centres[t, 1] - points[p, 1]
+                ez = centres[t, 2] - points[p, 2]
+                d = ex * ex + ey * ey + ez * ez
+                if d > best:
+                    best = d
+                    plus[p] = t
+                    dx, dy, dz = ex, ey, ez
+            if plus[p] < 0:
+                continue
+        best = -1.0
+        for k in range(indptr[p], indptr[p + 1]):
+            t = inc[k]
+            if not np.isfinite(radii[t]):
+                continue
+            ex = centres[t, 0] - points[p, 0]
+            ey = centres[t, 1] - points[p, 1]
+            ez = centres[t, 2] - points[p, 2]
+            if ex * dx + ey * dy + ez * dz >= 0:
+                continue
+            d = ex * ex + ey * ey + ez * ez
+            if d > best:
+                best = d
+                minus[p] = t
+    return plus, minus
+
+
+def pole_constraints(rec, centres, radii, hull_normals, hull_tri, weight):
+    """(p+, p-) pairs as 'opposite sides' constraints of weight -`weight`."""
+    pts = rec.local_points
+    n = pts.shape[0]
+    hull_dir = np.zeros((n, 3))
+    for k in range(3):
+        np.add.at(hull_dir, hull_tri[:, k], hull_normals)
+    is_hull = np.zeros(n, dtype=np.bool_)
+    is_hull[hull_tri.ravel()] = True
+    indptr, inc = rec.vertex_tetrahedra
+    plus, minus = _poles(pts, centres, radii, indptr, inc, hull_dir, is_hull,
+                         rec.dual.n_tets)
+    ok = (plus >= 0) & (minus >= 0)
+    pairs = np.stack([plus[ok], minus[ok]], axis=1)
+    return pairs, np.full(pairs.shape[0], -float(weight))
+
+
 def _drop_small_islands(labels, edges, inf, min_share, min_tets=10):
     """Uncertain again: confident tetrahedra in small same-label islands.
 
@@ -164,7 +237,8 @@ def _drop_small_islands(labels, edges, inf, min_share, min_tets=10):
     return int(drop.sum())
 
 
-def label_tetrahedra(rec, tau=0.5, min_share=0.01, kappa=0.0, outlier_ratio=0.0, k_spacing=6):
+def label_tetrahedra(rec, tau=0.5, min_share=0.01, kappa=0.0, outlier_ratio=0.0, k_spacing=6,
+                     pole_weight=0.7):
     """Confident inside/outside labels of the Delaunay tetrahedra.
 
     Returns
@@ -178,7 +252,7 @@ def label_tetrahedra(rec, tau=0.5, min_share=0.01, kappa=0.0, outlier_ratio=0.0,
     dual = rec.dual
     pts = rec.local_points
     centres, radii = circumspheres(pts, tt.tetrahedra)
-    w = intersection_weights(pts, tt.tetrahedra, dual, centres, radii)
+    w, hull_n, hull_tri = intersection_weights(pts, tt.tetrahedra, dual, centres, radii)
     small = np.zeros(inf_n := dual.n_tets + 1, dtype=bool)
     n_outliers = 0
     if kappa > 0 or outlier_ratio > 0:
@@ -194,26 +268,35 @@ def label_tetrahedra(rec, tau=0.5, min_share=0.01, kappa=0.0, outlier_ratio=0.0,
             small[:-1] |= out[tt.tetrahedra].any(axis=1)
     e = dual.dual_edges
     w[small[e[:, 0]] | small[e[:, 1]]] = 0.0
+    edges = dual.dual_edges.astype(np.int64)
+    n_pole = 0
+    if pole_weight > 0:
+        pairs, pw = pole_constraints(rec, centres, radii, hull_n, hull_tri, pole_weight)
+        keep = ~(small[pairs[:, 0]] | small[pairs[:, 1]])
+        pairs, pw = pairs[keep], pw[keep]
+        n_pole = int(pairs.shape[0])
+        edges = np.vstack([edges, pairs])
+        w = np.concatenate([w, pw])
     order = np.argsort(-np.abs(w), kind="stable")
     n_take = int(np.searchsorted(-np.abs(w)[order], -tau, side="right"))
     signs = (w < 0).astype(np.int8)
-    edges = dual.dual_edges.astype(np.int64)
     inf = dual.n_tets
     roots, par, conflicts = _signed_union_find(inf + 1, edges, signs, order, n_take)
     labels = np.full(inf + 1, -1, dtype=np.int8)
     conf = roots == roots[inf]
     labels[conf] = (par[conf] ^ par[inf]).astype(np.int8)
-    dropped = _drop_small_islands(labels, edges, inf, min_share)
+    dropped = _drop_small_islands(labels, dual.dual_edges.astype(np.int64), inf, min_share)
     stats = {"seconds": time.perf_counter() - t0, "tau": tau, "n_tets": int(inf),
              "inside": int((labels[:inf] == 1).sum()), "outside": int((labels[:inf] == 0).sum()),
              "uncertain": int((labels[:inf] == -1).sum()), "conflicts": int(conflicts),
              "constraints_taken": n_take, "island_tets_dropped": dropped,
-             "small_ball_tets": int(small[:-1].sum()), "outlier_points": n_outliers}
+             "small_ball_tets": int(small[:-1].sum()), "outlier_points": n_outliers,
+             "pole_constraints": n_pole}
     return labels, stats
 
 
 def reconstruct_labelled(points, tau=0.5, min_share=0.01, kappa=0.0, outlier_ratio=0.0,
-                         **closed_kwargs):
+                         pole_weight=0.7, **closed_kwargs):
     """Closed reconstruction with the prototype's confident tetrahedra as seeds.
 
     The seeds reach the public explicit-seed path as points: the centroid of
@@ -222,7 +305,8 @@ def reconstruct_labelled(points, tau=0.5, min_share=0.01, kappa=0.0, outlier_rat
     """
     from lexfilter.reconstruction._reconstructor import Reconstructor
     rec = Reconstructor(points, reuse=False)
-    labels, stats = label_tetrahedra(rec, tau, min_share, kappa, outlier_ratio)
+    labels, stats = label_tetrahedra(rec, tau, min_share, kappa, outlier_ratio,
+                                     pole_weight=pole_weight)
     t0 = time.perf_counter()
     tets = rec.tetrahedralization.tetrahedra
     n = tets.shape[0]

@@ -104,7 +104,7 @@ def measure(shape, truth, res, interpolating, rng, n_samples=30_000):
     return row
 
 
-def run(names, methods, jobroot, timeout, log=print):
+def run(names, methods, jobroot, timeout, log=print, json_path=None):
     rows = []
     for name in names:
         t0 = time.perf_counter()
@@ -122,6 +122,9 @@ def run(names, methods, jobroot, timeout, log=print):
             rows.append(row)
             log(_line(row))
         log(f"    ({name}: {time.perf_counter() - t0:.1f} s with the metrics)")
+        if json_path:  # after every shape: a long run stopped midway keeps its rows
+            with open(json_path, "w") as fh:
+                json.dump(rows, fh, indent=1, default=str)
     return rows
 
 
@@ -248,11 +251,8 @@ def main(argv=None):
             names = [n for n in names if make_shape(n).family == args.family]
         print(f"{len(names)} shapes x {len(methods)} methods; load average {os.getloadavg()}")
         with tempfile.TemporaryDirectory(prefix="bench_autoseeds_") as jobroot:
-            rows = run(names, methods, jobroot, args.timeout)
+            rows = run(names, methods, jobroot, args.timeout, json_path=args.json)
         print(f"load average at end {os.getloadavg()}")
-        if args.json:
-            with open(args.json, "w") as fh:
-                json.dump(rows, fh, indent=1, default=str)
     text = "\n\n".join([summary(rows, methods), table(rows, methods)])
     changes = clean_up_changes(rows)
     text += "\n\nmake_manifold changed a correct genus: " + ("; ".join(changes) or "never")
