@@ -56,6 +56,33 @@ METHODS = {
 BASELINE = ["lexfilter", "lexfilter+mm", "poisson", "afsr"]
 PROTOTYPE = ["labelled", "labelled+mm"]
 SECTION = "## Automatic seeds on closed shapes of known genus (issue 19)"
+PREAMBLE = """
+`python benchmarks/bench_autoseeds.py` on the 48 shapes of `benchmarks/shapes.py`
+(synthetic: implicit surfaces meshed by PyMeshLab's `create_implicit_surface`, points
+sampled at random on the mesh, area-weighted and seeded; public: the vertices of
+PyMeshLab's closed sample meshes and of 15 closed meshes of CGAL's data, Debian
+`libcgal-demo`). Each method in a child process, nice'd, on a shared 2-core machine
+(load average around 10: times are inflated, compare them within a row).
+
+- **lexfilter**: `reconstruct_closed(points)` (seeds `"auto"` = persistence voids);
+  **+mm**: `make_manifold=True`. **labelled**: the prototype labelling of
+  `benchmarks/_autoseeds_proto.py` as explicit inside/outside seeds (its time includes
+  the labelling; the first row's includes numba compiling it). **poisson**: PyMeshLab
+  normals + Screened Poisson, defaults. **afsr**: CGAL Advancing Front, defaults.
+- Cell: genus (**bold** = closed, 2-manifold, one component and the truth's genus;
+  `–` = not a closed 2-manifold), watertight/2-manifold (`cc k`: k components),
+  points used (interpolating methods), two-sided p95 distance to the truth mesh
+  (% of its diagonal; the larger of the two directions' 95th percentiles, 30k
+  samples each way), time.
+- **rho** = h / f: mean spacing h = sqrt(area / points) (the sparse part's for the
+  10:1 density changes) over the feature size f of the thinnest part (half its
+  thickness: tube, limb, wall or gap; for public meshes the 2nd percentile of the
+  vertices' shrinking-ball medial radii, inside and outside). **Dense** = rho <= 0.5
+  and noise-free; `*` marks the others (sparse, noisy, or coarse public meshes).
+- The p95 of random samples measures the chords between samples on curved parts
+  (sagitta ~ h^2 / 8 r): the 0.01 % target can only be met where the points are the
+  truth mesh's own vertices.
+"""
 
 
 class TruthMesh:
@@ -143,13 +170,12 @@ def _line(r):
 
 
 def table(rows, methods):
-    """Markdown: one row per shape, one cell group per method."""
+    """Markdown: one row per shape, one cell per method:
+    ``genus watertight/manifold points-used% p95% seconds`` (genus in bold when correct)."""
     by = {}
     for r in rows:
         by.setdefault(r["shape"], {})[r["method"]] = r
-    head = ["shape", "family", "genus", "points", "rho"]
-    for m in methods:
-        head += [f"{m} genus", f"{m} wt/mf", f"{m} used %", f"{m} p95 %", f"{m} s"]
+    head = ["shape", "family", "genus", "points", "rho"] + methods
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for shape, ms in by.items():
         first = next(iter(ms.values()))
@@ -158,16 +184,18 @@ def table(rows, methods):
         for m in methods:
             r = ms.get(m)
             if r is None:
-                cells += [""] * 5
+                cells.append("")
             elif r["status"] != "ok":
-                cells += [f"{r['status']}", "", "", "", f"{r['seconds']:.2f}" if r.get("seconds")
-                          else ""]
+                cells.append(r["status"])
             else:
                 g = "–" if r["genus"] is None else str(r["genus"])
-                cells += [("**" + g + "**") if r["genus_ok"] else g,
-                          f"{'Y' if r['watertight'] else 'n'}/{'Y' if r['manifold'] else 'n'}",
-                          _fmt_pct(r.get("points_used"), 4), _fmt_pct(r["p95"]),
-                          f"{r['seconds']:.2f}"]
+                used = r.get("points_used")
+                cells.append(" ".join([
+                    ("**" + g + "**") if r["genus_ok"] else g,
+                    f"{'Y' if r['watertight'] else 'n'}/{'Y' if r['manifold'] else 'n'}"
+                    + (f" cc{r['components']}" if r["components"] != 1 else ""),
+                    "" if used is None else f"{_fmt_pct(used, 4)}%",
+                    f"{_fmt_pct(r['p95'], 2)}%", f"{r['seconds']:.1f}s"]).replace("  ", " "))
         out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out)
 
@@ -240,11 +268,16 @@ def main(argv=None):
     args = ap.parse_args(argv)
     methods = args.methods or (BASELINE + (PROTOTYPE if args.prototype else []))
     if args.from_json:
-        rows = []
-        for p in args.from_json:
+        seen, rows = set(), []
+        for p in args.from_json:  # shards of one run; a (shape, method) row once, first wins
             with open(p) as fh:
-                rows += json.load(fh)
+                for r in json.load(fh):
+                    if (r["shape"], r["method"]) not in seen:
+                        seen.add((r["shape"], r["method"]))
+                        rows.append(r)
         methods = [m for m in METHODS if any(r["method"] == m for r in rows)]
+        rank = {n: i for i, n in enumerate(shape_names(include_cgal=True))}
+        rows.sort(key=lambda r: rank.get(r["shape"], len(rank)))  # the set's order
     else:
         names = args.shapes or shape_names()
         if args.family:
@@ -253,9 +286,11 @@ def main(argv=None):
         with tempfile.TemporaryDirectory(prefix="bench_autoseeds_") as jobroot:
             rows = run(names, methods, jobroot, args.timeout, json_path=args.json)
         print(f"load average at end {os.getloadavg()}")
-    text = "\n\n".join([summary(rows, methods), table(rows, methods)])
+    text = "\n\n".join([SECTION, PREAMBLE.strip(), summary(rows, methods),
+                         table(rows, methods)])
     changes = clean_up_changes(rows)
-    text += "\n\nmake_manifold changed a correct genus: " + ("; ".join(changes) or "never")
+    text += ("\n\n`make_manifold` changed the genus of a correct result: "
+             + ("; ".join(changes) or "never"))
     print(text)
     if args.report:
         write_report(text)
