@@ -23,6 +23,10 @@ Where the truth meshes come from
 - **CGAL's data meshes**, shipped by Debian's ``libcgal-demo`` package
   (``/usr/share/doc/libcgal-dev/data.tar.gz``; skipped with a note when not
   installed): closed single-component ones; points = their vertices.
+  Several of them match the description of issue 19's hidden held-out set
+  (a 315-point genus-2 model: ``eight.off``; a porous object of genus 133:
+  ``cheese.off``; animals with thin legs; CAD parts; knots), so numbers on
+  them are probably not independent of it.
 
 Each truth mesh's genus is measured (``get_topological_measures``: closed,
 2-manifold, one component) and must equal the genus the shape was built
