@@ -22,14 +22,7 @@ D. Cohen-Steiner, A. Lieutier, J. Vuillamy, *Lexicographic optimal homologous
 chains and applications to point cloud triangulations*, SoCG 2020.
 """
 
-from ._cotree import CotreeInfo, cotree_filling
-from ._chains import lexicographic_minimal_filling, lexicographic_optimal_homologous_chain
-from ._lexmincut import (MinCut, Partition, SpanningForest, lexicographic_min_cut,
-                         lexicographic_partition, maximum_spanning_forest, partition_on_forest,
-                         spanning_forest_labelling)
-from ._reduction import (Reduction, find_chain_with_boundary, minimal_chain_with_boundary,
-                         reduce_boundary_matrix, total_reduction)
-from ._z2 import Z2Matrix, boundary_matrix
+from .._lazy import lazy_attributes
 
 __all__ = [
     "lexicographic_optimal_homologous_chain",
@@ -52,3 +45,18 @@ __all__ = [
     "find_chain_with_boundary",
     "minimal_chain_with_boundary",
 ]
+
+# imported on first use: the reductions import numba, the min-cut references SciPy
+__getattr__, __dir__ = lazy_attributes(globals(), {
+    "CotreeInfo": "._cotree", "cotree_filling": "._cotree",
+    "lexicographic_minimal_filling": "._chains",
+    "lexicographic_optimal_homologous_chain": "._chains",
+    "MinCut": "._lexmincut", "Partition": "._lexmincut", "SpanningForest": "._lexmincut",
+    "lexicographic_min_cut": "._lexmincut", "lexicographic_partition": "._lexmincut",
+    "maximum_spanning_forest": "._lexmincut", "partition_on_forest": "._lexmincut",
+    "spanning_forest_labelling": "._lexmincut",
+    "Reduction": "._reduction", "find_chain_with_boundary": "._reduction",
+    "minimal_chain_with_boundary": "._reduction", "reduce_boundary_matrix": "._reduction",
+    "total_reduction": "._reduction",
+    "Z2Matrix": "._z2", "boundary_matrix": "._z2",
+})

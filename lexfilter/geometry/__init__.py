@@ -1,8 +1,12 @@
 """Geometry of point clouds: Delaunay complexes, their duals, and the simplex order."""
 
-from ._order import (edge_radii, simplex_order, tetrahedron_radii, triangle_order,
-                     triangle_radii)
-from ._spatial import spatial_order
+from .._lazy import lazy_attributes
 
 __all__ = ["edge_radii", "triangle_radii", "tetrahedron_radii", "simplex_order",
            "triangle_order", "spatial_order"]
+
+# imported on first use (the order kernels import numba)
+__getattr__, __dir__ = lazy_attributes(globals(), {
+    "edge_radii": "._order", "triangle_radii": "._order", "tetrahedron_radii": "._order",
+    "simplex_order": "._order", "triangle_order": "._order", "spatial_order": "._spatial",
+})

@@ -2,11 +2,10 @@
 
 ``register()`` binds every filter of ``plugin_manifest.json`` on
 ``MeshSet`` with ``setattr``, the way PyMeshLab binds its own filters. It is
-idempotent and patches nothing else. ``import lexfilter`` calls it once when
-PyMeshLab is installed.
+idempotent and patches nothing else. ``import lexfilter`` calls it when
+PyMeshLab is imported (at once, or on PyMeshLab's first import).
 """
 
-from ._filters import make_method
 from ._manifest import coerce_parameters, filter_spec, load_manifest
 
 __all__ = ["register", "registered_filters", "load_manifest", "filter_spec",
@@ -15,6 +14,8 @@ __all__ = ["register", "registered_filters", "load_manifest", "filter_spec",
 
 def register(meshset_class=None):
     """Bind our filters on ``pymeshlab.MeshSet`` (or `meshset_class`); return their names."""
+    from ._filters import make_method  # NumPy and the readers: only when binding
+
     if meshset_class is None:
         import pymeshlab
         meshset_class = pymeshlab.MeshSet

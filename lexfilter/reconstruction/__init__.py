@@ -1,11 +1,17 @@
 """Point-cloud pipelines: closed (watertight) reconstruction and open patch."""
 
-from ._closed import ClosedReconstruction, ReconstructionInfo, SeedReport, reconstruct_closed
-from ._interpolate import insert_skipped_points
-from ._open import OpenReconstruction, reconstruct_open
-from ._reconstructor import Reconstructor
-from ._topology import SurfaceTopology, surface_topology
+from .._lazy import lazy_attributes
 
 __all__ = ["reconstruct_closed", "reconstruct_open", "Reconstructor", "ClosedReconstruction",
            "OpenReconstruction", "ReconstructionInfo", "SeedReport", "SurfaceTopology",
            "surface_topology", "insert_skipped_points"]
+
+# imported on first use, so that a closed run never imports the open pipeline (SciPy)
+__getattr__, __dir__ = lazy_attributes(globals(), {
+    "ClosedReconstruction": "._closed", "ReconstructionInfo": "._closed",
+    "SeedReport": "._closed", "reconstruct_closed": "._closed",
+    "insert_skipped_points": "._interpolate",
+    "OpenReconstruction": "._open", "reconstruct_open": "._open",
+    "Reconstructor": "._reconstructor",
+    "SurfaceTopology": "._topology", "surface_topology": "._topology",
+})
