@@ -63,7 +63,7 @@ def register_when_imported(callback):
 
     Idempotent: a second call while the finder waits installs no second one.
     """
-    if _TARGET in sys.modules:
+    if sys.modules.get(_TARGET) is not None:  # None: imports of it are blocked
         callback()
         return
     if not any(isinstance(f, _RegisterOnImport) for f in sys.meta_path):
