@@ -6,15 +6,19 @@ idempotent and patches nothing else. ``import lexfilter`` calls it when
 PyMeshLab is imported (at once, or on PyMeshLab's first import).
 """
 
+from .._lazy import lazy_attributes
 from ._manifest import coerce_parameters, filter_spec, load_manifest
 
 __all__ = ["register", "registered_filters", "load_manifest", "filter_spec",
            "coerce_parameters"]
 
+# the filters' bodies import NumPy and the readers: only when a method is made
+__getattr__, __dir__ = lazy_attributes(globals(), {"make_method": "._filters"})
+
 
 def register(meshset_class=None):
     """Bind our filters on ``pymeshlab.MeshSet`` (or `meshset_class`); return their names."""
-    from ._filters import make_method  # NumPy and the readers: only when binding
+    from ._filters import make_method
 
     if meshset_class is None:
         import pymeshlab
