@@ -1,0 +1,325 @@
+// Thin host adapter: CMeshO + vertex selection -> lexfilter::ClosedInput,
+// ClosedResult -> a new layer, a log and PyMeshLab's measures dict. No
+// algorithm lives here (shared/DESIGN.md §8); the Python binding does the
+// same conversion from NumPy.
+#include "filter_lexfilter.h"
+
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <QFile>
+#include <QFileInfo>
+#include <QXmlStreamReader>
+
+#include "lexfilter/closed.hpp"
+#include "lexfilter/errors.hpp"
+#include "lexfilter/version.hpp"
+#include "manifest_generated.h"
+
+namespace {
+
+using lexfilter_manifest::Filter;
+using lexfilter_manifest::Param;
+using lexfilter_manifest::ParamType;
+
+const Filter& spec(compat::FilterId id) { return lexfilter_manifest::filters().at(id); }
+
+const Param& param(compat::FilterId id, const char* name) {
+  for (const Param& p : spec(id).parameters)
+    if (std::string(p.name) == name) return p;
+  throw std::logic_error(std::string("plugin_manifest.json has no parameter ") + name);
+}
+
+// the value name of an enum parameter (the manifest's spelling)
+std::string enumValue(compat::FilterId id, const RichParameterList& par, const char* name) {
+  const Param& p = param(id, name);
+  const int index = par.getEnum(name);
+  if (index < 0 || index >= int(p.values.size()))
+    throw std::invalid_argument(std::string("parameter '") + name + "': " +
+                                std::to_string(index) + " is not an index of its " +
+                                std::to_string(p.values.size()) + " values");
+  return p.values[index];
+}
+
+// A user-facing failure: the message names the filter.
+[[noreturn]] void fail(compat::FilterId id, const std::string& message) {
+  throw std::runtime_error(std::string(spec(id).display_name) + ": " + message);
+}
+
+std::string quoted(const QString& s) { return "'" + s.toStdString() + "'"; }
+
+// Active points of a MeshLab PickPoints file; names starting with "out"
+// (any case) are outside seeds, the others inside (lexfilter/io/_pickpoints.py).
+void readPickPoints(const QString& path, std::vector<double>& inside, std::vector<double>& outside) {
+  QFile file(path);
+  if (!file.open(QIODevice::ReadOnly))
+    throw lexfilter::SeedError("cannot open the PickPoints file " + quoted(path));
+  QXmlStreamReader xml(&file);
+  int index = 0;
+  bool root = false;
+  while (!xml.atEnd()) {
+    if (!xml.readNextStartElement()) continue;
+    if (!root) {
+      if (xml.name() != QLatin1String("PickedPoints"))
+        throw lexfilter::SeedError(quoted(path) + " is not a PickPoints file (root element " +
+                                   quoted(xml.name().toString()) + ")");
+      root = true;
+      continue;
+    }
+    if (xml.name() != QLatin1String("point")) continue;
+    const QXmlStreamAttributes a = xml.attributes();
+    const int i = index++;
+    if (a.value("active").trimmed() == QLatin1String("0")) continue;
+    double xyz[3];
+    const char* axes[3] = {"x", "y", "z"};
+    for (int k = 0; k < 3; ++k) {
+      bool ok = false;
+      xyz[k] = a.value(axes[k]).toDouble(&ok);
+      if (!ok || !std::isfinite(xyz[k]))
+        throw lexfilter::SeedError("PickPoints file " + quoted(path) + ": point " +
+                                   std::to_string(i) + " has no finite numeric x, y, z");
+    }
+    const bool out = a.value("name").trimmed().toString().toLower().startsWith("out");
+    (out ? outside : inside).insert((out ? outside : inside).end(), xyz, xyz + 3);
+  }
+  if (xml.hasError())
+    throw lexfilter::SeedError("PickPoints file " + quoted(path) + ": " +
+                               xml.errorString().toStdString());
+  if (!root) throw lexfilter::SeedError(quoted(path) + " is not a PickPoints file (empty)");
+}
+
+// PyMeshLab's native filters return counts as QVariant(int), which it turns
+// into Python ints; faces index int32, so every count fits
+QVariant count(std::int64_t n) {
+  if (n < INT32_MIN || n > INT32_MAX) throw std::overflow_error("count beyond int32");
+  return QVariant(int(n));
+}
+
+}  // namespace
+
+LexfilterPlugin::LexfilterPlugin() {
+  // the ids are indices into the manifest: fail loudly at load time if the
+  // manifest's order ever changes
+  if (std::string(spec(CLOSED).display_name) != "Lexicographic closed reconstruction" ||
+      std::string(spec(OPEN).display_name) != "Lexicographic open patch")
+    throw std::logic_error("plugin_manifest.json: filters are not in the order the plugin expects");
+  registerFilters(this, {CLOSED, OPEN});
+}
+
+QString LexfilterPlugin::pluginName() const { return "FilterLexfilter"; }
+
+QString LexfilterPlugin::filterName(compat::FilterId id) const {
+  return QString::fromUtf8(spec(id).display_name);
+}
+
+QString LexfilterPlugin::pythonName(compat::FilterId id) const {
+  return QString::fromUtf8(spec(id).python_name);
+}
+
+QString LexfilterPlugin::filterInfo(compat::FilterId id) const {
+  const Filter& f = spec(id);
+  return QString::fromUtf8(f.description) + "<br><br><b>Requires:</b> " +
+         QString::fromUtf8(f.requires_) + "<br><b>Adds:</b> " + QString::fromUtf8(f.adds) +
+         "<br><br>lexfilter engine " + QString::fromUtf8(lexfilter::engine_version());
+}
+
+compat::MeshLabClass LexfilterPlugin::filterClass(compat::FilterId) const {
+  return compat::Interface::Remeshing;
+}
+
+void LexfilterPlugin::fillParameters(compat::FilterId id, const MeshModel& mesh,
+                                     const MeshDocument* doc, RichParameterList& out) {
+  const double diag = mesh.cm.bbox.IsNull() ? 1.0 : double(mesh.cm.bbox.Diag());
+  for (const Param& p : spec(id).parameters) {
+    const QString name = QString::fromUtf8(p.name);
+    const QString label = QString::fromUtf8(p.label);
+    const QString tip = QString::fromUtf8(p.description);
+    switch (p.type) {
+      case ParamType::Enum: {
+        QStringList values;
+        for (const char* v : p.values) values << QString::fromUtf8(v);
+        out.addParam(RichEnum(name, p.default_index, values, label, tip));
+        break;
+      }
+      case ParamType::String:
+        out.addParam(RichString(name, QString::fromUtf8(p.default_string), label, tip));
+        break;
+      case ParamType::Float:
+        out.addParam(RichFloat(name, Scalarm(p.default_number), label, tip));
+        break;
+      case ParamType::Bool:
+        out.addParam(RichBool(name, p.default_bool, label, tip));
+        break;
+      case ParamType::Int:
+        out.addParam(RichInt(name, int(p.default_number), label, tip));
+        break;
+      case ParamType::AbsPerc:
+        compat::addAbsPerc(out, name, p.default_number, diag, label, tip);
+        break;
+      case ParamType::Mesh:
+        compat::addMesh(out, name, mesh, doc, label, tip);
+        break;
+    }
+  }
+}
+
+compat::Measures LexfilterPlugin::run(compat::FilterId id, MeshDocument& md,
+                                      const RichParameterList& par, vcg::CallBackPos* cb) {
+  if (md.mm() == nullptr) fail(id, "the document has no layer; load a point cloud first");
+  try {
+    return id == CLOSED ? runClosed(md, par, cb) : runOpen(md, par);
+  } catch (const lexfilter::Error& e) {
+    fail(id, e.what());
+  }
+}
+
+compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParameterList& par,
+                                            vcg::CallBackPos* cb) {
+  MeshModel& layer = *md.mm();
+  const CMeshO& cloud = layer.cm;
+  const std::string source = enumValue(CLOSED, par, "seedsource");
+  const std::string backend = enumValue(CLOSED, par, "backend");
+  if (backend == "qhull")
+    fail(CLOSED, "backend='qhull' is the Python package's SciPy fallback; the native plugin "
+                 "triangulates with CGAL: use backend='auto' or 'cgal'");
+  if (source == "normals")
+    fail(CLOSED, "seedsource='normals' is not available in the native plugin yet (the engine "
+                 "takes no normals); use 'selection', 'pickpoints' or 'automatic'");
+
+  // live vertices in order: vertex k of the new layer is the k-th live one
+  std::vector<double> live;
+  std::vector<bool> selected;
+  live.reserve(3 * std::size_t(cloud.vn));
+  for (const auto& v : cloud.vert) {
+    if (v.IsD()) continue;
+    for (int k = 0; k < 3; ++k) live.push_back(double(v.cP()[k]));
+    selected.push_back(v.IsS());
+  }
+  const std::size_t n_live = selected.size();
+
+  lexfilter::ClosedInput input;
+  input.min_persistence = par.getFloat("minpersistence");
+  input.make_manifold = par.getBool("makemanifold");
+  input.insert_skipped_points = par.getBool("insertskippedpoints");
+
+  // the points handed to the engine and, for each, its live index
+  std::vector<double> points;
+  std::vector<std::int32_t> keep;
+  std::size_t n_markers = 0;
+  if (source == "selection") {
+    const bool inside = enumValue(CLOSED, par, "selectionside") == "inside";
+    std::vector<double>& markers = inside ? input.inside : input.outside;
+    for (std::size_t i = 0; i < n_live; ++i) {
+      const double* p = &live[3 * i];
+      if (selected[i]) {
+        markers.insert(markers.end(), p, p + 3);
+      } else {
+        points.insert(points.end(), p, p + 3);
+        keep.push_back(std::int32_t(i));
+      }
+    }
+    n_markers = markers.size() / 3;
+    if (n_markers == 0)
+      fail(CLOSED, "seedsource='selection' but layer " + quoted(layer.label()) +
+                       " has no selected vertex; select the seed markers first");
+  } else {
+    points = live;
+    if (source == "pickpoints") {
+      QString path = par.getString("ppfile");
+      if (path.isEmpty()) {
+        // MeshLab's PickPoints tool saves '<scan>_picked_points.pp' next to the scan
+        const QFileInfo scan(layer.fullName());
+        if (layer.fullName().isEmpty())
+          fail(CLOSED, "'ppfile' is empty and layer " + quoted(layer.label()) +
+                           " has no file name to find '<scan>_picked_points.pp' next to; "
+                           "give the path of the PickPoints file");
+        path = scan.path() + "/" + scan.completeBaseName() + "_picked_points.pp";
+      }
+      readPickPoints(path, input.inside, input.outside);
+      if (input.inside.empty())
+        fail(CLOSED, "the PickPoints file " + quoted(path) + " has no active inside point "
+                     "(every name starts with 'out'); name at least one point otherwise");
+    }
+  }
+  input.points = points.data();
+  input.n_points = points.size() / 3;
+
+  const lexfilter::Progress progress = [cb](const char* stage, double fraction) {
+    // MeshLab's callbacks report, they do not cancel: their return value is ignored
+    if (cb != nullptr) cb(int(100.0 * fraction), stage);
+    return true;
+  };
+  const lexfilter::ClosedResult result = lexfilter::reconstruct_closed(input, progress);
+  const lexfilter::Topology& t = result.topology;
+  const std::size_t n_faces = result.faces.size() / 3;
+  for (std::int32_t f : result.faces)
+    if (f < 0 || std::size_t(f) >= input.n_points)
+      throw std::logic_error("engine returned a face index outside the input points");
+
+  const QString name = layer.label() + " lexicographic closed";
+  compat::addLayer(md, name, [&](CMeshO& out) {
+    auto vi = vcg::tri::Allocator<CMeshO>::AddVertices(out, n_live);
+    for (std::size_t i = 0; i < n_live; ++i, ++vi)
+      vi->P() = CMeshO::CoordType(Scalarm(live[3 * i]), Scalarm(live[3 * i + 1]),
+                                  Scalarm(live[3 * i + 2]));
+    auto fi = vcg::tri::Allocator<CMeshO>::AddFaces(out, n_faces);
+    for (std::size_t f = 0; f < n_faces; ++f, ++fi)
+      for (int k = 0; k < 3; ++k) {
+        const std::int32_t p = result.faces[3 * f + k];
+        fi->V(k) = &out.vert[keep.empty() ? std::size_t(p) : std::size_t(keep[p])];
+      }
+  });
+
+  const double share = input.n_points ? double(result.points_used) / double(input.n_points) : 0.0;
+  logLine("Lexicographic closed reconstruction: " + std::to_string(n_faces) + " faces on " +
+          std::to_string(result.points_used) + " of " + std::to_string(input.n_points) +
+          " points, new layer " + quoted(name));
+  logLine("seeds (" + source + "): " + std::to_string(result.inside_seeds) + " inside, " +
+          std::to_string(result.outside_seeds) + " outside tetrahedra; " + result.seed_message);
+  logLine("topology: " + std::string(t.watertight ? "watertight" : "not watertight") +
+          ", genus " + (t.genus >= 0 ? std::to_string(t.genus) : std::string("undefined")) +
+          ", " + std::to_string(t.non_manifold_edges) + " non-manifold edges, " +
+          std::to_string(t.non_manifold_vertices) + " non-manifold vertices, " +
+          std::to_string(t.boundary_edges) + " boundary edges");
+  if (result.points_dropped > 0)
+    logLine(std::to_string(result.points_dropped) + " duplicate points merged");
+  const double min_share = par.getFloat("minpointshare");
+  if (share < min_share)
+    logLine("warning: only " + std::to_string(int(100.0 * share)) + " % of the points lie on "
+            "the surface (minpointshare " + std::to_string(int(100.0 * min_share)) +
+            " %): wrong seeds or an open scan?");
+
+  // keys of PyMeshLab's get_topological_measures where one exists; numbers
+  // and bools only (PyMeshLab 2025.7 drops QString values from the dict:
+  // the seed source and message are in the log)
+  compat::Measures m;
+  m["vertices_number"] = count(std::int64_t(n_live));
+  m["faces_number"] = count(t.n_faces);
+  m["edges_number"] = count(t.n_edges);
+  m["boundary_edges"] = count(t.boundary_edges);
+  m["connected_components_number"] = count(t.connected_components);
+  m["genus"] = count(t.genus);
+  m["is_mesh_two_manifold"] = QVariant(t.two_manifold);
+  m["non_two_manifold_edges"] = count(t.non_manifold_edges);
+  m["non_two_manifold_vertices"] = count(t.non_manifold_vertices);
+  m["unreferenced_vertices"] = count(std::int64_t(n_live) - result.points_used);
+  m["is_watertight"] = QVariant(t.watertight);
+  m["euler_characteristic"] = count(t.euler_characteristic);
+  m["points_used"] = count(result.points_used);
+  m["point_share"] = QVariant(share);
+  m["n_dropped_points"] = count(result.points_dropped);
+  m["seed_markers"] = count(std::int64_t(n_markers));
+  m["inside_seeds"] = count(result.inside_seeds);
+  m["outside_seeds"] = count(result.outside_seeds);
+  return m;
+}
+
+compat::Measures LexfilterPlugin::runOpen(MeshDocument&, const RichParameterList&) {
+  fail(OPEN, "not available in this build yet: the native engine has no reconstruct_open; "
+             "use lexfilter.reconstruct_open (Python) meanwhile");
+}
+
+MESHLAB_PLUGIN_NAME_EXPORTER(LexfilterPlugin)
