@@ -137,8 +137,10 @@ class FilterBase : public Interface {
       run(ID(a), md, par, cb);
       return true;
     } catch (const std::exception& e) {
-      // MeshLab 2020.09 shows errorMessage when a filter returns false
+      // the GUI shows errorMessage when a filter returns false; meshlabserver
+      // only says "Problem with filter", so the log carries the reason too
       errorMessage = QString::fromUtf8(e.what());
+      Log(GLLogStream::WARNING, e.what());
       return false;
     }
   }

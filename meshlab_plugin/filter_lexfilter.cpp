@@ -61,7 +61,7 @@ void readPickPoints(const QString& path, std::vector<double>& inside, std::vecto
   int index = 0;
   bool root = false;
   while (!xml.atEnd()) {
-    if (!xml.readNextStartElement()) continue;
+    if (xml.readNext() != QXmlStreamReader::StartElement) continue;
     if (!root) {
       if (xml.name() != QLatin1String("PickedPoints"))
         throw lexfilter::SeedError(quoted(path) + " is not a PickPoints file (root element " +
