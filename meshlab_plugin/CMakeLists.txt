@@ -67,6 +67,22 @@ endif()
 
 find_package(Qt5 REQUIRED COMPONENTS Core Gui Widgets OpenGL Xml)
 find_package(CGAL REQUIRED)
+# TBB (CGAL's parallel insertion), as setup.py builds the Python engine. Off
+# by default for 2025.07: the wheel bundles its own libtbb.so.12 (oneTBB
+# 2021.5), older than Debian's 2021.8 headers, and one libtbb ends up mapped.
+if(HOST STREQUAL "2020.09")
+  set(_tbb_default ON)
+else()
+  set(_tbb_default OFF)
+endif()
+option(LEXFILTER_WITH_TBB "Link the engine with TBB (CGAL_LINKED_WITH_TBB)" ${_tbb_default})
+if(LEXFILTER_WITH_TBB)
+  find_package(TBB QUIET)
+  if(NOT TBB_FOUND)
+    message(STATUS "TBB not found: the engine is built without it (apt-get install libtbb-dev)")
+    set(LEXFILTER_WITH_TBB OFF)
+  endif()
+endif()
 find_path(GLEW_INCLUDE GL/glew.h)
 find_path(EIGEN_INCLUDE Eigen/Core PATH_SUFFIXES eigen3)
 if(NOT GLEW_INCLUDE OR NOT EIGEN_INCLUDE)
@@ -103,6 +119,10 @@ function(lexfilter_plugin target)
     "${MESHLAB_INCLUDE}" "${MESHLAB_INCLUDE}/vcglib" "${EIGEN_INCLUDE}" "${GLEW_INCLUDE}")
   target_link_libraries(${target} PRIVATE "${MESHLAB_COMMON}" CGAL::CGAL
     Qt5::Core Qt5::Gui Qt5::Widgets Qt5::OpenGL Qt5::Xml)
+  if(LEXFILTER_WITH_TBB)
+    target_compile_definitions(${target} PRIVATE CGAL_LINKED_WITH_TBB)
+    target_link_libraries(${target} PRIVATE TBB::tbb TBB::tbbmalloc)
+  endif()
   # the host has libmeshlab-common.so loaded already: no RUNPATH into the build tree
   set_target_properties(${target} PROPERTIES SKIP_BUILD_RPATH ON OUTPUT_NAME ${target})
 endfunction()

@@ -304,22 +304,13 @@ def test_pymeshlab_equals_python_api(cloud):
 # ---------------------------------------------------------------- MeshLab 2020.09
 
 def meshlab_host(tmp_path, plugin):
-    """A private prefix running Debian's meshlabserver with its plugins and `plugin`."""
+    """meshlabserver in a private prefix with Debian's plugins and `plugin` (private_meshlab.sh)."""
     if not (shutil.which("meshlabserver") and shutil.which("xvfb-run")
             and os.path.exists(os.path.join(DEBIAN_MESHLAB, "libmeshlab-common.so"))):
         pytest.skip("needs Debian's MeshLab 2020.09 and xvfb-run (apt-get install meshlab xvfb)")
     prefix = tmp_path / "meshlab"
-    libdir = prefix / "lib" / "x86_64-linux-gnu" / "meshlab"
-    (libdir / "plugins").mkdir(parents=True)
-    (prefix / "bin").mkdir()
-    shutil.copy(shutil.which("meshlabserver"), prefix / "bin" / "meshlabserver")
-    # RUNPATH $ORIGIN/../lib/x86_64-linux-gnu/meshlab finds the common library
-    os.symlink(os.path.join(DEBIAN_MESHLAB, "libmeshlab-common.so"),
-               libdir / "libmeshlab-common.so")
-    for name in os.listdir(os.path.join(DEBIAN_MESHLAB, "plugins")):
-        if "lexfilter" not in name:  # an installed build of ours must not shadow this one
-            os.symlink(os.path.join(DEBIAN_MESHLAB, "plugins", name), libdir / "plugins" / name)
-    os.symlink(plugin, libdir / "plugins" / os.path.basename(plugin))
+    subprocess.run(["sh", os.path.join(ROOT, "meshlab_plugin", "private_meshlab.sh"), str(prefix),
+                    plugin], check=True, capture_output=True)
     return str(prefix / "bin" / "meshlabserver")
 
 
