@@ -120,10 +120,13 @@ QString LexfilterPlugin::pythonName(compat::FilterId id) const {
 }
 
 QString LexfilterPlugin::filterInfo(compat::FilterId id) const {
+  // MeshLab shows filter info as rich text: the manifest's "<layer>" must not
+  // become a tag
   const Filter& f = spec(id);
-  return QString::fromUtf8(f.description) + "<br><br><b>Requires:</b> " +
-         QString::fromUtf8(f.requires_) + "<br><b>Adds:</b> " + QString::fromUtf8(f.adds) +
-         "<br><br>lexfilter engine " + QString::fromUtf8(lexfilter::engine_version());
+  const auto html = [](const char* text) { return QString::fromUtf8(text).toHtmlEscaped(); };
+  return html(f.description) + "<br><br><b>Requires:</b> " + html(f.requires_) +
+         "<br><b>Adds:</b> " + html(f.adds) + "<br><br>lexfilter engine " +
+         html(lexfilter::engine_version());
 }
 
 compat::MeshLabClass LexfilterPlugin::filterClass(compat::FilterId) const {

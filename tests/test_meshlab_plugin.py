@@ -19,6 +19,7 @@ real plugin only. Each test is skipped, saying which build is missing, when
 its plugin is not built.
 """
 
+import html
 import json
 import os
 import shutil
@@ -372,6 +373,8 @@ def test_meshlabserver_lists_both_filters(tmp_path, host, kind):
         s = spec(python_name)
         section = dump.split(f" {s['display_name']} \n", 1)[1].split("\\section", 1)[0]
         assert s["description"] in section
+        # filter info is rich text: "<layer>" in the manifest arrives escaped, not as a tag
+        assert html.escape(s["adds"], quote=False) in section
         for p in s["parameters"]:
             assert f"<TD> {p['label']} </TD> <TD><i> {p['description']}" in section
 
