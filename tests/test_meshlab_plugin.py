@@ -199,6 +199,25 @@ def test_pymeshlab_selection_marks_the_outside(cloud):
     assert (m["seed_markers"], m["inside_seeds"], m["outside_seeds"]) == (4, 0, 4)
 
 
+def test_pymeshlab_skips_deleted_vertices(cloud):
+    """After a native deletion the new layer holds exactly the remaining vertices, in order.
+
+    PyMeshLab compacts the mesh after the deletion; deleted vertices left in
+    place are covered by test_meshlabserver_skips_deleted_vertices.
+    """
+    plugin = require("2025.07", "double")
+    points, markers = cloud
+    out = run_pymeshlab(plugin, LOAD_CLOUD, """
+        ms.apply_filter('compute_selection_by_condition_per_vertex', condselect='x > 0.5')
+        ms.apply_filter('meshing_remove_selected_vertices')
+        m = ms.apply_filter(closed)
+        out = dict(m=m, vertices=ms.current_mesh().vertex_matrix().tolist())
+        """, points=points.tolist(), closed=CLOSED)
+    kept = points[points[:, 0] <= 0.5]
+    assert out["m"]["vertices_number"] == len(kept)
+    np.testing.assert_array_equal(out["vertices"], kept)
+
+
 def test_pymeshlab_pickpoints_split_by_name(tmp_path, cloud):
     plugin = require("2025.07", "double")
     points, _ = cloud
@@ -392,6 +411,22 @@ def test_meshlabserver_script_reads_the_selection(tmp_path, cloud):
     vertices, faces = read_mesh(tmp_path / "out.ply")  # -o saves the current (new) layer
     np.testing.assert_array_equal(vertices, points)
     np.testing.assert_array_equal(np.unique(faces), np.flatnonzero(~markers)[:4])
+
+
+def test_meshlabserver_skips_deleted_vertices(tmp_path, cloud):
+    """MeshLab's Delete Selected Vertices leaves deleted vertices in place: they are skipped."""
+    binary = meshlab_host(tmp_path, require("2020.09", "double"))
+    points, _ = cloud
+    write_ply(tmp_path / "cloud.ply", points, binary=True)
+    select = ("Conditional Vertex Selection", [("RichString", "condSelect", "x > 0.5", "")])
+    (tmp_path / "s.mlx").write_text(
+        mlx_2020([select, ("Delete Selected Vertices", []), closed_step()]))
+    rc, log = meshlabserver(binary, "-i", "cloud.ply", "-o", "out.ply", "-s", "s.mlx",
+                            cwd=tmp_path)
+    assert rc == 0, log
+    vertices, faces = read_mesh(tmp_path / "out.ply")
+    np.testing.assert_array_equal(vertices, points[points[:, 0] <= 0.5])
+    assert faces.max() < len(vertices)
 
 
 def test_meshlabserver_runs_a_pymeshlab_script(tmp_path, cloud):
