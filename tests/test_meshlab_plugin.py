@@ -429,6 +429,28 @@ def test_meshlabserver_skips_deleted_vertices(tmp_path, cloud):
     assert faces.max() < len(vertices)
 
 
+def test_one_script_in_both_hosts(tmp_path, cloud):
+    """The same 2020.09-style script (native selection, then ours) in meshlabserver and PyMeshLab."""
+    plugin_2025 = require("2025.07", "double")
+    binary = meshlab_host(tmp_path, require("2020.09", "double"))
+    points, markers = cloud
+    write_ply(tmp_path / "cloud.ply", points, binary=True)
+    script = tmp_path / "s.mlx"
+    script.write_text(mlx_2020([SELECT_MARKERS, closed_step(seedsource="selection")]))
+    rc, log = meshlabserver(binary, "-i", "cloud.ply", "-o", "out.ply", "-s", "s.mlx",
+                            cwd=tmp_path)
+    assert rc == 0, log
+    _, faces_2020 = read_mesh(tmp_path / "out.ply")
+    out = run_pymeshlab(plugin_2025, LOAD_CLOUD, """
+        ms.load_filter_script(script)
+        ms.apply_filter_script()
+        out = dict(layers=ms.mesh_number(), faces=ms.current_mesh().face_matrix().tolist())
+        """, points=points.tolist(), script=str(script))
+    assert out["layers"] == 2
+    np.testing.assert_array_equal(np.array(out["faces"]), faces_2020)
+    np.testing.assert_array_equal(np.unique(faces_2020), np.flatnonzero(~markers)[:4])
+
+
 def test_meshlabserver_runs_a_pymeshlab_script(tmp_path, cloud):
     """An .mlx saved by PyMeshLab 2025.7 (native selection, then ours) runs in meshlabserver."""
     plugin_2025 = require("2025.07", "double")
