@@ -53,7 +53,8 @@ std::string quoted(const QString& s) { return "'" + s.toStdString() + "'"; }
 
 // Active points of a MeshLab PickPoints file; names starting with "out"
 // (any case) are outside seeds, the others inside (lexfilter/io/_pickpoints.py).
-void readPickPoints(const QString& path, std::vector<double>& inside, std::vector<double>& outside) {
+void readPickPoints(const QString& path, std::vector<double>& inside,
+                    std::vector<double>& outside) {
   QFile file(path);
   if (!file.open(QIODevice::ReadOnly))
     throw lexfilter::SeedError("cannot open the PickPoints file " + quoted(path));

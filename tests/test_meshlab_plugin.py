@@ -305,7 +305,8 @@ def test_pymeshlab_filter_script_round_trip(tmp_path, cloud):
 
 
 def test_pymeshlab_equals_python_api(cloud):
-    """The real plugin's faces equal lexfilter.reconstruct_closed on the same input, face for face."""
+    """The real plugin's faces equal lexfilter.reconstruct_closed on the same input, face for
+    face."""
     plugin = require("2025.07", "real")
     import lexfilter
 
@@ -346,7 +347,8 @@ def mlx_2020(filters):
     for name, params in filters:
         lines.append(f' <filter name="{name}">')
         for kind, pname, value, extra in params:
-            lines.append(f'  <Param type="{kind}" name="{pname}" value={quoteattr(str(value))}{extra}/>')
+            value = quoteattr(str(value))
+            lines.append(f'  <Param type="{kind}" name="{pname}" value={value}{extra}/>')
         lines.append(" </filter>")
     lines.append("</FilterScript>")
     return "\n".join(lines) + "\n"
@@ -430,7 +432,7 @@ def test_meshlabserver_skips_deleted_vertices(tmp_path, cloud):
 
 
 def test_one_script_in_both_hosts(tmp_path, cloud):
-    """The same 2020.09-style script (native selection, then ours) in meshlabserver and PyMeshLab."""
+    """One 2020.09-style script (native selection, then ours) in meshlabserver and PyMeshLab."""
     plugin_2025 = require("2025.07", "double")
     binary = meshlab_host(tmp_path, require("2020.09", "double"))
     points, markers = cloud
