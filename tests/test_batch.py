@@ -61,17 +61,18 @@ def test_batch_good_files_written_broken_ones_reported(batch_run):
     for name in ("broken_truncated.ply", "broken_nans.ply", "broken_two.xyz"):
         assert by_name[name]["status"] == "failed"
         assert name in p.stdout                      # listed in the summary table
-    assert "Unexpected EOF" in by_name["broken_truncated.ply"]["error"]
+    # found from the header before loading (issue 21); was PyMeshLab's "Unexpected EOF"
+    assert "fewer than declared: the file is truncated" in by_name["broken_truncated.ply"]["error"]
     assert "NaN" in by_name["broken_nans.ply"]["error"]
     assert "at least 4 points" in by_name["broken_two.xyz"]["error"]
     outputs = sorted(f for f in os.listdir(out) if not f.startswith("."))
     assert outputs == [f"scan{i:02d}.ply" for i in range(20)]
     for f in rep["files"]:
         if f["status"] == "ok":
-            assert f["measures"]["topology_watertight"] is True and f["seconds"] > 0
+            assert f["measures"]["is_watertight"] is True and f["seconds"] > 0
             ms = pymeshlab.MeshSet()
             ms.load_new_mesh(f["output"])
-            assert ms.current_mesh().face_number() == f["measures"]["n_faces"]
+            assert ms.current_mesh().face_number() == f["measures"]["faces_number"]
     assert "20 ok, 3 failed, 0 skipped" in p.stdout
     assert "Traceback" not in p.stderr
 
@@ -240,3 +241,15 @@ def test_worker_processes_share_the_cores(monkeypatch):
     with _threads_split(2):
         assert os.environ["LEXFILTER_THREADS"] == "3"
     assert os.environ["LEXFILTER_THREADS"] == "3"
+
+
+def test_stale_save_folders_are_cleaned_too(tmp_path):
+    """A save goes through ``.<stem>.tmp-<pid>.d/<name>`` (so the file is written under its
+    own name); a killed save leaves that folder, which the next batch removes."""
+    stale = tmp_path / ".k.tmp-999999999.d"
+    stale.mkdir()
+    (stale / "k.obj").write_text("partial")
+    live = tmp_path / f".x.tmp-{os.getpid()}.d"
+    live.mkdir()
+    assert clean_stale_temps(str(tmp_path)) == [".k.tmp-999999999.d"]
+    assert not stale.exists() and live.is_dir()
