@@ -114,6 +114,9 @@ function(lexfilter_plugin target)
   target_compile_definitions(${target} PRIVATE
     ${HOST_DEFINE} MESHLAB_VERSION=${MESHLAB_VERSION} MESHLAB_SCALAR=${MESHLAB_SCALAR}
     LEXFILTER_VERSION="${LEXFILTER_VERSION}" NDEBUG CGAL_NDEBUG)
+  # as setup.py builds the Python engine: no fused multiply-add, so that the
+  # triangle order rounds bit for bit as the Python API's does
+  target_compile_options(${target} PRIVATE -ffp-contract=off)
   target_include_directories(${target} PRIVATE
     "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/generated" "${REPO_ROOT}/engine/include"
     "${MESHLAB_INCLUDE}" "${MESHLAB_INCLUDE}/vcglib" "${EIGEN_INCLUDE}" "${GLEW_INCLUDE}")

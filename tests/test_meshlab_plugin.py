@@ -76,25 +76,37 @@ def builds(host):
     return [pytest.param(host, kind, id=f"{host}-{kind}") for kind in ("real", "double")]
 
 
+def marked_torus(n, seed=3):
+    """A torus cloud of `n` points with 4 marker points on its core circle among its rows.
+
+    float32-exact, so that MeshLab 2020.09's float vertices hold the same
+    points. The markers sit at rows 0, 2, n // 4 and n + 3 so that vertex
+    numbers of the cloud and of the points handed to the engine differ from
+    the start.
+    """
+    at = [0, 2, n // 4, n + 3]
+    points = np.empty((n + 4, 3))
+    markers = np.zeros(n + 4, dtype=bool)
+    markers[at] = True
+    points[markers], points[~markers] = core_circle(4), torus(n, seed=seed)
+    return points.astype(np.float32).astype(np.float64), markers
+
+
 @pytest.fixture(scope="module")
 def cloud():
-    """A torus cloud with 4 marker points on its core circle among its rows (float32-exact).
+    """The 600-point marked torus (rows 0, 2, 150 and 603 are markers)."""
+    return marked_torus(600)
 
-    The markers sit at rows 0, 2, 150 and 603 so that vertex numbers of the
-    cloud and of the points handed to the engine differ from the start.
-    """
-    surface = torus(600, seed=3)
-    at = [0, 2, 150, 603]
-    points = np.empty((604, 3))
-    markers = np.zeros(604, dtype=bool)
-    markers[at] = True
-    points[markers], points[~markers] = core_circle(4), surface
-    return points.astype(np.float32).astype(np.float64), markers
+
+# the engine's own thread count (LEXFILTER_THREADS; 2 forces the parallel
+# stages, TBB's Delaunay insertion included where linked, even on small clouds)
+EQUALITY_CASES = [pytest.param(n, threads, id=f"{n}pts-{threads}threads")
+                  for n in (600, 20000) for threads in ("1", "2")]
 
 
 # ---------------------------------------------------------------- PyMeshLab 2025.7
 
-def run_pymeshlab(plugin, *bodies, with_stdout=False, **values):
+def run_pymeshlab(plugin, *bodies, with_stdout=False, env_extra=None, **values):
     """Run `bodies` in a fresh Python with `plugin` loaded; return the value it assigns to `out`.
 
     The code sees ``pymeshlab`` (as ``pm``), ``np`` and the keyword `values`
@@ -103,13 +115,18 @@ def run_pymeshlab(plugin, *bodies, with_stdout=False, **values):
     """
     fd, result = tempfile.mkstemp(suffix=".json")
     os.close(fd)
+    # the values go through a file: a large cloud exceeds the command line's limit
+    fd, given = tempfile.mkstemp(suffix=".json")
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        json.dump(values, fh)
     code = "\n".join([
         "import json", "import numpy as np", "import pymeshlab as pm",
         f"pm.load_plugin({plugin!r})",
-        f"globals().update(json.loads({json.dumps(values)!r}))",
+        f"globals().update(json.load(open({given!r}, encoding='utf-8')))",
         *map(textwrap.dedent, bodies),
         f"json.dump(out, open({result!r}, 'w'))"])
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # no lexfilter import
+    env.update(env_extra or {})
     try:
         proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                               timeout=300, env=env, cwd=ROOT)
@@ -118,6 +135,7 @@ def run_pymeshlab(plugin, *bodies, with_stdout=False, **values):
             out = json.load(fh)
     finally:
         os.unlink(result)
+        os.unlink(given)
     return (out, proc.stdout) if with_stdout else out
 
 
@@ -304,22 +322,27 @@ def test_pymeshlab_filter_script_round_trip(tmp_path, cloud):
     assert out["replayed"] == out["faces"]
 
 
-def test_pymeshlab_equals_python_api(cloud):
+@pytest.mark.parametrize("n, threads", EQUALITY_CASES)
+def test_pymeshlab_equals_python_api(n, threads):
     """The real plugin's faces equal lexfilter.reconstruct_closed on the same input, face for
-    face."""
+    face, whatever the engine's thread count."""
     plugin = require("2025.07", "real")
     import lexfilter
 
-    points, markers = cloud
+    points, markers = marked_torus(n)
     out = run_pymeshlab(plugin, LOAD_CLOUD, """
         ms.apply_filter('compute_selection_by_condition_per_vertex', condselect=condition)
         m = ms.apply_filter(closed, seedsource='selection')
         out = dict(m=m, faces=ms.current_mesh().face_matrix().tolist())
-        """, points=points.tolist(), condition=MARKER_CONDITION, closed=CLOSED)
+        """, points=points.tolist(), condition=MARKER_CONDITION, closed=CLOSED,
+        env_extra={"LEXFILTER_THREADS": threads})
     keep = np.flatnonzero(~markers)
     expected = lexfilter.reconstruct_closed(points[keep], inside=points[markers])
     np.testing.assert_array_equal(np.array(out["faces"]), keep[expected.faces])
-    assert out["m"]["genus"] == 1 and out["m"]["boundary_edges"] == 0
+    m = out["m"]
+    assert (m["genus"], m["boundary_edges"], m["is_watertight"]) == (1, 0, True)
+    assert m["faces_number"] == len(expected.faces)
+    assert m["points_used"] == expected.info.points_used
 
 
 # ---------------------------------------------------------------- MeshLab 2020.09
@@ -335,9 +358,10 @@ def meshlab_host(tmp_path, plugin):
     return str(prefix / "bin" / "meshlabserver")
 
 
-def meshlabserver(binary, *args, cwd):
+def meshlabserver(binary, *args, cwd, env_extra=None):
     proc = subprocess.run(["xvfb-run", "-a", binary, *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=600)
+                          capture_output=True, text=True, timeout=600,
+                          env={**os.environ, **(env_extra or {})})
     return proc.returncode, proc.stdout + proc.stderr
 
 
@@ -484,19 +508,23 @@ def test_meshlabserver_reports_engine_errors(tmp_path, kind):
     assert f"{CLOSED_DISPLAY}: " in log  # the reason is logged, not just "Problem with filter"
 
 
-def test_meshlabserver_torus_equals_python_api(tmp_path, cloud):
-    """The real 2020.09 plugin's torus equals lexfilter.reconstruct_closed, face for face."""
+@pytest.mark.parametrize("n, threads", EQUALITY_CASES)
+def test_meshlabserver_torus_equals_python_api(tmp_path, n, threads):
+    """A native selection filter, then ours, in meshlabserver: the watertight genus-1 torus,
+    equal to lexfilter.reconstruct_closed face for face, whatever the engine's thread count."""
     binary = meshlab_host(tmp_path, require("2020.09", "real"))
     import lexfilter
 
-    points, markers = cloud
+    points, markers = marked_torus(n)
     write_ply(tmp_path / "cloud.ply", points, binary=True)
     (tmp_path / "s.mlx").write_text(mlx_2020([SELECT_MARKERS, closed_step(seedsource="selection")]))
     rc, log = meshlabserver(binary, "-i", "cloud.ply", "-o", "out.ply", "-s", "s.mlx",
-                            cwd=tmp_path)
+                            cwd=tmp_path, env_extra={"LEXFILTER_THREADS": threads})
     assert rc == 0, log
-    assert "watertight, genus 1" in log
-    _, faces = read_mesh(tmp_path / "out.ply")
+    assert "seeds (selection): 4 inside, " in log  # tetrahedra: the markers' 4, all distinct
+    assert "topology: watertight, genus 1, 0 non-manifold edges" in log
+    vertices, faces = read_mesh(tmp_path / "out.ply")
+    np.testing.assert_array_equal(vertices, points)  # the new layer: every cloud vertex
     keep = np.flatnonzero(~markers)
     expected = lexfilter.reconstruct_closed(points[keep], inside=points[markers])
     np.testing.assert_array_equal(faces, keep[expected.faces])
