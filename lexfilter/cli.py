@@ -253,6 +253,33 @@ def build_parser():
                                                 "'<scan>_picked_points.pp' when it exists)")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     _common(p)
+
+    p = add("install-meshlab-plugin", "build the native MeshLab plugins and install them",
+            "Build the native filter plugin (meshlab_plugin/) for Debian's MeshLab 2020.09 and "
+            "for PyMeshLab 2025.7, and install it: the 2020.09 build where Debian's meshlab and "
+            "meshlabserver load plugins (root), the 2025.07 build into this package, where "
+            "'import lexfilter' loads it. MeshLab's headers come from Debian's source "
+            "packages; the build trees stay in --cache-dir for incremental rebuilds.\n\n"
+            "example:\n  sudo lexfilter install-meshlab-plugin")
+    p.add_argument("--host", choices=["2020.09", "2025.07", "both"], default="both",
+                   help="which MeshLab to build for")
+    p.add_argument("--source", metavar="DIR",
+                   help="lexfilter source checkout (default: the one this package is in)")
+    p.add_argument("--cache-dir", metavar="DIR",
+                   help="headers and build trees (default: ~/.cache/lexfilter/meshlab-plugin)")
+    p.add_argument("--destdir", metavar="DIR",
+                   help="prefix for the 2020.09 install folder, as make's DESTDIR")
+    p.add_argument("--system-dir", metavar="DIR", default=None,
+                   help="Debian MeshLab's plugin folder "
+                        "(default: /usr/lib/x86_64-linux-gnu/meshlab/plugins)")
+    p.add_argument("--plugin-dir", metavar="DIR", default=None,
+                   help="folder for the 2025.07 build (default: lexfilter/meshlab/plugins, "
+                        "where lexfilter.register() looks)")
+    p.add_argument("--tbb", choices=["on", "off"], default=None,
+                   help="link the engine with TBB (default: on for 2020.09, off for 2025.07, "
+                        "whose wheel bundles an older libtbb)")
+    p.add_argument("-j", "--jobs", type=int, default=2, help="parallel compile jobs")
+    _common(p)
     return top
 
 
@@ -640,8 +667,23 @@ def _cmd_info(a):
     return EXIT_OK
 
 
+def _cmd_install_plugin(a):
+    from .meshlab import _install
+
+    hosts = _install.HOSTS if a.host == "both" else (a.host,)
+    if a.jobs < 1:
+        raise _Usage(f"--jobs must be at least 1, got {a.jobs}")
+    _install.install_plugins(
+        hosts, source=a.source, cache_dir=a.cache_dir, destdir=a.destdir,
+        system_dir=a.system_dir or _install.SYSTEM_PLUGIN_DIR, plugin_dir=a.plugin_dir,
+        jobs=a.jobs, tbb=None if a.tbb is None else a.tbb == "on",
+        echo=(lambda line: None) if a.quiet else print)
+    return EXIT_OK
+
+
 _COMMANDS = {"closed": lambda a: _cmd_single(a, "closed"), "open": lambda a: _cmd_single(a, "open"),
-             "script": _cmd_script, "batch": _cmd_batchfilter, "info": _cmd_info}
+             "script": _cmd_script, "batch": _cmd_batchfilter, "info": _cmd_info,
+             "install-meshlab-plugin": _cmd_install_plugin}
 
 
 def _stdout_closed():
