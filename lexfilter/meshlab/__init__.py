@@ -1,28 +1,84 @@
 """PyMeshLab adapter: our filters as ``pymeshlab.MeshSet`` methods.
 
-``register()`` binds every filter of ``plugin_manifest.json`` on
-``MeshSet`` with ``setattr``, the way PyMeshLab binds its own filters. It is
-idempotent and patches nothing else. ``import lexfilter`` calls it once when
-PyMeshLab is installed.
+``register()`` loads the native plugin's PyMeshLab 2025.7 build when
+``lexfilter install-meshlab-plugin`` has put it in ``plugins/`` (then
+``filter_list``, ``apply_filter``, ``print_filter_parameter_list``,
+``filter_parameter_values`` and the filter scripts know our filters
+natively), and binds every filter of ``plugin_manifest.json`` on ``MeshSet``:
+with ``pymeshlab.bind_function`` (PyMeshLab's own binding) when the native
+build covers all of the filter's parameters and seed sources, else with the
+Python implementation (``setattr``, the way PyMeshLab binds its own
+filters). It is idempotent and patches nothing else. ``import lexfilter``
+calls it once when PyMeshLab is installed.
 """
 
-from ._filters import make_method
+import warnings
+
+from .._errors import LexfilterWarning
+from ._filters import _docstring, make_method
+from ._install import installed_plugin
 from ._manifest import coerce_parameters, filter_spec, load_manifest
 
 __all__ = ["register", "registered_filters", "load_manifest", "filter_spec",
-           "coerce_parameters"]
+           "coerce_parameters", "load_native_plugin", "NATIVE_MISSING"]
+
+# What the native plugin cannot do yet, per filter (the engine's closed
+# pipeline takes explicit markers only): while a filter has an entry here its
+# MeshSet method stays the Python implementation, which does all of it.
+NATIVE_MISSING = {
+    "generate_surface_reconstruction_lexicographic_closed": [
+        "seedsource='automatic' (persistence seeds)", "seedsource='normals'",
+        "selectionside='outside' (automatic inside seeds)", "makemanifold",
+        "insertskippedpoints", "backend='qhull'"],
+    "generate_surface_reconstruction_lexicographic_open": ["the whole filter (no engine "
+                                                           "reconstruct_open)"],
+}
+
+_native = {}  # path of the loaded native plugin, once loaded
+
+
+def load_native_plugin():
+    """Load the installed native plugin into PyMeshLab once; return its path, or None.
+
+    None when it is not installed (``lexfilter install-meshlab-plugin``) or
+    PyMeshLab refuses it (then a :class:`~lexfilter.LexfilterWarning` says to
+    rebuild it, e.g. after a PyMeshLab upgrade).
+    """
+    if "path" in _native:
+        return _native["path"]
+    path = installed_plugin()
+    if path is not None:
+        import pymeshlab
+
+        try:
+            pymeshlab.load_plugin(str(path))
+        except pymeshlab.PyMeshLabException as exc:
+            warnings.warn(f"the native MeshLab plugin {path} does not load into this PyMeshLab "
+                          f"({exc}); rebuild it: lexfilter install-meshlab-plugin --host 2025.07",
+                          LexfilterWarning, stacklevel=2)
+            path = None
+    _native["path"] = path
+    return path
 
 
 def register(meshset_class=None):
     """Bind our filters on ``pymeshlab.MeshSet`` (or `meshset_class`); return their names."""
+    native = False
     if meshset_class is None:
         import pymeshlab
         meshset_class = pymeshlab.MeshSet
+        native = load_native_plugin() is not None
     names = []
     for spec in load_manifest()["filters"]:
         name = spec["python_name"]
         current = getattr(meshset_class, name, None)
-        if current is None or getattr(current, "_lexfilter", False):
+        if native and not NATIVE_MISSING.get(name):
+            if current is None or getattr(current, "_lexfilter", False):
+                method = pymeshlab.bind_function(name)  # PyMeshLab's own (apply_filter)
+                method.__qualname__ = f"MeshSet.{name}"
+                method.__doc__ = _docstring(spec)  # PyMeshLab's carry none
+                setattr(meshset_class, name, method)
+        elif current is None or getattr(current, "_lexfilter", False):
             setattr(meshset_class, name, make_method(name))
         names.append(name)
     return names

@@ -38,8 +38,13 @@ SYSTEM_PLUGIN_DIR = DEBIAN_MESHLAB_DIR + "/plugins"  # where Debian's meshlab lo
 
 
 def package_plugin_dir():
-    """This package's folder for the PyMeshLab 2025.7 build of the plugin."""
-    return Path(__file__).resolve().parent / "plugins"
+    """The folder of the PyMeshLab 2025.7 build of the plugin.
+
+    ``$LEXFILTER_MESHLAB_PLUGIN_DIR`` when set (e.g. a read-only
+    site-packages), else this package's ``plugins/``.
+    """
+    override = os.environ.get("LEXFILTER_MESHLAB_PLUGIN_DIR", "").strip()
+    return Path(override) if override else Path(__file__).resolve().parent / "plugins"
 
 
 def installed_plugin():

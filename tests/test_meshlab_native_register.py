@@ -1,0 +1,140 @@
+"""``import lexfilter`` with the native plugin installed (``lexfilter install-meshlab-plugin``).
+
+Each test runs a fresh Python whose ``LEXFILTER_MESHLAB_PLUGIN_DIR`` points at
+a temporary folder holding (or not) the PyMeshLab 2025.7 build from
+``build/plugin-2025.07/``, so neither this process nor the package folder is
+touched.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from test_meshlab_plugin import CLOSED, MARKER_CONDITION, OPEN, marked_torus
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BUILT = os.path.join(ROOT, "build", "plugin-2025.07", "libfilter_lexfilter.so")
+
+
+def run(codes, plugin_dir, tmp_path, **values):
+    """Run the `codes` after ``import lexfilter`` in a fresh Python; return what it assigns to `out`."""
+    (tmp_path / "values.json").write_text(json.dumps(values))
+    result = tmp_path / "out.json"
+    program = "\n".join([
+        "import json, numpy as np, pymeshlab as pm, lexfilter",
+        f"globals().update(json.load(open({str(tmp_path / 'values.json')!r})))",
+        *map(textwrap.dedent, codes),
+        f"json.dump(out, open({str(result)!r}, 'w'))"])
+    env = {**os.environ, "PYTHONPATH": ROOT, "LEXFILTER_MESHLAB_PLUGIN_DIR": str(plugin_dir)}
+    proc = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True,
+                          timeout=300, env=env, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(result.read_text())
+
+
+@pytest.fixture
+def installed(tmp_path):
+    if not os.path.exists(BUILT):
+        pytest.skip("the PyMeshLab 2025.7 plugin is not built: "
+                    "lexfilter install-meshlab-plugin --host 2025.07 --cache-dir build")
+    folder = tmp_path / "plugins"
+    folder.mkdir()
+    shutil.copy(BUILT, folder / "libfilter_lexfilter.so")
+    return folder
+
+
+LOAD = """
+points = np.array(points)
+def cloud():
+    ms = pm.MeshSet()
+    ms.add_mesh(pm.Mesh(vertex_matrix=points), "cloud")
+    ms.apply_filter('compute_selection_by_condition_per_vertex', condselect=condition)
+    return ms
+"""
+
+
+def test_import_loads_the_installed_plugin_next_to_the_python_methods(installed, tmp_path):
+    """Native apply_filter and the (still Python) MeshSet method give the same faces."""
+    points, _ = marked_torus(600)
+    out = run([LOAD, """
+        native = cloud()
+        native.apply_filter(closed, seedsource='selection')
+        python = cloud()
+        python_measures = getattr(python, closed)(seedsource='selection')
+        native.save_filter_script('recorded.mlx')
+        try:
+            cloud().apply_filter(closed)  # automatic seeds: not in the engine yet
+            refused = None
+        except pm.PyMeshLabException as e:
+            refused = str(e)
+        out = dict(listed=sorted(n for n in pm.filter_list() if 'lexicographic' in n),
+                   python_method=getattr(getattr(pm.MeshSet, closed), '_lexfilter', False),
+                   same=bool((native.current_mesh().face_matrix()
+                              == python.current_mesh().face_matrix()).all()),
+                   faces=int(native.current_mesh().face_number()),
+                   genus=python_measures['genus'], script=open('recorded.mlx').read(),
+                   refused=refused)
+        """], installed, tmp_path, points=points.tolist(), condition=MARKER_CONDITION,
+        closed=CLOSED)
+    assert out["listed"] == sorted([CLOSED, OPEN])
+    assert out["python_method"] is True  # NATIVE_MISSING is not empty: the method stays Python
+    assert out["same"] and out["faces"] == 1200 and out["genus"] == 1
+    assert '<filter name="Lexicographic closed reconstruction">' in out["script"]
+    assert out["refused"] is not None and "Lexicographic closed reconstruction: " in out["refused"]
+
+
+def test_methods_are_bound_natively_once_nothing_is_missing(installed, tmp_path):
+    """With NATIVE_MISSING emptied, register() binds PyMeshLab's own method (recorded in
+    scripts), with our docstring."""
+    points, _ = marked_torus(600)
+    out = run([LOAD, """
+        lexfilter.meshlab.NATIVE_MISSING.clear()
+        lexfilter.register()
+        method = getattr(pm.MeshSet, closed)
+        ms = cloud()
+        measures = getattr(ms, closed)(seedsource='selection')
+        ms.save_filter_script('recorded.mlx')
+        out = dict(python_method=getattr(method, '_lexfilter', False), doc=method.__doc__,
+                   measures=measures, script=open('recorded.mlx').read())
+        """], installed, tmp_path, points=points.tolist(), condition=MARKER_CONDITION,
+        closed=CLOSED)
+    assert out["python_method"] is False
+    assert out["doc"].startswith("Lexicographic closed reconstruction\n")
+    assert out["measures"]["genus"] == 1 and out["measures"]["is_watertight"] is True
+    # the Python method is never recorded by save_filter_script; PyMeshLab's is
+    assert '<filter name="Lexicographic closed reconstruction">' in out["script"]
+
+
+def test_without_the_plugin_the_filters_stay_python(tmp_path):
+    empty = tmp_path / "plugins"
+    empty.mkdir()
+    out = run(["""
+        out = dict(listed=[n for n in pm.filter_list() if 'lexicographic' in n],
+                   python_method=getattr(getattr(pm.MeshSet, closed), '_lexfilter', False),
+                   loaded=lexfilter.meshlab.load_native_plugin())
+        """], empty, tmp_path, closed=CLOSED)
+    assert out == dict(listed=[], python_method=True, loaded=None)
+
+
+def test_a_refused_plugin_warns_and_the_filters_stay_python(tmp_path):
+    """A file PyMeshLab refuses (e.g. built for another PyMeshLab): a warning, no crash."""
+    folder = tmp_path / "plugins"
+    folder.mkdir()
+    (folder / "libfilter_lexfilter.so").write_bytes(b"not a shared object")
+    out = run(["""
+        import warnings
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter('always')
+            lexfilter.meshlab._native.clear()
+            loaded = lexfilter.meshlab.load_native_plugin()
+        out = dict(loaded=loaded, warnings=[str(w.message) for w in caught],
+                   python_method=getattr(getattr(pm.MeshSet, closed), '_lexfilter', False))
+        """], folder, tmp_path, closed=CLOSED)
+    assert out["loaded"] is None and out["python_method"] is True
+    assert len(out["warnings"]) == 1 and "rebuild it: lexfilter install-meshlab-plugin" \
+        in out["warnings"][0]
