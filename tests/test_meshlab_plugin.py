@@ -298,10 +298,11 @@ def test_pymeshlab_engine_errors_are_pymeshlab_exceptions(kind):
     assert out is not None and f"{CLOSED_DISPLAY}: " in out  # the engine's message follows
 
 
-def test_pymeshlab_filter_script_round_trip(tmp_path, cloud):
+@pytest.mark.parametrize("kind", ["real", "double"])
+def test_pymeshlab_filter_script_round_trip(tmp_path, cloud, kind):
     """save_filter_script records our step; load_filter_script + apply_filter_script replays it."""
-    plugin = require("2025.07", "double")
-    points, _ = cloud
+    plugin = require("2025.07", kind)
+    points, markers = cloud
     script = tmp_path / "recorded.mlx"
     out = run_pymeshlab(plugin, LOAD_CLOUD, """
         ms.apply_filter('compute_selection_by_condition_per_vertex', condselect=condition)
@@ -320,6 +321,7 @@ def test_pymeshlab_filter_script_round_trip(tmp_path, cloud):
     assert 'name="seedsource"' in out["text"] and 'value="3.5"' in out["text"]
     assert out["layers"] == 2 and len(out["faces"]) > 0
     assert out["replayed"] == out["faces"]
+    check_selection_run(out["faces"], points, markers, kind)
 
 
 @pytest.mark.parametrize("n, threads", EQUALITY_CASES)
@@ -407,6 +409,20 @@ def read_mesh(path):
     return ms.current_mesh().vertex_matrix(), ms.current_mesh().face_matrix()
 
 
+def check_selection_run(faces, points, markers, kind):
+    """`faces` of a run seeded by the selected `markers`: the test double's tetrahedron on the
+    first 4 unselected vertices, or the real engine's lexfilter.reconstruct_closed faces."""
+    faces = np.asarray(faces)
+    keep = np.flatnonzero(~markers)
+    if kind == "double":
+        np.testing.assert_array_equal(np.unique(faces), keep[:4])
+    else:
+        import lexfilter
+
+        expected = lexfilter.reconstruct_closed(points[keep], inside=points[markers])
+        np.testing.assert_array_equal(faces, keep[expected.faces])
+
+
 @pytest.mark.parametrize("host, kind", builds("2020.09"))
 def test_meshlabserver_lists_both_filters(tmp_path, host, kind):
     binary = meshlab_host(tmp_path, require(host, kind))
@@ -455,10 +471,11 @@ def test_meshlabserver_skips_deleted_vertices(tmp_path, cloud):
     assert faces.max() < len(vertices)
 
 
-def test_one_script_in_both_hosts(tmp_path, cloud):
+@pytest.mark.parametrize("kind", ["real", "double"])
+def test_one_script_in_both_hosts(tmp_path, cloud, kind):
     """One 2020.09-style script (native selection, then ours) in meshlabserver and PyMeshLab."""
-    plugin_2025 = require("2025.07", "double")
-    binary = meshlab_host(tmp_path, require("2020.09", "double"))
+    plugin_2025 = require("2025.07", kind)
+    binary = meshlab_host(tmp_path, require("2020.09", kind))
     points, markers = cloud
     write_ply(tmp_path / "cloud.ply", points, binary=True)
     script = tmp_path / "s.mlx"
@@ -474,13 +491,14 @@ def test_one_script_in_both_hosts(tmp_path, cloud):
         """, points=points.tolist(), script=str(script))
     assert out["layers"] == 2
     np.testing.assert_array_equal(np.array(out["faces"]), faces_2020)
-    np.testing.assert_array_equal(np.unique(faces_2020), np.flatnonzero(~markers)[:4])
+    check_selection_run(faces_2020, points, markers, kind)
 
 
-def test_meshlabserver_runs_a_pymeshlab_script(tmp_path, cloud):
+@pytest.mark.parametrize("kind", ["real", "double"])
+def test_meshlabserver_runs_a_pymeshlab_script(tmp_path, cloud, kind):
     """An .mlx saved by PyMeshLab 2025.7 (native selection, then ours) runs in meshlabserver."""
-    plugin_2025 = require("2025.07", "double")
-    binary = meshlab_host(tmp_path, require("2020.09", "double"))
+    plugin_2025 = require("2025.07", kind)
+    binary = meshlab_host(tmp_path, require("2020.09", kind))
     points, markers = cloud
     write_ply(tmp_path / "cloud.ply", points, binary=True)
     run_pymeshlab(plugin_2025, LOAD_CLOUD, """
@@ -494,7 +512,7 @@ def test_meshlabserver_runs_a_pymeshlab_script(tmp_path, cloud):
                             cwd=tmp_path)
     assert rc == 0, log
     _, faces = read_mesh(tmp_path / "out.ply")
-    np.testing.assert_array_equal(np.unique(faces), np.flatnonzero(~markers)[:4])
+    check_selection_run(faces, points, markers, kind)
 
 
 @pytest.mark.parametrize("kind", ["real", "double"])
