@@ -22,7 +22,7 @@ BUILT = os.path.join(ROOT, "build", "plugin-2025.07", "libfilter_lexfilter.so")
 
 
 def run(codes, plugin_dir, tmp_path, **values):
-    """Run the `codes` after ``import lexfilter`` in a fresh Python; return what it assigns to `out`."""
+    """Run the `codes` after ``import lexfilter`` in a fresh Python; return its `out`."""
     (tmp_path / "values.json").write_text(json.dumps(values))
     result = tmp_path / "out.json"
     program = "\n".join([

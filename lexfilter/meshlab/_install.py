@@ -84,7 +84,8 @@ def _header(name):
 
 
 def _cmake_package(name):
-    patterns = [f"/usr/lib/*/cmake/{name}/{name}Config.cmake", f"/usr/lib/cmake/{name}/{name}Config.cmake",
+    patterns = [f"/usr/lib/*/cmake/{name}/{name}Config.cmake",
+                f"/usr/lib/cmake/{name}/{name}Config.cmake",
                 f"/usr/local/lib/cmake/{name}/{name}Config.cmake"]
     return any(glob.glob(p) for p in patterns)
 
@@ -107,7 +108,8 @@ def missing_build_packages(hosts=HOSTS, headers_cached=()):
         ("libgmp-dev", lambda: _header("gmp.h")),
     ]
     if "2020.09" in hosts:
-        checks.append(("meshlab", lambda: os.path.exists(DEBIAN_MESHLAB_DIR + "/libmeshlab-common.so")))
+        checks.append(("meshlab",
+                       lambda: os.path.exists(DEBIAN_MESHLAB_DIR + "/libmeshlab-common.so")))
     if set(hosts) - set(headers_cached):
         checks.append(("apt", lambda: shutil.which("apt-get")
                        and os.path.exists("/etc/apt/sources.list.d/debian.sources")))
