@@ -19,6 +19,7 @@ real plugin only. Each test is skipped, saying which build is missing, when
 its plugin is not built.
 """
 
+import functools
 import html
 import json
 import os
@@ -61,8 +62,28 @@ def plugin_path(host, kind):
     return os.path.join(ROOT, "build", f"plugin-{host}", name)
 
 
+@functools.lru_cache(maxsize=None)
+def _build_test_double(host):
+    """Build the test-double plugin in the tree `lexfilter install-meshlab-plugin
+    --cache-dir build` configured (the install never builds it); None when there is no
+    such tree, else the build's output (a failure there is a failure, not a skip)."""
+    tree = os.path.join(ROOT, "build", f"plugin-{host}")
+    if not os.path.exists(os.path.join(tree, "CMakeCache.txt")):
+        return None
+    for cmd in (["cmake", "-S", os.path.join(ROOT, "meshlab_plugin"), "-B", tree,
+                 "-DLEXFILTER_ENGINE_TEST_DOUBLE=ON"],
+                ["cmake", "--build", tree, "--target", "filter_lexfilter_test_double",
+                 "-j", str(os.cpu_count() or 1)]):
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1200)
+        if proc.returncode != 0:
+            pytest.fail(f"{' '.join(cmd)} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+    return tree
+
+
 def require(host, kind):
     path = plugin_path(host, kind)
+    if kind == "double" and not os.path.exists(path):
+        _build_test_double(host)
     if not os.path.exists(path):
         how = ("cmake -S meshlab_plugin -B build/plugin-{h} -DHOST={h}" +
                (" -DLEXFILTER_ENGINE_TEST_DOUBLE=ON" if kind == "double" else "") +
