@@ -69,3 +69,16 @@ def sample_vertices(name):
     ms.load_new_mesh(path)
     m = ms.current_mesh()
     return np.array(m.vertex_matrix(), dtype=np.float64), np.array(m.face_matrix(), dtype=np.int64)
+
+
+def hemisphere_with_clutter(n_cap, rim_n=96, seed=0, sigma=0.002):
+    """Rim circle (indices 0..rim_n-1) + noisy upper cap + 10% clutter below."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0, 2 * np.pi, rim_n, endpoint=False)
+    rim = np.stack([np.cos(t), np.sin(t), np.zeros(rim_n)], axis=1)
+    v = rng.normal(size=(3 * n_cap, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    cap = v[v[:, 2] > 0.03][:n_cap - rim_n]
+    cap *= 1 + sigma * rng.normal(size=(cap.shape[0], 1))
+    clutter = rng.uniform([-1, -1, -0.7], [1, 1, -0.1], size=(n_cap // 10, 3))
+    return np.vstack([rim, cap, clutter]), rim_n, n_cap

@@ -10,20 +10,7 @@ from lexfilter import (BoundaryError, InvalidInputError, NotABoundaryError, NotA
 from lexfilter.core import lexicographic_minimal_filling
 from lexfilter.geometry import triangle_order
 
-from _clouds import sample_vertices, sphere
-
-
-def hemisphere_with_clutter(n_cap, rim_n=96, seed=0, sigma=0.002):
-    """Rim circle (indices 0..rim_n-1) + noisy upper cap + 10% clutter below."""
-    rng = np.random.default_rng(seed)
-    t = np.linspace(0, 2 * np.pi, rim_n, endpoint=False)
-    rim = np.stack([np.cos(t), np.sin(t), np.zeros(rim_n)], axis=1)
-    v = rng.normal(size=(3 * n_cap, 3))
-    v /= np.linalg.norm(v, axis=1, keepdims=True)
-    cap = v[v[:, 2] > 0.03][:n_cap - rim_n]
-    cap *= 1 + sigma * rng.normal(size=(cap.shape[0], 1))
-    clutter = rng.uniform([-1, -1, -0.7], [1, 1, -0.1], size=(n_cap // 10, 3))
-    return np.vstack([rim, cap, clutter]), rim_n, n_cap
+from _clouds import hemisphere_with_clutter, sample_vertices, sphere
 
 
 def _boundary_edge_set(faces):
@@ -301,8 +288,6 @@ def _reference_orient_patch(faces, directed_boundary, n):
     flipc = disagree > agree
     out[flipc[comp]] = out[flipc[comp]][:, ::-1]
     return smallest_first(out)
-
-
 
 
 def _random_patch(rng):

@@ -27,6 +27,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))  # tests/, for _golden
 
+import _clouds  # noqa: E402
 import _golden  # noqa: E402
 
 BACKENDS = ("cgal", "qhull")
@@ -137,16 +138,8 @@ def box_surface(n, size, sigma, seed):
 
 
 def hemisphere_with_clutter(n_cap, rim_n, sigma, seed):
-    """Rim circle (rows 0..rim_n-1, counter-clockwise) + noisy upper cap + clutter below."""
-    rng = np.random.default_rng(seed)
-    t = np.linspace(0, 2 * np.pi, rim_n, endpoint=False)
-    rim = np.stack([np.cos(t), np.sin(t), np.zeros(rim_n)], axis=1)
-    v = rng.normal(size=(3 * n_cap, 3))
-    v /= np.linalg.norm(v, axis=1, keepdims=True)
-    cap = v[v[:, 2] > 0.03][:n_cap - rim_n]
-    cap *= 1 + sigma * rng.normal(size=(cap.shape[0], 1))
-    clutter = rng.uniform([-1, -1, -0.7], [1, 1, -0.1], size=(n_cap // 10, 3))
-    return np.vstack([rim, cap, clutter])
+    """The points of tests/_clouds.py's rim + cap + clutter cloud (rim rows first)."""
+    return _clouds.hemisphere_with_clutter(n_cap, rim_n=rim_n, seed=seed, sigma=sigma)[0]
 
 
 def nearest_loop(points, targets):
