@@ -13,112 +13,13 @@
 #include "lexfilter/delaunay.hpp"
 #include "lexfilter/dual.hpp"
 #include "lexfilter/errors.hpp"
+#include "lexfilter/lexmincut.hpp"
 #include "lexfilter/order.hpp"
 #include "lexfilter/threads.hpp"
 
 namespace lexfilter {
 
 namespace {
-
-// ---------------------------------------------------------------------------
-// A small local lexicographic min cut (k labels, union-find in decreasing
-// order). To be replaced by the general one of lexmincut.hpp (branch graph)
-// once merged: same contract, so only this block changes.
-namespace local_lmc {
-
-class LabelledUnionFind {
- public:
-  explicit LabelledUnionFind(std::size_t n) : parent_(n), size_(n, 1), label_(n, -1) {
-    for (std::size_t i = 0; i < n; ++i) parent_[i] = Index(i);
-  }
-  Index find(Index x) {
-    while (parent_[x] != x) {
-      parent_[x] = parent_[parent_[x]];  // path halving
-      x = parent_[x];
-    }
-    return x;
-  }
-  // unite two roots; the union carries `label`
-  void link(Index a, Index b, int label) {
-    if (size_[a] < size_[b]) std::swap(a, b);
-    parent_[b] = a;
-    size_[a] += size_[b];
-    label_[a] = label;
-  }
-  int& label(Index root) { return label_[root]; }
-  void prefetch(Index x) const {
-#if defined(__GNUC__) || defined(__clang__)
-    __builtin_prefetch(&parent_[x]);
-#else
-    (void)x;
-#endif
-  }
-
- private:
-  std::vector<Index> parent_;
-  std::vector<Index> size_;
-  std::vector<int> label_;
-};
-
-// Greedy in decreasing order (DESIGN §4 Fact 1): an edge is cut iff it
-// joins two components carrying different labels, otherwise the components
-// are united (the label, if any, passes to the union). `seeds`/`labels`:
-// seed vertices and their labels (>= 0; a vertex listed once). Returns the
-// label of every vertex (-1 where no seed is reached) and fills `cut`.
-std::vector<int> partition(std::size_t n_vertices, const std::vector<Index>& edges,
-                           const std::vector<Index>& order, const std::vector<Index>& seeds,
-                           const std::vector<int>& labels, std::vector<char>& cut) {
-  LabelledUnionFind uf(n_vertices);
-  std::vector<Index> first_of_label;  // pre-merge the seeds of each label
-  for (std::size_t i = 0; i < seeds.size(); ++i) {
-    const int l = labels[i];
-    if (std::size_t(l) >= first_of_label.size()) first_of_label.resize(l + 1, -1);
-    Index r = uf.find(seeds[i]);
-    if (first_of_label[l] < 0) {
-      first_of_label[l] = seeds[i];
-      uf.label(r) = l;
-    } else {
-      const Index q = uf.find(first_of_label[l]);
-      if (q != r) uf.link(q, r, l);
-    }
-  }
-  cut.assign(order.size(), 0);
-  // in blocks: the block's endpoints are gathered and their parents touched
-  // first (independent loads, many cache misses in flight), then the finds
-  // and unions of the block run on warm lines
-  constexpr std::size_t kBlock = 256;
-  Index bu[kBlock], bv[kBlock], be[kBlock];
-  for (std::size_t hi = order.size(); hi > 0;) {
-    const std::size_t lo = hi > kBlock ? hi - kBlock : 0;
-    const std::size_t cnt = hi - lo;
-    for (std::size_t j = 0; j < cnt; ++j) {
-      const Index e = order[hi - 1 - j];
-      be[j] = e;
-      bu[j] = edges[2 * std::size_t(e)];
-      bv[j] = edges[2 * std::size_t(e) + 1];
-      uf.prefetch(bu[j]);
-      uf.prefetch(bv[j]);
-    }
-    for (std::size_t j = 0; j < cnt; ++j) {
-      const Index ru = uf.find(bu[j]);
-      const Index rv = uf.find(bv[j]);
-      if (ru == rv) continue;
-      const int lu = uf.label(ru), lv = uf.label(rv);
-      if (lu >= 0 && lv >= 0) {
-        cut[be[j]] = 1;  // seeds of one label are pre-merged: two labelled roots differ
-      } else {
-        uf.link(ru, rv, lu >= 0 ? lu : lv);
-      }
-    }
-    hi = lo;
-  }
-  std::vector<int> out(n_vertices);
-  for (std::size_t v = 0; v < n_vertices; ++v) out[v] = uf.label(uf.find(Index(v)));
-  return out;
-}
-
-}  // namespace local_lmc
-// ---------------------------------------------------------------------------
 
 using Clock = std::chrono::steady_clock;
 
@@ -253,13 +154,18 @@ ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progre
   const std::vector<Index> order = triangle_order(local.data(), dual.triangles.data(), f, threads);
 
   stages.start("cut");
-  std::vector<Index> seeds(in_tets);
+  std::vector<std::int32_t> seeds(in_tets.begin(), in_tets.end());
   seeds.insert(seeds.end(), out_tets.begin(), out_tets.end());
-  std::vector<int> labels(in_tets.size(), 1);
+  std::vector<std::int32_t> labels(in_tets.size(), 1);
   labels.resize(seeds.size(), 0);
-  std::vector<char> cut;
-  const std::vector<int> tet_labels =
-      local_lmc::partition(t + 1, dual.dual_edges, order, seeds, labels, cut);
+  OrderedGraph<Index, Index> graph;
+  graph.n_vertices = std::int64_t(t) + 1;
+  graph.edges = {dual.dual_edges.data(), dual.dual_edges.size()};
+  graph.order = {order.data(), order.size()};
+  const PartitionResult partition = lexicographic_partition(
+      graph, LabelledSeeds{{seeds.data(), seeds.size()}, {labels.data(), labels.size()}});
+  const std::vector<std::int32_t>& tet_labels = partition.labels;
+  const std::vector<std::uint8_t>& cut = partition.cut;
 
   stages.start("output");
   // in the triangle order, each facing out of its higher-labelled side
