@@ -1,0 +1,119 @@
+// The open-patch pipeline: points + a boundary cycle -> the lexicographically
+// minimal triangulated patch spanning it (lexfilter.reconstruct_open).
+//
+// This header is the seam between the engine and its front ends (the Python
+// binding, the MeshLab plugins), as closed.hpp is for the closed pipeline:
+// they fill OpenInput from their own data and read OpenResult back.
+//
+// Delaunay variant (default): the lex-min 2-chain Γ with ∂Γ = A in the
+// Delaunay complex, a triangulated 3-ball, so every 1-cycle bounds; computed
+// by co-tree filling (shared/DESIGN.md §4 Fact 2, cotree.hpp) after the
+// triangle order of §1. Čech variant (the paper's §6.2): the triangles whose
+// smallest enclosing ball has radius <= `radius`, solved exactly by Alg 4
+// (a chain with boundary A) then Alg 3 (the lex-minimal one).
+//
+// Boundaries (shared/DESIGN.md §6): ordered closed polylines, an unordered
+// vertex set (ordered by order_boundary_vertices) or an edge list. A polyline
+// segment that is not an edge of the complex is replaced by the shortest path
+// (Euclidean length) through the complex's 1-skeleton, searched no farther
+// than 4x the segment's length; every such replacement is reported.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "lexfilter/closed.hpp"  // Progress, Topology
+
+namespace lexfilter {
+
+enum class OpenComplex { delaunay, cech };
+
+struct OpenInput {
+  const double* points = nullptr;  // (n, 3), row-major
+  std::size_t n_points = 0;
+  // The boundary, exactly one of the three non-empty (InvalidInputError
+  // otherwise, with the Python API's message). Indices are input rows.
+  // - closed polylines, each [a, b, c, ..., a] (first vertex repeated):
+  std::vector<std::vector<std::int64_t>> boundary;
+  // - an unordered vertex set, ordered by order_boundary_vertices:
+  std::vector<std::int64_t> boundary_vertices;
+  // - (r, 2) edges, row-major (e.g. a MeshLab edge layer); must form cycles:
+  std::vector<std::int64_t> boundary_edges;
+  OpenComplex complex = OpenComplex::delaunay;
+  double radius = 0.0;             // Čech only: radius (input units), > 0
+  bool make_manifold = false;      // Delaunay only (not in the engine yet: Error)
+  int threads = 0;                 // 0 = the engine's default (threads.hpp)
+};
+
+// A polyline segment (a, b) that was not an edge of the complex, and the
+// vertex path a .. b through the 1-skeleton that replaced it.
+struct RoutedSegment {
+  std::int64_t a = 0;
+  std::int64_t b = 0;
+  std::vector<std::int64_t> path;  // starts with a, ends with b
+};
+
+struct OpenResult {
+  // (m, 3) indices into the input points, in the triangle order (smallest
+  // first), each row rotated so its smallest vertex comes first. Each
+  // face-connected component is coherently oriented and runs the requested
+  // boundary in the direction of the given polyline(s) (majority of its
+  // boundary edges; a non-orientable component keeps the orientation of its
+  // traversal, as the Python pipeline did).
+  std::vector<std::int32_t> faces;
+  // (r, 2) the boundary actually used, after routing, as directed edges in
+  // the order of the polylines (input rows).
+  std::vector<std::int64_t> boundary_edges;
+  std::vector<RoutedSegment> routed;
+  std::int64_t points_used = 0;      // input points on a face
+  std::int64_t points_dropped = 0;   // duplicates the triangulation merged
+  std::vector<std::int32_t> dropped_points;  // input rows that are not vertices, ascending
+  std::int64_t n_tetrahedra = 0;     // finite Delaunay tetrahedra
+  std::int64_t n_triangles = 0;      // triangles of the complex (Delaunay or Čech)
+  Topology topology;
+  bool filling_fallback = false;     // Delaunay: the co-tree peeling stalled (exact core)
+  std::string message;               // one line for the log: complex, faces, boundary, routing
+  std::vector<std::pair<std::string, double>> timings;  // seconds per stage, in run order
+};
+
+// Orders an unordered set of vertex indices (rows of the (n, 3) points) into
+// closed polylines: each vertex is joined to its two nearest neighbours
+// within the set, and only mutual choices are kept; the set is accepted when
+// every vertex then has exactly two such neighbours (a union of simple
+// cycles). Returns the polylines, first vertex repeated at the end, each
+// starting at its smallest vertex and going on to the smaller of that
+// vertex's two neighbours, in order of their smallest vertex. Duplicates in
+// `vertices` count once. What the MeshLab plugin calls on a vertex selection.
+//
+// Throws InvalidInputError (an index out of [0, n)), BoundaryError (fewer
+// than 3 vertices; a vertex without exactly two mutual nearest neighbours:
+// "cannot be ordered into a cycle unambiguously", today's message).
+// O(k log k) for k vertices (a kd-tree on the set).
+std::vector<std::vector<std::int64_t>> order_boundary_vertices(const double* points,
+                                                               std::size_t n_points,
+                                                               const std::int64_t* vertices,
+                                                               std::size_t k);
+
+// The open patch. Stages (progress and timings): delaunay, dual_graph,
+// boundary (routing; with the order computed meanwhile when threads allow),
+// order, filling, output, topology; Čech: delaunay (for the points used and
+// the dropped duplicates), cech_complex, boundary, order, filling, output,
+// topology.
+//
+// Throws InvalidInputError (NaN/inf points, bad sizes, index out of range,
+// not exactly one boundary form, bad radius), DegenerateInputError (fewer
+// than 4 points, coplanar), BoundaryError (a polyline not closed, repeating
+// a vertex, with fewer than 3 vertices, an edge from a vertex to itself, an
+// ambiguous vertex set), NotACycleError (the edges do not form cycles: a
+// vertex of odd degree), NotABoundaryError (a segment with no path within 4x
+// its length; Čech: no edge, no triangle, or the cycle does not bound at
+// this radius). Messages are those of lexfilter/reconstruction/_open.py.
+//
+// Output is bit-identical for any thread count. Complexity after the
+// Delaunay stage: O(F log F) for the order, O(F α(F)) for the filling, a
+// bounded Dijkstra per routed segment.
+OpenResult reconstruct_open(const OpenInput& input, const Progress& progress = {});
+
+}  // namespace lexfilter
