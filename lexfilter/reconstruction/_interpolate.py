@@ -16,61 +16,15 @@ largest first, compared lexicographically: unique, independent of how the
 backend numbered the tetrahedra). Points are visited in input order, and
 passes repeat while a move was made (a move can open a move for a
 neighbour). Seed tetrahedra keep their labels.
+
+The moves run in the engine (``engine/src/interpolate.cpp``).
 """
 
-import numba
 import numpy as np
 
-from ..geometry._dual import face_triangle, triangle_offsets
+from .. import _engine
 
 __all__ = ["insert_skipped_points"]
-
-
-@numba.njit(cache=True, nogil=True)
-def _insert_pass(visit, indptr, incident, tets, nbrs, start, rank, labels, fixed, inf):
-    """One pass of 1-3 moves over the skipped vertices `visit`; returns how many were made.
-
-    A move relabels a tetrahedron of the moving point's star only, so the
-    other points of `visit` stay skipped (their stars keep one label) while
-    the faces opposite them may come onto the surface.
-    """
-    moves = 0
-    for p in visit:
-        lo, hi = indptr[p], indptr[p + 1]
-        lab = labels[incident[lo]]
-        best, across = -1, -1
-        b0 = b1 = b2 = np.int64(-1)
-        for q in range(lo, hi):
-            t = incident[q]
-            if fixed[t]:
-                continue
-            kp = 0
-            for k in range(4):
-                if tets[t, k] == p:
-                    kp = k
-            other = nbrs[t, kp]
-            if other < 0:
-                other = inf
-            if labels[other] == lab:  # the face opposite p is not on the surface
-                continue
-            r0 = r1 = r2 = np.int64(-1)
-            for k in range(4):
-                if k == kp:
-                    continue
-                r = np.int64(rank[face_triangle(nbrs, start, t, k)])
-                if r > r0:
-                    r0, r1, r2 = r, r0, r1
-                elif r > r1:
-                    r1, r2 = r, r1
-                else:
-                    r2 = r
-            if best < 0 or (r0, r1, r2) < (b0, b1, b2):
-                best, across = t, other
-                b0, b1, b2 = r0, r1, r2
-        if best >= 0:
-            labels[best] = labels[across]
-            moves += 1
-    return moves
 
 
 def insert_skipped_points(rec, labels, seed_tetrahedra, *, max_passes=100):
@@ -96,36 +50,15 @@ def insert_skipped_points(rec, labels, seed_tetrahedra, *, max_passes=100):
         (skipped points no move could reach) and ``passes``.
     """
     tt = rec.tetrahedralization
-    tets = np.ascontiguousarray(tt.tetrahedra)
-    nbrs = np.ascontiguousarray(tt.neighbors)
-    inf = rec.dual.infinite
-    indptr, incident = rec.vertex_tetrahedra
-    start = triangle_offsets(nbrs)
-    fixed = np.zeros(inf + 1, dtype=np.bool_)
-    fixed[np.asarray(seed_tetrahedra, dtype=np.int64)] = True
-    out = np.array(labels, dtype=np.int64, copy=True)
-    before = _skipped(rec, out)
-    visit = rec.to_internal(before)  # input order: results do not depend on the numbering
-    done = passes = 0
-    while passes < max_passes and visit.size:
-        passes += 1
-        moves = _insert_pass(visit, indptr, incident, tets, nbrs, start, rec.order_rank, out,
-                             fixed, inf)
-        done += moves
-        if moves == 0:
-            break
-        visit = rec.to_internal(_skipped(rec, out))
-    report = dict(points_skipped_before=int(before.size), points_inserted=done,
-                  points_left=int(before.size - done), passes=passes)
-    return out, report
-
-
-def _skipped(rec, labels):
-    """Input rows that are Delaunay vertices but on no surface triangle (ascending)."""
     dual = rec.dual
-    on = np.zeros(rec.n_points, dtype=np.bool_)
-    cut = labels[dual.dual_edges[:, 0]] != labels[dual.dual_edges[:, 1]]
-    on[dual.triangles[cut].ravel()] = True
-    indptr, _ = rec.vertex_tetrahedra
-    vertex = np.diff(indptr) > 0
-    return np.sort(rec.to_input(np.flatnonzero(vertex & ~on)))
+    labels = np.asarray(labels, dtype=np.int64)
+    names = None
+    if labels.size and (labels.min() < np.iinfo(np.int32).min
+                        or labels.max() > np.iinfo(np.int32).max):
+        # the moves only compare and copy labels: any one-to-one renaming will do
+        names, labels = np.unique(labels, return_inverse=True)
+    out, report = _engine.insert_skipped_points(
+        tt.tetrahedra, tt.neighbors, dual.triangles, dual.dual_edges, rec.n_points,
+        rec.order_rank, rec.point_ids,  # visited in input order: independent of the numbering
+        np.asarray(seed_tetrahedra, dtype=np.int64).ravel(), labels, max_passes)
+    return (out if names is None else names[out]), report

@@ -10,10 +10,11 @@ pinch is left or nothing changes; everything changed is reported.
 
 import numpy as np
 
+from .. import _engine
 from .._errors import InvalidInputError
 from ._topology import pinches as _pinches
 
-__all__ = ["make_manifold_labels"]
+__all__ = ["make_manifold_labels", "make_manifold_chain"]
 
 
 def make_manifold_labels(rec, labels, *, max_rounds=50):
@@ -33,70 +34,27 @@ def make_manifold_labels(rec, labels, *, max_rounds=50):
         ``rounds``, ``tetrahedra_relabelled``, ``nonmanifold_edges_before``,
         ``nonmanifold_vertices_before``, ``nonmanifold_edges_after``,
         ``nonmanifold_vertices_after``.
-    """
-    from ._closed import _cut_faces
-    from ..core._lexmincut import Partition
 
-    if np.setdiff1d(np.unique(labels), [0, 1]).size:
+    Raises
+    ------
+    InvalidInputError
+        When `labels` holds anything but 0 and 1 (a k-label partition).
+
+    Notes
+    -----
+    Runs in the engine (``engine/src/manifold.cpp``). A tetrahedron is
+    relabelled at most once, which bounds the rounds and rules out
+    oscillation; the labelling with the fewest pinches seen is kept (a round
+    can make things worse).
+    """
+    labels = np.asarray(labels)
+    if labels.size and (labels.min() < 0 or labels.max() > 1
+                        or not np.issubdtype(labels.dtype, np.integer)):  # before any cast
         raise InvalidInputError("make_manifold supports two labels (inside/outside) only, "
                                 "not a k-label partition")
     dual = rec.dual
-    t = rec.tetrahedralization.tetrahedra.shape[0]
-    indptr, incident = rec.vertex_tetrahedra
-
-    def around(v):
-        return incident[indptr[v]:indptr[v + 1]]
-
-    lab = labels.copy()
-    changed = np.zeros(t, dtype=bool)
-
-    def faces_of(lab_):
-        cut = lab_[dual.dual_edges[:, 0]] != lab_[dual.dual_edges[:, 1]]
-        return _cut_faces(rec, Partition(lab_, cut, int(cut.sum())))
-
-    faces = faces_of(lab)
-    e0, v0 = _pinches(faces)
-    before = (int(e0.shape[0]), int(v0.size))
-    edges, verts = e0, v0
-    best = (before[0] + before[1], lab.copy(), edges, verts)
-    rounds = 0
-    while (edges.shape[0] or verts.size) and rounds < max_rounds:
-        rounds += 1
-        flip = []
-        for a, b in edges.tolist():
-            ring = np.intersect1d(around(a), around(b), assume_unique=True)
-            flip.append(_minority(ring, lab, changed))
-        for v in verts.tolist():
-            flip.append(_minority(around(v), lab, changed))
-        flip = np.unique(np.concatenate(flip)) if flip else np.zeros(0, dtype=np.int64)
-        if flip.size == 0:
-            break
-        lab[flip] = 1 - lab[flip]
-        changed[flip] = True
-        faces = faces_of(lab)
-        edges, verts = _pinches(faces)
-        if edges.shape[0] + verts.size < best[0]:
-            best = (edges.shape[0] + verts.size, lab.copy(), edges, verts)
-    # keep the labelling with the fewest pinches seen (a round can make things worse)
-    _, lab, edges, verts = best
-    changed = lab[:t] != labels[:t]
-    report = dict(rounds=rounds, tetrahedra_relabelled=int(changed.sum()),
-                  nonmanifold_edges_before=before[0], nonmanifold_vertices_before=before[1],
-                  nonmanifold_edges_after=int(edges.shape[0]),
-                  nonmanifold_vertices_after=int(verts.size))
-    return lab, report
-
-
-def _minority(ring, lab, changed):
-    """Tetrahedra to relabel around one pinch: the smaller label group.
-
-    A tetrahedron is relabelled at most once, which bounds the rounds and
-    rules out oscillation.
-    """
-    inside = ring[lab[ring] == 1]
-    outside = ring[lab[ring] == 0]
-    small = inside if inside.size < outside.size else outside
-    return small[~changed[small]]
+    return _engine.make_manifold_labels(rec.tetrahedralization.tetrahedra, dual.triangles,
+                                        dual.dual_edges, rec.n_points, labels, max_rounds)
 
 
 def _tet_face_triangles(dual, tets):
