@@ -8,7 +8,9 @@
 #include "lexfilter/closed.hpp"
 #include "lexfilter/delaunay.hpp"
 #include "lexfilter/dual.hpp"
+#include "lexfilter/locate.hpp"
 #include "lexfilter/order.hpp"
+#include "lexfilter/orientation.hpp"
 #include "lexfilter/threads.hpp"
 #include "numpy_util.hpp"
 
@@ -84,6 +86,127 @@ py::array_t<std::int32_t> triangle_order(CArray<double> points, py::object trian
                                       lexfilter::stage_threads(threads, m));
   }
   return to_numpy(std::move(order), {py::ssize_t(m)});
+}
+
+py::tuple tetrahedron_radii(CArray<double> points, py::object tetrahedra) {
+  require_shape(points, 3, "points");
+  auto tets = checked_triangles(tetrahedra, std::size_t(points.shape(0)), 4, "tetrahedra");
+  const auto m = static_cast<std::size_t>(tets.shape(0));
+  std::vector<double> rb(m), rc(m);
+  {
+    py::gil_scoped_release nogil;
+    lexfilter::tetrahedron_radii(points.data(), tets.data(), m, rb.data(), rc.data());
+  }
+  return py::make_tuple(to_numpy(std::move(rb), {py::ssize_t(m)}),
+                        to_numpy(std::move(rc), {py::ssize_t(m)}));
+}
+
+// (t, 4) tetrahedra and neighbours as int32 with the same row count
+std::pair<CArray<std::int32_t>, CArray<std::int32_t>> tets_and_neighbors(py::object tetrahedra,
+                                                                        py::object neighbors) {
+  auto tets = CArray<std::int32_t>::ensure(tetrahedra);
+  auto nbrs = CArray<std::int32_t>::ensure(neighbors);
+  if (!tets || !nbrs) throw py::error_already_set();
+  require_shape(tets, 4, "tetrahedra");
+  require_shape(nbrs, 4, "neighbors");
+  if (tets.shape(0) != nbrs.shape(0))
+    throw py::value_error("`tetrahedra` and `neighbors` must have the same number of rows");
+  return {tets, nbrs};
+}
+
+py::array_t<std::int8_t> propagate_orientation(py::object tetrahedra, py::object neighbors,
+                                               std::size_t start, int start_sign) {
+  auto [tets, nbrs] = tets_and_neighbors(tetrahedra, neighbors);
+  const auto t = static_cast<std::size_t>(tets.shape(0));
+  if (t && start >= t) throw py::value_error("`start` is not a row of `tetrahedra`");
+  std::vector<std::int8_t> sign;
+  {
+    py::gil_scoped_release nogil;
+    sign = lexfilter::propagate_orientation(tets.data(), nbrs.data(), t, start,
+                                            std::int8_t(start_sign < 0 ? -1 : 1));
+  }
+  return to_numpy(std::move(sign), {py::ssize_t(t)});
+}
+
+// the (t,) signs of (t, 4) tetrahedra
+CArray<std::int8_t> checked_signs(py::object signs, py::ssize_t t) {
+  auto s = CArray<std::int8_t>::ensure(signs);
+  if (!s) throw py::error_already_set();
+  if (s.ndim() != 1 || s.shape(0) != t)
+    throw py::value_error("`signs` must have shape (t,) for (t, 4) tetrahedra");
+  return s;
+}
+
+py::array_t<std::int32_t> outward_faces(py::object tetrahedra, py::object signs,
+                                        py::object tet_index, py::object opposite_vertex) {
+  auto tets = CArray<std::int32_t>::ensure(tetrahedra);
+  auto ti = CArray<std::int32_t>::ensure(tet_index);
+  auto ov = CArray<std::int32_t>::ensure(opposite_vertex);
+  if (!tets || !ti || !ov) throw py::error_already_set();
+  require_shape(tets, 4, "tetrahedra");
+  auto s = checked_signs(signs, tets.shape(0));
+  if (ti.ndim() != 1 || ov.ndim() != 1 || ti.shape(0) != ov.shape(0))
+    throw py::value_error("`tet_index` and `opposite_vertex` must have the same shape (m,)");
+  const auto m = static_cast<std::size_t>(ti.shape(0));
+  for (std::size_t i = 0; i < m; ++i)
+    if (ti.data()[i] < 0 || ti.data()[i] >= tets.shape(0))
+      throw py::value_error("`tet_index` has a row outside `tetrahedra`");
+  std::vector<std::int32_t> out(3 * m);
+  {
+    py::gil_scoped_release nogil;
+    lexfilter::outward_faces(tets.data(), s.data(), ti.data(), ov.data(), m, out.data());
+  }
+  return to_numpy(std::move(out), {py::ssize_t(m), 3});
+}
+
+py::array_t<bool> sorted_faces_outward(py::object tetrahedra, py::object signs,
+                                       py::object dual_edges, py::object opposite,
+                                       py::object triangles, int threads) {
+  auto tets = CArray<std::int32_t>::ensure(tetrahedra);
+  auto edges = CArray<std::int32_t>::ensure(dual_edges);
+  auto opp = CArray<std::int32_t>::ensure(opposite);
+  auto tri = CArray<std::int32_t>::ensure(triangles);
+  if (!tets || !edges || !opp || !tri) throw py::error_already_set();
+  require_shape(tets, 4, "tetrahedra");
+  auto s = checked_signs(signs, tets.shape(0));
+  require_shape(edges, 2, "dual_edges");
+  require_shape(opp, 2, "opposite");
+  require_shape(tri, 3, "triangles");
+  const auto f = static_cast<std::size_t>(edges.shape(0));
+  if (opp.shape(0) != edges.shape(0) || tri.shape(0) != edges.shape(0))
+    throw py::value_error("`dual_edges`, `opposite` and `triangles` must have the same rows");
+  std::vector<std::uint8_t> out(f);
+  {
+    py::gil_scoped_release nogil;
+    lexfilter::sorted_faces_outward(tets.data(), s.data(), edges.data(), opp.data(), tri.data(),
+                                    f, out.data(), lexfilter::stage_threads(threads, f));
+  }
+  py::array_t<bool> result{py::ssize_t(f)};
+  std::copy(out.begin(), out.end(), result.mutable_data());
+  return result;
+}
+
+py::array_t<std::int64_t> walk_locate(CArray<double> points, py::object tetrahedra,
+                                      py::object neighbors, CArray<double> queries,
+                                      py::object starts, std::int64_t max_steps) {
+  require_shape(points, 3, "points");
+  require_shape(queries, 3, "queries");
+  auto [tets, nbrs] = tets_and_neighbors(tetrahedra, neighbors);
+  auto st = CArray<std::int32_t>::ensure(starts);
+  if (!st) throw py::error_already_set();
+  const auto nq = static_cast<std::size_t>(queries.shape(0));
+  if (st.ndim() != 1 || std::size_t(st.shape(0)) != nq)
+    throw py::value_error("`starts` must have one tetrahedron per query");
+  for (std::size_t i = 0; i < nq; ++i)
+    if (st.data()[i] < 0 || st.data()[i] >= tets.shape(0))
+      throw py::value_error("`starts` has a row outside `tetrahedra`");
+  std::vector<std::int64_t> out(nq);
+  {
+    py::gil_scoped_release nogil;
+    lexfilter::walk_locate(points.data(), tets.data(), nbrs.data(), queries.data(), st.data(),
+                           nq, max_steps, out.data());
+  }
+  return to_numpy(std::move(out), {py::ssize_t(nq)});
 }
 
 py::tuple dual_graph(py::object tetrahedra, py::object neighbors, int threads) {
@@ -200,6 +323,20 @@ inputs on idle cores).)doc");
   m.def("triangle_order", &triangle_order, py::arg("points"), py::arg("triangles"),
         py::arg("threads") = 1,
         "Indices (int32) of the triangles, smallest first: (R_B asc, R_C desc, sorted triple).");
+  m.def("tetrahedron_radii", &tetrahedron_radii, py::arg("points"), py::arg("tetrahedra"),
+        "R_B and R_C (float64) of (m, 4) tetrahedra, the arithmetic of lexfilter's _order.");
+  m.def("propagate_orientation", &propagate_orientation, py::arg("tetrahedra"),
+        py::arg("neighbors"), py::arg("start"), py::arg("start_sign"),
+        "(t,) int8 signs: start's orientation carried across shared faces (0: not reached).");
+  m.def("outward_faces", &outward_faces, py::arg("tetrahedra"), py::arg("signs"),
+        py::arg("tet_index"), py::arg("opposite_vertex"),
+        "(m, 3) int32 faces pointing out of the given tetrahedra, smallest vertex first.");
+  m.def("sorted_faces_outward", &sorted_faces_outward, py::arg("tetrahedra"), py::arg("signs"),
+        py::arg("dual_edges"), py::arg("opposite"), py::arg("triangles"), py::arg("threads") = 1,
+        "(f,) bool: does each sorted triangle face out of its first tetrahedron?");
+  m.def("walk_locate", &walk_locate, py::arg("points"), py::arg("tetrahedra"),
+        py::arg("neighbors"), py::arg("queries"), py::arg("starts"), py::arg("max_steps"),
+        "(q,) int64 tetrahedron reached by a walk from each start (-1 outside, -2 gave up).");
   m.def("dual_graph", &dual_graph, py::arg("tetrahedra"), py::arg("neighbors"),
         py::arg("threads") = 1,
         "(triangles, dual_edges, opposite, n_tets) of the tetrahedralisation plus infinity.");

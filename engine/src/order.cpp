@@ -63,6 +63,94 @@ void triangle_radii(const double* points, const Index* triangles, std::size_t m,
 
 namespace {
 
+// Circumcentre of the k points p[idx[0..k)] in their affine hull into
+// center; returns r^2, or +inf when flat (_order._circumsphere).
+double circumsphere(const double* p, const Index* idx, int k, double* center) {
+  constexpr int kDim = 3;
+  const int m = k - 1;
+  double G[3][3], rhs[3], q[3][kDim], y[3] = {0.0, 0.0, 0.0};
+  const double* p0 = p + 3 * std::size_t(idx[0]);
+  for (int i = 0; i < m; ++i)
+    for (int d = 0; d < kDim; ++d) q[i][d] = p[3 * std::size_t(idx[i + 1]) + d] - p0[d];
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < m; ++j) {
+      double s = 0.0;
+      for (int d = 0; d < kDim; ++d) s += q[i][d] * q[j][d];
+      G[i][j] = s;
+    }
+    rhs[i] = 0.5 * G[i][i];
+  }
+  // Gaussian elimination with partial pivoting; a tiny pivot means flat
+  double scale = 0.0;
+  for (int i = 0; i < m; ++i) scale = std::max(scale, G[i][i]);
+  for (int col = 0; col < m; ++col) {
+    int piv = col;
+    for (int r = col + 1; r < m; ++r)
+      if (std::abs(G[r][col]) > std::abs(G[piv][col])) piv = r;
+    if (std::abs(G[piv][col]) <= 1e-14 * scale) return std::numeric_limits<double>::infinity();
+    if (piv != col) {
+      for (int c = 0; c < m; ++c) std::swap(G[col][c], G[piv][c]);
+      std::swap(rhs[col], rhs[piv]);
+    }
+    for (int r = col + 1; r < m; ++r) {
+      const double f = G[r][col] / G[col][col];
+      for (int c = col; c < m; ++c) G[r][c] -= f * G[col][c];
+      rhs[r] -= f * rhs[col];
+    }
+  }
+  for (int i = m - 1; i >= 0; --i) {
+    double s = rhs[i];
+    for (int c = i + 1; c < m; ++c) s -= G[i][c] * y[c];
+    y[i] = s / G[i][i];
+  }
+  double r2 = 0.0;
+  for (int d = 0; d < kDim; ++d) {
+    double off = 0.0;
+    for (int i = 0; i < m; ++i) off += y[i] * q[i][d];
+    center[d] = p0[d] + off;
+    r2 += off * off;
+  }
+  return r2;
+}
+
+}  // namespace
+
+void tetrahedron_radii(const double* points, const Index* tetrahedra, std::size_t m, double* r_b,
+                       double* r_c) {
+  double center[3];
+  for (std::size_t t = 0; t < m; ++t) {
+    Index idx[4];
+    std::copy(tetrahedra + 4 * t, tetrahedra + 4 * t + 4, idx);
+    std::sort(idx, idx + 4);
+    r_c[t] = std::sqrt(circumsphere(points, idx, 4, center));
+    // smallest enclosing ball: the smallest candidate ball (on a subset of
+    // 2, 3 or 4 vertices) that contains all four vertices
+    double best = std::numeric_limits<double>::infinity();
+    for (int mask = 3; mask < 16; ++mask) {
+      Index sub[4];
+      int k = 0;
+      for (int v = 0; v < 4; ++v)
+        if (mask >> v & 1) sub[k++] = idx[v];
+      if (k < 2) continue;
+      const double s2 = circumsphere(points, sub, k, center);
+      if (!(s2 < best)) continue;
+      bool ok = true;
+      for (int v = 0; v < 4 && ok; ++v) {
+        double d2 = 0.0;
+        for (int d = 0; d < 3; ++d) {
+          const double e = points[3 * std::size_t(idx[v]) + d] - center[d];
+          d2 += e * e;
+        }
+        if (d2 > s2 * (1.0 + 1e-12)) ok = false;
+      }
+      if (ok) best = s2;
+    }
+    r_b[t] = std::sqrt(best);
+  }
+}
+
+namespace {
+
 // LSD radix sort of (key, row) pairs by key, 11 bits a pass; a pass whose
 // digit is the same for every key is skipped. Stable: equal keys keep
 // their row order.

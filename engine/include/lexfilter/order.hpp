@@ -19,6 +19,17 @@ namespace lexfilter {
 void triangle_radii(const double* points, const Index* triangles, std::size_t m, double* r_b,
                     double* r_c, int threads = 1);
 
+// R_B (smallest enclosing ball radius) and R_C (circumradius) of the m
+// tetrahedra (rows of 4 indices into the (n, 3) points, any vertex order),
+// the arithmetic of _order._tetrahedron_radii_kernel: circumcentres from the
+// Gram system by Gaussian elimination with partial pivoting on the sorted
+// vertices; a pivot below 1e-14 of the largest diagonal entry means flat
+// (R_C = +inf). R_B is the smallest ball on 2, 3 or 4 of the vertices that
+// holds all four (relative slack 1e-12), so a flat tetrahedron still gets
+// its exact enclosing ball. O(m).
+void tetrahedron_radii(const double* points, const Index* tetrahedra, std::size_t m, double* r_b,
+                       double* r_c);
+
 // Indices of the m triangles from the smallest to the largest in the §1
 // order. O(m log m); any thread count gives the same permutation (the key
 // is a total order on distinct triangles; equal triangles keep their index
