@@ -18,9 +18,10 @@ from lexfilter import reconstruct_closed
 from lexfilter._errors import (DegenerateInputError, InvalidInputError, LexfilterError,
                                LexfilterWarning, SeedError)
 from lexfilter.geometry._dual import delaunay_dual_graph
-from lexfilter.geometry._order import triangle_order, triangle_radii
+from lexfilter.geometry._order import triangle_order
 from lexfilter.reconstruction._topology import surface_topology
 
+import _references
 from _clouds import sphere, torus
 
 _engine = pytest.importorskip("lexfilter._engine")
@@ -199,11 +200,12 @@ def test_order_ranks_identical_to_python(name):
     tri = delaunay_triangles(p)
     tri = tri[rng.permutation(len(tri))]
     tri = np.take_along_axis(tri, rng.permuted(np.tile([0, 1, 2], (len(tri), 1)), axis=1), 1)
-    np.testing.assert_array_equal(_engine.triangle_order(p, tri), triangle_order(p, tri))
-    np.testing.assert_array_equal(_engine.triangle_order(p, tri, threads=2),
-                                  triangle_order(p, tri))
+    want = _references.triangle_order(p, tri)
+    np.testing.assert_array_equal(_engine.triangle_order(p, tri), want)
+    np.testing.assert_array_equal(_engine.triangle_order(p, tri, threads=2), want)
+    np.testing.assert_array_equal(triangle_order(p, tri), want)
     rb, rc = _engine.triangle_radii(p, tri)
-    ref_rb, ref_rc = triangle_radii(p, tri)
+    ref_rb, ref_rc = _references.triangle_radii(p, tri)
     np.testing.assert_array_equal(rb, ref_rb)  # bit for bit, not approximately
     np.testing.assert_array_equal(rc, ref_rc)
 
@@ -222,11 +224,13 @@ def test_dual_graph_identical_to_python(seed):
     p = sphere(2000, seed=seed)
     tets, nbrs, _, _, _ = _engine.delaunay_3d(p, 1)
     tri, edges, opp, n_tets = _engine.dual_graph(tets, nbrs)
-    ref = delaunay_dual_graph(tets, nbrs)
-    assert n_tets == ref.n_tets
-    np.testing.assert_array_equal(tri, ref.triangles)
-    np.testing.assert_array_equal(edges, ref.dual_edges)
-    np.testing.assert_array_equal(opp, ref.opposite)
+    ref_tri, ref_edges, ref_opp, ref_n = _references.dual_graph(tets, nbrs)
+    assert n_tets == ref_n
+    np.testing.assert_array_equal(tri, ref_tri)
+    np.testing.assert_array_equal(edges, ref_edges)
+    np.testing.assert_array_equal(opp, ref_opp)
+    checked = delaunay_dual_graph(tets, nbrs)  # the validating front end: the same arrays
+    np.testing.assert_array_equal(checked.opposite, ref_opp)
 
 
 def test_dual_graph_refuses_asymmetric_neighbours():
@@ -314,8 +318,7 @@ def test_no_inside_marker_is_refused_not_guessed():
 @pytest.mark.parametrize("name", ["grid-shell", "far-sphere", "duplicates"])
 def test_reconstructor_stages_from_the_engine_equal_the_references(name):
     """The Reconstructor's engine-backed dual graph and order (Morton-numbered
-    internally, ties on the input numbering) equal the numba references."""
-    from lexfilter.geometry._order import sorted_triangle_order
+    internally, ties on the input numbering) equal the NumPy references."""
     from lexfilter.reconstruction import Reconstructor
 
     p = {"grid-shell": lambda: grid_shell(9),
@@ -325,9 +328,12 @@ def test_reconstructor_stages_from_the_engine_equal_the_references(name):
         warnings.simplefilter("ignore", LexfilterWarning)
         rec = Reconstructor(p, backend="cgal", reuse=False)
         tt = rec.tetrahedralization
-    ref = delaunay_dual_graph(tt.tetrahedra, tt.neighbors)
-    for a, b in [(rec.dual.triangles, ref.triangles), (rec.dual.dual_edges, ref.dual_edges),
-                 (rec.dual.opposite, ref.opposite)]:
+    ref_tri, ref_edges, ref_opp, _ = _references.dual_graph(tt.tetrahedra, tt.neighbors)
+    for a, b in [(rec.dual.triangles, ref_tri), (rec.dual.dual_edges, ref_edges),
+                 (rec.dual.opposite, ref_opp)]:
         np.testing.assert_array_equal(a, b)
+    # the order on the caller's numbering: points and triangles back in input rows
+    in_input = np.empty_like(rec.local_points)
+    in_input[rec.point_ids] = rec.local_points
     np.testing.assert_array_equal(
-        rec.order, sorted_triangle_order(rec.local_points, ref.triangles, vertex_ids=rec.point_ids))
+        rec.order, _references.triangle_order(in_input, rec.point_ids[ref_tri]))

@@ -16,6 +16,8 @@ from lexfilter.geometry._locate import locate_points
 from lexfilter.geometry._orientation import (OUTWARD, _det, outward_faces, smallest_first,
                                             tetrahedron_signs)
 
+import _references
+
 
 def _brute_ball(p):
     """Smallest enclosing ball radius of a few points by checking all subsets."""
@@ -159,6 +161,15 @@ def test_dual_graph_rejects_asymmetric_neighbors():
         delaunay_dual_graph(tets, nbrs)
 
 
+def test_dual_graph_refuses_neighbours_sharing_no_face():
+    # symmetric, but the two tetrahedra share only vertices 1 and 2: the
+    # opposite vertex would be made up
+    tets = np.array([[0, 1, 2, 3], [1, 2, 4, 5]])
+    nbrs = np.array([[1, -1, -1, -1], [-1, -1, -1, 0]])
+    with pytest.raises(InvalidInputError, match="share no face"):
+        delaunay_dual_graph(tets, nbrs)
+
+
 @pytest.mark.parametrize("cloud", ["random", "grid"])
 def test_trusted_dual_graph_equals_the_checked_one(cloud, backend):
     # the pipelines skip the symmetry check on their own triangulations and
@@ -169,9 +180,12 @@ def test_trusted_dual_graph_equals_the_checked_one(cloud, backend):
     t = delaunay_3d(p, backend=backend)
     a = delaunay_dual_graph(t.tetrahedra, t.neighbors)
     b = delaunay_dual_graph(t.tetrahedra, t.neighbors, check=False)
+    ref = dict(zip(("triangles", "dual_edges", "opposite", "n_tets"),
+                   _references.dual_graph(t.tetrahedra, t.neighbors)))
     for name in ("triangles", "dual_edges", "opposite"):
-        assert np.array_equal(getattr(a, name), getattr(b, name)), name
-    assert a.n_tets == b.n_tets
+        assert np.array_equal(getattr(a, name), ref[name]), name
+        assert np.array_equal(getattr(b, name), ref[name]), name
+    assert a.n_tets == b.n_tets == ref["n_tets"]
 
 
 def test_locate_matches_find_simplex():

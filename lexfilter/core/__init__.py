@@ -46,7 +46,7 @@ __all__ = [
     "minimal_chain_with_boundary",
 ]
 
-# imported on first use: the reductions import numba, the min-cut references SciPy
+# imported on first use: NumPy, the engine, SciPy (the min-cut references) cost an import
 __getattr__, __dir__ = lazy_attributes(globals(), {
     "CotreeInfo": "._cotree", "cotree_filling": "._cotree",
     "lexicographic_minimal_filling": "._chains",

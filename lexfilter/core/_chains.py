@@ -109,7 +109,7 @@ def lexicographic_optimal_homologous_chain(simplices, cofaces, order, chain, *,
         The input d-chain over Z/2, as a mask over `simplices` or as indices
         into it.
     method : {"fast", "reference"}, default "fast"
-        numba-compiled or pure-Python reduction; the results are identical.
+        The C++ engine's or the pure-Python reduction; the results are identical.
 
     Returns
     -------
@@ -253,7 +253,7 @@ def lexicographic_minimal_filling(simplices, order, cycle, *, method="fast"):
         The (d-1)-simplices of the cycle as vertex tuples (an edge list when
         d = 2), each listed once. May be empty (the answer is then empty).
     method : {"fast", "reference"}, default "fast"
-        numba-compiled or pure-Python reduction; the results are identical.
+        The C++ engine's or the pure-Python reduction; the results are identical.
 
     Returns
     -------

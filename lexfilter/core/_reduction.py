@@ -14,14 +14,14 @@ Throughout, ``low(j)`` is the largest row index of column ``j`` (the
 paper's word; PHAT and most persistence codes call it the *pivot*).
 
 Every algorithm has two implementations selected by ``method``:
-``"reference"`` is plain Python on sets, ``"fast"`` is numba-compiled on
-sorted arrays. They perform the same column additions in the same order and
-return identical arrays, bit for bit (tests/test_reduction.py checks this).
+``"reference"`` is plain Python on sets, ``"fast"`` is the C++ engine on
+sorted arrays (engine/src/reduction.cpp). They perform the same column
+additions in the same order and return identical arrays, bit for bit
+(tests/test_reduction.py checks this).
 """
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from .._errors import InvalidInputError, NotABoundaryError
@@ -82,98 +82,6 @@ def _check_method(method):
 
 
 # ====================================================================== Alg 1
-@numba.njit(cache=True)
-def _xor_merge(a, la, b, bstart, bend, out):
-    """out[:n] = sorted symmetric difference of a[:la] and b[bstart:bend]; returns n."""
-    i = 0
-    j = bstart
-    n = 0
-    while i < la and j < bend:
-        x = a[i]
-        y = b[j]
-        if x < y:
-            out[n] = x
-            i += 1
-            n += 1
-        elif y < x:
-            out[n] = y
-            j += 1
-            n += 1
-        else:
-            i += 1
-            j += 1
-    while i < la:
-        out[n] = a[i]
-        i += 1
-        n += 1
-    while j < bend:
-        out[n] = b[j]
-        j += 1
-        n += 1
-    return n
-
-
-@numba.njit(cache=True)
-def _append(buf, used, src, n):
-    """Append src[:n] to the growable buffer; returns the (possibly new) buffer."""
-    if used + n > buf.size:
-        new_size = max(2 * buf.size, used + n, 16)
-        nb = np.empty(new_size, dtype=np.int64)
-        nb[:used] = buf[:used]
-        buf = nb
-    buf[used:used + n] = src[:n]
-    return buf
-
-
-@numba.njit(cache=True)
-def _reduce_kernel(indptr, indices, n_rows, track_v):
-    """Standard left-to-right reduction; R and V are built as CSC arenas.
-
-    Columns to the left of j are final, so they are appended in column order
-    and the arenas are already CSC arrays.
-    """
-    n_cols = indptr.size - 1
-    r_ptr = np.zeros(n_cols + 1, dtype=np.int64)
-    v_ptr = np.zeros(n_cols + 1, dtype=np.int64)
-    r_buf = np.empty(max(indices.size, 16), dtype=np.int64)
-    v_buf = np.empty(max(n_cols, 16) if track_v else 1, dtype=np.int64)
-    r_used = 0
-    v_used = 0
-    low = np.full(n_cols, -1, dtype=np.int64)
-    pivot_of_row = np.full(n_rows, -1, dtype=np.int64)
-    ra = np.empty(n_rows + 1, dtype=np.int64)
-    rb = np.empty(n_rows + 1, dtype=np.int64)
-    va = np.empty(n_cols + 1 if track_v else 1, dtype=np.int64)
-    vb = np.empty(n_cols + 1 if track_v else 1, dtype=np.int64)
-    for j in range(n_cols):
-        lr = indptr[j + 1] - indptr[j]
-        ra[:lr] = indices[indptr[j]:indptr[j + 1]]
-        lv = 0
-        if track_v:
-            va[0] = j
-            lv = 1
-        while lr > 0:
-            k = pivot_of_row[ra[lr - 1]]
-            if k == -1:
-                break
-            lr = _xor_merge(ra, lr, r_buf, r_ptr[k], r_ptr[k + 1], rb)
-            ra, rb = rb, ra
-            if track_v:
-                lv = _xor_merge(va, lv, v_buf, v_ptr[k], v_ptr[k + 1], vb)
-                va, vb = vb, va
-        r_buf = _append(r_buf, r_used, ra, lr)
-        r_used += lr
-        r_ptr[j + 1] = r_used
-        if track_v:
-            v_buf = _append(v_buf, v_used, va, lv)
-            v_used += lv
-            v_ptr[j + 1] = v_used
-        if lr > 0:
-            low[j] = ra[lr - 1]
-            pivot_of_row[ra[lr - 1]] = j
-    return r_ptr, r_buf[:r_used].copy(), v_ptr, v_buf[:v_used].copy(), low, pivot_of_row
-
-
 def _reduce_reference(matrix, track_v):
     n_rows, n_cols = matrix.n_rows, matrix.n_cols
     r_cols = []
@@ -216,7 +124,7 @@ def reduce_boundary_matrix(matrix, *, track_v=False, method="fast"):
         Also return V with ``R = matrix @ V`` over Z/2 (needed by
         Algorithms 3 and 4).
     method : {"fast", "reference"}
-        numba-compiled, or plain Python on sets. Both make the same additions
+        The C++ engine, or plain Python on sets. Both make the same additions
         in the same order and return identical arrays.
 
     Returns
@@ -250,7 +158,9 @@ def reduce_boundary_matrix(matrix, *, track_v=False, method="fast"):
             f"`matrix` must be a Z2Matrix, got {type(matrix).__name__}")
     if method == "reference":
         return _reduce_reference(matrix, bool(track_v))
-    r_ptr, r_ind, v_ptr, v_ind, low, pivot_of_row = _reduce_kernel(
+    from .. import _engine
+
+    r_ptr, r_ind, v_ptr, v_ind, low, pivot_of_row = _engine.reduce_columns(
         matrix.indptr, matrix.indices, matrix.n_rows, bool(track_v))
     R = Z2Matrix._trusted(r_ptr, r_ind, matrix.n_rows)
     V = Z2Matrix._trusted(v_ptr, v_ind, matrix.n_cols) if track_v else None
@@ -258,30 +168,6 @@ def reduce_boundary_matrix(matrix, *, track_v=False, method="fast"):
 
 
 # ================================================================ Alg 2, 3, 4
-@numba.njit(cache=True)
-def _sweep_kernel(mask, pivot, a_ptr, a_ind, b_ptr, b_ind, use_b, acc, strict):
-    """Top-down sweep: for i = n-1..0, if mask[i]: k = pivot[i];
-    add column A_k to mask (and B_k to acc); if k == -1, skip or (strict) stop.
-
-    Column A_k must have low i (it then touches only rows <= i).
-    Returns -1 on success, else the row where a strict sweep failed.
-    """
-    for i in range(mask.size - 1, -1, -1):
-        if not mask[i]:
-            continue
-        k = pivot[i]
-        if k == -1:
-            if strict:
-                return i
-            continue
-        for p in range(a_ptr[k], a_ptr[k + 1]):
-            mask[a_ind[p]] ^= True
-        if use_b:
-            for p in range(b_ptr[k], b_ptr[k + 1]):
-                acc[b_ind[p]] ^= True
-    return -1
-
-
 def _sweep_reference(mask, pivot, A, B, acc, strict):
     support = set(np.flatnonzero(mask).tolist())
     acc_set = set(np.flatnonzero(acc).tolist()) if B is not None else None
@@ -307,15 +193,24 @@ def _sweep_reference(mask, pivot, A, B, acc, strict):
 
 
 def _sweep(mask, pivot, A, B, acc, strict, method):
+    """Top-down sweep: for i = n-1..0, if mask[i]: k = pivot[i]; add column A_k
+    to mask (and B_k to acc); if k == -1, skip or (strict) stop. Column A_k
+    must have low i. ``mask`` and ``acc`` are updated in place; returns -1 on
+    success, else the row where a strict sweep failed."""
     _check_method(method)
     if method == "reference":
         return _sweep_reference(mask, pivot, A, B, acc, strict)
+    from .. import _engine
+
     use_b = B is not None
-    b_ptr = B.indptr if use_b else A.indptr
-    b_ind = B.indices if use_b else A.indices
-    acc_arr = acc if use_b else np.zeros(0, dtype=bool)
-    return int(_sweep_kernel(mask, pivot, A.indptr, A.indices, b_ptr, b_ind,
-                             use_b, acc_arr, strict))
+    new_mask, new_acc, fail = _engine.sweep_columns(
+        mask, np.asarray(pivot, dtype=np.int64), A.indptr, A.indices,
+        B.indptr if use_b else None, B.indices if use_b else None,
+        acc if use_b else None, bool(strict))
+    mask[:] = new_mask
+    if use_b:
+        acc[:] = new_acc
+    return int(fail)
 
 
 def _check_mask(chain, n, name, what):

@@ -10,11 +10,9 @@ every consumer must treat edges by index, never by endpoint pair.
 
 import dataclasses
 
-import numba
 import numpy as np
 
 from .._errors import InvalidInputError
-from ..core._kernels import in_threads, sort3
 
 __all__ = ["DualGraph", "delaunay_dual_graph"]
 
@@ -36,8 +34,7 @@ class DualGraph:
         ``-1`` for the infinite side.
 
     The three arrays are int32 (half the memory and memory traffic of the
-    13 triangles per point that every later stage reads) unless a
-    tetrahedron or vertex index does not fit, then int64. Triangle indices
+    13 triangles per point that every later stage reads). Triangle indices
     (orders, masks) are int64 everywhere.
     n_tets : int
         Number of finite tetrahedra; the infinite dual vertex is ``n_tets``.
@@ -57,89 +54,50 @@ class DualGraph:
         return self.n_tets
 
 
-@numba.njit(cache=True, nogil=True)
-def _faces_per_tet(lo, hi, nbrs, count):
-    """Faces each tetrahedron lists: those towards a larger neighbour or the hull."""
-    for i in range(lo, hi):
-        c = 0
-        for k in range(4):
-            j = nbrs[i, k]
-            if j < 0 or j > i:
-                c += 1
-        count[i] = c
+def __getattr__(name):
+    # face_triangle is inlined by numba kernels of reconstruction modules not
+    # yet on the engine; it lives apart so that this module needs no numba
+    if name == "face_triangle":
+        from ._dual_numba import face_triangle
+        return face_triangle
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-@numba.njit(cache=True, nogil=True)
-def _dual_kernel(lo, hi, tets, nbrs, start, check, tri, edges, opp, bad):
-    """Fill the triangles of tetrahedra lo..hi-1, those of i from row ``start[i]``
-    (rows independent: see in_threads).
-
-    With ``check``, the vertex of neighbour j opposite i is found where j
-    lists i back, and ``bad[i]`` is set when it does not. Without (trusted
-    neighbours), it is the sum of j's vertices minus the triangle's: one
-    row of j read instead of two, about half the time.
-    """
-    t = tets.shape[0]
-    for i in range(lo, hi):
-        f = start[i]
-        total = tets[i, 0] + tets[i, 1] + tets[i, 2] + tets[i, 3]
-        for k in range(4):
-            j = nbrs[i, k]
-            if not (j < 0 or j > i):
-                continue
-            a, b, c = sort3(tets[i, (k + 1) & 3], tets[i, (k + 2) & 3], tets[i, (k + 3) & 3])
-            tri[f, 0], tri[f, 1], tri[f, 2] = a, b, c
-            edges[f, 0] = i
-            opp[f, 0] = tets[i, k]
-            if j < 0:
-                edges[f, 1] = t
-                opp[f, 1] = -1
-            elif check:
-                edges[f, 1] = j
-                back = -1
-                for m in range(4):
-                    if nbrs[j, m] == i:
-                        back = m
-                if back < 0:
-                    bad[i] = True
-                    back = 0
-                opp[f, 1] = tets[j, back]
-            else:
-                edges[f, 1] = j
-                opp[f, 1] = (tets[j, 0] + tets[j, 1] + tets[j, 2] + tets[j, 3]
-                             - (total - tets[i, k]))
-            f += 1
-
-
-@numba.njit(cache=True, inline="always")
-def face_triangle(nbrs, start, x, k):
-    """Row in ``dual.triangles`` of face ``k`` of tetrahedron ``x``, with ``start``
-    from :func:`triangle_offsets` (a face is listed by the smaller of its two
-    tetrahedra, or by its only one on the hull)."""
-    y = nbrs[x, k]
-    owner, kk = x, k
-    if 0 <= y < x:  # listed by the smaller neighbour, at its face towards x
-        owner = y
-        for m in range(4):
-            if nbrs[y, m] == x:
-                kk = m
-    e = start[owner]
-    for m in range(kk):
-        j = nbrs[owner, m]
-        if j < 0 or j > owner:
-            e += 1
-    return e
+def _listed(neighbors):
+    """(t, 4) bool: the faces each tetrahedron lists, those towards a larger
+    neighbour or the hull (a face is listed once, by its smaller tetrahedron)."""
+    return (neighbors < 0) | (neighbors > np.arange(neighbors.shape[0])[:, None])
 
 
 def triangle_offsets(neighbors):
     """(t + 1,) int64: the row of the first dual triangle each tetrahedron lists
     (the layout of :func:`delaunay_dual_graph`; the last entry is the count)."""
-    nbrs = np.ascontiguousarray(neighbors, dtype=np.int64)
-    count = np.empty(nbrs.shape[0], dtype=np.int64)
-    in_threads(_faces_per_tet, nbrs.shape[0], nbrs, count)
+    nbrs = np.asarray(neighbors)
     start = np.zeros(nbrs.shape[0] + 1, dtype=np.int64)
-    np.cumsum(count, out=start[1:])
+    np.cumsum(_listed(nbrs).sum(axis=1), out=start[1:])
     return start
+
+
+def _check_neighbors(tets, nbrs):
+    """InvalidInputError unless every neighbour lists the tetrahedron back across
+    a face made of the same three vertices."""
+    i, k = np.nonzero(nbrs >= 0)
+    j = nbrs[i, k]
+    back = nbrs[j] == i[:, None]  # (p, 4): where j lists i
+    bad = ~back.any(axis=1)
+    if bad.any():
+        raise InvalidInputError(
+            f"`neighbors` is not symmetric: tetrahedron {int(i[bad].min())} lists a neighbour "
+            f"that does not list it back")
+    face = tets[i]
+    keep = np.ones_like(face, dtype=bool)
+    keep[np.arange(i.shape[0]), k] = False
+    face = face[keep].reshape(-1, 3)  # the three vertices of i off vertex k
+    shared = (tets[j][:, :, None] == face[:, None, :]).any(axis=1).all(axis=1)
+    if not shared.all():
+        raise InvalidInputError(
+            f"`neighbors` does not match `tetrahedra`: tetrahedron {int(i[~shared].min())} "
+            f"and its neighbour {int(j[~shared][np.argmin(i[~shared])])} share no face")
 
 
 def delaunay_dual_graph(tetrahedra, neighbors, *, check=True):
@@ -152,15 +110,24 @@ def delaunay_dual_graph(tetrahedra, neighbors, *, check=True):
         ``neighbors[i, k]`` opposite vertex ``k`` of tetrahedron ``i``, ``-1``
         across the hull (the convention of :class:`Tetrahedralization`).
     check : bool, default True
-        Check that every neighbour lists the tetrahedron back. ``False`` for
-        neighbours known to be symmetric (from :func:`delaunay_3d`, as the
-        pipelines do): faster, and asymmetric input then gives a wrong graph.
+        Check that every neighbour lists the tetrahedron back across the
+        same three vertices. ``False`` for neighbours known to be right
+        (from :func:`delaunay_3d`, as the pipelines do): faster, and wrong
+        neighbours then give a wrong graph.
 
     Returns
     -------
     DualGraph
         Triangles listed tetrahedron by tetrahedron, face ``k`` of ``i``
         kept when ``i`` is the smaller tetrahedron or the face is on the hull.
+        Computed by the C++ engine (engine/src/dual.cpp).
+
+    Raises
+    ------
+    InvalidInputError
+        Shapes that differ, an index out of range, more than 2**31 - 2
+        tetrahedra or vertices, or (with `check`) neighbours that do not
+        list each other back across a shared face.
     """
     tets = np.ascontiguousarray(tetrahedra, dtype=np.int64)
     nbrs = np.ascontiguousarray(neighbors, dtype=np.int64)
@@ -170,28 +137,21 @@ def delaunay_dual_graph(tetrahedra, neighbors, *, check=True):
             f"{tets.shape} and {nbrs.shape}")
     if nbrs.size and (nbrs.min() < -1 or nbrs.max() >= tets.shape[0]):
         raise InvalidInputError("`neighbors` has an index out of range [-1, t)")
-    start = triangle_offsets(nbrs)
-    f = int(start[-1])
-    small = tets.shape[0] < 2**31 - 1 and (tets.size == 0 or int(tets.max()) < 2**31 - 1)
-    index = np.int32 if small else np.int64
-    tri = np.empty((f, 3), dtype=index)
-    edges = np.empty((f, 2), dtype=index)
-    opp = np.empty((f, 2), dtype=index)
-    bad = np.zeros(tets.shape[0], dtype=np.bool_)
-    in_threads(_dual_kernel, tets.shape[0], tets, nbrs, start, bool(check), tri, edges, opp, bad)
-    if bad.any():
+    if max(tets.shape[0], int(tets.max(initial=0)) + 1) >= 2**31 - 1:
         raise InvalidInputError(
-            f"`neighbors` is not symmetric: tetrahedron {int(np.argmax(bad))} lists a neighbour "
-            f"that does not list it back")
-    return DualGraph(tri, edges, opp, tets.shape[0])
+            f"{tets.shape[0]} tetrahedra on vertex indices up to {int(tets.max())}: the engine "
+            f"indexes at most {2**31 - 2}")
+    if check:
+        _check_neighbors(tets, nbrs)
+    return engine_dual_graph(tets, nbrs)
 
 
 def engine_dual_graph(tetrahedra, neighbors):
-    """:func:`delaunay_dual_graph` computed by the C++ engine (engine/src/dual.cpp).
+    """:func:`delaunay_dual_graph` without validation, straight to the C++ engine.
 
-    Same layout and arrays (int32), for trusted symmetric neighbours of at
-    most 2**31 - 2 tetrahedra (the pipelines' own triangulations); tests
-    check it equals :func:`delaunay_dual_graph` array for array.
+    For trusted symmetric neighbours of at most 2**31 - 2 tetrahedra (the
+    pipelines' own triangulations); tests check it against a NumPy
+    reference array for array.
     """
     from .. import _engine
 

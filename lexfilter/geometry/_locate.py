@@ -6,57 +6,15 @@ instead: start at a tetrahedron of the nearest input vertex (``cKDTree``) and
 cross any face that separates the query from the opposite vertex, until none
 does (found) or the walk leaves the hull (outside, ``-1``). A walk that runs
 too long falls back to an exhaustive barycentric test for that query only.
+The walk runs in the C++ engine (engine/src/locate.cpp).
 """
 
-import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
 from ..core._validation import as_points
 
 __all__ = ["locate_points", "PointLocator"]
-
-
-@numba.njit(cache=True, inline="always")
-def _orient(p, a, b, c, q):
-    ax, ay, az = p[a, 0] - q[0], p[a, 1] - q[1], p[a, 2] - q[2]
-    bx, by, bz = p[b, 0] - q[0], p[b, 1] - q[1], p[b, 2] - q[2]
-    cx, cy, cz = p[c, 0] - q[0], p[c, 1] - q[1], p[c, 2] - q[2]
-    return ax * (by * cz - bz * cy) - ay * (bx * cz - bz * cx) + az * (bx * cy - by * cx)
-
-
-_FACES = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]], dtype=np.int64)
-
-
-@numba.njit(cache=True, nogil=True)
-def _walk(p, tets, nbrs, queries, starts, max_steps, faces, out):
-    for i in range(queries.shape[0]):
-        q = queries[i]
-        t = starts[i]
-        found = -2  # -2: walk gave up
-        for _ in range(max_steps):
-            moved = False
-            # rotate the starting face with the step count to avoid cycling
-            for kk in range(4):
-                k = (kk + t + _) % 4
-                a = tets[t, faces[k, 0]]
-                b = tets[t, faces[k, 1]]
-                c = tets[t, faces[k, 2]]
-                sv = _orient(p, a, b, c, p[tets[t, k]])
-                sq = _orient(p, a, b, c, q)
-                if sv == 0.0:
-                    continue  # flat tetrahedron: this face tells nothing
-                if (sv > 0.0 and sq < 0.0) or (sv < 0.0 and sq > 0.0):
-                    t = nbrs[t, k]
-                    moved = True
-                    break
-            if not moved:
-                found = t
-                break
-            if t < 0:
-                found = -1
-                break
-        out[i] = found
 
 
 def _exhaustive(points, tets, q):
@@ -86,11 +44,12 @@ class PointLocator:
 
     def __init__(self, points, tetrahedra, neighbors, dropped=None):
         self.points = as_points(points)
-        self.tets = np.ascontiguousarray(tetrahedra, dtype=np.int64)
-        self.nbrs = np.ascontiguousarray(neighbors, dtype=np.int64)
+        # int32: the engine's indices, converted once for every later call
+        self.tets = np.ascontiguousarray(tetrahedra, dtype=np.int32)
+        self.nbrs = np.ascontiguousarray(neighbors, dtype=np.int32)
         n = self.points.shape[0]
         incident = np.full(n, -1, dtype=np.int64)
-        incident[self.tets.ravel()] = np.repeat(np.arange(self.tets.shape[0]), 4)
+        incident[self.tets.ravel()] = np.repeat(np.arange(self.tets.shape[0], dtype=np.int64), 4)
         self.vertices = np.flatnonzero(incident >= 0)  # points that are vertices
         self.incident = incident
         self.tree = cKDTree(self.points[self.vertices])
@@ -102,8 +61,9 @@ class PointLocator:
             return np.zeros(0, dtype=np.int64)
         _, nearest = self.tree.query(qs)
         starts = self.incident[self.vertices[nearest]]
-        out = np.empty(qs.shape[0], dtype=np.int64)
-        _walk(self.points, self.tets, self.nbrs, qs, starts, self.max_steps, _FACES, out)
+        from .. import _engine
+
+        out = _engine.walk_locate(self.points, self.tets, self.nbrs, qs, starts, self.max_steps)
         for i in np.flatnonzero(out == -2):
             out[i] = _exhaustive(self.points, self.tets, qs[i])
         return out

@@ -15,10 +15,8 @@ Every edge length is computed from the sorted vertex pair ``p[i] - p[j]``
 exactly equal R_B and the tie rule, not rounding, decides between them.
 """
 
-import numba
 import numpy as np
 
-from ..core._kernels import argsort_nonnegative, in_threads, sort3
 from ..core._validation import as_points, as_simplices
 
 __all__ = [
@@ -29,150 +27,21 @@ __all__ = [
     "triangle_order",
 ]
 
-
-_NO_IDS = np.zeros(0, dtype=np.int64)  # no renumbering
-
-
-@numba.njit(cache=True, inline="always")
-def _sqdist(p, i, j):
-    # i < j always: one expression per edge keeps equal edges bit-identical
-    s = 0.0
-    for k in range(p.shape[1]):
-        d = p[i, k] - p[j, k]
-        s += d * d
-    return s
+_INDEX_LIMIT = 2**31 - 1  # the engine's int32 vertex indices
 
 
-@numba.njit(cache=True, nogil=True)
-def _triangle_radii_kernel(lo, hi, p, tri, ids, rb, rc):
-    dim = p.shape[1]
-    mapped = ids.shape[0] > 0
-    for t in range(lo, hi):  # independent rows: see in_threads
-        a, b, c = sort3(tri[t, 0], tri[t, 1], tri[t, 2])  # callers may pass unsorted rows
-        if mapped:  # vertices in the order of their numbers ``ids``: the same
-            # expressions, hence the same bits, as on the caller's numbering
-            ia, ib, ic = ids[a], ids[b], ids[c]
-            if ia > ib:
-                a, b, ia, ib = b, a, ib, ia
-            if ib > ic:
-                b, c, ib, ic = c, b, ic, ib
-            if ia > ib:
-                a, b = b, a
-        eab = _sqdist(p, a, b)
-        eac = _sqdist(p, a, c)
-        ebc = _sqdist(p, b, c)
-        # |u x v|^2 = |u|^2 |v|^2 - (u.v)^2, with u = b - a, v = c - a
-        uv = 0.0
-        for k in range(dim):
-            uv += (p[b, k] - p[a, k]) * (p[c, k] - p[a, k])
-        cross2 = eab * eac - uv * uv
-        longest = max(eab, eac, ebc)
-        if cross2 > 0.0:
-            r_c = np.sqrt(eab * eac * ebc / cross2) * 0.5
-        else:
-            r_c = np.inf
-        if 2.0 * longest >= eab + eac + ebc or not np.isfinite(r_c):
-            # right or obtuse (or flat): ball on the longest edge
-            r_b = np.sqrt(longest) * 0.5
-        else:
-            r_b = r_c
-        rb[t] = r_b
-        rc[t] = r_c
+def _engine_arrays(pts, simp):
+    """Points as (n, 3) (a plane cloud gets z = 0, which adds exact zeros to every
+    sum, so the radii keep their bits) and vertex rows as int32, for the engine."""
+    from .. import _engine
 
-
-@numba.njit(cache=True)
-def _circumsphere(p, idx, k, center):
-    """Circumcentre of the simplex p[idx[:k]] in its affine hull; returns r^2 or inf."""
-    dim = p.shape[1]
-    m = k - 1
-    # Gram system G y = g/2 with G_ij = (q_i . q_j), q_i = p_i - p_0
-    G = np.empty((m, m))
-    rhs = np.empty(m)
-    q = np.empty((m, dim))
-    for i in range(m):
-        for d in range(dim):
-            q[i, d] = p[idx[i + 1], d] - p[idx[0], d]
-    for i in range(m):
-        for j in range(m):
-            s = 0.0
-            for d in range(dim):
-                s += q[i, d] * q[j, d]
-            G[i, j] = s
-        rhs[i] = 0.5 * G[i, i]
-    # Gaussian elimination with partial pivoting; a tiny pivot means flat
-    scale = 0.0
-    for i in range(m):
-        scale = max(scale, G[i, i])
-    for col in range(m):
-        piv = col
-        for r in range(col + 1, m):
-            if abs(G[r, col]) > abs(G[piv, col]):
-                piv = r
-        if abs(G[piv, col]) <= 1e-14 * scale:
-            return np.inf
-        if piv != col:
-            for c in range(m):
-                G[col, c], G[piv, c] = G[piv, c], G[col, c]
-            rhs[col], rhs[piv] = rhs[piv], rhs[col]
-        for r in range(col + 1, m):
-            f = G[r, col] / G[col, col]
-            for c in range(col, m):
-                G[r, c] -= f * G[col, c]
-            rhs[r] -= f * rhs[col]
-    y = np.empty(m)
-    for i in range(m - 1, -1, -1):
-        s = rhs[i]
-        for c in range(i + 1, m):
-            s -= G[i, c] * y[c]
-        y[i] = s / G[i, i]
-    r2 = 0.0
-    for d in range(dim):
-        off = 0.0
-        for i in range(m):
-            off += y[i] * q[i, d]
-        center[d] = p[idx[0], d] + off
-        r2 += off * off
-    return r2
-
-
-@numba.njit(cache=True, nogil=True)
-def _tetrahedron_radii_kernel(p, tets, rb, rc):
-    dim = p.shape[1]
-    center = np.empty(dim)
-    idx = np.empty(4, dtype=np.int64)
-    sub = np.empty(4, dtype=np.int64)
-    for t in range(tets.shape[0]):
-        for k in range(4):
-            idx[k] = tets[t, k]
-        idx.sort()
-        r2 = _circumsphere(p, idx, 4, center)
-        rc[t] = np.sqrt(r2)
-        # smallest enclosing ball: the smallest candidate ball (on a subset of
-        # 2, 3 or 4 vertices) that contains all four vertices
-        best = np.inf
-        for mask in range(3, 16):
-            k = 0
-            for v in range(4):
-                if mask >> v & 1:
-                    sub[k] = idx[v]
-                    k += 1
-            if k < 2:
-                continue
-            s2 = _circumsphere(p, sub, k, center)
-            if not s2 < best:
-                continue
-            ok = True
-            for v in range(4):
-                d2 = 0.0
-                for d in range(dim):
-                    e = p[idx[v], d] - center[d]
-                    d2 += e * e
-                if d2 > s2 * (1.0 + 1e-12):
-                    ok = False
-                    break
-            if ok:
-                best = s2
-        rb[t] = np.sqrt(best)
+    if pts.shape[0] >= _INDEX_LIMIT:
+        from .._errors import InvalidInputError
+        raise InvalidInputError(
+            f"`points` has {pts.shape[0]} rows; the engine indexes at most {_INDEX_LIMIT - 1}")
+    if pts.shape[1] == 2:
+        pts = np.concatenate([pts, np.zeros((pts.shape[0], 1))], axis=1)
+    return _engine, pts, simp.astype(np.int32)
 
 
 def _prepare(points, simplices, k, name):
@@ -219,11 +88,8 @@ def triangle_radii(points, triangles):
         ``r_c`` is ``inf`` for a flat (collinear) triangle, whose ``r_b`` is
         half its longest edge.
     """
-    pts, tri = _prepare(points, triangles, 3, "triangles")
-    rb = np.empty(tri.shape[0])
-    rc = np.empty(tri.shape[0])
-    in_threads(_triangle_radii_kernel, tri.shape[0], pts, tri, _NO_IDS, rb, rc)
-    return rb, rc
+    engine, pts, tri = _engine_arrays(*_prepare(points, triangles, 3, "triangles"))
+    return engine.triangle_radii(pts, tri, threads=0)
 
 
 def tetrahedron_radii(points, tetrahedra):
@@ -241,100 +107,19 @@ def tetrahedron_radii(points, tetrahedra):
     -------
     r_b, r_c : (m,) float64
     """
-    pts, tets = _prepare(points, tetrahedra, 4, "tetrahedra")
-    rb = np.empty(tets.shape[0])
-    rc = np.empty(tets.shape[0])
-    _tetrahedron_radii_kernel(pts, tets, rb, rc)
-    return rb, rc
+    engine, pts, tets = _engine_arrays(*_prepare(points, tetrahedra, 4, "tetrahedra"))
+    return engine.tetrahedron_radii(pts, tets)
 
 
-@numba.njit(cache=True, inline="always")
-def _sorted_ids(simp, i, ids, out):
-    """Row i of `simp` through `ids` (the caller's vertex numbering), sorted, into `out`."""
-    k = simp.shape[1]
-    for c in range(k):
-        v = ids[simp[i, c]]
-        m = c
-        while m > 0 and out[m - 1] > v:  # insertion sort of at most 4 values
-            out[m] = out[m - 1]
-            m -= 1
-        out[m] = v
-
-
-@numba.njit(cache=True, inline="always")
-def _before(i, j, r_c, simp, ids, a, b):
-    """Tie rule between simplices of equal R_B: R_C descending, then sorted tuple
-    (of the vertex numbers ``ids`` when given; rows of `simp` are sorted then)."""
-    if r_c[i] != r_c[j]:
-        return r_c[i] > r_c[j]
-    if ids.shape[0]:
-        _sorted_ids(simp, i, ids, a)
-        _sorted_ids(simp, j, ids, b)
-        for c in range(simp.shape[1]):
-            if a[c] != b[c]:
-                return a[c] < b[c]
-        return i < j
-    for c in range(simp.shape[1]):
-        if simp[i, c] != simp[j, c]:
-            return simp[i, c] < simp[j, c]
-    return i < j
-
-
-@numba.njit(cache=True, nogil=True)
-def _settle_ties(perm, ties, r_c, simp, ids):
-    """Sort each run of equal R_B in `perm` (given by `ties`) by the tie rule (merge sort)."""
-    ka = np.empty(simp.shape[1], dtype=np.int64)
-    kb = np.empty(simp.shape[1], dtype=np.int64)
-    longest = 0
-    for r in range(ties.shape[0]):
-        longest = max(longest, ties[r, 1] - ties[r, 0])
-    buf = np.empty(longest, dtype=perm.dtype)  # runs are short, the array is not
-    for r in range(ties.shape[0]):
-        s, e = ties[r, 0], ties[r, 1]
-        k = e - s
-        width = 1
-        while width < k:
-            lo = s
-            while lo < e:
-                mid = min(lo + width, e)
-                hi = min(lo + 2 * width, e)
-                a, b, o = lo, mid, lo - s
-                while a < mid and b < hi:
-                    if _before(perm[b], perm[a], r_c, simp, ids, ka, kb):
-                        buf[o] = perm[b]
-                        b += 1
-                    else:
-                        buf[o] = perm[a]
-                        a += 1
-                    o += 1
-                while a < mid:
-                    buf[o] = perm[a]
-                    a += 1
-                    o += 1
-                while b < hi:
-                    buf[o] = perm[b]
-                    b += 1
-                    o += 1
-                lo = hi
-            for x in range(s, e):
-                perm[x] = buf[x - s]
-            width *= 2
-
-
-def order_from_keys(r_b, r_c, simplices, *, rows_sorted=False, vertex_ids=None):
+def order_from_keys(r_b, r_c, simplices):
     """Indices sorting simplices by ``(r_b asc, r_c desc, sorted vertex tuple asc)``.
 
-    One full sort on ``r_b``; only the runs of exactly equal ``r_b`` are then
-    sorted by the tie rule, so the result does not depend on the order in
-    which the simplices were given. ``vertex_ids`` (n,) int64: the tuples
-    compared are those of ``vertex_ids[simplex]`` (the caller's numbering
-    of vertices renumbered internally).
+    Exact ties (the same simplex listed twice) keep their index order, so
+    the result is a pure function of the input.
     """
-    simp = simplices if rows_sorted else np.sort(simplices, axis=1)
-    ids = _NO_IDS if vertex_ids is None else np.ascontiguousarray(vertex_ids, dtype=np.int64)
-    perm, ties = argsort_nonnegative(r_b, return_ties=True)  # radii are >= 0
-    _settle_ties(perm, ties, r_c, np.ascontiguousarray(simp), ids)
-    return perm
+    simp = np.sort(simplices, axis=1)
+    keys = [simp[:, c] for c in range(simp.shape[1] - 1, -1, -1)]
+    return np.lexsort(keys + [-np.asarray(r_c), np.asarray(r_b)])  # last key first
 
 
 def simplex_order(points, simplices):
@@ -369,7 +154,7 @@ def simplex_order(points, simplices):
         r_b = edge_radii(points, simp)
         r_c = r_b
     elif k == 3:
-        r_b, r_c = triangle_radii(points, simp)
+        return triangle_order(points, simp)
     elif k == 4:
         r_b, r_c = tetrahedron_radii(points, simp)
     else:
@@ -380,27 +165,27 @@ def simplex_order(points, simplices):
 
 
 def triangle_order(points, triangles):
-    """Shorthand for :func:`simplex_order` on triangles."""
-    r_b, r_c = triangle_radii(points, triangles)
-    return order_from_keys(r_b, r_c, as_simplices(triangles, "triangles", allow_empty=True))
+    """Shorthand for :func:`simplex_order` on triangles (computed by the C++ engine,
+    engine/src/order.cpp)."""
+    engine, pts, tri = _engine_arrays(*_prepare(points, triangles, 3, "triangles"))
+    return engine.triangle_order(pts, tri, threads=0).astype(np.int64)
 
 
 def sorted_triangle_order(points, triangles, vertex_ids=None):
-    """:func:`triangle_order` for trusted input: finite points, rows already sorted.
+    """:func:`triangle_order` for trusted input: finite (n, 3) points, rows already sorted.
 
-    The pipelines' dual graphs satisfy this; skipping validation saves two
-    full passes over ~13 triangles per point. ``vertex_ids``: see
-    :func:`order_from_keys`.
+    The pipelines' dual graphs satisfy this; no validation pass over the
+    ~13 triangles per point. ``vertex_ids``: see
+    :func:`engine_sorted_triangle_order`.
     """
-    rb = np.empty(triangles.shape[0])
-    rc = np.empty(triangles.shape[0])
-    ids = _NO_IDS if vertex_ids is None else np.ascontiguousarray(vertex_ids, dtype=np.int64)
-    in_threads(_triangle_radii_kernel, triangles.shape[0], points, triangles, ids, rb, rc)
-    return order_from_keys(rb, rc, triangles, rows_sorted=True, vertex_ids=ids)
+    if vertex_ids is not None:
+        return engine_sorted_triangle_order(points, triangles, vertex_ids)
+    from .. import _engine
+    return _engine.triangle_order(points, triangles, threads=0).astype(np.int64)
 
 
 def engine_sorted_triangle_order(points, triangles, vertex_ids):
-    """:func:`sorted_triangle_order` computed by the C++ engine (engine/src/order.cpp).
+    """:func:`triangle_order` with the tie rule on the caller's vertex numbers.
 
     ``points`` (n, 3) in the internal numbering, ``triangles`` (f, 3) rows
     sorted, ``vertex_ids`` (n,) the caller's number of each internal vertex

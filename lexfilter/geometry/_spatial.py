@@ -21,10 +21,7 @@ _SPREAD = [(32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF), (8, 0x100F00F00F00F00
 def _morton_codes(p, lo, scale):
     """(n,) uint64 codes of the points quantised to 21 bits per axis of their box.
 
-    NumPy rather than a numba kernel: this runs before the Delaunay stage, and
-    a process's first numba call costs about 0.2 s of set-up that the warm-up
-    thread otherwise pays during the triangulation (``_warmup``); NumPy takes
-    0.06 s at 1M points.
+    NumPy: 0.06 s at 1M points, small next to the Delaunay stage it precedes.
     """
     top = float((1 << _BITS) - 1)
     out = np.zeros(p.shape[0], dtype=np.uint64)

@@ -1,5 +1,9 @@
 """Loading the compiled kernels while the Delaunay stage runs.
 
+Only for the numba kernels still left in lexfilter.reconstruction (the
+modules being moved to the engine); delete this module, and its call in
+``Reconstructor.tetrahedralization``, once they are gone.
+
 The first call of each numba kernel in a process loads its machine code from
 the cache: about 0.4 s for the closed pipeline, paid after the Delaunay stage
 otherwise. Both Delaunay backends release the GIL (qhull inside SciPy, the
@@ -43,19 +47,11 @@ def _tiny_reconstructor(points, reuse):
     return rec
 
 
-def _big_sorts():
-    from ..core._kernels import _merge, _radix_sort
-
-    a = np.arange(4, dtype=np.uint64)  # only big sorts radix-sort and merge halves
-    _merge(a[:2], _radix_sort(a[2:], np.empty(2, dtype=np.uint64), 0), np.empty_like(a))
-
-
 def _closed_job(reuse):
     rec = _tiny_reconstructor(_sphere(200), reuse)
 
     def run():
         rec.closed()  # seeds="auto": voids, cut (on the forest when reuse), output, topology
-        _big_sorts()
     return run
 
 
@@ -76,7 +72,6 @@ def _open_job(reuse):
         indptr, incident = rec.vertex_tetrahedra
         _greedy_path_length(rec.local_points, rec.tetrahedralization.tetrahedra, indptr,
                             incident, 0, ring + 1)
-        _big_sorts()
     return run
 
 
