@@ -148,7 +148,7 @@ std::vector<double> marker_vector(py::object markers, const char* name) {
 }
 
 py::dict reconstruct_closed(CArray<double> points, py::object inside, py::object outside,
-                            int threads) {
+                            int threads, bool make_manifold, bool insert_skipped_points) {
   require_shape(points, 3, "points");
   lexfilter::ClosedInput input;
   input.points = points.data();
@@ -156,6 +156,8 @@ py::dict reconstruct_closed(CArray<double> points, py::object inside, py::object
   input.inside = marker_vector(inside, "inside");
   input.outside = marker_vector(outside, "outside");
   input.threads = threads;
+  input.make_manifold = make_manifold;
+  input.insert_skipped_points = insert_skipped_points;
   lexfilter::ClosedResult r;
   {
     py::gil_scoped_release nogil;
@@ -177,6 +179,24 @@ py::dict reconstruct_closed(CArray<double> points, py::object inside, py::object
   py::dict timings;
   for (const auto& [name, seconds] : r.timings) timings[py::str(name)] = seconds;
   d["timings"] = timings;
+  if (make_manifold) {  // as ReconstructionInfo.repair
+    py::dict rep;
+    rep["rounds"] = r.manifold.rounds;
+    rep["tetrahedra_relabelled"] = r.manifold.tetrahedra_relabelled;
+    rep["nonmanifold_edges_before"] = r.manifold.nonmanifold_edges_before;
+    rep["nonmanifold_vertices_before"] = r.manifold.nonmanifold_vertices_before;
+    rep["nonmanifold_edges_after"] = r.manifold.nonmanifold_edges_after;
+    rep["nonmanifold_vertices_after"] = r.manifold.nonmanifold_vertices_after;
+    d["repair"] = rep;
+  }
+  if (insert_skipped_points) {  // as ReconstructionInfo.insertion
+    py::dict ins;
+    ins["points_skipped_before"] = r.insertion.points_skipped_before;
+    ins["points_inserted"] = r.insertion.points_inserted;
+    ins["points_left"] = r.insertion.points_left;
+    ins["passes"] = r.insertion.passes;
+    d["insertion"] = ins;
+  }
   return d;
 }
 
@@ -207,12 +227,14 @@ inputs on idle cores).)doc");
         "Topology measures of a triangle mesh (the fields of SurfaceTopology).");
   m.def("reconstruct_closed", &reconstruct_closed, py::arg("points"), py::arg("inside"),
         py::arg("outside") = py::none(), py::arg("threads") = 0,
+        py::arg("make_manifold") = false, py::arg("insert_skipped_points") = false,
         R"doc(The engine's closed pipeline with inside/outside marker seeds.
 
 Returns a dict: faces (m, 3) int32 (oriented outwards, in the triangle
 order), points_used, points_dropped, dropped_points, inside_seeds,
 outside_seeds, seed_message, n_tetrahedra, n_triangles, topology (dict),
-timings (seconds per stage).)doc");
+timings (seconds per stage); with make_manifold / insert_skipped_points
+also repair / insertion (the reports of the clean-ups).)doc");
   m.def("stage_threads", &lexfilter::stage_threads, py::arg("requested"), py::arg("work"),
         "Threads the engine uses for `work` items when `requested` (0 = default).");
   m.attr("HAS_TBB") = lexfilter::has_tbb();

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "format.hpp"
+#include "lexfilter/cleanups.hpp"
 #include "lexfilter/closed.hpp"
 #include "lexfilter/delaunay.hpp"
 #include "lexfilter/dual.hpp"
@@ -80,8 +81,6 @@ ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progre
   check_points(input.points, n, "points");
   check_markers(input.inside, "inside");
   check_markers(input.outside, "outside");
-  if (input.make_manifold || input.insert_skipped_points)
-    throw Error("make_manifold and insert_skipped_points are not in the engine yet");
   const std::size_t n_inside = input.inside.size() / 3;
   const std::size_t n_outside = input.outside.size() / 3;
   if (n_inside == 0)
@@ -146,7 +145,7 @@ ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progre
 
   stages.start("dual_graph");
   DualGraph dual = dual_graph(tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
-  std::vector<Index>().swap(tt.neighbors);
+  if (!input.insert_skipped_points) std::vector<Index>().swap(tt.neighbors);
   const std::size_t f = dual.n_triangles();
   result.n_triangles = std::int64_t(f);
 
@@ -164,8 +163,39 @@ ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progre
   graph.order = {order.data(), order.size()};
   const PartitionResult partition = lexicographic_partition(
       graph, LabelledSeeds{{seeds.data(), seeds.size()}, {labels.data(), labels.size()}});
-  const std::vector<std::int32_t>& tet_labels = partition.labels;
-  const std::vector<std::uint8_t>& cut = partition.cut;
+  const std::vector<std::int32_t>* tet_labels_of = &partition.labels;
+  const std::vector<std::uint8_t>* cut_of = &partition.cut;
+
+  // ---- the optional clean-ups (cleanups.hpp), in _closed.py's order: the
+  // repair first, then the insertion (its moves keep a 2-manifold one)
+  std::vector<std::int32_t> cleaned;
+  std::vector<std::uint8_t> cleaned_cut;
+  if (input.make_manifold || input.insert_skipped_points) {
+    cleaned = partition.labels;
+    const TetMesh mesh{tt.tetrahedra.data(), tt.neighbors.data(), t, n,
+                       dual.triangles.data(), dual.dual_edges.data(), f};
+    const VertexTetrahedra around = vertex_tetrahedra(tt.tetrahedra.data(), t, n);
+    if (input.make_manifold) {
+      stages.start("repair");
+      result.manifold = make_manifold_labels(mesh, around, cleaned);
+    }
+    if (input.insert_skipped_points) {
+      stages.start("insertion");
+      std::vector<Index> rank(f);
+      for (std::size_t i = 0; i < f; ++i) rank[order[i]] = Index(i);
+      // vertex numbers are input rows (vertex_of_point), so visited in input order
+      result.insertion = insert_skipped_points(mesh, around, rank.data(), nullptr, seeds.data(),
+                                               seeds.size(), cleaned);
+    }
+    cleaned_cut.resize(f);
+    for (std::size_t e = 0; e < f; ++e)
+      cleaned_cut[e] = cleaned[dual.dual_edges[2 * e]] != cleaned[dual.dual_edges[2 * e + 1]];
+    tet_labels_of = &cleaned;
+    cut_of = &cleaned_cut;
+  }
+  const std::vector<std::int32_t>& tet_labels = *tet_labels_of;
+  const std::vector<std::uint8_t>& cut = *cut_of;
+  // ---- end of the clean-ups
 
   stages.start("output");
   // in the triangle order, each facing out of its higher-labelled side

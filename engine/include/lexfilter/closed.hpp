@@ -11,6 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include "lexfilter/cleanups.hpp"
+
 namespace lexfilter {
 
 // Reports progress: stage name and fraction in [0, 1]; returning false asks
@@ -65,6 +67,9 @@ struct ClosedResult {
   std::int64_t n_triangles = 0;      // Delaunay triangles (dual edges)
   std::vector<std::int32_t> dropped_points;  // input rows that are not vertices, ascending
   std::vector<std::pair<std::string, double>> timings;  // seconds per stage, in run order
+  // what the clean-ups changed (all zero unless asked for)
+  ManifoldReport manifold;
+  InsertionReport insertion;
 };
 
 // The topology measures of a triangle mesh (m faces, rows of 3 vertex
