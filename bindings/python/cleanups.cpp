@@ -173,6 +173,29 @@ py::tuple make_manifold_labels(py::object tetrahedra, py::object triangles, py::
   return py::make_tuple(labels_out(lab), report);
 }
 
+py::tuple make_manifold_chain(py::object tetrahedra, py::object neighbors, py::object triangles,
+                              py::object dual_edges, std::size_t n_vertices, py::object mask,
+                              int max_rounds) {
+  Mesh m = mesh_of(tetrahedra, neighbors, triangles, dual_edges, n_vertices);
+  auto in = CArray<bool>::ensure(mask);
+  if (!in) throw py::error_already_set();
+  if (in.ndim() != 1 || std::size_t(in.shape(0)) != m.view.n_triangles)
+    throw py::value_error("`mask` must have one entry per triangle");
+  std::vector<std::uint8_t> cur(in.data(), in.data() + in.size());
+  lexfilter::ChainReport r;
+  {
+    py::gil_scoped_release nogil;
+    const auto around = lexfilter::vertex_tetrahedra(m.view.tetrahedra, m.view.n_tets, n_vertices);
+    r = lexfilter::make_manifold_chain(m.view, around, cur, max_rounds);
+  }
+  py::dict report;
+  report["rounds"] = r.rounds;
+  report["tetrahedra_toggled"] = r.tetrahedra_toggled;
+  report["nonmanifold_edges_before"] = r.nonmanifold_edges_before;
+  report["nonmanifold_edges_after"] = r.nonmanifold_edges_after;
+  return py::make_tuple(vector_to_numpy(std::move(cur)).attr("astype")("bool"), report);
+}
+
 py::tuple insert_skipped_points(py::object tetrahedra, py::object neighbors, py::object triangles,
                                 py::object dual_edges, std::size_t n_vertices, py::object rank,
                                 py::object input_row, py::object fixed, py::object labels,
@@ -221,6 +244,10 @@ void bind_cleanups(py::module_& m) {
         py::arg("triangles"), py::arg("dual_edges"), py::arg("n_vertices"), py::arg("labels"),
         py::arg("max_rounds") = 50,
         "(labels (t + 1,) int64, report dict): _manifold.make_manifold_labels on arrays.");
+  m.def("make_manifold_chain", &make_manifold_chain, py::arg("tetrahedra"), py::arg("neighbors"),
+        py::arg("triangles"), py::arg("dual_edges"), py::arg("n_vertices"), py::arg("mask"),
+        py::arg("max_rounds") = 20,
+        "(mask (f,) bool, report dict): _manifold.make_manifold_chain on arrays.");
   m.def("insert_skipped_points", &insert_skipped_points, py::arg("tetrahedra"),
         py::arg("neighbors"), py::arg("triangles"), py::arg("dual_edges"), py::arg("n_vertices"),
         py::arg("rank"), py::arg("input_row"), py::arg("fixed"), py::arg("labels"),

@@ -56,7 +56,28 @@ std::vector<Index> skipped_vertices(const TetMesh& mesh, const VertexTetrahedra&
   return out;
 }
 
+std::vector<std::int64_t> triangle_offsets(const Index* nbrs, std::size_t t) {
+  std::vector<std::int64_t> start(t + 1, 0);  // first dual triangle each tetrahedron lists
+  for (std::size_t x = 0; x < t; ++x) {
+    std::int64_t c = 0;
+    for (int k = 0; k < 4; ++k) {
+      const Index j = nbrs[4 * x + k];
+      c += j < 0 || std::size_t(j) > x;
+    }
+    start[x + 1] = start[x] + c;
+  }
+  return start;
+}
+
 }  // namespace
+
+std::vector<std::int64_t> tet_face_triangles(const TetMesh& mesh) {
+  const std::vector<std::int64_t> start = triangle_offsets(mesh.neighbors, mesh.n_tets);
+  std::vector<std::int64_t> tf(4 * mesh.n_tets);
+  for (std::size_t x = 0; x < mesh.n_tets; ++x)
+    for (int k = 0; k < 4; ++k) tf[4 * x + k] = face_triangle(mesh.neighbors, start.data(), Index(x), k);
+  return tf;
+}
 
 VertexTetrahedra vertex_tetrahedra(const Index* tetrahedra, std::size_t t, std::size_t n) {
   VertexTetrahedra out;
@@ -77,15 +98,7 @@ InsertionReport insert_skipped_points(const TetMesh& mesh, const VertexTetrahedr
   const Index inf = Index(t);
   const Index* tets = mesh.tetrahedra;
   const Index* nbrs = mesh.neighbors;
-  std::vector<std::int64_t> start(t + 1, 0);  // first dual triangle each tetrahedron lists
-  for (std::size_t x = 0; x < t; ++x) {
-    std::int64_t c = 0;
-    for (int k = 0; k < 4; ++k) {
-      const Index j = nbrs[4 * x + k];
-      c += j < 0 || std::size_t(j) > x;
-    }
-    start[x + 1] = start[x] + c;
-  }
+  const std::vector<std::int64_t> start = triangle_offsets(nbrs, t);
   std::vector<char> fixed(t + 1, 0);
   for (std::size_t i = 0; i < n_fixed; ++i) fixed[fixed_list[i]] = 1;
 

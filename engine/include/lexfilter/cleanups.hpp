@@ -54,6 +54,29 @@ struct ManifoldReport {
 ManifoldReport make_manifold_labels(const TetMesh& mesh, const VertexTetrahedra& around,
                                     std::vector<std::int32_t>& labels, int max_rounds = 50);
 
+struct ChainReport {
+  std::int64_t rounds = 0;
+  std::int64_t tetrahedra_toggled = 0;
+  std::int64_t nonmanifold_edges_before = 0;
+  std::int64_t nonmanifold_edges_after = 0;
+};
+
+// Removes non-manifold edges of an open patch (mask (f) over the dual
+// triangles) without changing its boundary: around an edge in 2k >= 4 patch
+// triangles, the patch cuts the ring of tetrahedra into wedges; adding the
+// boundary of the smallest finite wedge whose toggle leaves the patch around
+// it with fewer non-manifold edges, no more pinched vertices and no smaller
+// Euler characteristic removes two of them. Edges are visited in increasing
+// (a, b), rounds repeat while edges are left (at most max_rounds); the mask
+// with the fewest non-manifold edges seen replaces `mask`. Needs
+// mesh.neighbors. O(rounds * (f + work around the edges)).
+ChainReport make_manifold_chain(const TetMesh& mesh, const VertexTetrahedra& around,
+                                std::vector<std::uint8_t>& mask, int max_rounds = 20);
+
+// (t, 4): the row in mesh.triangles of the face of each tetrahedron opposite
+// its vertex k (the layout of dual.hpp). O(t).
+std::vector<std::int64_t> tet_face_triangles(const TetMesh& mesh);
+
 struct InsertionReport {
   std::int64_t points_skipped_before = 0;
   std::int64_t points_inserted = 0;
