@@ -158,6 +158,28 @@ def test_make_manifold_rejects_k_labels():
         make_manifold_labels(rec, labels)
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_cleanups_keep_a_manifold_result(seed):
+    """Issue 19: the clean-ups never change the genus of a result that is already right.
+
+    Where the optimum is a 2-manifold, make_manifold changes nothing and the
+    insertion's 1-3 moves add one vertex, three edges and two faces each:
+    every other measure, genus included, stays.
+    """
+    p = torus(3000, sigma=0.002, seed=seed) if seed % 2 else sphere(3000, sigma=0.002, seed=seed)
+    seeds = dict(inside=[[1.0, 0, 0], [-1.0, 0, 0]], outside=[[0.0, 0, 0]]) if seed % 2 else {}
+    plain = reconstruct_closed(p, backend="cgal", **seeds)
+    assert plain.topology.manifold and plain.topology.genus == seed % 2
+    full = reconstruct_closed(p, backend="cgal", make_manifold=True, insert_skipped_points=True,
+                              **seeds)
+    assert full.info.repair["tetrahedra_relabelled"] == 0
+    k = full.info.insertion["points_inserted"]
+    a, b = plain.topology.as_dict(), full.topology.as_dict()
+    assert (b.pop("n_vertices"), b.pop("n_edges"), b.pop("n_faces")) == (
+        a.pop("n_vertices") + k, a.pop("n_edges") + 3 * k, a.pop("n_faces") + 2 * k)
+    assert a == b
+
+
 # ---------------------------------------------------------------- insert_skipped_points
 
 

@@ -64,6 +64,15 @@ def test_against_pymeshlab(make, genus):
     assert t.components == ref["connected_components_number"] == 1
 
 
+@pytest.mark.parametrize("call", ["surface_topology", "pinches"])
+def test_negative_vertex_index_is_an_error(call):
+    from lexfilter import InvalidInputError
+    from lexfilter.reconstruction import _topology
+
+    with pytest.raises(InvalidInputError, match="`faces` has a negative vertex index"):
+        getattr(_topology, call)(np.array([[0, 1, 2], [0, 2, -1]]))
+
+
 def test_empty():
     t = surface_topology(np.zeros((0, 3), dtype=np.int64))
     assert t.n_faces == 0 and not t.watertight
