@@ -1,5 +1,5 @@
 // The closed pipeline with marker seeds (lexfilter/reconstruction/_closed.py,
-// seeds="explicit"): Delaunay -> dual graph -> triangle order -> seeds ->
+// seeds="explicit"): Delaunay -> seeds -> triangle order (face codes) ->
 // lexicographic min cut (union-find, Alg 5) -> cut triangles oriented out of
 // their inside tetrahedron, in the triangle order.
 #include <algorithm>
@@ -144,45 +144,38 @@ ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progre
                         std::to_string(in_tets.size()) + " tetrahedra; outside = infinity + " +
                         std::to_string(out_tets.size() - 1);
 
-  stages.start("dual_graph");
-  DualGraph dual = dual_graph(tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
-  std::vector<Index>().swap(tt.neighbors);
-  const std::size_t f = dual.n_triangles();
-  result.n_triangles = std::int64_t(f);
-
+  // The triangles travel as face codes (dual.hpp) from the order to the
+  // output: no (f, 3) triangle, (f, 2) dual-edge or opposite-vertex array,
+  // and no (f,) cut mask; the tetrahedra and neighbours are the dual graph.
   stages.start("order");
-  const std::vector<Index> order = triangle_order(local.data(), dual.triangles.data(), f, threads);
+  const std::vector<FaceCode> order =
+      face_order(local.data(), tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
+  result.n_triangles = std::int64_t(order.size());
 
   stages.start("cut");
   std::vector<std::int32_t> seeds(in_tets.begin(), in_tets.end());
   seeds.insert(seeds.end(), out_tets.begin(), out_tets.end());
   std::vector<std::int32_t> labels(in_tets.size(), 1);
   labels.resize(seeds.size(), 0);
-  OrderedGraph<Index, Index> graph;
-  graph.n_vertices = std::int64_t(t) + 1;
-  graph.edges = {dual.dual_edges.data(), dual.dual_edges.size()};
-  graph.order = {order.data(), order.size()};
-  const PartitionResult partition = lexicographic_partition(
-      graph, LabelledSeeds{{seeds.data(), seeds.size()}, {labels.data(), labels.size()}});
-  const std::vector<std::int32_t>& tet_labels = partition.labels;
-  const std::vector<std::uint8_t>& cut = partition.cut;
+  const FaceCut cut = lexicographic_partition_of_faces(
+      tt.neighbors.data(), t, {order.data(), order.size()},
+      LabelledSeeds{{seeds.data(), seeds.size()}, {labels.data(), labels.size()}});
 
   stages.start("output");
   // in the triangle order, each facing out of its higher-labelled side
-  for (std::size_t i = 0; i < f; ++i) {
-    const Index e = order[i];
-    if (!cut[e]) continue;
-    const Index u = dual.dual_edges[2 * std::size_t(e)];
-    const Index v = dual.dual_edges[2 * std::size_t(e) + 1];
-    const bool first = tet_labels[u] > tet_labels[v];
-    const Index x = first ? u : v;  // the inside: never the infinite vertex (label 0)
-    const Index o = dual.opposite[2 * std::size_t(e) + (first ? 0 : 1)];
-    const Index* tet = tt.tetrahedra.data() + 4 * std::size_t(x);
-    int k = 0;
-    while (tet[k] != o) ++k;
-    Index face[3];
-    outward_face(tet, k, face);
-    result.faces.insert(result.faces.end(), face, face + 3);
+  const std::size_t n_cut = cut.codes.size();
+  result.faces.resize(3 * n_cut);
+  for (std::size_t i = 0; i < n_cut; ++i) {
+    const FaceCode c = cut.codes[i];
+    Index x = Index(c >> 2);  // the inside: never the infinite vertex (label 0)
+    int k = int(c & 3);
+    if (!cut.first_larger[i]) {
+      const Index j = tt.neighbors[c];
+      k = 0;
+      while (tt.neighbors[4 * std::size_t(j) + k] != x) ++k;
+      x = j;
+    }
+    outward_face(tt.tetrahedra.data() + 4 * std::size_t(x), k, result.faces.data() + 3 * i);
   }
   stages.start("topology");
   const std::size_t m = result.faces.size() / 3;

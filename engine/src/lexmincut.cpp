@@ -29,6 +29,37 @@ struct Slot {
   std::int32_t u, v;
 };
 
+// The pass itself over any edge source: src.edge_at(p) is the edge of rank
+// p, src.prefetch_row(e) hints its row, src.ends(e, u, v) reads its ends.
+template <class Source, class Visit>
+void pipelined_pass(const Source& src, std::int64_t m, PackedDisjointSets& sets, Visit&& visit) {
+  Slot ring[kRing];
+  auto load = [&](std::int64_t p) {
+    const std::uint64_t e = src.edge_at(p);
+    Slot& s = ring[p & (kRing - 1)];
+    s.e = static_cast<std::int64_t>(e);
+    src.ends(e, s.u, s.v);
+    sets.prefetch(s.u);
+    sets.prefetch(s.v);
+  };
+  for (std::int64_t p = m - 1; p >= std::max<std::int64_t>(m - kAhead, 0); --p) load(p);
+  for (std::int64_t p = m - 1; p >= 0; --p) {
+    const std::int64_t far = p - 2 * kAhead;
+    if (far >= 0) src.prefetch_row(src.edge_at(far));
+    if (p - kAhead >= 0) load(p - kAhead);
+    const std::int64_t mid = p - kAhead / 2;
+    if (mid >= 0) {
+      const Slot& s = ring[mid & (kRing - 1)];
+      sets.prefetch_parent(s.u);
+      sets.prefetch_parent(s.v);
+    }
+    const Slot& s = ring[p & (kRing - 1)];
+    const std::int32_t ru = sets.find(s.u);
+    const std::int32_t rv = sets.find(s.v);
+    if (ru != rv) visit(s.e, ru, rv);
+  }
+}
+
 // Calls visit(e, ru, rv) for every edge, largest first, whose two ends lie
 // in different components at its turn (ru != rv, their roots); visit may
 // unite them. Checks every index and that `order` is a permutation; throws
@@ -56,38 +87,22 @@ void greedy_pass(const OrderedGraph<Index, Rank>& g, PackedDisjointSets& sets, V
     for (std::size_t w = 0; w < seen.size(); ++w) distinct += __builtin_popcountll(bits[w]);
     if (distinct != um) detail::throw_graph_error(g);
   }
-  Slot ring[kRing];
-  auto load = [&](std::int64_t p) {
-    const std::uint64_t e = static_cast<std::uint64_t>(order[p]);  // < m: checked above
-    const std::uint64_t a = static_cast<std::uint64_t>(edges[2 * e]);
-    const std::uint64_t b = static_cast<std::uint64_t>(edges[2 * e + 1]);
-    if (__builtin_expect(a >= un || b >= un, 0)) detail::throw_graph_error(g);
-    Slot& s = ring[p & (kRing - 1)];
-    s.e = static_cast<std::int64_t>(e);
-    s.u = static_cast<std::int32_t>(a);
-    s.v = static_cast<std::int32_t>(b);
-    sets.prefetch(s.u);
-    sets.prefetch(s.v);
+  struct Rows {
+    const Rank* order;
+    const Index* edges;
+    std::uint64_t un;
+    const OrderedGraph<Index, Rank>* g;
+    std::uint64_t edge_at(std::int64_t p) const { return static_cast<std::uint64_t>(order[p]); }
+    void prefetch_row(std::uint64_t e) const { __builtin_prefetch(edges + 2 * e); }
+    void ends(std::uint64_t e, std::int32_t& u, std::int32_t& v) const {
+      const std::uint64_t a = static_cast<std::uint64_t>(edges[2 * e]);
+      const std::uint64_t b = static_cast<std::uint64_t>(edges[2 * e + 1]);
+      if (__builtin_expect(a >= un || b >= un, 0)) detail::throw_graph_error(*g);
+      u = static_cast<std::int32_t>(a);
+      v = static_cast<std::int32_t>(b);
+    }
   };
-  for (std::int64_t p = m - 1; p >= std::max<std::int64_t>(m - kAhead, 0); --p) load(p);
-  for (std::int64_t p = m - 1; p >= 0; --p) {
-    const std::int64_t far = p - 2 * kAhead;
-    if (far >= 0) {
-      const std::size_t e = static_cast<std::size_t>(order[far]);
-      __builtin_prefetch(edges + 2 * e);
-    }
-    if (p - kAhead >= 0) load(p - kAhead);
-    const std::int64_t mid = p - kAhead / 2;
-    if (mid >= 0) {
-      const Slot& s = ring[mid & (kRing - 1)];
-      sets.prefetch_parent(s.u);
-      sets.prefetch_parent(s.v);
-    }
-    const Slot& s = ring[p & (kRing - 1)];
-    const std::int32_t ru = sets.find(s.u);
-    const std::int32_t rv = sets.find(s.v);
-    if (ru != rv) visit(s.e, ru, rv);
-  }
+  pipelined_pass(Rows{order, edges, un, &g}, m, sets, visit);
 }
 
 // Tags the seed vertices and pre-merges the seeds of each label.
@@ -236,6 +251,44 @@ std::int64_t partition_on_forest(std::int64_t n_vertices, View<std::int32_t> tre
     n_cut += c;
   }
   return n_cut;
+}
+
+FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_tets,
+                                         View<FaceCode> order, const LabelledSeeds& seeds,
+                                         std::int32_t* labels) {
+  const std::int64_t n = static_cast<std::int64_t>(n_tets) + 1;
+  detail::check_vertex_count(n);
+  PackedDisjointSets sets(static_cast<std::size_t>(n));
+  plant_seeds(sets, n, seeds);
+  struct Faces {
+    const FaceCode* order;
+    const Index* neighbors;
+    std::int32_t outside;
+    std::uint64_t edge_at(std::int64_t p) const { return order[p]; }
+    void prefetch_row(std::uint64_t c) const { __builtin_prefetch(neighbors + c); }
+    void ends(std::uint64_t c, std::int32_t& u, std::int32_t& v) const {
+      u = static_cast<std::int32_t>(c >> 2);
+      const Index j = neighbors[c];
+      v = j < 0 ? outside : j;
+    }
+  };
+  FaceCut out;
+  pipelined_pass(Faces{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
+                 static_cast<std::int64_t>(order.size), sets,
+                 [&](std::int64_t c, std::int32_t ru, std::int32_t rv) {
+                   const std::int32_t lu = sets.tag(ru), lv = sets.tag(rv);
+                   if (lu >= 0 && lv >= 0) {  // pre-merged seeds: lu != lv
+                     out.codes.push_back(static_cast<FaceCode>(c));
+                     out.first_larger.push_back(lu > lv);
+                   } else {
+                     sets.link(ru, rv, lu >= 0 ? lu : lv);
+                   }
+                 });
+  // found largest first
+  std::reverse(out.codes.begin(), out.codes.end());
+  std::reverse(out.first_larger.begin(), out.first_larger.end());
+  if (labels) sets.tags_of_all(labels);
+  return out;
 }
 
 // ---------------------------------------------------------------- instances

@@ -5,6 +5,9 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <string>
+
+#include "lexfilter/errors.hpp"
 
 #include "parallel.hpp"
 
@@ -132,6 +135,175 @@ std::vector<Index> triangle_order(const double* points, const Index* triangles, 
     lo = hi;
   }
   return order;
+}
+
+namespace {
+
+// One triangle of a run of equal radix keys, with what the §1 comparison reads.
+struct TieEntry {
+  double r_b, r_c;
+  Index a, b, c;  // sorted vertex triple
+  FaceCode code;
+};
+
+inline bool tie_before(const TieEntry& x, const TieEntry& y) {
+  if (x.r_b != y.r_b) return x.r_b < y.r_b;
+  if (x.r_c != y.r_c) return x.r_c > y.r_c;
+  if (x.a != y.a) return x.a < y.a;
+  if (x.b != y.b) return x.b < y.b;
+  if (x.c != y.c) return x.c < y.c;
+  return x.code < y.code;  // codes ascend as dual_graph's rows
+}
+
+// LSD radix sort of 64-bit words by their high 32 bits, 11 bits a pass (a
+// pass whose digit is the same for every word is skipped). Stable.
+void radix_sort_high32(std::vector<std::uint64_t>& words) {
+  constexpr int kBits = 11;
+  constexpr std::size_t kBuckets = std::size_t(1) << kBits;
+  constexpr int kPasses = 3;  // bits 32-42, 43-53, 54-63
+  const std::size_t m = words.size();
+  if (m < 2) return;
+  std::vector<std::size_t> count(kPasses * kBuckets, 0);
+  for (std::size_t i = 0; i < m; ++i) {
+    const std::uint64_t w = words[i] >> 32;
+    for (int p = 0; p < kPasses; ++p) ++count[p * kBuckets + ((w >> (p * kBits)) & (kBuckets - 1))];
+  }
+  std::vector<std::uint64_t> other;
+  for (int p = 0; p < kPasses; ++p) {
+    const int shift = 32 + p * kBits;
+    std::size_t* c = count.data() + p * kBuckets;
+    if (c[(words[0] >> shift) & (kBuckets - 1)] == m) continue;  // one digit
+    if (other.empty()) other.resize(m);
+    std::size_t sum = 0;
+    for (std::size_t b = 0; b < kBuckets; ++b) {
+      const std::size_t k = c[b];
+      c[b] = sum;
+      sum += k;
+    }
+    const std::uint64_t* src = words.data();
+    std::uint64_t* dst = other.data();
+    for (std::size_t i = 0; i < m; ++i) dst[c[(src[i] >> shift) & (kBuckets - 1)]++] = src[i];
+    words.swap(other);
+  }
+}
+
+}  // namespace
+
+std::vector<FaceCode> face_order(const double* points, const Index* tets, const Index* nbrs,
+                                 std::size_t t, int threads) {
+  if (t >= kMaxFaceCodeTets)
+    throw InvalidInputError("the triangulation has " + std::to_string(t) +
+                            " tetrahedra; the closed pipeline supports at most 2**30 - 1");
+  auto listed = [nbrs](std::size_t i, int k) {
+    const Index j = nbrs[4 * i + k];
+    return j < 0 || std::size_t(j) > i;
+  };
+  // first triangle of each tetrahedron (dual_graph's rows)
+  std::vector<std::uint32_t> start(t + 1);
+  {
+    std::uint64_t sum = 0;
+    for (std::size_t i = 0; i < t; ++i) {
+      start[i] = std::uint32_t(sum);
+      for (int k = 0; k < 4; ++k) sum += listed(i, k);
+    }
+    if (sum > 0xFFFFFFFFu) throw InvalidInputError("too many triangles for 32-bit face codes");
+    start[t] = std::uint32_t(sum);
+  }
+  const std::size_t m = start[t];
+  // R_B's bits first (R_B >= 0: its IEEE bits order as the values do)
+  std::vector<std::uint64_t> words(m);
+  constexpr std::size_t kAheadTets = 8;  // vertex indices are random: prefetch their points
+  detail::for_each_index(threads, t, [&](std::size_t i) {
+    if (i + kAheadTets < t)
+      for (int k = 0; k < 4; ++k)
+        __builtin_prefetch(points + 3 * std::size_t(tets[4 * (i + kAheadTets) + k]));
+    std::size_t e = start[i];
+    for (int k = 0; k < 4; ++k) {
+      if (!listed(i, k)) continue;
+      Index v[3];
+      face_vertices(tets, FaceCode(4 * i + k), v);
+      double rb, rc;
+      radii(points, v[0], v[1], v[2], rb, rc);
+      std::memcpy(&words[e++], &rb, sizeof rb);
+    }
+  });
+  if (m == 0) return {};
+  const auto [lo_it, hi_it] = std::minmax_element(words.begin(), words.end());
+  const std::uint64_t lo = *lo_it, spread = *hi_it - *lo_it;
+  int shift = 0;
+  while ((spread >> shift) > 0xFFFFFFFFu) ++shift;
+  // (key, code) in one word: the key in the high half, monotone in R_B
+  detail::for_each_index(threads, t, [&](std::size_t i) {
+    std::size_t e = start[i];
+    for (int k = 0; k < 4; ++k) {
+      if (!listed(i, k)) continue;
+      words[e] = (((words[e] - lo) >> shift) << 32) | std::uint64_t(4 * i + k);
+      ++e;
+    }
+  });
+  std::vector<std::uint32_t>().swap(start);
+  radix_sort_high32(words);
+  // runs of equal keys (R_B equal, or too close for the key to tell apart)
+  // by the exact §1 comparison
+  std::vector<std::uint32_t> runs;  // (first, end) of every run longer than one
+  for (std::size_t lo_i = 0; lo_i < m;) {
+    const std::uint64_t key = words[lo_i] >> 32;
+    std::size_t hi_i = lo_i + 1;
+    while (hi_i < m && (words[hi_i] >> 32) == key) ++hi_i;
+    if (hi_i - lo_i > 1) {
+      runs.push_back(std::uint32_t(lo_i));
+      runs.push_back(std::uint32_t(hi_i));
+    }
+    lo_i = hi_i;
+  }
+  // In blocks of runs: the codes of a block are random (sorted by radius),
+  // so their tetrahedra then their points are fetched in two streams with
+  // prefetches ahead (independent misses overlap), then each run is sorted.
+  constexpr std::size_t kBlockRuns = 1024, kAheadTies = 16;
+  const std::size_t n_runs = runs.size() / 2;
+  const std::size_t n_blocks = (n_runs + kBlockRuns - 1) / kBlockRuns;
+  detail::for_each_index(threads, n_blocks, [&](std::size_t block) {
+    const std::size_t r0 = block * kBlockRuns, r1 = std::min(n_runs, r0 + kBlockRuns);
+    std::vector<TieEntry> entries;
+    entries.reserve(4 * (r1 - r0));
+    for (std::size_t r = r0; r < r1; ++r)
+      for (std::size_t i = runs[2 * r]; i < runs[2 * r + 1]; ++i) {
+        TieEntry x;
+        x.code = FaceCode(words[i]);
+        entries.push_back(x);
+      }
+    const std::size_t k = entries.size();
+    for (std::size_t j = 0; j < k; ++j) {
+      if (j + kAheadTies < k) __builtin_prefetch(tets + 4 * std::size_t(entries[j + kAheadTies].code >> 2));
+      TieEntry& x = entries[j];
+      Index v[3];
+      face_vertices(tets, x.code, v);
+      sort3(v[0], v[1], v[2]);
+      x.a = v[0];
+      x.b = v[1];
+      x.c = v[2];
+    }
+    for (std::size_t j = 0; j < k; ++j) {
+      if (j + kAheadTies < k) {
+        const TieEntry& y = entries[j + kAheadTies];
+        __builtin_prefetch(points + 3 * std::size_t(y.a));
+        __builtin_prefetch(points + 3 * std::size_t(y.b));
+        __builtin_prefetch(points + 3 * std::size_t(y.c));
+      }
+      TieEntry& x = entries[j];
+      radii(points, x.a, x.b, x.c, x.r_b, x.r_c);
+    }
+    TieEntry* e = entries.data();
+    for (std::size_t r = r0; r < r1; ++r) {
+      const std::size_t first = runs[2 * r], last = runs[2 * r + 1];
+      std::sort(e, e + (last - first), tie_before);
+      for (std::size_t i = first; i < last; ++i, ++e)
+        words[i] = (words[i] & ~std::uint64_t(0xFFFFFFFFu)) | e->code;
+    }
+  }, 1);
+  std::vector<FaceCode> codes(m);
+  detail::for_each_index(threads, m, [&](std::size_t i) { codes[i] = FaceCode(words[i]); });
+  return codes;
 }
 
 }  // namespace lexfilter

@@ -13,13 +13,14 @@
 
 namespace lexfilter::detail {
 
+// `grain`: indices per task (and the least n worth more than one thread).
 template <class F>
-void for_each_index(int threads, std::size_t n, const F& f) {
+void for_each_index(int threads, std::size_t n, const F& f, std::size_t grain = 4096) {
 #ifdef CGAL_LINKED_WITH_TBB
-  if (threads > 1 && n > 4096) {
+  if (threads > 1 && n > grain) {
     tbb::task_arena arena(threads);
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
                         [&f](const tbb::blocked_range<std::size_t>& r) {
                           for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
                         });
@@ -28,6 +29,7 @@ void for_each_index(int threads, std::size_t n, const F& f) {
   }
 #endif
   (void)threads;
+  (void)grain;
   for (std::size_t i = 0; i < n; ++i) f(i);
 }
 

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "lexfilter/delaunay.hpp"
@@ -29,5 +30,23 @@ struct DualGraph {
 // O(t); the same for any thread count.
 DualGraph dual_graph(const Index* tetrahedra, const Index* neighbors, std::size_t n_tets,
                      int threads = 1);
+
+// Face codes: the triangles of a tetrahedralization named without a
+// triangle array. Code 4 i + k is the face of tetrahedron i opposite its
+// vertex k; every triangle is listed once, by its smaller tetrahedron (by
+// its only one on the convex hull), i ascending then k ascending: the order
+// of dual_graph's rows, so row r of dual_graph is the r-th code.
+// The dual edge of code c joins c / 4 to neighbors[c] (n_tets when -1).
+using FaceCode = std::uint32_t;
+constexpr std::size_t kMaxFaceCodeTets = std::size_t(1) << 30;  // 4 t codes fit 32 bits
+
+// The vertices of face code c, as `tetrahedra` lists them (not sorted).
+inline void face_vertices(const Index* tetrahedra, FaceCode c, Index out[3]) {
+  const Index* tet = tetrahedra + 4 * std::size_t(c >> 2);
+  const int k = int(c & 3);
+  out[0] = tet[(k + 1) & 3];
+  out[1] = tet[(k + 2) & 3];
+  out[2] = tet[(k + 3) & 3];
+}
 
 }  // namespace lexfilter

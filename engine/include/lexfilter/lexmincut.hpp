@@ -25,6 +25,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "lexfilter/dual.hpp"
 #include "lexfilter/types.hpp"
 
 namespace lexfilter {
@@ -115,5 +116,26 @@ template <class Index, class L>
 std::int64_t partition_on_forest(std::int64_t n_vertices, View<std::int32_t> tree,
                                  View<Index> edges, const LabelledSeeds& seeds, L* labels,
                                  std::uint8_t* cut);
+
+// lexicographic_partition on the dual graph of a tetrahedralization with
+// its triangles as face codes (dual.hpp): dual vertices 0 .. n_tets - 1 and
+// n_tets (the outside), edge c joining c / 4 and neighbors[c] (n_tets when
+// -1), `order` the codes smallest first (face_order, order.hpp). The same
+// greedy pass, without an (f, 2) edge array and without an (f,) cut mask:
+// the cut is returned as a list, in the order, each with its side.
+struct FaceCut {
+  std::vector<FaceCode> codes;       // the cut triangles, smallest first
+  // per cut triangle: 1 when tetrahedron code / 4 carries the larger label
+  // (the final labels of the two sides are known when the edge is cut)
+  std::vector<std::uint8_t> first_larger;
+};
+// labels (n_tets + 1 entries, as lexicographic_partition's) is written when
+// not null. Preconditions: neighbors (4 n_tets entries) as delaunay_3d
+// returns them, order a permutation of the listed codes (not checked:
+// engine-internal), seeds checked as lexicographic_partition's.
+// Complexity: O(f α(t) + t).
+FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_tets,
+                                         View<FaceCode> order, const LabelledSeeds& seeds,
+                                         std::int32_t* labels = nullptr);
 
 }  // namespace lexfilter

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "lexfilter/delaunay.hpp"
+#include "lexfilter/dual.hpp"
 
 namespace lexfilter {
 
@@ -25,5 +26,21 @@ void triangle_radii(const double* points, const Index* triangles, std::size_t m,
 // order).
 std::vector<Index> triangle_order(const double* points, const Index* triangles, std::size_t m,
                                   int threads = 1);
+
+// The face codes of the tetrahedralization (tetrahedra, neighbors) of the
+// (n, 3) points, from the smallest triangle to the largest in the §1 order:
+// the same permutation as triangle_order on dual_graph's triangles, bit for
+// bit, without the (f, 3) triangle array nor the (f,) R_C array.
+//
+// How: R_B of every triangle; a stable LSD radix sort of (key, code) in one
+// 64-bit word, the key being R_B's IEEE bits minus the smallest, shifted so
+// that the spread fits 32 bits (order-preserving, not one-to-one); every run
+// of equal keys is then sorted by the exact §1 comparison, its radii
+// recomputed (the same arithmetic as triangle_radii). Memory: 16 bytes a
+// triangle at the peak. Any thread count gives the same codes.
+// Precondition: n_tets < kMaxFaceCodeTets (InvalidInputError otherwise),
+// neighbors as delaunay_3d returns them (symmetric, -1 on the hull).
+std::vector<FaceCode> face_order(const double* points, const Index* tetrahedra,
+                                 const Index* neighbors, std::size_t n_tets, int threads = 1);
 
 }  // namespace lexfilter
