@@ -12,16 +12,16 @@ namespace lexfilter {
 namespace {
 
 struct UnionFind {
-  std::vector<std::int64_t> parent;
+  std::vector<std::int32_t> parent;
   explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  std::int64_t find(std::int64_t x) {
+  std::int32_t find(std::int32_t x) {
     while (parent[x] != x) {
       parent[x] = parent[parent[x]];
       x = parent[x];
     }
     return x;
   }
-  void unite(std::int64_t a, std::int64_t b) {
+  void unite(std::int32_t a, std::int32_t b) {
     a = find(a);
     b = find(b);
     if (a != b) parent[b] = a;
@@ -42,60 +42,63 @@ Topology surface_topology(const std::int32_t* faces, std::size_t f) {
   }
   std::int64_t n = 0;
   for (std::size_t i = 0; i < 3 * f; ++i) n = std::max<std::int64_t>(n, faces[i] + 1);
-  // directed edge d = k * f + face runs faces[face][k] -> faces[face][(k + 1) % 3]
+  // directed edge d = 3 * face + k runs faces[d] -> the next corner of its face
+  // (which of an edge's faces comes first does not change any measure)
   const std::size_t m = 3 * f;
-  auto tail = [&](std::size_t d) { return std::int64_t(faces[3 * (d % f) + d / f]); };
-  auto head = [&](std::size_t d) { return std::int64_t(faces[3 * (d % f) + (d / f + 1) % 3]); };
-  // the order of a stable argsort of the keys min * n + max: a counting
-  // sort of the directed edges by their smaller end (sequential), then each
-  // vertex's few edges by (larger end, d) (a global sort was 3x slower)
-  std::vector<std::int64_t> start(std::size_t(n) + 1, 0);
+  auto tail = [&](std::size_t d) { return std::int64_t(faces[d]); };
+  auto head = [&](std::size_t d) {
+    return std::int64_t(faces[d % 3 == 2 ? d - 2 : d + 1]);
+  };
+  // the directed edges grouped by undirected edge: a counting sort on the
+  // smaller end, each entry (larger end << 32 | d), then each vertex's few
+  // entries sorted in place (contiguous, no look-ups)
+  std::vector<std::uint32_t> start(std::size_t(n) + 1, 0);
   for (std::size_t d = 0; d < m; ++d) ++start[std::min(tail(d), head(d)) + 1];
   for (std::int64_t v = 0; v < n; ++v) start[v + 1] += start[v];
-  std::vector<std::int64_t> order(m);
+  std::vector<std::uint64_t> entry(m);
   {
-    std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
-    for (std::size_t d = 0; d < m; ++d) order[fill[std::min(tail(d), head(d))]++] = std::int64_t(d);
-  }
-  std::vector<std::int64_t> key(m);
-  for (std::size_t d = 0; d < m; ++d) {
-    const auto a = tail(d), b = head(d);
-    key[d] = std::min(a, b) * n + std::max(a, b);
-  }
-  // d ascending already within a bucket; a stable insertion sort of its
-  // few entries (std::stable_sort allocated a buffer per vertex)
-  for (std::int64_t v = 0; v < n; ++v)
-    for (std::int64_t i = start[v] + 1; i < start[v + 1]; ++i) {
-      const std::int64_t d = order[i];
-      std::int64_t j = i;
-      for (; j > start[v] && key[order[j - 1]] > key[d]; --j) order[j] = order[j - 1];
-      order[j] = d;
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t d = 0; d < m; ++d) {
+      const auto a = tail(d), b = head(d);
+      entry[fill[std::min(a, b)]++] = (std::uint64_t(std::max(a, b)) << 32) | d;
     }
-  std::vector<std::int64_t>().swap(start);
+  }
+  for (std::int64_t v = 0; v < n; ++v)
+    for (std::uint32_t i = start[v] + 1; i < start[v + 1]; ++i) {
+      const std::uint64_t x = entry[i];
+      std::uint32_t j = i;
+      for (; j > start[v] && entry[j - 1] > x; --j) entry[j] = entry[j - 1];
+      entry[j] = x;
+    }
+  auto edge_of = [&](std::size_t i) { return std::size_t(entry[i] & 0xFFFFFFFFu); };
+  auto same_edge = [&](std::size_t i, std::size_t j) {
+    return (entry[i] >> 32) == (entry[j] >> 32);
+  };
 
   UnionFind face_uf(f), corner_uf(3 * f), vert_uf{static_cast<std::size_t>(n)};
   std::vector<char> on_nm(n, 0), on_boundary(n, 0);
-  std::vector<std::int64_t> edge_face;
-  edge_face.reserve(m);
+  std::vector<std::int32_t> edge_face;
+  edge_face.reserve(m / 2);
   std::int64_t n_edges = 0, boundary = 0, nm_edges = 0;
   bool oriented = true;
-  for (std::size_t s = 0; s < m;) {
+  for (std::size_t s = 0, v = 0; s < m;) {
+    while (start[v + 1] <= s) ++v;  // entries of smaller end v: up to start[v + 1]
     std::size_t e = s + 1;
-    while (e < m && key[order[e]] == key[order[s]]) ++e;
+    while (e < start[v + 1] && same_edge(s, e)) ++e;
     const std::size_t c = e - s;
-    const std::size_t d0 = order[s];
-    const std::size_t f0 = d0 % f;
-    edge_face.push_back(std::int64_t(f0));
+    const std::size_t d0 = edge_of(s);
+    const std::size_t f0 = d0 / 3;
+    edge_face.push_back(std::int32_t(f0));
     ++n_edges;
     const std::int64_t a = tail(d0), b = head(d0);
-    for (std::size_t k = s + 1; k < e; ++k) face_uf.unite(f0, order[k] % f);
+    for (std::size_t k = s + 1; k < e; ++k) face_uf.unite(f0, edge_of(k) / 3);
     if (c == 1) {
       ++boundary;
       on_boundary[a] = on_boundary[b] = 1;
       vert_uf.unite(a, b);
     } else if (c == 2) {
-      const std::size_t d1 = order[s + 1];
-      const std::size_t f1 = d1 % f;
+      const std::size_t d1 = edge_of(s + 1);
+      const std::size_t f1 = d1 / 3;
       if (tail(d1) == a) oriented = false;  // both faces run the edge the same way
       for (std::int64_t v : {a, b}) {       // join the corners at both ends
         std::int64_t c0 = 3 * f0, c1 = 3 * f1;
@@ -111,6 +114,7 @@ Topology surface_topology(const std::int32_t* faces, std::size_t f) {
     }
     s = e;
   }
+  std::vector<std::uint32_t>().swap(start);
   std::vector<std::int64_t> fans(n, 0);
   for (std::size_t x = 0; x < 3 * f; ++x)
     if (corner_uf.find(x) == std::int64_t(x)) ++fans[faces[x]];
