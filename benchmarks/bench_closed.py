@@ -4,12 +4,23 @@ Not a test. For each size (noisy unit sphere, sigma = 0.2 % of the radius,
 seeded), every job runs in a fresh child process so that time and peak
 memory are its own, one after the other in the same run:
 
+- ``engine``: the C++ engine's closed pipeline,
+  ``lexfilter._engine.reconstruct_closed(points, inside=centre)``
+  (engine/src/closed.cpp: Delaunay, seeds, order, cut, faces, topology),
+  timed around the call, with the engine's own stage seconds;
 - ``qhull``: ``scipy.spatial.Delaunay`` alone (the floor of the qhull path);
 - ``closed/qhull`` and ``closed/cgal``: ``lexfilter.reconstruct_closed``
   with automatic seeds (``seeds="auto"``, persistence), everything included;
 - ``poisson``: PyMeshLab ``compute_normal_for_point_clouds`` then
   ``generate_surface_reconstruction_screened_poisson`` with default
   parameters (Poisson time reported alone and with the normals).
+
+``--jobs`` picks them (default: engine and poisson, the issue-17 figures).
+Printed for the engine (issue 17 targets): closed / the engine's own
+Delaunay stage in the same process (<= 1.2); closed / Screened Poisson,
+normals not counted (<= 0.25); peak resident set per point (VmHWM of the
+whole child: interpreter, NumPy, the points and the job; <= 1.0 KB at 1M
+and 3M), also without what the child held before the job.
 
 With ``--repeat N`` (default 2) the jobs run N times, interleaved, and the
 fastest run of each is used (the machine is shared: the minimum is the least
@@ -23,7 +34,12 @@ to the next (up to 20 % on this shared machine) does not enter it.
 
 Usage::
 
-    python benchmarks/bench_closed.py                  # 200k and 1M
+    python benchmarks/bench_closed.py --sizes 1000000 --repeat 1   # issue 17, one run
+    python benchmarks/bench_closed.py --sizes 1000000 3000000 --repeat 1
+    python benchmarks/bench_closed.py --sizes 10000000 --skip-poisson --repeat 1
+                                          # 10M: about 10 GB peak, the engine only
+    python benchmarks/bench_closed.py --jobs qhull closed/qhull closed/cgal poisson
+                                          # issue 3's ratios (the Python pipelines)
     python benchmarks/bench_closed.py --sizes 20000    # quick look
 """
 
@@ -61,6 +77,19 @@ def job_closed(points, backend):
             "backend": r.info.backend}
 
 
+def job_engine(points):
+    from lexfilter import _engine
+
+    t0 = time.perf_counter()
+    r = _engine.reconstruct_closed(points, [0.0, 0.0, 0.0])
+    seconds = time.perf_counter() - t0
+    topo = r["topology"]
+    return {"seconds": seconds, "stages": r["timings"], "faces": int(r["faces"].shape[0]),
+            "watertight": topo["watertight"], "genus": topo["genus"],
+            "nonmanifold_edges": topo["nonmanifold_edges"],
+            "point_share": r["points_used"] / points.shape[0], "tetrahedra": r["n_tetrahedra"]}
+
+
 def job_poisson(points):
     import pymeshlab
 
@@ -75,9 +104,31 @@ def job_poisson(points):
             "faces": int(ms.current_mesh().face_number())}
 
 
-for _job in (job_qhull, job_poisson):
+for _job in (job_qhull, job_poisson, job_engine):
     _job.prepare = lambda n, seed, **kw: dict(_points(n, seed), **kw)
 job_closed.prepare = lambda n, seed, backend: dict(_points(n, seed), backend=backend)
+
+
+JOBS = {"engine": ("bench_closed:job_engine", {}),
+        "qhull": ("bench_closed:job_qhull", {}),
+        "closed/qhull": ("bench_closed:job_closed", {"backend": "qhull"}),
+        "closed/cgal": ("bench_closed:job_closed", {"backend": "cgal"}),
+        "poisson": ("bench_closed:job_poisson", {})}
+
+
+def _issue17_ratios(n, e, po):
+    """The engine's three figures of issue 17, from one run."""
+    per_point = lambda mb: mb * 2**20 / n  # noqa: E731
+    delaunay = e["stages"]["delaunay"]
+    print(f"{'':>9} issue 17: engine closed / its own Delaunay stage {e['seconds'] / delaunay:.3f} "
+          f"({e['seconds']:.2f} s / {delaunay:.2f} s; target <= 1.2)")
+    if po is not None and "error" not in po:
+        print(f"{'':>9}           engine closed / Screened Poisson {e['seconds'] / po['seconds']:.3f} "
+              f"({e['seconds']:.2f} s / {po['seconds']:.2f} s, normals not counted; "
+              f"target <= 0.25)")
+    print(f"{'':>9}           engine peak RSS {per_point(e['peak_mb']):.0f} B/point "
+          f"({e['peak_mb']:.0f} MB, whole process; target <= 1000), job alone "
+          f"{per_point(e['peak_mb'] - e['base_mb']):.0f} B/point")
 
 
 def main(argv=None):
@@ -85,15 +136,16 @@ def main(argv=None):
     ap.add_argument("--sizes", type=int, nargs="+", default=[200_000, 1_000_000])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeat", type=int, default=2, help="runs per job, the fastest is kept")
+    ap.add_argument("--jobs", nargs="+", choices=list(JOBS), default=["engine", "poisson"])
+    ap.add_argument("--skip-poisson", action="store_true",
+                    help="leave Screened Poisson out (e.g. at 10M points)")
     args = ap.parse_args(argv)
+    names = [j for j in args.jobs if not (args.skip_poisson and j == "poisson")]
     import os
     print(f"load average at start: {os.getloadavg()}")
     print(f"{'n':>9} {'job':<13} {'time s':>8} {'peak MB':>8}  notes")
     for n in args.sizes:
-        jobs = [("qhull", "bench_closed:job_qhull", {}),
-                ("closed/qhull", "bench_closed:job_closed", {"backend": "qhull"}),
-                ("closed/cgal", "bench_closed:job_closed", {"backend": "cgal"}),
-                ("poisson", "bench_closed:job_poisson", {})]
+        jobs = [(name,) + JOBS[name] for name in names]
         rows = {}
         for _ in range(args.repeat):  # interleaved, so a busy spell hits every job alike
             for name, func, extra in jobs:
@@ -105,7 +157,7 @@ def main(argv=None):
                 print(f"{n:>9} {name:<13} failed: {r['error']}")
                 continue
             note = ""
-            if name.startswith("closed"):
+            if name.startswith("closed") or name == "engine":
                 st = ", ".join(f"{k} {v:.2f}" for k, v in r["stages"].items())
                 note = (f"{r['faces']} faces, watertight={r['watertight']}, genus={r['genus']}, "
                         f"nm edges={r['nonmanifold_edges']}, points used "
@@ -114,6 +166,10 @@ def main(argv=None):
                 note = f"{r['faces']} faces; normals took {r['normals_seconds']:.2f} s more"
             print(f"{n:>9} {name:<13} {r['seconds']:>8.2f} {r['peak_mb']:>8.0f}  {note} "
                   f"(runs: {r['all_seconds']} s)")
+        if "engine" in rows and "error" not in rows["engine"]:
+            _issue17_ratios(n, rows["engine"], rows.get("poisson"))
+        if not all(k in rows for k in ("qhull", "closed/qhull", "closed/cgal", "poisson")):
+            continue
         q, cq, cc, po = (rows[k] for k in ("qhull", "closed/qhull", "closed/cgal", "poisson"))
         if all("error" not in r for r in (q, cq, cc, po)):
             print(f"{'':>9} ratios: closed/qhull time / qhull alone {cq['seconds'] / q['seconds']:.3f}"
