@@ -6,26 +6,24 @@
 #include <vector>
 
 #include "lexfilter/closed.hpp"
+#include "lexfilter/union_find.hpp"
 
 namespace lexfilter {
 
 namespace {
 
+// union by rank (PackedDisjointSets), path halving: faces come in no spatial
+// order, so short paths matter (a union by index made long chains)
 struct UnionFind {
-  std::vector<std::int32_t> parent;
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  std::int32_t find(std::int32_t x) {
-    while (parent[x] != x) {
-      parent[x] = parent[parent[x]];
-      x = parent[x];
-    }
-    return x;
-  }
+  PackedDisjointSets sets;
+  explicit UnionFind(std::size_t n) : sets(n) {}
+  std::int32_t find(std::int32_t x) { return sets.find(x); }
   void unite(std::int32_t a, std::int32_t b) {
     a = find(a);
     b = find(b);
-    if (a != b) parent[b] = a;
+    if (a != b) sets.link(a, b, -1);
   }
+  void prefetch(std::int32_t x) const { sets.prefetch(x); }
 };
 
 // Python's floor division (genus of odd Euler characteristics, as today)
@@ -81,8 +79,17 @@ Topology surface_topology(const std::int32_t* faces, std::size_t f) {
   edge_face.reserve(m / 2);
   std::int64_t n_edges = 0, boundary = 0, nm_edges = 0;
   bool oriented = true;
+  // faces are in no spatial order: the rows and union-find cells of the
+  // entries some edges ahead are prefetched, so that their misses overlap
+  constexpr std::size_t kAhead = 32;
   for (std::size_t s = 0, v = 0; s < m;) {
     while (start[v + 1] <= s) ++v;  // entries of smaller end v: up to start[v + 1]
+    for (std::size_t i = s + kAhead; i < std::min(m, s + kAhead + 2); ++i) {  // groups of ~2
+      const std::size_t d = edge_of(i), row = d - d % 3;
+      __builtin_prefetch(faces + row);
+      face_uf.prefetch(std::int32_t(d / 3));
+      corner_uf.prefetch(std::int32_t(row));
+    }
     std::size_t e = s + 1;
     while (e < start[v + 1] && same_edge(s, e)) ++e;
     const std::size_t c = e - s;
@@ -116,8 +123,10 @@ Topology surface_topology(const std::int32_t* faces, std::size_t f) {
   }
   std::vector<std::uint32_t>().swap(start);
   std::vector<std::int64_t> fans(n, 0);
-  for (std::size_t x = 0; x < 3 * f; ++x)
+  for (std::size_t x = 0; x < 3 * f; ++x) {
+    if (x + kAhead < 3 * f) __builtin_prefetch(fans.data() + faces[x + kAhead]);
     if (corner_uf.find(x) == std::int64_t(x)) ++fans[faces[x]];
+  }
   std::vector<std::int64_t> face_root(f);
   std::int64_t components = 0;
   for (std::size_t x = 0; x < f; ++x) {
