@@ -106,6 +106,30 @@ py::tuple dual_graph(py::object tetrahedra, py::object neighbors, int threads) {
                         to_numpy(std::move(g.opposite), {f, 2}), g.n_tets);
 }
 
+// face_order (order.hpp) for the tests: the face codes of the closed
+// pipeline, smallest first, to compare with triangle_order on dual_graph
+py::array_t<std::int64_t> face_order_for_test(CArray<double> points, py::object tetrahedra,
+                                              py::object neighbors, int threads) {
+  require_shape(points, 3, "points");
+  auto tets = checked_triangles(tetrahedra, std::size_t(points.shape(0)), 4, "tetrahedra");
+  auto nbrs = CArray<std::int32_t>::ensure(neighbors);
+  if (!nbrs) throw py::error_already_set();
+  require_shape(nbrs, 4, "neighbors");
+  const auto t = static_cast<std::size_t>(tets.shape(0));
+  if (std::size_t(nbrs.shape(0)) != t)
+    throw py::value_error("`tetrahedra` and `neighbors` must have the same number of rows");
+  for (py::ssize_t i = 0; i < nbrs.size(); ++i)
+    if (nbrs.data()[i] < -1 || nbrs.data()[i] >= std::int32_t(t))
+      throw py::value_error("`neighbors` has an index out of range [-1, t)");
+  std::vector<lexfilter::FaceCode> codes;
+  {
+    py::gil_scoped_release nogil;
+    codes = lexfilter::face_order(points.data(), tets.data(), nbrs.data(), t, threads);
+  }
+  std::vector<std::int64_t> out(codes.begin(), codes.end());
+  return to_numpy(std::move(out), {py::ssize_t(out.size())});
+}
+
 py::dict topology_dict(const lexfilter::Topology& t) {
   py::dict d;
   d["n_faces"] = t.n_faces;
@@ -200,6 +224,9 @@ inputs on idle cores).)doc");
   m.def("triangle_order", &triangle_order, py::arg("points"), py::arg("triangles"),
         py::arg("threads") = 1,
         "Indices (int32) of the triangles, smallest first: (R_B asc, R_C desc, sorted triple).");
+  m.def("_face_order_for_test", &face_order_for_test, py::arg("points"),
+        py::arg("tetrahedra"), py::arg("neighbors"), py::arg("threads") = 1,
+        "face_order (engine/include/lexfilter/order.hpp): face codes 4 i + k, smallest first.");
   m.def("dual_graph", &dual_graph, py::arg("tetrahedra"), py::arg("neighbors"),
         py::arg("threads") = 1,
         "(triangles, dual_edges, opposite, n_tets) of the tetrahedralisation plus infinity.");
