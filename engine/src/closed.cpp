@@ -1,5 +1,5 @@
 // The closed pipeline with marker seeds (lexfilter/reconstruction/_closed.py,
-// seeds="explicit"): Delaunay -> dual graph -> triangle order -> seeds ->
+// seeds="explicit"): Delaunay -> seeds -> triangle order (face codes) ->
 // lexicographic min cut (union-find, Alg 5) -> cut triangles oriented out of
 // their inside tetrahedron, in the triangle order.
 #include <algorithm>
@@ -143,76 +143,95 @@ ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progre
                         std::to_string(in_tets.size()) + " tetrahedra; outside = infinity + " +
                         std::to_string(out_tets.size() - 1);
 
-  stages.start("dual_graph");
-  DualGraph dual = dual_graph(tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
-  if (!input.insert_skipped_points) std::vector<Index>().swap(tt.neighbors);
-  const std::size_t f = dual.n_triangles();
-  result.n_triangles = std::int64_t(f);
-
+  // The triangles travel as face codes (dual.hpp) from the order to the
+  // output: no (f, 3) triangle, (f, 2) dual-edge or opposite-vertex array,
+  // and no (f,) cut mask; the tetrahedra and neighbours are the dual graph.
+  // Only the clean-ups, which walk the dual graph's triangles, build it.
   stages.start("order");
-  const std::vector<Index> order = triangle_order(local.data(), dual.triangles.data(), f, threads);
+  const std::vector<FaceCode> order =
+      face_order(local.data(), tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
+  result.n_triangles = std::int64_t(order.size());
 
   stages.start("cut");
   std::vector<std::int32_t> seeds(in_tets.begin(), in_tets.end());
   seeds.insert(seeds.end(), out_tets.begin(), out_tets.end());
   std::vector<std::int32_t> labels(in_tets.size(), 1);
   labels.resize(seeds.size(), 0);
-  OrderedGraph<Index, Index> graph;
-  graph.n_vertices = std::int64_t(t) + 1;
-  graph.edges = {dual.dual_edges.data(), dual.dual_edges.size()};
-  graph.order = {order.data(), order.size()};
-  const PartitionResult partition = lexicographic_partition(
-      graph, LabelledSeeds{{seeds.data(), seeds.size()}, {labels.data(), labels.size()}});
-  const std::vector<std::int32_t>* tet_labels_of = &partition.labels;
-  const std::vector<std::uint8_t>* cut_of = &partition.cut;
+  const bool cleanups = input.make_manifold || input.insert_skipped_points;
+  std::vector<std::int32_t> tet_labels(cleanups ? t + 1 : 0);
+  const FaceCut cut = lexicographic_partition_of_faces(
+      tt.neighbors.data(), t, {order.data(), order.size()},
+      LabelledSeeds{{seeds.data(), seeds.size()}, {labels.data(), labels.size()}},
+      cleanups ? tet_labels.data() : nullptr);
 
   // ---- the optional clean-ups (cleanups.hpp), in _closed.py's order: the
   // repair first, then the insertion (its moves keep a 2-manifold one)
-  std::vector<std::int32_t> cleaned;
-  std::vector<std::uint8_t> cleaned_cut;
-  if (input.make_manifold || input.insert_skipped_points) {
-    cleaned = partition.labels;
+  if (cleanups) {
+    const DualGraph dual = dual_graph(tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
+    const std::size_t f = dual.n_triangles();
     const TetMesh mesh{tt.tetrahedra.data(), tt.neighbors.data(), t, n,
                        dual.triangles.data(), dual.dual_edges.data(), f};
     const VertexTetrahedra around = vertex_tetrahedra(tt.tetrahedra.data(), t, n);
     if (input.make_manifold) {
       stages.start("repair");
-      result.manifold = make_manifold_labels(mesh, around, cleaned);
+      result.manifold = make_manifold_labels(mesh, around, tet_labels);
     }
     if (input.insert_skipped_points) {
       stages.start("insertion");
+      // rank of each dual triangle in the §1 order: its face code (seen from
+      // its finite first tetrahedron) -> position in `order`
+      std::vector<Index> position(4 * t, -1);
+      for (std::size_t i = 0; i < order.size(); ++i) {
+        const FaceCode c = order[i];
+        position[c] = Index(i);
+        const Index j = tt.neighbors[c];
+        if (j >= 0) {
+          int k = 0;
+          while (tt.neighbors[4 * std::size_t(j) + k] != Index(c >> 2)) ++k;
+          position[4 * std::size_t(j) + k] = Index(i);
+        }
+      }
       std::vector<Index> rank(f);
-      for (std::size_t i = 0; i < f; ++i) rank[order[i]] = Index(i);
+      for (std::size_t e = 0; e < f; ++e) {
+        const Index u = dual.dual_edges[2 * e];
+        const Index x = Index(u) < Index(t) ? u : dual.dual_edges[2 * e + 1];
+        const Index o = dual.opposite[2 * e + (x == u ? 0 : 1)];
+        int k = 0;
+        while (tt.tetrahedra[4 * std::size_t(x) + k] != o) ++k;
+        rank[e] = position[4 * std::size_t(x) + k];
+      }
       // vertex numbers are input rows (vertex_of_point), so visited in input order
       result.insertion = insert_skipped_points(mesh, around, rank.data(), nullptr, seeds.data(),
-                                               seeds.size(), cleaned);
+                                               seeds.size(), tet_labels);
     }
-    cleaned_cut.resize(f);
-    for (std::size_t e = 0; e < f; ++e)
-      cleaned_cut[e] = cleaned[dual.dual_edges[2 * e]] != cleaned[dual.dual_edges[2 * e + 1]];
-    tet_labels_of = &cleaned;
-    cut_of = &cleaned_cut;
   }
-  const std::vector<std::int32_t>& tet_labels = *tet_labels_of;
-  const std::vector<std::uint8_t>& cut = *cut_of;
   // ---- end of the clean-ups
 
   stages.start("output");
-  // in the triangle order, each facing out of its higher-labelled side
-  for (std::size_t i = 0; i < f; ++i) {
-    const Index e = order[i];
-    if (!cut[e]) continue;
-    const Index u = dual.dual_edges[2 * std::size_t(e)];
-    const Index v = dual.dual_edges[2 * std::size_t(e) + 1];
-    const bool first = tet_labels[u] > tet_labels[v];
-    const Index x = first ? u : v;  // the inside: never the infinite vertex (label 0)
-    const Index o = dual.opposite[2 * std::size_t(e) + (first ? 0 : 1)];
-    const Index* tet = tt.tetrahedra.data() + 4 * std::size_t(x);
-    int k = 0;
-    while (tet[k] != o) ++k;
-    Index face[3];
-    outward_face(tet, k, face);
-    result.faces.insert(result.faces.end(), face, face + 3);
+  // in the triangle order, each facing out of its higher-labelled side (the
+  // inside: never the infinite vertex, label 0)
+  auto emit = [&](FaceCode c, bool first_larger) {
+    Index x = Index(c >> 2);
+    int k = int(c & 3);
+    if (!first_larger) {
+      const Index j = tt.neighbors[c];
+      k = 0;
+      while (tt.neighbors[4 * std::size_t(j) + k] != x) ++k;
+      x = j;
+    }
+    const std::size_t row = result.faces.size();
+    result.faces.resize(row + 3);
+    outward_face(tt.tetrahedra.data() + 4 * std::size_t(x), k, result.faces.data() + row);
+  };
+  if (!cleanups) {
+    result.faces.reserve(3 * cut.codes.size());
+    for (std::size_t i = 0; i < cut.codes.size(); ++i) emit(cut.codes[i], cut.first_larger[i]);
+  } else {  // the clean-ups moved labels: the cut is where they now differ
+    for (const FaceCode c : order) {
+      const Index j = tt.neighbors[c];
+      const std::int32_t a = tet_labels[c >> 2], b = tet_labels[j < 0 ? Index(t) : j];
+      if (a != b) emit(c, a > b);
+    }
   }
   stages.start("topology");
   const std::size_t m = result.faces.size() / 3;
