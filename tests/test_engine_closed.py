@@ -306,9 +306,12 @@ def test_inside_and_outside_in_one_tetrahedron():
     assert str(info.value).endswith("; move one of them")
 
 
-def test_no_inside_marker_is_refused_not_guessed():
-    with pytest.raises(SeedError, match="no automatic seeds yet"):
-        _engine.reconstruct_closed(sphere(300, seed=1), None)
+def test_no_inside_marker_means_automatic_seeds():
+    """Without markers the engine takes the persistent voids, as the Python API does."""
+    p = sphere(1500, sigma=0.005, seed=1)
+    got = _engine.reconstruct_closed(p, None)
+    assert got["seeds"]["source"] == "persistence"
+    assert got["topology"]["watertight"] and got["topology"]["genus"] == 0
 
 
 @pytest.mark.parametrize("name", ["grid-shell", "far-sphere", "duplicates"])

@@ -106,6 +106,8 @@ py::tuple dual_graph(py::object tetrahedra, py::object neighbors, int threads) {
                         to_numpy(std::move(g.opposite), {f, 2}), g.n_tets);
 }
 
+}  // namespace
+
 py::dict topology_dict(const lexfilter::Topology& t) {
   py::dict d;
   d["n_faces"] = t.n_faces;
@@ -124,6 +126,8 @@ py::dict topology_dict(const lexfilter::Topology& t) {
   return d;
 }
 
+namespace {
+
 py::dict surface_topology(py::object faces) {
   auto f = CArray<std::int32_t>::ensure(faces);
   if (!f) throw py::error_already_set();
@@ -136,48 +140,6 @@ py::dict surface_topology(py::object faces) {
     t = lexfilter::surface_topology(f.data(), std::size_t(f.shape(0)));
   }
   return topology_dict(t);
-}
-
-std::vector<double> marker_vector(py::object markers, const char* name) {
-  if (markers.is_none()) return {};
-  auto a = CArray<double>::ensure(markers);
-  if (!a) throw py::error_already_set();
-  if (a.ndim() == 1 && a.shape(0) == 3) return {a.data(), a.data() + 3};
-  require_shape(a, 3, name);
-  return {a.data(), a.data() + a.size()};
-}
-
-py::dict reconstruct_closed(CArray<double> points, py::object inside, py::object outside,
-                            int threads) {
-  require_shape(points, 3, "points");
-  lexfilter::ClosedInput input;
-  input.points = points.data();
-  input.n_points = static_cast<std::size_t>(points.shape(0));
-  input.inside = marker_vector(inside, "inside");
-  input.outside = marker_vector(outside, "outside");
-  input.threads = threads;
-  lexfilter::ClosedResult r;
-  {
-    py::gil_scoped_release nogil;
-    r = lexfilter::reconstruct_closed(input);
-  }
-  py::dict d;
-  const auto m = static_cast<py::ssize_t>(r.faces.size() / 3);
-  d["faces"] = to_numpy(std::move(r.faces), {m, 3});
-  d["points_used"] = r.points_used;
-  d["points_dropped"] = r.points_dropped;
-  const auto k = static_cast<py::ssize_t>(r.dropped_points.size());
-  d["dropped_points"] = to_numpy(std::move(r.dropped_points), {k});
-  d["inside_seeds"] = r.inside_seeds;
-  d["outside_seeds"] = r.outside_seeds;
-  d["seed_message"] = r.seed_message;
-  d["n_tetrahedra"] = r.n_tetrahedra;
-  d["n_triangles"] = r.n_triangles;
-  d["topology"] = topology_dict(r.topology);
-  py::dict timings;
-  for (const auto& [name, seconds] : r.timings) timings[py::str(name)] = seconds;
-  d["timings"] = timings;
-  return d;
 }
 
 }  // namespace
@@ -205,14 +167,6 @@ inputs on idle cores).)doc");
         "(triangles, dual_edges, opposite, n_tets) of the tetrahedralisation plus infinity.");
   m.def("surface_topology", &surface_topology, py::arg("faces"),
         "Topology measures of a triangle mesh (the fields of SurfaceTopology).");
-  m.def("reconstruct_closed", &reconstruct_closed, py::arg("points"), py::arg("inside"),
-        py::arg("outside") = py::none(), py::arg("threads") = 0,
-        R"doc(The engine's closed pipeline with inside/outside marker seeds.
-
-Returns a dict: faces (m, 3) int32 (oriented outwards, in the triangle
-order), points_used, points_dropped, dropped_points, inside_seeds,
-outside_seeds, seed_message, n_tetrahedra, n_triangles, topology (dict),
-timings (seconds per stage).)doc");
   m.def("stage_threads", &lexfilter::stage_threads, py::arg("requested"), py::arg("work"),
         "Threads the engine uses for `work` items when `requested` (0 = default).");
   m.attr("HAS_TBB") = lexfilter::has_tbb();

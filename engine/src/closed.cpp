@@ -1,18 +1,18 @@
-// The closed pipeline with marker seeds (lexfilter/reconstruction/_closed.py,
-// seeds="explicit"): Delaunay -> dual graph -> triangle order -> seeds ->
-// lexicographic min cut (union-find, Alg 5) -> cut triangles oriented out of
-// their inside tetrahedron, in the triangle order.
+// The closed pipeline (lexfilter/reconstruction/_closed.py): Delaunay ->
+// dual graph -> triangle order -> seeds (seeds.cpp) -> lexicographic cut
+// (lexmincut.hpp, Alg 5 and its k-label version; on the kept spanning forest
+// when reused) -> cut triangles oriented out of their higher-labelled
+// tetrahedron, in the triangle order -> topology.
+//
+// Each stage below is one function of ClosedComplex or one block of
+// reconstruct(), so that clean-ups (make_manifold, insert_skipped_points)
+// slot in between the cut and the output.
 #include <algorithm>
-#include <chrono>
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "format.hpp"
-#include "lexfilter/closed.hpp"
-#include "lexfilter/delaunay.hpp"
-#include "lexfilter/dual.hpp"
-#include "lexfilter/errors.hpp"
+#include "closed_state.hpp"
 #include "lexfilter/lexmincut.hpp"
 #include "lexfilter/order.hpp"
 #include "lexfilter/threads.hpp"
@@ -21,41 +21,6 @@ namespace lexfilter {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-struct Stages {
-  const Progress& progress;
-  std::vector<std::pair<std::string, double>>& timings;
-  const char* name = nullptr;
-  Clock::time_point t0;
-  void start(const char* stage) {
-    stop();
-    if (progress && !progress(stage, 0.0)) throw Error("cancelled");
-    name = stage;
-    t0 = Clock::now();
-  }
-  void stop() {
-    if (name == nullptr) return;
-    timings.emplace_back(name, std::chrono::duration<double>(Clock::now() - t0).count());
-    if (progress && !progress(name, 1.0)) throw Error("cancelled");
-    name = nullptr;
-  }
-};
-
-void check_markers(const std::vector<double>& xyz, const char* name) {
-  if (xyz.size() % 3 != 0)
-    throw InvalidInputError(std::string("`") + name + "` must have shape (n, 3), got " +
-                            std::to_string(xyz.size()) + " coordinates");
-  const std::size_t k = xyz.size() / 3;
-  if (k) check_points(xyz.data(), k, name, 0);
-}
-
-std::vector<Index> sorted_unique(std::vector<Index> v) {
-  std::sort(v.begin(), v.end());
-  v.erase(std::unique(v.begin(), v.end()), v.end());
-  return v;
-}
-
 // Positions of the outward face of a positively oriented tetrahedron
 // opposite its vertex k: (k+1, k+2, k+3) faces out for even k, in for odd.
 inline void outward_face(const Index* tet, int k, Index out[3]) {
@@ -63,135 +28,250 @@ inline void outward_face(const Index* tet, int k, Index out[3]) {
   out[1] = tet[(k + 2) & 3];
   out[2] = tet[(k + 3) & 3];
   if (k & 1) std::swap(out[1], out[2]);
-  // rotate (orientation kept) so the smallest is first
-  if (out[1] < out[0] && out[1] < out[2]) {
-    std::rotate(out, out + 1, out + 3);
-  } else if (out[2] < out[0] && out[2] < out[1]) {
-    std::rotate(out, out + 2, out + 3);
+}
+
+// rotated (orientation kept) so that the smallest index comes first
+inline void smallest_first(Index f[3]) {
+  if (f[1] < f[0] && f[1] < f[2]) {
+    std::rotate(f, f + 1, f + 3);
+  } else if (f[2] < f[0] && f[2] < f[1]) {
+    std::rotate(f, f + 2, f + 3);
   }
 }
 
 }  // namespace
 
-ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progress) {
-  ClosedResult result;
-  Stages stages{progress, result.timings};
-  const std::size_t n = input.n_points;
-  check_points(input.points, n, "points");
-  check_markers(input.inside, "inside");
-  check_markers(input.outside, "outside");
-  if (input.make_manifold || input.insert_skipped_points)
-    throw Error("make_manifold and insert_skipped_points are not in the engine yet");
-  const std::size_t n_inside = input.inside.size() / 3;
-  const std::size_t n_outside = input.outside.size() / 3;
-  if (n_inside == 0)
-    throw SeedError(
-        "the engine has no automatic seeds yet: give at least one `inside` point");
+// ------------------------------------------------------------ stages
 
-  // translated to the centroid (summed in row order, as NumPy's mean over
-  // axis 0), as the Python pipeline triangulates
-  stages.start("delaunay");
-  double centroid[3] = {0.0, 0.0, 0.0};
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) centroid[k] += input.points[3 * i + k];
-  for (int k = 0; k < 3; ++k) centroid[k] /= double(n);
-  std::vector<double> local(3 * n);
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) local[3 * i + k] = input.points[3 * i + k] - centroid[k];
-  std::vector<double> queries;
-  queries.reserve(3 * (n_inside + n_outside));
-  for (const auto* markers : {&input.inside, &input.outside})
-    for (std::size_t i = 0; i < markers->size(); ++i)
-      queries.push_back((*markers)[i] - centroid[i % 3]);
-  const int threads = stage_threads(input.threads, n);
-  DelaunayOptions options;
-  options.threads = threads;
-  options.queries = queries.data();
-  options.n_queries = n_inside + n_outside;
-  Tetrahedralization tt = delaunay_3d(local.data(), n, options);
-  const std::size_t t = tt.n_tetrahedra();
-  result.n_tetrahedra = std::int64_t(t);
-  for (std::size_t i = 0; i < n; ++i)
-    if (tt.vertex_of_point[i] != Index(i)) result.dropped_points.push_back(Index(i));
-  result.points_dropped = std::int64_t(result.dropped_points.size());
-  std::vector<Index>().swap(tt.vertex_of_point);
+void ClosedComplex::State::to_local(const double* q, std::size_t k,
+                                    std::vector<double>& out) const {
+  out.resize(3 * k);
+  for (std::size_t i = 0; i < 3 * k; ++i) {
+    out[i] = q[i] - prep.centroid[i % 3];
+    if (prep.scale != 1.0) out[i] *= prep.scale;
+  }
+}
 
-  stages.start("seeds");
-  const Index infinite = Index(t);
-  std::vector<Index> in_tets(tt.located.begin(), tt.located.begin() + n_inside);
-  for (std::size_t i = 0; i < n_inside; ++i)
-    if (in_tets[i] < 0)
-      throw SeedError("`inside` seed " + std::to_string(i) + " at " +
-                      detail::python_point(input.inside.data() + 3 * i) +
-                      " lies outside the convex hull of the cloud, so it cannot be inside the "
-                      "object; move it inside or drop it");
-  in_tets = sorted_unique(std::move(in_tets));
-  std::vector<Index> out_tets{infinite};
-  for (std::size_t i = n_inside; i < n_inside + n_outside; ++i)
-    out_tets.push_back(tt.located[i] < 0 ? infinite : tt.located[i]);
-  out_tets = sorted_unique(std::move(out_tets));
-  std::vector<Index> both;
-  std::set_intersection(in_tets.begin(), in_tets.end(), out_tets.begin(), out_tets.end(),
-                        std::back_inserter(both));
-  if (!both.empty())
-    throw SeedError("seeds with different labels (0 and 1) fall in the same place, " +
-                    (both[0] == infinite ? std::string("the outside (beyond the hull)")
-                                         : "tetrahedron " + std::to_string(both[0])) +
-                    "; move one of them");
-  result.inside_seeds = std::int64_t(in_tets.size());
-  result.outside_seeds = std::int64_t(out_tets.size());
-  result.seed_message = std::to_string(n_inside) + " inside point(s) in " +
-                        std::to_string(in_tets.size()) + " tetrahedra; outside = infinity + " +
-                        std::to_string(out_tets.size() - 1);
+const PointLocator& ClosedComplex::State::point_locator() {
+  if (!locator)
+    stage("locator", [&] {
+      locator = std::make_unique<PointLocator>(prep.local.data(), tt.tetrahedra.data(),
+                                               tt.neighbors.data(), tt.n_tetrahedra());
+      vertex_tet.assign(prep.point_ids.size(), 0);
+      for (std::size_t i = tt.tetrahedra.size(); i-- > 0;)
+        vertex_tet[std::size_t(tt.tetrahedra[i])] = Index(i / 4);
+    });
+  return *locator;
+}
 
-  stages.start("dual_graph");
-  DualGraph dual = dual_graph(tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
-  std::vector<Index>().swap(tt.neighbors);
-  const std::size_t f = dual.n_triangles();
-  result.n_triangles = std::int64_t(f);
+ClosedComplex::ClosedComplex(const double* points, std::size_t n, int threads,
+                             const Progress& progress)
+    : s_(std::make_unique<State>()) {
+  check_points(points, n, "points");
+  State& s = *s_;
+  s.progress = progress;
+  s.threads = stage_threads(threads, n);
+  s.input_points.assign(points, points + 3 * n);
+  s.stage("delaunay", [&] {
+    s.prep = prepare_points(points, n);
+    DelaunayOptions options;
+    options.threads = s.threads;
+    s.tt = delaunay_3d(s.prep.local.data(), n, options);
+    for (std::size_t i = 0; i < n; ++i)
+      if (s.tt.vertex_of_point[i] != Index(i)) s.dropped_rows.push_back(s.prep.point_ids[i]);
+    std::sort(s.dropped_rows.begin(), s.dropped_rows.end());
+  });
+  s.stage("dual_graph", [&] {
+    s.dual = dual_graph(s.tt.tetrahedra.data(), s.tt.neighbors.data(), s.tt.n_tetrahedra(),
+                        stage_threads(threads, s.tt.n_tetrahedra()));
+  });
+  s.progress = {};
+}
 
-  stages.start("order");
-  const std::vector<Index> order = triangle_order(local.data(), dual.triangles.data(), f, threads);
+ClosedComplex::~ClosedComplex() = default;
 
-  stages.start("cut");
-  std::vector<std::int32_t> seeds(in_tets.begin(), in_tets.end());
-  seeds.insert(seeds.end(), out_tets.begin(), out_tets.end());
-  std::vector<std::int32_t> labels(in_tets.size(), 1);
-  labels.resize(seeds.size(), 0);
-  OrderedGraph<Index, Index> graph;
-  graph.n_vertices = std::int64_t(t) + 1;
-  graph.edges = {dual.dual_edges.data(), dual.dual_edges.size()};
-  graph.order = {order.data(), order.size()};
-  const PartitionResult partition = lexicographic_partition(
-      graph, LabelledSeeds{{seeds.data(), seeds.size()}, {labels.data(), labels.size()}});
-  const std::vector<std::int32_t>& tet_labels = partition.labels;
-  const std::vector<std::uint8_t>& cut = partition.cut;
+std::size_t ClosedComplex::n_points() const { return s_->prep.point_ids.size(); }
+const PreparedPoints& ClosedComplex::prepared() const { return s_->prep; }
+const Tetrahedralization& ClosedComplex::tetrahedralization() const { return s_->tt; }
+const DualGraph& ClosedComplex::dual() const { return s_->dual; }
+const std::vector<std::pair<std::string, double>>& ClosedComplex::stage_timings() const {
+  return s_->timings;
+}
 
-  stages.start("output");
-  // in the triangle order, each facing out of its higher-labelled side
-  for (std::size_t i = 0; i < f; ++i) {
-    const Index e = order[i];
-    if (!cut[e]) continue;
-    const Index u = dual.dual_edges[2 * std::size_t(e)];
-    const Index v = dual.dual_edges[2 * std::size_t(e) + 1];
-    const bool first = tet_labels[u] > tet_labels[v];
-    const Index x = first ? u : v;  // the inside: never the infinite vertex (label 0)
-    const Index o = dual.opposite[2 * std::size_t(e) + (first ? 0 : 1)];
-    const Index* tet = tt.tetrahedra.data() + 4 * std::size_t(x);
+const std::vector<Index>& ClosedComplex::order() {
+  State& s = *s_;
+  if (!s.has_order)
+    s.stage("order", [&] {
+      // in the input numbering: the tie rule compares the caller's indices
+      const std::vector<Index>& ids = s.prep.point_ids;
+      const std::size_t n = ids.size(), f = s.dual.n_triangles();
+      std::vector<double> local(3 * n);
+      for (std::size_t i = 0; i < n; ++i)
+        for (int k = 0; k < 3; ++k) local[3 * std::size_t(ids[i]) + k] = s.prep.local[3 * i + k];
+      std::vector<Index> tri(3 * f);
+      for (std::size_t i = 0; i < 3 * f; ++i) tri[i] = ids[std::size_t(s.dual.triangles[i])];
+      s.order = triangle_order(local.data(), tri.data(), f, stage_threads(s.threads, f));
+      s.has_order = true;
+    });
+  return s.order;
+}
+
+const std::vector<double>& ClosedComplex::tet_values() {
+  State& s = *s_;
+  if (!s.has_values)
+    s.stage("filtration_values", [&] {
+      delaunay_radius_values(s.prep.local.data(), s.tt.tetrahedra.data(), s.tt.n_tetrahedra(),
+                             s.dual, s.tet_values, s.triangle_values,
+                             stage_threads(s.threads, s.dual.n_triangles()));
+      s.has_values = true;
+    });
+  return s.tet_values;
+}
+
+const std::vector<double>& ClosedComplex::triangle_values() {
+  tet_values();
+  return s_->triangle_values;
+}
+
+const std::vector<Void>& ClosedComplex::voids(std::size_t top) {
+  State& s = *s_;
+  auto it = s.voids.find(top);
+  if (it != s.voids.end()) return it->second;
+  tet_values();
+  std::vector<Void> found;
+  const std::string name = "voids_" + std::to_string(top);
+  s.stage(name.c_str(), [&] {
+    found = persistent_voids(s.tt.tetrahedra.data(), s.prep.local.data(), s.tt.n_tetrahedra(),
+                             s.dual, s.tet_values, s.triangle_values, top);
+  });
+  return s.voids.emplace(top, std::move(found)).first->second;
+}
+
+std::vector<Index> ClosedComplex::void_members(const Void& v) {
+  State& s = *s_;
+  tet_values();
+  if (v.tetrahedron < 0 || std::size_t(v.tetrahedron) >= s.tt.n_tetrahedra() ||
+      v.death_triangle < 0 || std::size_t(v.death_triangle) >= s.dual.n_triangles())
+    throw InvalidInputError("the void does not belong to this complex");
+  if (!s.members)
+    s.members = std::make_unique<VoidMembers>(s.tt.neighbors.data(), s.tt.n_tetrahedra(),
+                                              s.triangle_values.data());
+  return (*s.members)(v);
+}
+
+std::vector<Index> ClosedComplex::locate(const double* xyz, std::size_t k) {
+  State& s = *s_;
+  const PointLocator& loc = s.point_locator();
+  std::vector<double> local;
+  s.to_local(xyz, k, local);
+  std::vector<Index> out(k);
+  Index start = 0;
+  for (std::size_t i = 0; i < k; ++i) {
+    out[i] = loc.locate(local.data() + 3 * i, start);
+    if (out[i] >= 0) start = out[i];
+  }
+  return out;
+}
+
+std::vector<std::int32_t> ClosedComplex::oriented_faces(const std::int32_t* labels) {
+  State& s = *s_;
+  const std::vector<Index>& ord = order();
+  const std::vector<Index>& ids = s.prep.point_ids;
+  std::vector<std::int32_t> faces;
+  for (const Index e : ord) {
+    const Index u = s.dual.dual_edges[2 * std::size_t(e)];
+    const Index v = s.dual.dual_edges[2 * std::size_t(e) + 1];
+    if (labels[u] == labels[v]) continue;
+    const bool first = labels[u] > labels[v];
+    const Index x = first ? u : v;  // the higher label: never the infinite vertex (label 0)
+    const Index o = s.dual.opposite[2 * std::size_t(e) + (first ? 0 : 1)];
+    const Index* tet = s.tt.tetrahedra.data() + 4 * std::size_t(x);
     int k = 0;
     while (tet[k] != o) ++k;
     Index face[3];
     outward_face(tet, k, face);
-    result.faces.insert(result.faces.end(), face, face + 3);
+    for (Index& a : face) a = ids[std::size_t(a)];
+    smallest_first(face);
+    faces.insert(faces.end(), face, face + 3);
   }
-  stages.start("topology");
-  const std::size_t m = result.faces.size() / 3;
-  result.topology = surface_topology(result.faces.data(), m);
-  std::vector<char> on_face(n, 0);
-  for (Index v : result.faces) on_face[v] = 1;
-  result.points_used = std::count(on_face.begin(), on_face.end(), 1);
-  stages.stop();
+  return faces;
+}
+
+// ------------------------------------------------------------ one call
+
+ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
+                                        const Progress& progress) {
+  State& s = *s_;
+  s.progress = progress;
+  struct Reset {
+    State& s;
+    ~Reset() { s.progress = {}; }
+  } reset{s};
+  const std::size_t first_timing = s.timings.size();
+  if (input.make_manifold || input.insert_skipped_points)
+    throw Error("make_manifold and insert_skipped_points are not in the engine yet");
+  ClosedResult result;
+  const std::size_t t = s.tt.n_tetrahedra(), n = n_points();
+  result.n_tetrahedra = std::int64_t(t);
+  result.n_triangles = std::int64_t(s.dual.n_triangles());
+  result.dropped_points = s.dropped_rows;
+  result.points_dropped = std::int64_t(s.dropped_rows.size());
+
+  // seeds (the one dispatch over the seed sources, seeds.cpp)
+  result.seeds = resolve_seeds(input);
+  for (std::int32_t l : result.seeds.labels) (l > 0 ? result.inside_seeds : result.outside_seeds)++;
+  result.seed_message = result.seeds.message;
+
+  // the lexicographic cut
+  const std::vector<Index>& ord = order();
+  const LabelledSeeds seeds{{result.seeds.tetrahedra.data(), result.seeds.tetrahedra.size()},
+                            {result.seeds.labels.data(), result.seeds.labels.size()}};
+  std::vector<std::int32_t> labels(t + 1);
+  std::vector<std::uint8_t> cut(s.dual.n_triangles());
+  OrderedGraph<Index, Index> graph;
+  graph.n_vertices = std::int64_t(t) + 1;
+  graph.edges = {s.dual.dual_edges.data(), s.dual.dual_edges.size()};
+  graph.order = {ord.data(), ord.size()};
+  if (reuse && !s.has_forest)
+    s.stage("forest", [&] {
+      s.forest.resize(2 * std::min(s.dual.n_triangles(), t));
+      const std::int64_t k = maximum_spanning_forest(graph, s.forest.data());
+      s.forest.resize(2 * std::size_t(k));
+      s.has_forest = true;
+    });
+  s.stage("cut", [&] {
+    if (reuse)
+      partition_on_forest(graph.n_vertices, View<std::int32_t>{s.forest.data(), s.forest.size()},
+                          graph.edges, seeds, labels.data(), cut.data());
+    else
+      lexicographic_partition(graph, seeds, labels.data(), cut.data());
+  });
+
+  // (clean-ups of the labels go here)
+
+  s.stage("output", [&] { result.faces = oriented_faces(labels.data()); });
+  s.stage("topology", [&] {
+    const std::size_t m = result.faces.size() / 3;
+    result.topology = surface_topology(result.faces.data(), m);
+    std::vector<char> on_face(n, 0);
+    for (Index v : result.faces) on_face[std::size_t(v)] = 1;
+    result.points_used = std::count(on_face.begin(), on_face.end(), 1);
+  });
+  labels.resize(t);
+  result.tet_labels = std::move(labels);
+  result.timings.assign(s.timings.begin() + std::ptrdiff_t(first_timing), s.timings.end());
   return result;
+}
+
+ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progress) {
+  ClosedComplex complex(input.points, input.n_points, input.threads, progress);
+  ClosedResult r = complex.reconstruct(input, false, progress);
+  // the construction's stages first
+  const auto& all = complex.stage_timings();
+  std::vector<std::pair<std::string, double>> timings(all.begin(), all.begin() + 2);
+  timings.insert(timings.end(), r.timings.begin(), r.timings.end());
+  r.timings = std::move(timings);
+  return r;
 }
 
 }  // namespace lexfilter

@@ -2,14 +2,27 @@
 //
 // This header is the seam between the engine and its front ends (the Python
 // binding, the MeshLab plugins): they fill ClosedInput from their own data and
-// read ClosedResult back, nothing else.
+// read ClosedResult back, nothing else. ClosedComplex keeps the stages of one
+// cloud for many reconstructions with new seeds (lexfilter.Reconstructor).
+//
+// Numbering: the points are renumbered internally along a Morton curve
+// (spatial.hpp) exactly as the Python pipeline does, so tetrahedron indices
+// (ClosedResult.tet_labels, SeedReport.tetrahedra, Void.tetrahedron) are
+// those of lexfilter.Reconstructor; faces index the input rows.
 #pragma once
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "lexfilter/delaunay.hpp"
+#include "lexfilter/dual.hpp"
+#include "lexfilter/seeds.hpp"
+#include "lexfilter/spatial.hpp"
+#include "lexfilter/voids.hpp"
 
 namespace lexfilter {
 
@@ -20,14 +33,24 @@ using Progress = std::function<bool(const char* stage, double fraction)>;
 struct ClosedInput {
   const double* points = nullptr;   // (n, 3), row-major
   std::size_t n_points = 0;
+  // "auto" (explicit with inside markers, else normals when given, else
+  // persistence), "explicit", "normals" or "persistence" (seeds.hpp)
+  std::string seeds = "auto";
   // inside / outside marker points (k, 3), row-major, not part of the cloud:
   // each selects the Delaunay tetrahedron containing it (beyond the convex
   // hull is always outside)
   std::vector<double> inside;
   std::vector<double> outside;
-  // with no inside marker: automatic seeds, the enclosed voids of the
-  // Delaunay filtration whose persistence ratio is >= min_persistence
+  // k-label regions: group i (k_i, 3) gets label i + 1; replaces `seeds`
+  std::vector<std::vector<double>> regions;
+  // (n, 3) outward normals, one per point, or nullptr; "normals" offsets at
+  // most max_normal_seeds evenly spaced points with non-zero normals
+  const double* normals = nullptr;
+  std::size_t max_normal_seeds = 4096;
+  // persistence: the voids whose ratio birth / death is >= min_persistence
+  // (>= 1) among the top_voids most persistent ones
   double min_persistence = 2.0;
+  std::size_t top_voids = 16;
   bool make_manifold = false;
   bool insert_skipped_points = false;
   int threads = 0;                   // 0 = the engine's default
@@ -52,28 +75,83 @@ struct Topology {
 
 struct ClosedResult {
   std::vector<std::int32_t> faces;   // (m, 3) indices into the input points,
-                                     // oriented from inside to outside,
-                                     // in the §1 triangle order
+                                     // oriented from inside to outside (from the
+                                     // higher label to the lower), in the §1
+                                     // triangle order, smallest index first
   std::int64_t points_used = 0;      // input points on a face
   std::int64_t points_dropped = 0;   // duplicates the triangulation merged
-  std::int64_t inside_seeds = 0;     // tetrahedra seeded inside / outside
+  std::int64_t inside_seeds = 0;     // seed dual vertices with label >= 1 / label 0
   std::int64_t outside_seeds = 0;
-  std::string seed_message;          // which seeds were used, for the log
+  std::string seed_message;          // which seeds were used, for the log (= seeds.message)
   Topology topology;
   // added with the engine's closed pipeline
   std::int64_t n_tetrahedra = 0;     // finite Delaunay tetrahedra
   std::int64_t n_triangles = 0;      // Delaunay triangles (dual edges)
   std::vector<std::int32_t> dropped_points;  // input rows that are not vertices, ascending
   std::vector<std::pair<std::string, double>> timings;  // seconds per stage, in run order
+  // added with the seed sources
+  std::vector<std::int32_t> tet_labels;  // (t,) label of every tetrahedron (internal numbering)
+  SeedReport seeds;                      // which seeds, where from, void persistences
 };
 
 // The topology measures of a triangle mesh (m faces, rows of 3 vertex
 // indices), as lexfilter.reconstruction.surface_topology computes them.
 Topology surface_topology(const std::int32_t* faces, std::size_t m);
 
+// The stages of one cloud, computed on first use and kept: Delaunay and the
+// dual graph at construction, then the triangle order, filtration values,
+// voids, point locator and (with reuse) the maximum spanning forest.
+// Not thread-safe: one call at a time.
+class ClosedComplex {
+ public:
+  // Checks the points (InvalidInputError, DegenerateInputError), numbers
+  // them (spatial.hpp), triangulates. threads: 0 = the engine's default.
+  ClosedComplex(const double* points, std::size_t n, int threads = 0,
+                const Progress& progress = {});
+  ~ClosedComplex();
+  ClosedComplex(const ClosedComplex&) = delete;
+  ClosedComplex& operator=(const ClosedComplex&) = delete;
+
+  std::size_t n_points() const;
+  const PreparedPoints& prepared() const;
+  const Tetrahedralization& tetrahedralization() const;  // internal numbering
+  const DualGraph& dual() const;
+  const std::vector<Index>& order();            // triangles, smallest first
+  const std::vector<double>& tet_values();      // filtration (voids.hpp)
+  const std::vector<double>& triangle_values();
+  const std::vector<Void>& voids(std::size_t top = 16);
+  std::vector<Index> void_members(const Void& v);
+  // tetrahedron containing each of the k query points (input coordinates),
+  // -1 beyond the convex hull
+  std::vector<Index> locate(const double* xyz, std::size_t k);
+
+  // The seeds the input asks for (seeds.hpp); SeedError / InvalidInputError
+  // with the Python API's messages.
+  SeedReport resolve_seeds(const ClosedInput& input);
+
+  // Seeds, cut, oriented faces, topology. reuse: the first call builds the
+  // maximum spanning forest and every call cuts on it (same result).
+  // make_manifold / insert_skipped_points are not in the engine yet (Error).
+  ClosedResult reconstruct(const ClosedInput& input, bool reuse = false,
+                           const Progress& progress = {});
+
+  // The cut faces of a labelling of the n_tets + 1 dual vertices (input
+  // numbering, oriented out of the higher label, in the triangle order).
+  std::vector<std::int32_t> oriented_faces(const std::int32_t* labels);
+
+  // Seconds of the stages computed so far, in order.
+  const std::vector<std::pair<std::string, double>>& stage_timings() const;
+
+  struct State;  // opaque (closed_state.hpp)
+
+ private:
+  std::unique_ptr<State> s_;
+};
+
+// One reconstruction: ClosedComplex(points).reconstruct(input).
 // Throws InvalidInputError (NaN/inf, bad sizes), DegenerateInputError
-// (fewer than 4 points, coplanar), SeedError (marker outside the hull, inside
-// and outside in one tetrahedron, no enclosed void).
+// (fewer than 4 points, coplanar), SeedError (marker outside the hull,
+// different labels in one tetrahedron, no enclosed void, unusable normals).
 ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progress = {});
 
 }  // namespace lexfilter

@@ -1,0 +1,56 @@
+// What a ClosedComplex keeps (closed.cpp: stages and the cut; seeds.cpp:
+// the seed sources). Internal to the engine.
+#pragma once
+
+#include <chrono>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "lexfilter/closed.hpp"
+#include "lexfilter/errors.hpp"
+#include "lexfilter/locate.hpp"
+
+namespace lexfilter {
+
+struct ClosedComplex::State {
+  std::vector<double> input_points;  // (n, 3) as given (normal offsets start there)
+  PreparedPoints prep;
+  Tetrahedralization tt;             // internal numbering, vertex_of_point kept
+  DualGraph dual;
+  std::vector<Index> dropped_rows;   // input rows that are not vertices, ascending
+  int threads = 1;
+  Progress progress;                 // of the running call
+  std::vector<std::pair<std::string, double>> timings;
+
+  bool has_order = false;
+  std::vector<Index> order;
+  bool has_values = false;
+  std::vector<double> tet_values, triangle_values;
+  std::map<std::size_t, std::vector<Void>> voids;
+  std::unique_ptr<VoidMembers> members;
+  std::unique_ptr<PointLocator> locator;
+  std::vector<Index> vertex_tet;     // one tetrahedron around each vertex (walk starts)
+  bool has_forest = false;
+  std::vector<std::int32_t> forest;  // 2 k endpoints, smallest edge first
+
+  // runs f as the stage `name`: progress before and after, seconds recorded
+  template <class F>
+  void stage(const char* name, F&& f) {
+    if (progress && !progress(name, 0.0)) throw Error("cancelled");
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    timings.emplace_back(
+        name, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (progress && !progress(name, 1.0)) throw Error("cancelled");
+  }
+
+  Index infinite() const { return dual.n_tets; }
+  // local coordinates of input-space query points
+  void to_local(const double* q, std::size_t k, std::vector<double>& out) const;
+  const PointLocator& point_locator();
+};
+
+}  // namespace lexfilter

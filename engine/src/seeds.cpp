@@ -1,0 +1,288 @@
+// The seed sources of the closed pipeline (seeds.hpp), with the rules and
+// messages of lexfilter/reconstruction/_closed.py (_resolve_seeds).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "closed_state.hpp"
+#include "format.hpp"
+
+namespace lexfilter {
+
+namespace {
+
+const char* const kSources[] = {"auto", "explicit", "normals", "persistence"};
+
+std::string format_g(const char* spec, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, spec, x);
+  return buf;
+}
+
+std::vector<Index> sorted_unique(std::vector<Index> v) {
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+  return v;
+}
+
+void check_markers(const std::vector<double>& xyz, const std::string& name) {
+  if (xyz.size() % 3 != 0)
+    throw InvalidInputError("`" + name + "` must have shape (n, 3), got " +
+                            std::to_string(xyz.size()) + " coordinates");
+  if (!xyz.empty()) check_points(xyz.data(), xyz.size() / 3, name.c_str(), 0);
+}
+
+// the tetrahedra of the markers; beyond the hull is the outside (infinite)
+// vertex, or an error when the markers must be inside
+std::vector<Index> located(ClosedComplex& c, Index infinite, const std::vector<double>& xyz,
+                           const std::string& name, bool outside_ok) {
+  std::vector<Index> tets = c.locate(xyz.data(), xyz.size() / 3);
+  for (std::size_t i = 0; i < tets.size(); ++i) {
+    if (tets[i] >= 0) continue;
+    if (!outside_ok)
+      throw SeedError("`" + name + "` seed " + std::to_string(i) + " at " +
+                      detail::python_point(xyz.data() + 3 * i) +
+                      " lies outside the convex hull of the cloud, so it cannot be inside the "
+                      "object; move it inside or drop it");
+    tets[i] = infinite;
+  }
+  return tets;
+}
+
+// no dual vertex seeded with two labels (first clash in (tetrahedron, label) order)
+void check_disjoint(const SeedReport& r, Index infinite) {
+  std::vector<std::pair<Index, std::int32_t>> pairs(r.tetrahedra.size());
+  for (std::size_t i = 0; i < pairs.size(); ++i) pairs[i] = {r.tetrahedra[i], r.labels[i]};
+  std::sort(pairs.begin(), pairs.end());
+  for (std::size_t i = 1; i < pairs.size(); ++i)
+    if (pairs[i].first == pairs[i - 1].first && pairs[i].second != pairs[i - 1].second)
+      throw SeedError("seeds with different labels (" + std::to_string(pairs[i - 1].second) +
+                      " and " + std::to_string(pairs[i].second) + ") fall in the same place, " +
+                      (pairs[i].first == infinite
+                           ? std::string("the outside (beyond the hull)")
+                           : "tetrahedron " + std::to_string(pairs[i].first)) +
+                      "; move one of them");
+}
+
+void append(SeedReport& r, const std::vector<Index>& tets, std::int32_t label) {
+  r.tetrahedra.insert(r.tetrahedra.end(), tets.begin(), tets.end());
+  r.labels.insert(r.labels.end(), tets.size(), label);
+}
+
+std::vector<Index> set_op(const std::vector<Index>& a, const std::vector<Index>& b, int op) {
+  std::vector<Index> out;
+  if (op == 0) std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+  if (op == 1) std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+  if (op == 2) std::set_union(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+  return out;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------ normals
+
+namespace {
+
+// Inside / outside tetrahedra of points offset by half the distance to the
+// nearest other point along -n / +n (at most max_seeds evenly spaced points
+// with a non-zero normal); a tetrahedron receiving both is dropped.
+struct NormalSeeds {
+  std::vector<Index> inside, outside;
+  std::int64_t clash = 0;
+};
+
+NormalSeeds normal_seeds(ClosedComplex& c, ClosedComplex::State& s, const double* nrm,
+                         std::size_t max_seeds) {
+  const std::size_t n = c.n_points();
+  check_points(nrm, n, "normals", 0);
+  std::vector<double> length(n);
+  std::vector<std::size_t> ok;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* v = nrm + 3 * i;
+    length[i] = std::sqrt((v[0] * v[0] + v[1] * v[1]) + v[2] * v[2]);
+    if (length[i] > 0) ok.push_back(i);
+  }
+  if (ok.empty()) throw SeedError("`normals` are all zero; cannot derive inside/outside seeds");
+  // np.linspace(0, size - 1, num).astype(int64)
+  const std::size_t num = std::min(max_seeds, ok.size());
+  std::vector<std::size_t> rows(num);
+  const double stop = double(ok.size() - 1);
+  const double step = num > 1 ? stop / double(num - 1) : 0.0;
+  for (std::size_t i = 0; i < num; ++i)
+    rows[i] = ok[i + 1 == num ? ok.size() - 1 : std::size_t(double(i) * step)];
+  // distance of each to the nearest other point: a Delaunay neighbour, or
+  // 0 for a point with an exact copy
+  const PreparedPoints& prep = s.prep;
+  std::vector<double> nearest(n, -1.0);  // by internal vertex, -1: not asked
+  for (std::size_t r : rows) nearest[std::size_t(prep.internal_ids[r])] = INFINITY;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Index v = s.tt.vertex_of_point[i];
+    if (v != Index(i)) {
+      if (nearest[i] >= 0) nearest[i] = 0.0;
+      if (nearest[std::size_t(v)] >= 0) nearest[std::size_t(v)] = 0.0;
+    }
+  }
+  const double* p = prep.local.data();
+  auto dist = [p](Index a, Index b) {
+    const double dx = p[3 * a] - p[3 * b], dy = p[3 * a + 1] - p[3 * b + 1],
+                 dz = p[3 * a + 2] - p[3 * b + 2];
+    return std::sqrt((dx * dx + dy * dy) + dz * dz);
+  };
+  const Index* tets = s.tt.tetrahedra.data();
+  for (std::size_t j = 0; j < s.tt.n_tetrahedra(); ++j)
+    for (int a = 0; a < 4; ++a) {
+      const Index va = tets[4 * j + a];
+      if (nearest[std::size_t(va)] <= 0) continue;
+      for (int b = 0; b < 4; ++b)
+        if (b != a) nearest[std::size_t(va)] = std::min(nearest[std::size_t(va)],
+                                                        dist(va, tets[4 * j + b]));
+    }
+  // both offsets of a sample walk from a tetrahedron of its vertex: equal
+  // queries (a point with a copy: offset 0) get the same tetrahedron
+  const PointLocator& loc = s.point_locator();
+  std::vector<Index> t_in(num), t_out(num);
+  std::vector<double> q(6), local;
+  for (std::size_t i = 0; i < num; ++i) {
+    const std::size_t r = rows[i];
+    const Index vertex = s.tt.vertex_of_point[std::size_t(prep.internal_ids[r])];
+    const double eps = 0.5 * nearest[std::size_t(prep.internal_ids[r])] / prep.scale;
+    for (int k = 0; k < 3; ++k) {
+      const double unit = nrm[3 * r + k] / length[r];
+      q[k] = s.input_points[3 * r + k] - eps * unit;
+      q[3 + k] = s.input_points[3 * r + k] + eps * unit;
+    }
+    s.to_local(q.data(), 2, local);
+    t_in[i] = loc.locate(local.data(), s.vertex_tet[std::size_t(vertex)]);
+    t_out[i] = loc.locate(local.data() + 3, s.vertex_tet[std::size_t(vertex)]);
+  }
+  for (Index& x : t_out)
+    if (x < 0) x = s.infinite();
+  t_in.erase(std::remove(t_in.begin(), t_in.end(), Index(-1)), t_in.end());
+  t_in = sorted_unique(std::move(t_in));
+  t_out = sorted_unique(std::move(t_out));
+  const std::vector<Index> clash = set_op(t_in, t_out, 0);
+  NormalSeeds out;
+  out.clash = std::int64_t(clash.size());
+  out.inside = set_op(t_in, clash, 1);
+  out.outside = set_op(set_op(t_out, clash, 1), {s.infinite()}, 2);
+  return out;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------ the dispatch
+
+SeedReport ClosedComplex::resolve_seeds(const ClosedInput& in) {
+  State& s = *s_;
+  const Index inf = s.infinite();
+  std::string source = in.seeds;
+  if (std::find(std::begin(kSources), std::end(kSources), source) == std::end(kSources))
+    throw InvalidInputError(
+        "`seeds` must be one of ('auto', 'explicit', 'normals', 'persistence'), got '" +
+        source + "'");
+  check_markers(in.inside, "inside");
+  check_markers(in.outside, "outside");
+  SeedReport r;
+  s.stage("seeds", [&] {
+    std::vector<Index> out_tets{inf};
+    if (!in.outside.empty())
+      out_tets = sorted_unique(set_op(out_tets, sorted_unique(located(*this, inf, in.outside,
+                                                                      "outside", true)), 2));
+
+    if (!in.regions.empty()) {  // k labels
+      if (!in.inside.empty())
+        throw InvalidInputError("give either `inside` or `regions`, not both");
+      append(r, out_tets, 0);
+      for (std::size_t k = 0; k < in.regions.size(); ++k) {
+        const std::string name = "regions[" + std::to_string(k) + "]";
+        check_markers(in.regions[k], name);
+        if (in.regions[k].empty()) throw SeedError("`" + name + "` has no points");
+        append(r, sorted_unique(located(*this, inf, in.regions[k], name, false)),
+               std::int32_t(k + 1));
+      }
+      check_disjoint(r, inf);
+      r.source = "regions";
+      r.message = std::to_string(in.regions.size()) + " regions plus the outside";
+      return;
+    }
+    if (source == "auto")
+      source = !in.inside.empty() ? "explicit" : (in.normals ? "normals" : "persistence");
+
+    if (source == "explicit") {
+      if (in.inside.empty())
+        throw SeedError("`seeds='explicit'` needs at least one `inside` point");
+      const std::vector<Index> in_tets =
+          sorted_unique(located(*this, inf, in.inside, "inside", false));
+      append(r, in_tets, 1);
+      append(r, out_tets, 0);
+      check_disjoint(r, inf);
+      r.source = "explicit";
+      r.message = std::to_string(in.inside.size() / 3) + " inside point(s) in " +
+                  std::to_string(in_tets.size()) + " tetrahedra; outside = infinity + " +
+                  std::to_string(out_tets.size() - 1);
+      return;
+    }
+
+    if (source == "normals") {
+      if (!in.normals)
+        throw SeedError("`seeds='normals'` needs `normals` (one oriented normal per point)");
+      const NormalSeeds ns = normal_seeds(*this, s, in.normals, in.max_normal_seeds);
+      if (ns.inside.empty())
+        throw SeedError("no inside seed survived from the normals (all offsets fell "
+                        "outside the hull or clashed); are the normals oriented outwards?");
+      append(r, ns.inside, 1);
+      append(r, set_op(ns.outside, out_tets, 2), 0);
+      r.source = "normals";
+      r.n_conflicts = ns.clash;
+      const std::size_t n_out = r.tetrahedra.size() - ns.inside.size();
+      r.message = std::to_string(ns.inside.size()) + " inside / " + std::to_string(n_out) +
+                  " outside tetrahedra from normal offsets; " + std::to_string(ns.clash) +
+                  " conflicting dropped";
+      return;
+    }
+
+    // persistence
+    if (!(in.min_persistence >= 1.0))
+      throw InvalidInputError("`min_persistence` must be >= 1, got " +
+                              detail::python_float(in.min_persistence));
+    const std::vector<Void>& all = voids(in.top_voids);
+    std::size_t chosen = 0;
+    while (chosen < all.size() && all[chosen].persistence >= in.min_persistence) ++chosen;
+    if (chosen == 0) {
+      const double best = all.empty() ? 1.0 : all[0].persistence;
+      throw SeedError("no enclosed volume found: the most persistent void has persistence " +
+                      format_g("%.3g", best) + " (< min_persistence=" +
+                      format_g("%g", in.min_persistence) +
+                      "); the cloud is probably an open surface — use the open patch "
+                      "(reconstruct_open / 'Lexicographic open patch') or give inside seeds");
+    }
+    const std::size_t t = s.tt.n_tetrahedra();
+    std::vector<char> inside(t + 1, 0);
+    const std::size_t shown = std::min(all.size(), chosen + 3);
+    for (std::size_t i = 0; i < shown; ++i) {
+      r.voids.push_back(all[i]);
+      r.void_members.push_back(void_members(all[i]));
+      if (i < chosen)
+        for (Index x : r.void_members.back()) inside[std::size_t(x)] = 1;
+    }
+    for (Index x : out_tets) inside[std::size_t(x)] = 0;
+    std::vector<Index> in_tets;
+    for (std::size_t x = 0; x <= t; ++x)
+      if (inside[x]) in_tets.push_back(Index(x));
+    append(r, in_tets, 1);
+    append(r, out_tets, 0);
+    r.source = "persistence";
+    r.n_used_voids = std::int64_t(chosen);
+    std::string top;
+    for (std::size_t i = 0; i < std::min(all.size(), chosen + 2); ++i)
+      top += (i ? ", " : "") + format_g("%.3g", all[i].persistence);
+    r.message = std::to_string(chosen) + " void(s) with persistence >= " +
+                format_g("%g", in.min_persistence) +
+                " used as inside seeds (top persistences: " + top + ")";
+  });
+  return r;
+}
+
+}  // namespace lexfilter

@@ -1,0 +1,80 @@
+#include "lexfilter/spatial.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "radix_sort.hpp"
+
+namespace lexfilter {
+
+namespace {
+
+constexpr int kBits = 21;  // per axis: 63-bit codes
+
+// the 21 low bits of x moved to every third bit (bit i -> bit 3i)
+inline std::uint64_t spread(std::uint64_t x) {
+  x = (x | (x << 32)) & 0x1F00000000FFFFull;
+  x = (x | (x << 16)) & 0x1F0000FF0000FFull;
+  x = (x | (x << 8)) & 0x100F00F00F00F00Full;
+  x = (x | (x << 4)) & 0x10C30C30C30C30C3ull;
+  x = (x | (x << 2)) & 0x1249249249249249ull;
+  return x;
+}
+
+}  // namespace
+
+std::vector<Index> spatial_order(const double* p, std::size_t n) {
+  std::vector<Index> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = Index(i);
+  if (n == 0) return order;
+  double lo[3], hi[3];
+  for (int k = 0; k < 3; ++k) lo[k] = hi[k] = p[k];
+  for (std::size_t i = 1; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], p[3 * i + k]);
+      hi[k] = std::max(hi[k], p[3 * i + k]);
+    }
+  double extent = hi[0] - lo[0];
+  for (int k = 1; k < 3; ++k) extent = std::max(extent, hi[k] - lo[k]);
+  const double top = double((1u << kBits) - 1);
+  const double scale = extent > 0 ? top / extent : 0.0;
+  std::vector<std::uint64_t> code(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const double q = std::min(std::max((p[3 * i + k] - lo[k]) * scale, 0.0), top);
+      code[i] |= spread(std::uint64_t(q)) << k;
+    }
+  detail::radix_sort(code, order);
+  return order;
+}
+
+PreparedPoints prepare_points(const double* p, std::size_t n) {
+  PreparedPoints out;
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) out.centroid[k] += p[3 * i + k];
+  for (int k = 0; k < 3; ++k) out.centroid[k] /= double(n);
+  out.point_ids = spatial_order(p, n);
+  out.internal_ids.resize(n);
+  out.local.resize(3 * n);
+  double extent = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Index row = out.point_ids[i];
+    out.internal_ids[std::size_t(row)] = Index(i);
+    for (int k = 0; k < 3; ++k) {
+      const double x = p[3 * std::size_t(row) + k] - out.centroid[k];
+      out.local[3 * i + k] = x;
+      extent = std::max(extent, std::fabs(x));
+    }
+  }
+  const double safe_lo = std::ldexp(1.0, -64), safe_hi = std::ldexp(1.0, 64);
+  if (extent != 0.0 && !(safe_lo <= extent && extent <= safe_hi)) {
+    int e = 0;
+    std::frexp(extent, &e);
+    out.scale = std::ldexp(1.0, -e + 1);
+    for (double& x : out.local) x *= out.scale;
+  }
+  return out;
+}
+
+}  // namespace lexfilter

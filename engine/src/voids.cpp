@@ -1,0 +1,271 @@
+#include "lexfilter/voids.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "parallel.hpp"
+#include "radix_sort.hpp"
+
+namespace lexfilter {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// circumcentre of triangle abc and its squared radius (inf if flat)
+inline void circumcenter3(const double* p, Index a, Index b, Index c, double out[3],
+                          double& r2) {
+  const double* pa = p + 3 * std::size_t(a);
+  const double* pb = p + 3 * std::size_t(b);
+  const double* pc = p + 3 * std::size_t(c);
+  const double ux = pb[0] - pa[0], uy = pb[1] - pa[1], uz = pb[2] - pa[2];
+  const double vx = pc[0] - pa[0], vy = pc[1] - pa[1], vz = pc[2] - pa[2];
+  const double wx = uy * vz - uz * vy, wy = uz * vx - ux * vz, wz = ux * vy - uy * vx;
+  const double w2 = wx * wx + wy * wy + wz * wz;
+  if (w2 == 0.0) {
+    out[0] = out[1] = out[2] = 0.0;
+    r2 = kInf;
+    return;
+  }
+  const double u2 = ux * ux + uy * uy + uz * uz;
+  const double v2 = vx * vx + vy * vy + vz * vz;
+  // (|u|^2 v - |v|^2 u) x w / (2 |w|^2)
+  const double sx = u2 * vx - v2 * ux, sy = u2 * vy - v2 * uy, sz = u2 * vz - v2 * uz;
+  const double cx = (sy * wz - sz * wy) / (2.0 * w2);
+  const double cy = (sz * wx - sx * wz) / (2.0 * w2);
+  const double cz = (sx * wy - sy * wx) / (2.0 * w2);
+  out[0] = pa[0] + cx;
+  out[1] = pa[1] + cy;
+  out[2] = pa[2] + cz;
+  r2 = cx * cx + cy * cy + cz * cz;
+}
+
+inline double sq(const double* p, Index d, const double c[3]) {
+  const double* q = p + 3 * std::size_t(d);
+  const double dx = q[0] - c[0], dy = q[1] - c[1], dz = q[2] - c[2];
+  return dx * dx + dy * dy + dz * dz;
+}
+
+double tet_value(const double* p, const Index* t) {
+  const Index a = t[0], b = t[1], c = t[2], d = t[3];
+  const double* pa = p + 3 * std::size_t(a);
+  const double* pb = p + 3 * std::size_t(b);
+  const double* pc = p + 3 * std::size_t(c);
+  const double* pd = p + 3 * std::size_t(d);
+  const double ux = pb[0] - pa[0], uy = pb[1] - pa[1], uz = pb[2] - pa[2];
+  const double vx = pc[0] - pa[0], vy = pc[1] - pa[1], vz = pc[2] - pa[2];
+  const double wx = pd[0] - pa[0], wy = pd[1] - pa[1], wz = pd[2] - pa[2];
+  const double det =
+      ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx) + uz * (vx * wy - vy * wx);
+  const double u2 = ux * ux + uy * uy + uz * uz;
+  const double v2 = vx * vx + vy * vy + vz * vz;
+  const double w2 = wx * wx + wy * wy + wz * wz;
+  const double scale = std::sqrt(u2 * v2 * w2);
+  if (std::fabs(det) > 1e-12 * scale) {
+    // Cramer on 2 q.x = |q|^2 for q in {u, v, w}
+    const double cx =
+        (u2 * (vy * wz - vz * wy) - uy * (v2 * wz - vz * w2) + uz * (v2 * wy - vy * w2)) /
+        (2 * det);
+    const double cy =
+        (ux * (v2 * wz - vz * w2) - u2 * (vx * wz - vz * wx) + uz * (vx * w2 - v2 * wx)) /
+        (2 * det);
+    const double cz =
+        (ux * (vy * w2 - v2 * wy) - uy * (vx * w2 - v2 * wx) + u2 * (vx * wy - vy * wx)) /
+        (2 * det);
+    return std::sqrt(cx * cx + cy * cy + cz * cz);
+  }
+  // flat: finite only if the fourth point is on the circle of the others
+  double centre[3], r2;
+  circumcenter3(p, a, b, c, centre, r2);
+  if (!std::isfinite(r2)) circumcenter3(p, a, b, d, centre, r2);
+  if (std::isfinite(r2)) {
+    const double e2 = sq(p, d, centre), f2 = sq(p, c, centre);
+    if (std::fabs(e2 - r2) <= 1e-9 * r2 && std::fabs(f2 - r2) <= 1e-9 * r2)
+      return std::sqrt(r2);
+  }
+  return kInf;
+}
+
+// volume of tetrahedron i (inf for the infinite vertex): breaks equal births
+double fatness(const double* p, const Index* tets, std::size_t n_tets, Index i) {
+  if (std::size_t(i) >= n_tets) return kInf;
+  const Index* t = tets + 4 * std::size_t(i);
+  const double* pa = p + 3 * std::size_t(t[0]);
+  const double* pb = p + 3 * std::size_t(t[1]);
+  const double* pc = p + 3 * std::size_t(t[2]);
+  const double* pd = p + 3 * std::size_t(t[3]);
+  const double ux = pb[0] - pa[0], uy = pb[1] - pa[1], uz = pb[2] - pa[2];
+  const double vx = pc[0] - pa[0], vy = pc[1] - pa[1], vz = pc[2] - pa[2];
+  const double wx = pd[0] - pa[0], wy = pd[1] - pa[1], wz = pd[2] - pa[2];
+  return std::fabs(ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx) +
+                   uz * (vx * wy - vy * wx)) /
+         6.0;
+}
+
+inline Index find(std::vector<Index>& parent, Index x) {
+  while (parent[x] != x) {
+    parent[x] = parent[parent[x]];
+    x = parent[x];
+  }
+  return x;
+}
+
+}  // namespace
+
+void delaunay_radius_values(const double* p, const Index* tets, std::size_t t,
+                            const DualGraph& dual, std::vector<double>& tv,
+                            std::vector<double>& fv, int threads) {
+  tv.resize(t);
+  detail::for_each_index(threads, t, [&](std::size_t i) { tv[i] = tet_value(p, tets + 4 * i); });
+  const std::size_t f = dual.n_triangles();
+  fv.resize(f);
+  const Index n_tets = dual.n_tets;
+  detail::for_each_index(threads, f, [&](std::size_t e) {
+    const Index* tri = dual.triangles.data() + 3 * e;
+    double centre[3], r2;
+    circumcenter3(p, tri[0], tri[1], tri[2], centre, r2);
+    bool attached = !std::isfinite(r2);
+    if (!attached)
+      for (int s = 0; s < 2; ++s) {
+        const Index d = dual.opposite[2 * e + s];
+        if (d >= 0 && sq(p, d, centre) < r2) attached = true;
+      }
+    if (attached) {
+      const Index u = dual.dual_edges[2 * e], v = dual.dual_edges[2 * e + 1];
+      const double a = tv[std::size_t(u)];
+      const double b = v == n_tets ? kInf : tv[std::size_t(v)];
+      fv[e] = b < a ? b : a;
+    } else {
+      fv[e] = std::sqrt(r2);
+    }
+  });
+}
+
+std::vector<Void> persistent_voids(const Index* tets, const double* p, std::size_t t,
+                                   const DualGraph& dual, const std::vector<double>& tv,
+                                   const std::vector<double>& fv, std::size_t top) {
+  const std::size_t n = t + 1, f = dual.n_triangles();
+  const Index infinite = Index(t);
+  std::vector<double> birth(n);
+  std::copy(tv.begin(), tv.end(), birth.begin());
+  birth[t] = kInf;
+  std::vector<Index> pre;
+  for (std::size_t i = 0; i < t; ++i)
+    if (!std::isfinite(tv[i])) {
+      pre.push_back(Index(i));
+      birth[i] = -kInf;  // never the elder against infinity
+    }
+  // stable ascending order of the values (non-negative: their bits sort alike,
+  // -0.0 as 0.0), visited from the end
+  std::vector<std::uint64_t> key(f);
+  std::vector<Index> order(f);
+  for (std::size_t e = 0; e < f; ++e) {
+    const double v = fv[e] == 0.0 ? 0.0 : fv[e];
+    std::memcpy(&key[e], &v, sizeof v);
+    order[e] = Index(e);
+  }
+  detail::radix_sort(key, order);
+  std::vector<std::uint64_t>().swap(key);
+
+  std::vector<Index> parent(n);
+  for (std::size_t i = 0; i < n; ++i) parent[i] = Index(i);
+  std::vector<Void> deaths;
+  // the younger root dies and goes under the elder, so a root is its
+  // component's eldest vertex
+  auto link = [&](Index ru, Index rv, Index e) {
+    if (ru == rv) return;
+    const double bu = birth[ru], bv = birth[rv];
+    bool young_u = bu < bv;
+    if (bu == bv) {
+      const double fu = fatness(p, tets, t, ru), fw = fatness(p, tets, t, rv);
+      young_u = fu < fw || (fu == fw && ru > rv);
+    }
+    const Index old = young_u ? rv : ru, young = young_u ? ru : rv;
+    parent[young] = old;
+    const double b = birth[young];
+    const double d = e >= 0 ? fv[std::size_t(e)] : kInf;
+    if (std::isfinite(b) && d > 0) {
+      Void v;
+      v.tetrahedron = young;
+      v.birth = b;
+      v.death = d;
+      v.persistence = b / d;
+      v.death_triangle = e;
+      deaths.push_back(v);
+    }
+  };
+  for (Index x : pre) link(find(parent, x), find(parent, infinite), -1);
+  for (std::size_t i = f; i-- > 0;) {
+    const Index e = order[i];
+    const Index ru = find(parent, dual.dual_edges[2 * std::size_t(e)]);
+    const Index rv = find(parent, dual.dual_edges[2 * std::size_t(e) + 1]);
+    if (ru != rv) link(ru, rv, e);
+  }
+  auto better = [](const Void& a, const Void& b) {
+    if (a.persistence != b.persistence) return a.persistence > b.persistence;
+    return a.tetrahedron < b.tetrahedron;
+  };
+  const std::size_t k = std::min(top, deaths.size());
+  std::partial_sort(deaths.begin(), deaths.begin() + k, deaths.end(), better);
+  deaths.resize(k);
+  return deaths;
+}
+
+VoidMembers::VoidMembers(const Index* neighbors, std::size_t t, const double* values)
+    : neighbors_(neighbors), n_tets_(t), values_(values), start_(t + 1, 0), inside_(t, 0),
+      queue_(t) {
+  for (std::size_t i = 0; i < t; ++i) {
+    int c = 0;
+    for (int k = 0; k < 4; ++k) {
+      const Index j = neighbors[4 * i + k];
+      c += (j < 0 || std::size_t(j) > i);
+    }
+    start_[i + 1] = start_[i] + c;
+  }
+}
+
+Index VoidMembers::face_triangle(Index x, int k) const {
+  const Index y = neighbors_[4 * std::size_t(x) + k];
+  Index owner = x;
+  int kk = k;
+  if (0 <= y && y < x) {  // listed by the smaller neighbour, at its face towards x
+    owner = y;
+    for (int m = 0; m < 4; ++m)
+      if (neighbors_[4 * std::size_t(y) + m] == x) kk = m;
+  }
+  std::int64_t e = start_[std::size_t(owner)];
+  for (int m = 0; m < kk; ++m) {
+    const Index j = neighbors_[4 * std::size_t(owner) + m];
+    if (j < 0 || j > owner) ++e;
+  }
+  return Index(e);
+}
+
+std::vector<Index> VoidMembers::operator()(const Void& v) {
+  const Index edge = v.death_triangle;
+  const double dv = values_[std::size_t(edge)];
+  inside_[std::size_t(v.tetrahedron)] = 1;
+  queue_[0] = v.tetrahedron;
+  std::size_t head = 0, tail = 1;
+  while (head < tail) {
+    const Index x = queue_[head++];
+    for (int k = 0; k < 4; ++k) {
+      const Index y = neighbors_[4 * std::size_t(x) + k];
+      if (y < 0 || inside_[std::size_t(y)]) continue;
+      const Index e = face_triangle(x, k);
+      const double w = values_[std::size_t(e)];
+      if (w > dv || (w == dv && e > edge)) {
+        inside_[std::size_t(y)] = 1;
+        queue_[tail++] = y;
+      }
+    }
+  }
+  std::vector<Index> members(queue_.begin(), queue_.begin() + std::ptrdiff_t(tail));
+  std::sort(members.begin(), members.end());
+  for (Index x : members) inside_[std::size_t(x)] = 0;
+  return members;
+}
+
+}  // namespace lexfilter
