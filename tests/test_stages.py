@@ -69,7 +69,9 @@ def test_each_stage_computed_once_and_progress_calls_never_overlap(ball, monkeyp
         rec = Reconstructor(ball, backend="qhull", progress=progress, reuse=reuse)
         r = rec.closed()
         assert len(started) == len(set(started)), started
-        assert {"order", "orientation", "faces_outward", "order_rank", "voids_16"} <= set(started)
+        # the engine's kept stages report through the same callback
+        assert {"delaunay", "orientation", "dual_graph", "order", "filtration_values",
+                "voids_16"} <= set(started)
         assert ("forest" in started) == reuse
         assert set(started) == set(rec.timings)
         rec.closed()  # everything cached: nothing starts again
@@ -79,24 +81,18 @@ def test_each_stage_computed_once_and_progress_calls_never_overlap(ball, monkeyp
     assert overlaps == []
 
 
-def test_a_stage_failing_in_the_prefetch_thread_fails_in_the_caller(ball, monkeypatch):
-    import lexfilter.reconstruction._reconstructor as module
+def test_an_error_in_the_progress_callback_stops_the_engine(ball):
+    """The engine calls progress between its stages; a callback that raises ends the
+    call with that error, and the Reconstructor stays usable."""
+    def progress(stage, seconds):
+        if stage == "order" and seconds is None:
+            raise RuntimeError("stopped by the user")
 
-    calls = []
-
-    def broken(points, triangles, vertex_ids=None):
-        calls.append(threading.current_thread().name)
-        raise RuntimeError("order failed")
-
-    monkeypatch.setenv("LEXFILTER_THREADS", "2")
-    monkeypatch.setattr(module, "sorted_triangle_order", broken)
-    monkeypatch.setattr(module, "engine_sorted_triangle_order", broken)  # what runs today
-    rec = Reconstructor(ball, backend="qhull", reuse=False)
-    with pytest.raises(RuntimeError, match="order failed"):
+    rec = Reconstructor(ball, backend="qhull", reuse=False, progress=progress)
+    with pytest.raises(RuntimeError, match="stopped by the user"):
         rec.closed()
-    # tried beside the seeds first, then again by the caller, which reports it
-    assert calls == ["lexfilter-prefetch", threading.current_thread().name]
-    assert "order" not in rec.timings
+    rec.progress = None
+    assert rec.closed().topology.watertight
 
 
 def test_a_reconstructor_survives_pickling_with_its_stages(ball):
@@ -108,7 +104,9 @@ def test_a_reconstructor_survives_pickling_with_its_stages(ball):
     assert set(again.timings) == set(rec.timings)  # the kept stages came along
     second = again.closed()
     np.testing.assert_array_equal(second.faces, first.faces)
-    assert set(second.info.timings) == {"seeds", "cut", "output", "topology"}  # nothing recomputed
+    np.testing.assert_array_equal(second.tet_labels, first.tet_labels)
+    # the triangulation came along; the engine's own stages (order, voids) are redone
+    assert not {"delaunay", "orientation"} & set(second.info.timings)
 
 
 def test_no_prefetch_thread_with_one_thread(ball, monkeypatch):

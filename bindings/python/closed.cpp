@@ -5,6 +5,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <chrono>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -136,16 +138,74 @@ std::unique_ptr<Complex> make_complex(CArray<double> points, int threads) {
   return std::make_unique<Complex>(points.data(), std::size_t(points.shape(0)), threads);
 }
 
+std::unique_ptr<Complex> adopt(CArray<double> points, CArray<double> local,
+                               CArray<std::int32_t> point_ids, CArray<double> centroid,
+                               double scale, CArray<std::int32_t> tetrahedra,
+                               CArray<std::int32_t> neighbors,
+                               CArray<std::int32_t> vertex_of_point, py::object signs,
+                               int threads) {
+  require_shape(points, 3, "points");
+  require_shape(local, 3, "local");
+  require_shape(tetrahedra, 4, "tetrahedra");
+  require_shape(neighbors, 4, "neighbors");
+  const auto n = std::size_t(points.shape(0)), t = std::size_t(tetrahedra.shape(0));
+  if (std::size_t(local.shape(0)) != n || std::size_t(point_ids.size()) != n ||
+      std::size_t(vertex_of_point.size()) != n || centroid.size() != 3 ||
+      std::size_t(neighbors.shape(0)) != t)
+    throw py::value_error("adopt: inconsistent array sizes");
+  CArray<std::int8_t> sg;
+  lexfilter::AdoptedTriangulation a;
+  if (!signs.is_none()) {
+    sg = CArray<std::int8_t>::ensure(signs);
+    if (!sg || std::size_t(sg.size()) != t) throw py::value_error("adopt: `signs` needs t entries");
+    a.signs = sg.data();
+  }
+  a.points = points.data();
+  a.n_points = n;
+  a.local = local.data();
+  a.point_ids = point_ids.data();
+  for (int k = 0; k < 3; ++k) a.centroid[k] = centroid.data()[k];
+  a.scale = scale;
+  a.tetrahedra = tetrahedra.data();
+  a.neighbors = neighbors.data();
+  a.n_tets = t;
+  a.vertex_of_point = vertex_of_point.data();
+  py::gil_scoped_release nogil;
+  return std::make_unique<Complex>(a, threads);
+}
+
+// progress(stage, None) when a stage starts and progress(stage, seconds) when
+// it ends, called with the GIL held; an exception in it stops the engine
+lexfilter::Progress python_progress(py::object progress) {
+  if (progress.is_none()) return {};
+  // stages nest (the seeds locate points, find voids): one start time per name
+  using Clock = std::chrono::steady_clock;
+  auto started = std::make_shared<std::map<std::string, Clock::time_point>>();
+  return [progress, started](const char* stage, double fraction) {
+    py::gil_scoped_acquire gil;
+    if (fraction == 0.0) {
+      (*started)[stage] = Clock::now();
+      progress(stage, py::none());
+    } else {
+      const double seconds =
+          std::chrono::duration<double>(Clock::now() - (*started)[stage]).count();
+      progress(stage, seconds);
+    }
+    return true;
+  };
+}
+
 py::dict reconstruct(Complex& c, const std::string& seeds, py::object inside,
                      py::object outside, py::object normals, py::object regions,
                      double min_persistence, std::size_t max_normal_seeds,
-                     std::size_t top_voids, bool reuse) {
+                     std::size_t top_voids, bool reuse, py::object progress) {
   Call call = make_call(c.n_points(), seeds, inside, outside, normals, regions, min_persistence,
                         max_normal_seeds, top_voids);
   lexfilter::ClosedResult r;
+  const lexfilter::Progress report = python_progress(progress);
   {
     py::gil_scoped_release nogil;
-    r = c.reconstruct(call.input, reuse);
+    r = c.reconstruct(call.input, reuse, report);
   }
   return result_dict(std::move(r));
 }
@@ -161,6 +221,11 @@ the dual graph; the triangle order, filtration values, voids, locator and
 spanning forest follow on first use. Arrays are in the internal numbering
 (point_ids maps internal vertex -> input row) unless said otherwise.)doc")
       .def(py::init(&make_complex), py::arg("points"), py::arg("threads") = 0)
+      .def_static("adopt", &adopt, py::arg("points"), py::arg("local"), py::arg("point_ids"),
+                  py::arg("centroid"), py::arg("scale"), py::arg("tetrahedra"),
+                  py::arg("neighbors"), py::arg("vertex_of_point"), py::arg("signs") = py::none(),
+                  py::arg("threads") = 0,
+                  "A complex on a triangulation computed elsewhere (internal numbering).")
       .def_property_readonly("n_points", &Complex::n_points)
       .def_property_readonly("point_ids", [](const Complex& c) {
         const auto& v = c.prepared().point_ids;
@@ -174,6 +239,10 @@ spanning forest follow on first use. Arrays are in the internal numbering
         const double* x = c.prepared().centroid;
         return copy_of(std::vector<double>(x, x + 3), {3});
       })
+      .def_property_readonly("dropped_points", [](const Complex& c) {
+        const auto& v = c.dropped_points();
+        return copy_of(v, {py::ssize_t(v.size())});
+      }, "Input rows that are not vertices (duplicates), ascending.")
       .def_property_readonly("scale", [](const Complex& c) { return c.prepared().scale; })
       .def("tetrahedralization", [](const Complex& c) {
         const auto& t = c.tetrahedralization();
@@ -242,7 +311,9 @@ spanning forest follow on first use. Arrays are in the internal numbering
            py::arg("normals") = py::none(), py::arg("regions") = py::none(),
            py::arg("min_persistence") = 2.0, py::arg("max_normal_seeds") = 4096,
            py::arg("top_voids") = 16, py::arg("reuse") = false,
-           "Seeds, cut, faces, topology: a dict (see reconstruct_closed).")
+           py::arg("progress") = py::none(),
+           "Seeds, cut, faces, topology: a dict (see reconstruct_closed). progress(stage, "
+           "None) / progress(stage, seconds) around each stage, GIL held.")
       .def("oriented_faces", [](Complex& c, CArray<std::int32_t> labels) {
         if (labels.ndim() != 1 ||
             std::size_t(labels.shape(0)) != c.tetrahedralization().n_tetrahedra() + 1)

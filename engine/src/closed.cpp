@@ -55,11 +55,9 @@ void ClosedComplex::State::to_local(const double* q, std::size_t k,
 const PointLocator& ClosedComplex::State::point_locator() {
   if (!locator)
     stage("locator", [&] {
-      locator = std::make_unique<PointLocator>(prep.local.data(), tt.tetrahedra.data(),
-                                               tt.neighbors.data(), tt.n_tetrahedra());
-      vertex_tet.assign(prep.point_ids.size(), 0);
-      for (std::size_t i = tt.tetrahedra.size(); i-- > 0;)
-        vertex_tet[std::size_t(tt.tetrahedra[i])] = Index(i / 4);
+      locator = std::make_unique<PointLocator>(prep.local.data(), prep.local.size() / 3,
+                                               tt.tetrahedra.data(), tt.neighbors.data(),
+                                               tt.n_tetrahedra());
     });
   return *locator;
 }
@@ -88,12 +86,44 @@ ClosedComplex::ClosedComplex(const double* points, std::size_t n, int threads,
   s.progress = {};
 }
 
+ClosedComplex::ClosedComplex(const AdoptedTriangulation& a, int threads)
+    : s_(std::make_unique<State>()) {
+  State& s = *s_;
+  const std::size_t n = a.n_points, t = a.n_tets;
+  s.threads = stage_threads(threads, n);
+  s.input_points.assign(a.points, a.points + 3 * n);
+  std::copy(a.centroid, a.centroid + 3, s.prep.centroid);
+  s.prep.scale = a.scale;
+  s.prep.local.assign(a.local, a.local + 3 * n);
+  s.prep.point_ids.assign(a.point_ids, a.point_ids + n);
+  s.prep.internal_ids.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Index row = a.point_ids[i];
+    if (row < 0 || std::size_t(row) >= n) throw InvalidInputError("`point_ids` is not a permutation");
+    s.prep.internal_ids[std::size_t(row)] = Index(i);
+  }
+  s.tt.tetrahedra.assign(a.tetrahedra, a.tetrahedra + 4 * t);
+  s.tt.neighbors.assign(a.neighbors, a.neighbors + 4 * t);
+  for (Index v : s.tt.tetrahedra)
+    if (v < 0 || std::size_t(v) >= n) throw InvalidInputError("`tetrahedra` has a vertex out of range");
+  s.tt.vertex_of_point.assign(a.vertex_of_point, a.vertex_of_point + n);
+  if (a.signs) s.signs.assign(a.signs, a.signs + t);
+  for (std::size_t i = 0; i < n; ++i)
+    if (s.tt.vertex_of_point[i] != Index(i)) s.dropped_rows.push_back(s.prep.point_ids[i]);
+  std::sort(s.dropped_rows.begin(), s.dropped_rows.end());
+  s.stage("dual_graph", [&] {
+    s.dual = dual_graph(s.tt.tetrahedra.data(), s.tt.neighbors.data(), t,
+                        stage_threads(threads, t));
+  });
+}
+
 ClosedComplex::~ClosedComplex() = default;
 
 std::size_t ClosedComplex::n_points() const { return s_->prep.point_ids.size(); }
 const PreparedPoints& ClosedComplex::prepared() const { return s_->prep; }
 const Tetrahedralization& ClosedComplex::tetrahedralization() const { return s_->tt; }
 const DualGraph& ClosedComplex::dual() const { return s_->dual; }
+const std::vector<Index>& ClosedComplex::dropped_points() const { return s_->dropped_rows; }
 const std::vector<std::pair<std::string, double>>& ClosedComplex::stage_timings() const {
   return s_->timings;
 }
@@ -165,11 +195,7 @@ std::vector<Index> ClosedComplex::locate(const double* xyz, std::size_t k) {
   std::vector<double> local;
   s.to_local(xyz, k, local);
   std::vector<Index> out(k);
-  Index start = 0;
-  for (std::size_t i = 0; i < k; ++i) {
-    out[i] = loc.locate(local.data() + 3 * i, start);
-    if (out[i] >= 0) start = out[i];
-  }
+  for (std::size_t i = 0; i < k; ++i) out[i] = loc.locate(local.data() + 3 * i);
   return out;
 }
 
@@ -190,6 +216,7 @@ std::vector<std::int32_t> ClosedComplex::oriented_faces(const std::int32_t* labe
     while (tet[k] != o) ++k;
     Index face[3];
     outward_face(tet, k, face);
+    if (!s.signs.empty() && s.signs[std::size_t(x)] < 0) std::swap(face[1], face[2]);
     for (Index& a : face) a = ids[std::size_t(a)];
     smallest_first(face);
     faces.insert(faces.end(), face, face + 3);

@@ -20,6 +20,7 @@ struct ClosedComplex::State {
   PreparedPoints prep;
   Tetrahedralization tt;             // internal numbering, vertex_of_point kept
   DualGraph dual;
+  std::vector<std::int8_t> signs;    // empty: every row positively oriented (CGAL)
   std::vector<Index> dropped_rows;   // input rows that are not vertices, ascending
   int threads = 1;
   Progress progress;                 // of the running call
@@ -32,7 +33,6 @@ struct ClosedComplex::State {
   std::map<std::size_t, std::vector<Void>> voids;
   std::unique_ptr<VoidMembers> members;
   std::unique_ptr<PointLocator> locator;
-  std::vector<Index> vertex_tet;     // one tetrahedron around each vertex (walk starts)
   bool has_forest = false;
   std::vector<std::int32_t> forest;  // 2 k endpoints, smallest edge first
 

@@ -2,55 +2,98 @@
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
+#include <cmath>
+
 namespace lexfilter {
 
 namespace {
+
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point = Kernel::Point_3;
+
+constexpr int kFaces[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
+
+// _locate._orient: det[a - q, b - q, c - q], in that arithmetic
+inline double orient(const double* p, Index a, Index b, Index c, const double* q) {
+  const double* pa = p + 3 * std::size_t(a);
+  const double* pb = p + 3 * std::size_t(b);
+  const double* pc = p + 3 * std::size_t(c);
+  const double ax = pa[0] - q[0], ay = pa[1] - q[1], az = pa[2] - q[2];
+  const double bx = pb[0] - q[0], by = pb[1] - q[1], bz = pb[2] - q[2];
+  const double cx = pc[0] - q[0], cy = pc[1] - q[1], cz = pc[2] - q[2];
+  return ax * (by * cz - bz * cy) - ay * (bx * cz - bz * cx) + az * (bx * cy - by * cx);
+}
+
 }  // namespace
 
-PointLocator::PointLocator(const double* points, const Index* tetrahedra,
-                           const Index* neighbors, std::size_t n_tets,
-                           const std::int8_t* signs)
-    : points_(points), tets_(tetrahedra), nbrs_(neighbors), n_tets_(n_tets), signs_(signs) {}
+PointLocator::PointLocator(const double* points, std::size_t n, const Index* tetrahedra,
+                           const Index* neighbors, std::size_t n_tets)
+    : points_(points), n_(n), tets_(tetrahedra), nbrs_(neighbors), n_tets_(n_tets),
+      incident_(n, -1) {
+  max_steps_ = std::size_t(20 * std::pow(double(n_tets), 1.0 / 3)) + 1000;
+  for (std::size_t i = 0; i < 4 * n_tets; ++i) incident_[std::size_t(tets_[i])] = Index(i / 4);
+}
 
-// orientation of tetrahedron `tet` with vertex k replaced by q, times the
-// row's own sign: -1 when q is strictly beyond face k
-int PointLocator::side(Index tet, int k, const double* q) const {
-  Point p[4];
-  const Index* t = tets_ + 4 * std::size_t(tet);
-  for (int m = 0; m < 4; ++m) {
-    const double* x = m == k ? q : points_ + 3 * std::size_t(t[m]);
-    p[m] = Point(x[0], x[1], x[2]);
+Index PointLocator::nearest_vertex(const double* q) const {
+  Index best = -1;
+  double best_d = INFINITY;
+  for (std::size_t v = 0; v < n_; ++v) {
+    if (incident_[v] < 0) continue;
+    const double* x = points_ + 3 * v;
+    const double dx = q[0] - x[0], dy = q[1] - x[1], dz = q[2] - x[2];
+    const double d = (dx * dx + dy * dy) + dz * dz;
+    if (d < best_d || best < 0) {
+      best_d = d;
+      best = Index(v);
+    }
   }
-  const int s = int(CGAL::orientation(p[0], p[1], p[2], p[3]));
-  return signs_ ? s * int(signs_[tet]) : s;
+  return best;
 }
 
 Index PointLocator::exhaustive(const double* q) const {
+  const Point Q(q[0], q[1], q[2]);
   for (std::size_t i = 0; i < n_tets_; ++i) {
+    Point p[4];
+    for (int m = 0; m < 4; ++m) {
+      const double* x = points_ + 3 * std::size_t(tets_[4 * i + m]);
+      p[m] = Point(x[0], x[1], x[2]);
+    }
+    const auto o = CGAL::orientation(p[0], p[1], p[2], p[3]);
+    if (o == CGAL::COPLANAR) continue;
     bool in = true;
-    for (int k = 0; k < 4 && in; ++k) in = side(Index(i), k, q) >= 0;
+    for (int k = 0; k < 4 && in; ++k) {
+      Point r[4] = {p[0], p[1], p[2], p[3]};
+      r[k] = Q;
+      const auto s = CGAL::orientation(r[0], r[1], r[2], r[3]);
+      in = s == o || s == CGAL::COPLANAR;
+    }
     if (in) return Index(i);
   }
   return -1;
 }
 
-Index PointLocator::locate(const double* q, Index start) const {
-  if (n_tets_ == 0) return -1;
-  Index x = (start >= 0 && std::size_t(start) < n_tets_) ? start : 0;
-  const std::size_t limit = 4 * n_tets_ + 16;
-  for (std::size_t step = 0; step < limit; ++step) {
-    int beyond = -1;
-    for (int k = 0; k < 4; ++k)
-      if (side(x, k, q) < 0) {
-        beyond = k;
+Index PointLocator::locate_from(const double* q, Index vertex) const {
+  if (n_tets_ == 0 || vertex < 0) return -1;
+  Index t = incident_[std::size_t(vertex)];
+  if (t < 0) t = 0;
+  for (std::size_t step = 0; step < max_steps_; ++step) {
+    bool moved = false;
+    // the starting face rotates with the step count (no cycling)
+    for (std::size_t kk = 0; kk < 4; ++kk) {
+      const int k = int((kk + std::size_t(t) + step) % 4);
+      const Index* tet = tets_ + 4 * std::size_t(t);
+      const Index a = tet[kFaces[k][0]], b = tet[kFaces[k][1]], c = tet[kFaces[k][2]];
+      const double sv = orient(points_, a, b, c, points_ + 3 * std::size_t(tet[k]));
+      const double sq = orient(points_, a, b, c, q);
+      if (sv == 0.0) continue;  // flat tetrahedron: this face tells nothing
+      if ((sv > 0.0 && sq < 0.0) || (sv < 0.0 && sq > 0.0)) {
+        t = nbrs_[4 * std::size_t(t) + k];
+        moved = true;
         break;
       }
-    if (beyond < 0) return x;
-    const Index y = nbrs_[4 * std::size_t(x) + beyond];
-    if (y < 0) return -1;  // strictly beyond a hull face: outside the convex hull
-    x = y;
+    }
+    if (!moved) return t;
+    if (t < 0) return -1;
   }
   return exhaustive(q);
 }

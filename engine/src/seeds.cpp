@@ -109,27 +109,39 @@ NormalSeeds normal_seeds(ClosedComplex& c, ClosedComplex::State& s, const double
   const std::size_t num = std::min(max_seeds, ok.size());
   std::vector<std::size_t> rows(num);
   const double stop = double(ok.size() - 1);
+  // (num == 1: the start; else the end exactly and i * step before it)
   const double step = num > 1 ? stop / double(num - 1) : 0.0;
   for (std::size_t i = 0; i < num; ++i)
-    rows[i] = ok[i + 1 == num ? ok.size() - 1 : std::size_t(double(i) * step)];
+    rows[i] = ok[num > 1 && i + 1 == num ? ok.size() - 1 : std::size_t(double(i) * step)];
   // distance of each to the nearest other point: a Delaunay neighbour, or
   // 0 for a point with an exact copy
   const PreparedPoints& prep = s.prep;
   std::vector<double> nearest(n, -1.0);  // by internal vertex, -1: not asked
   for (std::size_t r : rows) nearest[std::size_t(prep.internal_ids[r])] = INFINITY;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Index v = s.tt.vertex_of_point[i];
-    if (v != Index(i)) {
-      if (nearest[i] >= 0) nearest[i] = 0.0;
-      if (nearest[std::size_t(v)] >= 0) nearest[std::size_t(v)] = 0.0;
-    }
-  }
   const double* p = prep.local.data();
   auto dist = [p](Index a, Index b) {
     const double dx = p[3 * a] - p[3 * b], dy = p[3 * a + 1] - p[3 * b + 1],
                  dz = p[3 * a + 2] - p[3 * b + 2];
     return std::sqrt((dx * dx + dy * dy) + dz * dz);
   };
+  std::vector<Index> asked;
+  for (std::size_t i = 0; i < n; ++i)
+    if (nearest[i] >= 0) asked.push_back(Index(i));
+  for (std::size_t i = 0; i < n; ++i) {
+    const Index v = s.tt.vertex_of_point[i];
+    if (v == Index(i)) continue;
+    if (dist(Index(i), v) == 0.0) {  // an exact copy
+      if (nearest[i] >= 0) nearest[i] = 0.0;
+      if (nearest[std::size_t(v)] >= 0) nearest[std::size_t(v)] = 0.0;
+      continue;
+    }
+    // a point the triangulation left out (qhull's "coplanar"): by brute force
+    for (Index a : asked)
+      if (a != Index(i)) nearest[std::size_t(a)] = std::min(nearest[std::size_t(a)], dist(a, Index(i)));
+    if (nearest[i] > 0)
+      for (std::size_t j = 0; j < n; ++j)
+        if (j != i) nearest[i] = std::min(nearest[i], dist(Index(i), Index(j)));
+  }
   const Index* tets = s.tt.tetrahedra.data();
   for (std::size_t j = 0; j < s.tt.n_tetrahedra(); ++j)
     for (int a = 0; a < 4; ++a) {
@@ -139,8 +151,8 @@ NormalSeeds normal_seeds(ClosedComplex& c, ClosedComplex::State& s, const double
         if (b != a) nearest[std::size_t(va)] = std::min(nearest[std::size_t(va)],
                                                         dist(va, tets[4 * j + b]));
     }
-  // both offsets of a sample walk from a tetrahedron of its vertex: equal
-  // queries (a point with a copy: offset 0) get the same tetrahedron
+  // both offsets of a sample walk from a tetrahedron of its vertex, the
+  // nearest vertex of both (they are half the nearest distance away)
   const PointLocator& loc = s.point_locator();
   std::vector<Index> t_in(num), t_out(num);
   std::vector<double> q(6), local;
@@ -154,8 +166,8 @@ NormalSeeds normal_seeds(ClosedComplex& c, ClosedComplex::State& s, const double
       q[3 + k] = s.input_points[3 * r + k] + eps * unit;
     }
     s.to_local(q.data(), 2, local);
-    t_in[i] = loc.locate(local.data(), s.vertex_tet[std::size_t(vertex)]);
-    t_out[i] = loc.locate(local.data() + 3, s.vertex_tet[std::size_t(vertex)]);
+    t_in[i] = loc.locate_from(local.data(), vertex);
+    t_out[i] = loc.locate_from(local.data() + 3, vertex);
   }
   for (Index& x : t_out)
     if (x < 0) x = s.infinite();

@@ -8,35 +8,23 @@ peeling (issue 6: interactive seeding).
 
 import threading
 import time
+import warnings
 
-import numba
 import numpy as np
 
+from .._errors import LexfilterWarning
 from ..core._validation import as_flag, as_points
-from ..geometry._delaunay import delaunay_3d
-from ..geometry._dual import delaunay_dual_graph, engine_dual_graph
-from ..geometry._order import engine_sorted_triangle_order, sorted_triangle_order
-from ..geometry._orientation import tetrahedron_signs
 
 __all__ = ["Reconstructor"]
 
 
-@numba.njit(cache=True, nogil=True)
 def _incidence(tets, n):
-    """CSR of the tetrahedra around each vertex by counting sort (ascending per vertex)."""
+    """CSR of the tetrahedra around each vertex (ascending per vertex): a stable sort
+    of the corners by vertex."""
+    flat = tets.ravel()
     indptr = np.zeros(n + 1, dtype=np.int64)
-    for v in tets.ravel():
-        indptr[v + 1] += 1
-    for i in range(n):
-        indptr[i + 1] += indptr[i]
-    fill = indptr[:-1].copy()
-    out = np.empty(tets.size, dtype=np.int64)
-    for t in range(tets.shape[0]):
-        for k in range(4):
-            v = tets[t, k]
-            out[fill[v]] = t
-            fill[v] += 1
-    return indptr, out
+    np.cumsum(np.bincount(flat, minlength=n), out=indptr[1:])
+    return indptr, np.argsort(flat, kind="stable") // tets.shape[1]
 
 
 #: Extent (largest absolute centred coordinate) inside which the geometry runs on
@@ -160,12 +148,21 @@ class Reconstructor:
         state = self.__dict__.copy()
         for k in ("_locks", "_locks_lock", "_progress_lock"):
             del state[k]
+        if "engine" in self._cache:  # the engine's complex travels as its triangulation
+            cache = dict(self._cache)
+            del cache["engine"]
+            state["_cache"] = cache
+            state["_engine_arrays"] = self._engine_arrays()
         return state
 
     def __setstate__(self, state):
+        arrays = state.pop("_engine_arrays", None)
         self.__dict__.update(state)
         self._locks, self._locks_lock = {}, threading.Lock()
         self._progress_lock = threading.Lock()
+        if arrays is not None:  # the triangulation as it was; the engine's stages anew
+            from .. import _engine
+            self._cache["engine"] = _engine.ClosedComplex.adopt(**arrays)
 
     def _report(self, name, seconds):
         if self.progress is not None:
@@ -242,34 +239,135 @@ class Reconstructor:
         """Internal vertex indices of input rows (any shape)."""
         return self.internal_ids[rows]
 
+    def _engine_arrays(self):
+        """What :meth:`ClosedComplex.adopt` needs: the triangulation in the internal numbering."""
+        t = self.tetrahedralization
+        vop = np.arange(self.n_points, dtype=np.int32)
+        vop[t.dropped] = t.represented_by
+        signs = None if t.backend == "cgal" else self.signs.astype(np.int8)
+        return dict(points=self.points, local=self._local,
+                    point_ids=self.point_ids.astype(np.int32), centroid=self.centroid,
+                    scale=self.scale, tetrahedra=t.tetrahedra.astype(np.int32),
+                    neighbors=t.neighbors.astype(np.int32), vertex_of_point=vop, signs=signs)
+
+    def _adopted(self, arrays, stage):
+        """An engine complex on `arrays` (timed and reported as `stage`)."""
+        from .. import _engine
+        self._report(stage, None)
+        t0 = time.perf_counter()
+        complex_ = _engine.ClosedComplex.adopt(**arrays)
+        self.timings[stage] = time.perf_counter() - t0
+        self._report(stage, self.timings[stage])
+        return complex_
+
+    @property
+    def backend(self):
+        """The Delaunay backend that runs: ``"cgal"`` or ``"qhull"`` (errors as
+        :func:`lexfilter.geometry.delaunay_3d` raises them)."""
+        from .._errors import BackendUnavailableError, InvalidInputError
+        from ..geometry._delaunay import BACKENDS, _cgal_built
+        b = self.backend_requested
+        if not isinstance(b, str) or b not in BACKENDS:
+            raise InvalidInputError(f"`backend` must be one of {BACKENDS}, got {b!r}")
+        if b == "auto":
+            return "cgal" if _cgal_built() else "qhull"
+        if b == "cgal" and not _cgal_built():
+            raise BackendUnavailableError(
+                "backend='cgal' requested but the CGAL extension is not built; install "
+                "libcgal-dev libgmp-dev libtbb-dev and reinstall lexfilter, or use backend='qhull'")
+        return b
+
+    @property
+    def engine(self):
+        """The C++ engine's :class:`ClosedComplex` of the cloud (seeds, voids, cut,
+        faces), on its own CGAL triangulation (``backend="cgal"``) or on qhull's."""
+        if "engine" in self._cache:
+            return self._cache["engine"]
+        if self.backend == "qhull":
+            self.tetrahedralization, self.signs  # noqa: B018 - timed on their own
+        with self._locks_lock:
+            lock = self._locks.setdefault("engine", threading.Lock())
+        with lock:
+            if "engine" not in self._cache and self.backend == "qhull":
+                self._cache["engine"] = self._adopted(self._engine_arrays(), "dual_graph")
+        if "engine" in self._cache:
+            return self._cache["engine"]
+        with self._locks_lock:
+            lock = self._locks.setdefault("engine", threading.Lock())
+        with lock:
+            if "engine" not in self._cache:
+                from .. import _engine
+                from .._memory import check_memory
+                check_memory(self.n_points, "cgal", max_memory=self.max_memory,
+                             check=self.check_memory)
+                self._report("delaunay", None)
+                complex_ = _engine.ClosedComplex(self.points)
+                stages = dict(complex_.stage_timings())
+                for name in ("delaunay", "dual_graph"):  # what the engine built
+                    self.timings[name] = stages[name]
+                self._report("delaunay", stages["delaunay"])
+                n_dropped = complex_.dropped_points.size
+                if n_dropped:  # as lexfilter.geometry.delaunay_3d warns
+                    warnings.warn(
+                        f"{n_dropped} of {self.n_points} points are not vertices of the "
+                        f"Delaunay triangulation (duplicates or numerically coplanar); they are "
+                        f"reported in info and absent from the mesh", LexfilterWarning,
+                        stacklevel=4)
+                self._cache["engine"] = complex_
+        return self._cache["engine"]
+
     @property
     def tetrahedralization(self):
         def build():
+            from ..geometry._delaunay import Tetrahedralization, delaunay_3d
+            if self.backend == "cgal":  # the engine's triangulation, as int64 arrays
+                tets, nbrs, vop = self.engine.tetrahedralization()
+                dropped = np.flatnonzero(vop != np.arange(self.n_points))
+                return Tetrahedralization(tets.astype(np.int64), nbrs.astype(np.int64),
+                                          self.n_points, dropped, vop[dropped].astype(np.int64),
+                                          "cgal", self.timings["delaunay"])
             from .._memory import check_memory
             from ._warmup import start_warm_up
             check_memory(self.n_points, self.backend_requested, max_memory=self.max_memory,
                          check=self.check_memory)
             warm = start_warm_up(self._next_kind, self.n_points, reuse=self.reuse)
             try:
-                return delaunay_3d(self._local, backend=self.backend_requested)
+                return delaunay_3d(self._local, backend="qhull")
             finally:
                 if warm is not None:  # no thread outlives the stage
                     warm.join()
+        if "delaunay" in self._cache:
+            return self._cache["delaunay"]
+        if self.backend == "cgal":
+            self.engine  # noqa: B018 - times the Delaunay stage itself
+            value = build()
+            self._cache.setdefault("delaunay", value)
+            return self._cache["delaunay"]
         return self._stage("delaunay", build)
 
     @property
     def dual(self):
         def build():
+            from ..geometry._dual import DualGraph, delaunay_dual_graph, engine_dual_graph
+            if self.backend == "cgal" or "engine" in self._cache:
+                tri, edges, opp, n_tets = self.engine.dual_graph()
+                return DualGraph(tri, edges, opp, int(n_tets))
             t = self.tetrahedralization
             if _fits_engine(t.tetrahedra.shape[0], self.n_points):  # C++, same arrays
                 return engine_dual_graph(t.tetrahedra, t.neighbors)
             return delaunay_dual_graph(t.tetrahedra, t.neighbors, check=False)  # ours: symmetric
+        if self.backend == "cgal" and "dual_graph" not in self._cache:
+            self.engine  # noqa: B018 - the engine built (and timed) it
+            self._cache.setdefault("dual_graph", build())
         return self._stage("dual_graph", build, ("tetrahedralization",))
 
     @property
     def order(self):
         """Triangle order (indices into ``dual.triangles``, smallest first)."""
         def build():
+            from ..geometry._order import engine_sorted_triangle_order, sorted_triangle_order
+            if "engine" in self._cache or self.backend == "cgal":
+                return self.engine.order().astype(np.int64)  # the engine keeps it too
             tri = self.dual.triangles
             if _fits_engine(tri.shape[0], self.n_points):  # C++, the same permutation
                 return engine_sorted_triangle_order(self._local, tri, self.point_ids)
@@ -307,21 +405,21 @@ class Reconstructor:
             t = self.tetrahedralization
             if t.backend == "cgal":  # CGAL's cells are positively oriented (exact predicate)
                 return np.ones(t.tetrahedra.shape[0], dtype=np.int8)
+            from ..geometry._orientation import tetrahedron_signs
             return tetrahedron_signs(self._local, t.tetrahedra, t.neighbors)
         return self._stage("orientation", build, ("tetrahedralization",))
 
     @property
     def filtration_values(self):
-        from ._autoseeds import delaunay_radius_values
-        return self._stage("filtration_values", lambda: delaunay_radius_values(
-            self._local, self.tetrahedralization.tetrahedra, self.dual), ("dual",))
+        """``(tet_values, triangle_values)``: the Delaunay-radius filtration (DESIGN §5)."""
+        return self._stage("filtration_values", lambda: self.engine.filtration_values(),
+                           ("engine",))
 
     def voids(self, top=16):
-        from ._autoseeds import persistent_voids
-        t = self.tetrahedralization
-        return self._stage(f"voids_{top}", lambda: persistent_voids(
-            self._local, t.tetrahedra, t.neighbors, self.dual, values=self.filtration_values,
-            top=top), ("filtration_values",))
+        """The `top` most persistent enclosed voids (:class:`Void`, most persistent first)."""
+        from ._autoseeds import voids_from_engine
+        return self._stage(f"voids_{top}", lambda: voids_from_engine(self.engine, top),
+                           ("engine",))
 
     @property
     def locator(self):
@@ -341,6 +439,8 @@ class Reconstructor:
     def locate(self, queries):
         """Tetrahedron containing each query point (original coordinates); -1 outside."""
         q = as_points(queries, "queries", min_points=0)
+        if "engine" in self._cache or self.backend == "cgal":  # the engine's exact walk
+            return self.engine.locate(q).astype(np.int64)
         local = q - self.centroid
         if self.scale != 1.0:
             local *= self.scale

@@ -98,6 +98,22 @@ struct ClosedResult {
 // indices), as lexfilter.reconstruction.surface_topology computes them.
 Topology surface_topology(const std::int32_t* faces, std::size_t m);
 
+// A triangulation computed elsewhere (the Python API's qhull backend), in
+// the internal numbering of prepare_points, viewed during construction only.
+struct AdoptedTriangulation {
+  const double* points = nullptr;          // (n, 3) input rows
+  std::size_t n_points = 0;
+  const double* local = nullptr;           // (n, 3) the triangulated coordinates
+  const Index* point_ids = nullptr;        // (n,) internal vertex -> input row
+  double centroid[3] = {0.0, 0.0, 0.0};
+  double scale = 1.0;
+  const Index* tetrahedra = nullptr;       // (t, 4)
+  const Index* neighbors = nullptr;        // (t, 4), -1 across the hull
+  std::size_t n_tets = 0;
+  const Index* vertex_of_point = nullptr;  // (n,) the vertex standing for each point
+  const std::int8_t* signs = nullptr;      // (t,) +1 / -1 row orientation; nullptr: all +1
+};
+
 // The stages of one cloud, computed on first use and kept: Delaunay and the
 // dual graph at construction, then the triangle order, filtration values,
 // voids, point locator and (with reuse) the maximum spanning forest.
@@ -108,6 +124,8 @@ class ClosedComplex {
   // them (spatial.hpp), triangulates. threads: 0 = the engine's default.
   ClosedComplex(const double* points, std::size_t n, int threads = 0,
                 const Progress& progress = {});
+  // Adopts a triangulation (copied); the dual graph is built here.
+  ClosedComplex(const AdoptedTriangulation& adopted, int threads = 0);
   ~ClosedComplex();
   ClosedComplex(const ClosedComplex&) = delete;
   ClosedComplex& operator=(const ClosedComplex&) = delete;
@@ -116,6 +134,7 @@ class ClosedComplex {
   const PreparedPoints& prepared() const;
   const Tetrahedralization& tetrahedralization() const;  // internal numbering
   const DualGraph& dual() const;
+  const std::vector<Index>& dropped_points() const;  // input rows, ascending
   const std::vector<Index>& order();            // triangles, smallest first
   const std::vector<double>& tet_values();      // filtration (voids.hpp)
   const std::vector<double>& triangle_values();
