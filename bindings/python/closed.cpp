@@ -265,13 +265,17 @@ spanning forest follow on first use. Arrays are in the internal numbering
         return copy_of(*o, {py::ssize_t(o->size())});
       }, "Triangle indices, smallest first (int32 copy).")
       .def("filtration_values", [](Complex& c) {
+        // every call that takes the complex's lock does so without the GIL
+        // (a running reconstruct holds the lock and wants the GIL for progress)
+        const std::vector<double>* tv;
+        const std::vector<double>* fv;
         {
           py::gil_scoped_release nogil;
-          c.tet_values();
+          tv = &c.tet_values();
+          fv = &c.triangle_values();
         }
-        return py::make_tuple(copy_of(c.tet_values(), {py::ssize_t(c.tet_values().size())}),
-                              copy_of(c.triangle_values(),
-                                      {py::ssize_t(c.triangle_values().size())}));
+        return py::make_tuple(copy_of(*tv, {py::ssize_t(tv->size())}),
+                              copy_of(*fv, {py::ssize_t(fv->size())}));
       }, "(tet_values, triangle_values) float64 copies (voids.hpp).")
       .def("voids", [](Complex& c, std::size_t top) {
         const std::vector<lexfilter::Void>* v;

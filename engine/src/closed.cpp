@@ -130,6 +130,7 @@ const std::vector<std::pair<std::string, double>>& ClosedComplex::stage_timings(
 
 const std::vector<Index>& ClosedComplex::order() {
   State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
   if (!s.has_order)
     s.stage("order", [&] {
       // in the input numbering: the tie rule compares the caller's indices
@@ -148,6 +149,7 @@ const std::vector<Index>& ClosedComplex::order() {
 
 const std::vector<double>& ClosedComplex::tet_values() {
   State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
   if (!s.has_values)
     s.stage("filtration_values", [&] {
       delaunay_radius_values(s.prep.local.data(), s.tt.tetrahedra.data(), s.tt.n_tetrahedra(),
@@ -159,12 +161,14 @@ const std::vector<double>& ClosedComplex::tet_values() {
 }
 
 const std::vector<double>& ClosedComplex::triangle_values() {
+  const std::lock_guard<std::recursive_mutex> lock(s_->mutex);
   tet_values();
   return s_->triangle_values;
 }
 
 const std::vector<Void>& ClosedComplex::voids(std::size_t top) {
   State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
   auto it = s.voids.find(top);
   if (it != s.voids.end()) return it->second;
   tet_values();
@@ -179,6 +183,7 @@ const std::vector<Void>& ClosedComplex::voids(std::size_t top) {
 
 std::vector<Index> ClosedComplex::void_members(const Void& v) {
   State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
   tet_values();
   if (v.tetrahedron < 0 || std::size_t(v.tetrahedron) >= s.tt.n_tetrahedra() ||
       v.death_triangle < 0 || std::size_t(v.death_triangle) >= s.dual.n_triangles())
@@ -191,6 +196,7 @@ std::vector<Index> ClosedComplex::void_members(const Void& v) {
 
 std::vector<Index> ClosedComplex::locate(const double* xyz, std::size_t k) {
   State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
   const PointLocator& loc = s.point_locator();
   std::vector<double> local;
   s.to_local(xyz, k, local);
@@ -201,6 +207,7 @@ std::vector<Index> ClosedComplex::locate(const double* xyz, std::size_t k) {
 
 std::vector<std::int32_t> ClosedComplex::oriented_faces(const std::int32_t* labels) {
   State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
   const std::vector<Index>& ord = order();
   const std::vector<Index>& ids = s.prep.point_ids;
   std::vector<std::int32_t> faces;
@@ -229,6 +236,7 @@ std::vector<std::int32_t> ClosedComplex::oriented_faces(const std::int32_t* labe
 ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
                                         const Progress& progress) {
   State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
   s.progress = progress;
   struct Reset {
     State& s;

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <utility>
 #include <vector>
@@ -24,6 +25,9 @@ struct ClosedComplex::State {
   std::vector<Index> dropped_rows;   // input rows that are not vertices, ascending
   int threads = 1;
   Progress progress;                 // of the running call
+  // one call at a time (a front end may ask from two threads: the Python
+  // API computes the order beside other work); recursive: stages nest
+  std::recursive_mutex mutex;
   std::vector<std::pair<std::string, double>> timings;
 
   bool has_order = false;

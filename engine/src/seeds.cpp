@@ -188,6 +188,7 @@ NormalSeeds normal_seeds(ClosedComplex& c, ClosedComplex::State& s, const double
 
 SeedReport ClosedComplex::resolve_seeds(const ClosedInput& in) {
   State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
   const Index inf = s.infinite();
   std::string source = in.seeds;
   if (std::find(std::begin(kSources), std::end(kSources), source) == std::end(kSources))

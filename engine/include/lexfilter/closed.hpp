@@ -117,7 +117,7 @@ struct AdoptedTriangulation {
 // The stages of one cloud, computed on first use and kept: Delaunay and the
 // dual graph at construction, then the triangle order, filtration values,
 // voids, point locator and (with reuse) the maximum spanning forest.
-// Not thread-safe: one call at a time.
+// Calls from several threads are serialised (one runs at a time).
 class ClosedComplex {
  public:
   // Checks the points (InvalidInputError, DegenerateInputError), numbers
