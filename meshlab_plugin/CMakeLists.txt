@@ -143,7 +143,8 @@ endif()
 if(LEXFILTER_ENGINE_TEST_DOUBLE)
   # the same adapter on a stand-in reconstruct_closed, for tests of loading,
   # registration, parameters and errors; not installed
-  list(FILTER ENGINE_SOURCES EXCLUDE REGEX "/closed\\.cpp$")
+  # (seeds.cpp holds ClosedComplex's seed sources: it goes with closed.cpp)
+  list(FILTER ENGINE_SOURCES EXCLUDE REGEX "/(closed|seeds)\\.cpp$")
   lexfilter_plugin(filter_lexfilter_test_double ${ENGINE_SOURCES}
                    "${CMAKE_CURRENT_SOURCE_DIR}/tests/engine_test_double.cpp")
 endif()

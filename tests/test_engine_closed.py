@@ -1,11 +1,15 @@
-"""The C++ engine's geometry and closed pipeline against today's Python pipeline.
+"""The C++ engine's geometry and closed pipeline against the Python API.
 
-The engine (``lexfilter._engine``: engine/src/delaunay.cpp, order.cpp,
-dual.cpp, topology.cpp, closed.cpp) must give, on every cloud, the faces of
-``lexfilter.reconstruct_closed(..., backend="cgal")`` with explicit markers
-row for row: the same sorted triples, the same orientation, the same
-(triangle) order and rotation. Its stages are checked one by one against
-their Python references (``_order``, ``_dual``, ``_topology``, scipy's qhull).
+The engine's own front door (``lexfilter._engine.reconstruct_closed``, what
+the MeshLab plugins call: engine/src/closed.cpp from the raw points) must
+give, on every cloud, the faces of ``lexfilter.reconstruct_closed(...,
+backend="cgal")`` with explicit markers row for row: the same sorted
+triples, the same orientation, the same (triangle) order and rotation. Both
+now run the engine's ClosedComplex, so this checks the two entry points
+(numbering, seeds, output) agree; the independent oracle of the faces is
+the numba pipeline's frozen output (tests/test_golden_outputs.py). The
+stages are checked one by one against their Python references (``_order``,
+``_dual``, ``_topology``, scipy's qhull).
 """
 
 import warnings
