@@ -1,11 +1,15 @@
-"""The C++ engine's geometry and closed pipeline against today's Python pipeline.
+"""The C++ engine's geometry and closed pipeline against the Python API.
 
-The engine (``lexfilter._engine``: engine/src/delaunay.cpp, order.cpp,
-dual.cpp, topology.cpp, closed.cpp) must give, on every cloud, the faces of
-``lexfilter.reconstruct_closed(..., backend="cgal")`` with explicit markers
-row for row: the same sorted triples, the same orientation, the same
-(triangle) order and rotation. Its stages are checked one by one against
-their Python references (``_order``, ``_dual``, ``_topology``, scipy's qhull).
+The engine's own front door (``lexfilter._engine.reconstruct_closed``, what
+the MeshLab plugins call: engine/src/closed.cpp from the raw points) must
+give, on every cloud, the faces of ``lexfilter.reconstruct_closed(...,
+backend="cgal")`` with explicit markers row for row: the same sorted
+triples, the same orientation, the same (triangle) order and rotation. Both
+now run the engine's ClosedComplex, so this checks the two entry points
+(numbering, seeds, output) agree; the independent oracle of the faces is
+the numba pipeline's frozen output (tests/test_golden_outputs.py). The
+stages are checked one by one against their Python references (``_order``,
+``_dual``, ``_topology``, scipy's qhull).
 """
 
 import warnings
@@ -310,9 +314,12 @@ def test_inside_and_outside_in_one_tetrahedron():
     assert str(info.value).endswith("; move one of them")
 
 
-def test_no_inside_marker_is_refused_not_guessed():
-    with pytest.raises(SeedError, match="no automatic seeds yet"):
-        _engine.reconstruct_closed(sphere(300, seed=1), None)
+def test_no_inside_marker_means_automatic_seeds():
+    """Without markers the engine takes the persistent voids, as the Python API does."""
+    p = sphere(1500, sigma=0.005, seed=1)
+    got = _engine.reconstruct_closed(p, None)
+    assert got["seeds"]["source"] == "persistence"
+    assert got["topology"]["watertight"] and got["topology"]["genus"] == 0
 
 
 @pytest.mark.parametrize("name", ["grid-shell", "far-sphere", "duplicates"])

@@ -9,4 +9,5 @@ void bind_graph(pybind11::module_& m);
 void bind_geometry(pybind11::module_& m);
 void bind_cleanups(pybind11::module_& m);
 void bind_chains(pybind11::module_& m);
+void bind_closed(pybind11::module_& m);
 }  // namespace lexfilter_python

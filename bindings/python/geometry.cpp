@@ -252,6 +252,7 @@ py::array_t<std::int64_t> face_order_for_test(CArray<double> points, py::object 
   std::vector<std::int64_t> out(codes.begin(), codes.end());
   return to_numpy(std::move(out), {py::ssize_t(out.size())});
 }
+}  // namespace
 
 py::dict topology_dict(const lexfilter::Topology& t) {
   py::dict d;
@@ -271,6 +272,8 @@ py::dict topology_dict(const lexfilter::Topology& t) {
   return d;
 }
 
+namespace {
+
 py::dict surface_topology(py::object faces) {
   auto f = CArray<std::int32_t>::ensure(faces);
   if (!f) throw py::error_already_set();
@@ -283,68 +286,6 @@ py::dict surface_topology(py::object faces) {
     t = lexfilter::surface_topology(f.data(), std::size_t(f.shape(0)));
   }
   return topology_dict(t);
-}
-
-std::vector<double> marker_vector(py::object markers, const char* name) {
-  if (markers.is_none()) return {};
-  auto a = CArray<double>::ensure(markers);
-  if (!a) throw py::error_already_set();
-  if (a.ndim() == 1 && a.shape(0) == 3) return {a.data(), a.data() + 3};
-  require_shape(a, 3, name);
-  return {a.data(), a.data() + a.size()};
-}
-
-py::dict reconstruct_closed(CArray<double> points, py::object inside, py::object outside,
-                            int threads, bool make_manifold, bool insert_skipped_points) {
-  require_shape(points, 3, "points");
-  lexfilter::ClosedInput input;
-  input.points = points.data();
-  input.n_points = static_cast<std::size_t>(points.shape(0));
-  input.inside = marker_vector(inside, "inside");
-  input.outside = marker_vector(outside, "outside");
-  input.threads = threads;
-  input.make_manifold = make_manifold;
-  input.insert_skipped_points = insert_skipped_points;
-  lexfilter::ClosedResult r;
-  {
-    py::gil_scoped_release nogil;
-    r = lexfilter::reconstruct_closed(input);
-  }
-  py::dict d;
-  const auto m = static_cast<py::ssize_t>(r.faces.size() / 3);
-  d["faces"] = to_numpy(std::move(r.faces), {m, 3});
-  d["points_used"] = r.points_used;
-  d["points_dropped"] = r.points_dropped;
-  const auto k = static_cast<py::ssize_t>(r.dropped_points.size());
-  d["dropped_points"] = to_numpy(std::move(r.dropped_points), {k});
-  d["inside_seeds"] = r.inside_seeds;
-  d["outside_seeds"] = r.outside_seeds;
-  d["seed_message"] = r.seed_message;
-  d["n_tetrahedra"] = r.n_tetrahedra;
-  d["n_triangles"] = r.n_triangles;
-  d["topology"] = topology_dict(r.topology);
-  py::dict timings;
-  for (const auto& [name, seconds] : r.timings) timings[py::str(name)] = seconds;
-  d["timings"] = timings;
-  if (make_manifold) {  // as ReconstructionInfo.repair
-    py::dict rep;
-    rep["rounds"] = r.manifold.rounds;
-    rep["tetrahedra_relabelled"] = r.manifold.tetrahedra_relabelled;
-    rep["nonmanifold_edges_before"] = r.manifold.nonmanifold_edges_before;
-    rep["nonmanifold_vertices_before"] = r.manifold.nonmanifold_vertices_before;
-    rep["nonmanifold_edges_after"] = r.manifold.nonmanifold_edges_after;
-    rep["nonmanifold_vertices_after"] = r.manifold.nonmanifold_vertices_after;
-    d["repair"] = rep;
-  }
-  if (insert_skipped_points) {  // as ReconstructionInfo.insertion
-    py::dict ins;
-    ins["points_skipped_before"] = r.insertion.points_skipped_before;
-    ins["points_inserted"] = r.insertion.points_inserted;
-    ins["points_left"] = r.insertion.points_left;
-    ins["passes"] = r.insertion.passes;
-    d["insertion"] = ins;
-  }
-  return d;
 }
 
 }  // namespace
@@ -389,16 +330,6 @@ inputs on idle cores).)doc");
         "(triangles, dual_edges, opposite, n_tets) of the tetrahedralisation plus infinity.");
   m.def("surface_topology", &surface_topology, py::arg("faces"),
         "Topology measures of a triangle mesh (the fields of SurfaceTopology).");
-  m.def("reconstruct_closed", &reconstruct_closed, py::arg("points"), py::arg("inside"),
-        py::arg("outside") = py::none(), py::arg("threads") = 0,
-        py::arg("make_manifold") = false, py::arg("insert_skipped_points") = false,
-        R"doc(The engine's closed pipeline with inside/outside marker seeds.
-
-Returns a dict: faces (m, 3) int32 (oriented outwards, in the triangle
-order), points_used, points_dropped, dropped_points, inside_seeds,
-outside_seeds, seed_message, n_tetrahedra, n_triangles, topology (dict),
-timings (seconds per stage); with make_manifold / insert_skipped_points
-also repair / insertion (the reports of the clean-ups).)doc");
   m.def("stage_threads", &lexfilter::stage_threads, py::arg("requested"), py::arg("work"),
         "Threads the engine uses for `work` items when `requested` (0 = default).");
   m.attr("HAS_TBB") = lexfilter::has_tbb();

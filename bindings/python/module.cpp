@@ -11,4 +11,5 @@ PYBIND11_MODULE(_engine, m) {
   lexfilter_python::bind_geometry(m);
   lexfilter_python::bind_cleanups(m);
   lexfilter_python::bind_chains(m);
+  lexfilter_python::bind_closed(m);
 }

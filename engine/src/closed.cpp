@@ -1,19 +1,19 @@
-// The closed pipeline with marker seeds (lexfilter/reconstruction/_closed.py,
-// seeds="explicit"): Delaunay -> seeds -> triangle order (face codes) ->
-// lexicographic min cut (union-find, Alg 5) -> cut triangles oriented out of
-// their inside tetrahedron, in the triangle order.
+// The closed pipeline (lexfilter/reconstruction/_closed.py): Delaunay ->
+// dual graph -> triangle order -> seeds (seeds.cpp) -> lexicographic cut
+// (lexmincut.hpp, Alg 5 and its k-label version; on the kept spanning forest
+// when reused) -> cut triangles oriented out of their higher-labelled
+// tetrahedron, in the triangle order -> topology.
+//
+// Each stage below is one function of ClosedComplex or one block of
+// reconstruct(), so that clean-ups (make_manifold, insert_skipped_points)
+// slot in between the cut and the output.
 #include <algorithm>
-#include <chrono>
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "format.hpp"
+#include "closed_state.hpp"
 #include "lexfilter/cleanups.hpp"
-#include "lexfilter/closed.hpp"
-#include "lexfilter/delaunay.hpp"
-#include "lexfilter/dual.hpp"
-#include "lexfilter/errors.hpp"
 #include "lexfilter/lexmincut.hpp"
 #include "lexfilter/order.hpp"
 #include "lexfilter/threads.hpp"
@@ -22,41 +22,6 @@ namespace lexfilter {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-struct Stages {
-  const Progress& progress;
-  std::vector<std::pair<std::string, double>>& timings;
-  const char* name = nullptr;
-  Clock::time_point t0;
-  void start(const char* stage) {
-    stop();
-    if (progress && !progress(stage, 0.0)) throw Error("cancelled");
-    name = stage;
-    t0 = Clock::now();
-  }
-  void stop() {
-    if (name == nullptr) return;
-    timings.emplace_back(name, std::chrono::duration<double>(Clock::now() - t0).count());
-    if (progress && !progress(name, 1.0)) throw Error("cancelled");
-    name = nullptr;
-  }
-};
-
-void check_markers(const std::vector<double>& xyz, const char* name) {
-  if (xyz.size() % 3 != 0)
-    throw InvalidInputError(std::string("`") + name + "` must have shape (n, 3), got " +
-                            std::to_string(xyz.size()) + " coordinates");
-  const std::size_t k = xyz.size() / 3;
-  if (k) check_points(xyz.data(), k, name, 0);
-}
-
-std::vector<Index> sorted_unique(std::vector<Index> v) {
-  std::sort(v.begin(), v.end());
-  v.erase(std::unique(v.begin(), v.end()), v.end());
-  return v;
-}
-
 // Positions of the outward face of a positively oriented tetrahedron
 // opposite its vertex k: (k+1, k+2, k+3) faces out for even k, in for odd.
 inline void outward_face(const Index* tet, int k, Index out[3]) {
@@ -64,183 +29,301 @@ inline void outward_face(const Index* tet, int k, Index out[3]) {
   out[1] = tet[(k + 2) & 3];
   out[2] = tet[(k + 3) & 3];
   if (k & 1) std::swap(out[1], out[2]);
-  // rotate (orientation kept) so the smallest is first
-  if (out[1] < out[0] && out[1] < out[2]) {
-    std::rotate(out, out + 1, out + 3);
-  } else if (out[2] < out[0] && out[2] < out[1]) {
-    std::rotate(out, out + 2, out + 3);
+}
+
+// rotated (orientation kept) so that the smallest index comes first
+inline void smallest_first(Index f[3]) {
+  if (f[1] < f[0] && f[1] < f[2]) {
+    std::rotate(f, f + 1, f + 3);
+  } else if (f[2] < f[0] && f[2] < f[1]) {
+    std::rotate(f, f + 2, f + 3);
   }
 }
 
 }  // namespace
 
-ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progress) {
+// ------------------------------------------------------------ stages
+
+void ClosedComplex::State::to_local(const double* q, std::size_t k,
+                                    std::vector<double>& out) const {
+  out.resize(3 * k);
+  for (std::size_t i = 0; i < 3 * k; ++i) {
+    out[i] = q[i] - prep.centroid[i % 3];
+    if (prep.scale != 1.0) out[i] *= prep.scale;
+  }
+}
+
+const PointLocator& ClosedComplex::State::point_locator() {
+  if (!locator)
+    stage("locator", [&] {
+      locator = std::make_unique<PointLocator>(prep.local.data(), prep.local.size() / 3,
+                                               tt.tetrahedra.data(), tt.neighbors.data(),
+                                               tt.n_tetrahedra());
+    });
+  return *locator;
+}
+
+ClosedComplex::ClosedComplex(const double* points, std::size_t n, int threads,
+                             const Progress& progress)
+    : s_(std::make_unique<State>()) {
+  check_points(points, n, "points");
+  State& s = *s_;
+  s.progress = progress;
+  s.threads = stage_threads(threads, n);
+  s.input_points.assign(points, points + 3 * n);
+  s.stage("delaunay", [&] {
+    s.prep = prepare_points(points, n);
+    DelaunayOptions options;
+    options.threads = s.threads;
+    s.tt = delaunay_3d(s.prep.local.data(), n, options);
+    for (std::size_t i = 0; i < n; ++i)
+      if (s.tt.vertex_of_point[i] != Index(i)) s.dropped_rows.push_back(s.prep.point_ids[i]);
+    std::sort(s.dropped_rows.begin(), s.dropped_rows.end());
+  });
+  s.stage("dual_graph", [&] {
+    s.dual = dual_graph(s.tt.tetrahedra.data(), s.tt.neighbors.data(), s.tt.n_tetrahedra(),
+                        stage_threads(threads, s.tt.n_tetrahedra()));
+  });
+  s.progress = {};
+}
+
+ClosedComplex::ClosedComplex(const AdoptedTriangulation& a, int threads)
+    : s_(std::make_unique<State>()) {
+  State& s = *s_;
+  const std::size_t n = a.n_points, t = a.n_tets;
+  s.threads = stage_threads(threads, n);
+  s.input_points.assign(a.points, a.points + 3 * n);
+  std::copy(a.centroid, a.centroid + 3, s.prep.centroid);
+  s.prep.scale = a.scale;
+  s.prep.local.assign(a.local, a.local + 3 * n);
+  s.prep.point_ids.assign(a.point_ids, a.point_ids + n);
+  s.prep.internal_ids.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Index row = a.point_ids[i];
+    if (row < 0 || std::size_t(row) >= n) throw InvalidInputError("`point_ids` is not a permutation");
+    s.prep.internal_ids[std::size_t(row)] = Index(i);
+  }
+  s.tt.tetrahedra.assign(a.tetrahedra, a.tetrahedra + 4 * t);
+  s.tt.neighbors.assign(a.neighbors, a.neighbors + 4 * t);
+  for (Index v : s.tt.tetrahedra)
+    if (v < 0 || std::size_t(v) >= n) throw InvalidInputError("`tetrahedra` has a vertex out of range");
+  s.tt.vertex_of_point.assign(a.vertex_of_point, a.vertex_of_point + n);
+  if (a.signs) s.signs.assign(a.signs, a.signs + t);
+  for (std::size_t i = 0; i < n; ++i)
+    if (s.tt.vertex_of_point[i] != Index(i)) s.dropped_rows.push_back(s.prep.point_ids[i]);
+  std::sort(s.dropped_rows.begin(), s.dropped_rows.end());
+  s.stage("dual_graph", [&] {
+    s.dual = dual_graph(s.tt.tetrahedra.data(), s.tt.neighbors.data(), t,
+                        stage_threads(threads, t));
+  });
+}
+
+ClosedComplex::~ClosedComplex() = default;
+
+std::size_t ClosedComplex::n_points() const { return s_->prep.point_ids.size(); }
+const PreparedPoints& ClosedComplex::prepared() const { return s_->prep; }
+const Tetrahedralization& ClosedComplex::tetrahedralization() const { return s_->tt; }
+const DualGraph& ClosedComplex::dual() const { return s_->dual; }
+const std::vector<Index>& ClosedComplex::dropped_points() const { return s_->dropped_rows; }
+const std::vector<std::pair<std::string, double>>& ClosedComplex::stage_timings() const {
+  return s_->timings;
+}
+
+const std::vector<Index>& ClosedComplex::order() {
+  State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
+  if (!s.has_order)
+    s.stage("order", [&] {
+      // in the input numbering: the tie rule compares the caller's indices
+      const std::vector<Index>& ids = s.prep.point_ids;
+      const std::size_t n = ids.size(), f = s.dual.n_triangles();
+      std::vector<double> local(3 * n);
+      for (std::size_t i = 0; i < n; ++i)
+        for (int k = 0; k < 3; ++k) local[3 * std::size_t(ids[i]) + k] = s.prep.local[3 * i + k];
+      std::vector<Index> tri(3 * f);
+      for (std::size_t i = 0; i < 3 * f; ++i) tri[i] = ids[std::size_t(s.dual.triangles[i])];
+      s.order = triangle_order(local.data(), tri.data(), f, stage_threads(s.threads, f));
+      s.has_order = true;
+    });
+  return s.order;
+}
+
+const std::vector<double>& ClosedComplex::tet_values() {
+  State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
+  if (!s.has_values)
+    s.stage("filtration_values", [&] {
+      delaunay_radius_values(s.prep.local.data(), s.tt.tetrahedra.data(), s.tt.n_tetrahedra(),
+                             s.dual, s.tet_values, s.triangle_values,
+                             stage_threads(s.threads, s.dual.n_triangles()));
+      s.has_values = true;
+    });
+  return s.tet_values;
+}
+
+const std::vector<double>& ClosedComplex::triangle_values() {
+  const std::lock_guard<std::recursive_mutex> lock(s_->mutex);
+  tet_values();
+  return s_->triangle_values;
+}
+
+const std::vector<Void>& ClosedComplex::voids(std::size_t top) {
+  State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
+  auto it = s.voids.find(top);
+  if (it != s.voids.end()) return it->second;
+  tet_values();
+  std::vector<Void> found;
+  const std::string name = "voids_" + std::to_string(top);
+  s.stage(name.c_str(), [&] {
+    found = persistent_voids(s.tt.tetrahedra.data(), s.prep.local.data(), s.tt.n_tetrahedra(),
+                             s.dual, s.tet_values, s.triangle_values, top);
+  });
+  return s.voids.emplace(top, std::move(found)).first->second;
+}
+
+std::vector<Index> ClosedComplex::void_members(const Void& v) {
+  State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
+  tet_values();
+  if (v.tetrahedron < 0 || std::size_t(v.tetrahedron) >= s.tt.n_tetrahedra() ||
+      v.death_triangle < 0 || std::size_t(v.death_triangle) >= s.dual.n_triangles())
+    throw InvalidInputError("the void does not belong to this complex");
+  if (!s.members)
+    s.members = std::make_unique<VoidMembers>(s.tt.neighbors.data(), s.tt.n_tetrahedra(),
+                                              s.triangle_values.data());
+  return (*s.members)(v);
+}
+
+std::vector<Index> ClosedComplex::locate(const double* xyz, std::size_t k) {
+  State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
+  const PointLocator& loc = s.point_locator();
+  std::vector<double> local;
+  s.to_local(xyz, k, local);
+  std::vector<Index> out(k);
+  for (std::size_t i = 0; i < k; ++i) out[i] = loc.locate(local.data() + 3 * i);
+  return out;
+}
+
+std::vector<std::int32_t> ClosedComplex::oriented_faces(const std::int32_t* labels) {
+  State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
+  const std::vector<Index>& ord = order();
+  const std::vector<Index>& ids = s.prep.point_ids;
+  std::vector<std::int32_t> faces;
+  for (const Index e : ord) {
+    const Index u = s.dual.dual_edges[2 * std::size_t(e)];
+    const Index v = s.dual.dual_edges[2 * std::size_t(e) + 1];
+    if (labels[u] == labels[v]) continue;
+    const bool first = labels[u] > labels[v];
+    const Index x = first ? u : v;  // the higher label: never the infinite vertex (label 0)
+    const Index o = s.dual.opposite[2 * std::size_t(e) + (first ? 0 : 1)];
+    const Index* tet = s.tt.tetrahedra.data() + 4 * std::size_t(x);
+    int k = 0;
+    while (tet[k] != o) ++k;
+    Index face[3];
+    outward_face(tet, k, face);
+    if (!s.signs.empty() && s.signs[std::size_t(x)] < 0) std::swap(face[1], face[2]);
+    for (Index& a : face) a = ids[std::size_t(a)];
+    smallest_first(face);
+    faces.insert(faces.end(), face, face + 3);
+  }
+  return faces;
+}
+
+// ------------------------------------------------------------ one call
+
+ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
+                                        const Progress& progress) {
+  State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
+  s.progress = progress;
+  struct Reset {
+    State& s;
+    ~Reset() { s.progress = {}; }
+  } reset{s};
+  const std::size_t first_timing = s.timings.size();
   ClosedResult result;
-  Stages stages{progress, result.timings};
-  const std::size_t n = input.n_points;
-  check_points(input.points, n, "points");
-  check_markers(input.inside, "inside");
-  check_markers(input.outside, "outside");
-  const std::size_t n_inside = input.inside.size() / 3;
-  const std::size_t n_outside = input.outside.size() / 3;
-  if (n_inside == 0)
-    throw SeedError(
-        "the engine has no automatic seeds yet: give at least one `inside` point");
-
-  // translated to the centroid (summed in row order, as NumPy's mean over
-  // axis 0), as the Python pipeline triangulates
-  stages.start("delaunay");
-  double centroid[3] = {0.0, 0.0, 0.0};
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) centroid[k] += input.points[3 * i + k];
-  for (int k = 0; k < 3; ++k) centroid[k] /= double(n);
-  std::vector<double> local(3 * n);
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) local[3 * i + k] = input.points[3 * i + k] - centroid[k];
-  std::vector<double> queries;
-  queries.reserve(3 * (n_inside + n_outside));
-  for (const auto* markers : {&input.inside, &input.outside})
-    for (std::size_t i = 0; i < markers->size(); ++i)
-      queries.push_back((*markers)[i] - centroid[i % 3]);
-  const int threads = stage_threads(input.threads, n);
-  DelaunayOptions options;
-  options.threads = threads;
-  options.queries = queries.data();
-  options.n_queries = n_inside + n_outside;
-  Tetrahedralization tt = delaunay_3d(local.data(), n, options);
-  const std::size_t t = tt.n_tetrahedra();
+  const std::size_t t = s.tt.n_tetrahedra(), n = n_points();
   result.n_tetrahedra = std::int64_t(t);
-  for (std::size_t i = 0; i < n; ++i)
-    if (tt.vertex_of_point[i] != Index(i)) result.dropped_points.push_back(Index(i));
-  result.points_dropped = std::int64_t(result.dropped_points.size());
-  std::vector<Index>().swap(tt.vertex_of_point);
+  result.n_triangles = std::int64_t(s.dual.n_triangles());
+  result.dropped_points = s.dropped_rows;
+  result.points_dropped = std::int64_t(s.dropped_rows.size());
 
-  stages.start("seeds");
-  const Index infinite = Index(t);
-  std::vector<Index> in_tets(tt.located.begin(), tt.located.begin() + n_inside);
-  for (std::size_t i = 0; i < n_inside; ++i)
-    if (in_tets[i] < 0)
-      throw SeedError("`inside` seed " + std::to_string(i) + " at " +
-                      detail::python_point(input.inside.data() + 3 * i) +
-                      " lies outside the convex hull of the cloud, so it cannot be inside the "
-                      "object; move it inside or drop it");
-  in_tets = sorted_unique(std::move(in_tets));
-  std::vector<Index> out_tets{infinite};
-  for (std::size_t i = n_inside; i < n_inside + n_outside; ++i)
-    out_tets.push_back(tt.located[i] < 0 ? infinite : tt.located[i]);
-  out_tets = sorted_unique(std::move(out_tets));
-  std::vector<Index> both;
-  std::set_intersection(in_tets.begin(), in_tets.end(), out_tets.begin(), out_tets.end(),
-                        std::back_inserter(both));
-  if (!both.empty())
-    throw SeedError("seeds with different labels (0 and 1) fall in the same place, " +
-                    (both[0] == infinite ? std::string("the outside (beyond the hull)")
-                                         : "tetrahedron " + std::to_string(both[0])) +
-                    "; move one of them");
-  result.inside_seeds = std::int64_t(in_tets.size());
-  result.outside_seeds = std::int64_t(out_tets.size());
-  result.seed_message = std::to_string(n_inside) + " inside point(s) in " +
-                        std::to_string(in_tets.size()) + " tetrahedra; outside = infinity + " +
-                        std::to_string(out_tets.size() - 1);
+  // seeds (the one dispatch over the seed sources, seeds.cpp)
+  result.seeds = resolve_seeds(input);
+  for (std::int32_t l : result.seeds.labels) (l > 0 ? result.inside_seeds : result.outside_seeds)++;
+  result.seed_message = result.seeds.message;
 
-  // The triangles travel as face codes (dual.hpp) from the order to the
-  // output: no (f, 3) triangle, (f, 2) dual-edge or opposite-vertex array,
-  // and no (f,) cut mask; the tetrahedra and neighbours are the dual graph.
-  // Only the clean-ups, which walk the dual graph's triangles, build it.
-  stages.start("order");
-  const std::vector<FaceCode> order =
-      face_order(local.data(), tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
-  result.n_triangles = std::int64_t(order.size());
+  // the lexicographic cut
+  const std::vector<Index>& ord = order();
+  const LabelledSeeds seeds{{result.seeds.tetrahedra.data(), result.seeds.tetrahedra.size()},
+                            {result.seeds.labels.data(), result.seeds.labels.size()}};
+  std::vector<std::int32_t> labels(t + 1);
+  std::vector<std::uint8_t> cut(s.dual.n_triangles());
+  OrderedGraph<Index, Index> graph;
+  graph.n_vertices = std::int64_t(t) + 1;
+  graph.edges = {s.dual.dual_edges.data(), s.dual.dual_edges.size()};
+  graph.order = {ord.data(), ord.size()};
+  if (reuse && !s.has_forest)
+    s.stage("forest", [&] {
+      s.forest.resize(2 * std::min(s.dual.n_triangles(), t));
+      const std::int64_t k = maximum_spanning_forest(graph, s.forest.data());
+      s.forest.resize(2 * std::size_t(k));
+      s.has_forest = true;
+    });
+  s.stage("cut", [&] {
+    if (reuse)
+      partition_on_forest(graph.n_vertices, View<std::int32_t>{s.forest.data(), s.forest.size()},
+                          graph.edges, seeds, labels.data(), cut.data());
+    else
+      lexicographic_partition(graph, seeds, labels.data(), cut.data());
+  });
 
-  stages.start("cut");
-  std::vector<std::int32_t> seeds(in_tets.begin(), in_tets.end());
-  seeds.insert(seeds.end(), out_tets.begin(), out_tets.end());
-  std::vector<std::int32_t> labels(in_tets.size(), 1);
-  labels.resize(seeds.size(), 0);
-  const bool cleanups = input.make_manifold || input.insert_skipped_points;
-  std::vector<std::int32_t> tet_labels(cleanups ? t + 1 : 0);
-  const FaceCut cut = lexicographic_partition_of_faces(
-      tt.neighbors.data(), t, {order.data(), order.size()},
-      LabelledSeeds{{seeds.data(), seeds.size()}, {labels.data(), labels.size()}},
-      cleanups ? tet_labels.data() : nullptr);
-
-  // ---- the optional clean-ups (cleanups.hpp), in _closed.py's order: the
+  // the optional clean-ups (cleanups.hpp), in _closed.py's order: the
   // repair first, then the insertion (its moves keep a 2-manifold one)
-  if (cleanups) {
-    const DualGraph dual = dual_graph(tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
-    const std::size_t f = dual.n_triangles();
-    const TetMesh mesh{tt.tetrahedra.data(), tt.neighbors.data(), t, n,
-                       dual.triangles.data(), dual.dual_edges.data(), f};
-    const VertexTetrahedra around = vertex_tetrahedra(tt.tetrahedra.data(), t, n);
-    if (input.make_manifold) {
-      stages.start("repair");
-      result.manifold = make_manifold_labels(mesh, around, tet_labels);
-    }
-    if (input.insert_skipped_points) {
-      stages.start("insertion");
-      // rank of each dual triangle in the §1 order: its face code (seen from
-      // its finite first tetrahedron) -> position in `order`
-      std::vector<Index> position(4 * t, -1);
-      for (std::size_t i = 0; i < order.size(); ++i) {
-        const FaceCode c = order[i];
-        position[c] = Index(i);
-        const Index j = tt.neighbors[c];
-        if (j >= 0) {
-          int k = 0;
-          while (tt.neighbors[4 * std::size_t(j) + k] != Index(c >> 2)) ++k;
-          position[4 * std::size_t(j) + k] = Index(i);
-        }
-      }
-      std::vector<Index> rank(f);
-      for (std::size_t e = 0; e < f; ++e) {
-        const Index u = dual.dual_edges[2 * e];
-        const Index x = Index(u) < Index(t) ? u : dual.dual_edges[2 * e + 1];
-        const Index o = dual.opposite[2 * e + (x == u ? 0 : 1)];
-        int k = 0;
-        while (tt.tetrahedra[4 * std::size_t(x) + k] != o) ++k;
-        rank[e] = position[4 * std::size_t(x) + k];
-      }
-      // vertex numbers are input rows (vertex_of_point), so visited in input order
-      result.insertion = insert_skipped_points(mesh, around, rank.data(), nullptr, seeds.data(),
-                                               seeds.size(), tet_labels);
-    }
+  if (input.make_manifold || input.insert_skipped_points) {
+    const std::size_t f = s.dual.n_triangles();
+    const TetMesh mesh{s.tt.tetrahedra.data(), s.tt.neighbors.data(), t, n,
+                       s.dual.triangles.data(), s.dual.dual_edges.data(), f};
+    const VertexTetrahedra around = vertex_tetrahedra(s.tt.tetrahedra.data(), t, n);
+    if (input.make_manifold)
+      s.stage("repair", [&] { result.manifold = make_manifold_labels(mesh, around, labels); });
+    if (input.insert_skipped_points)
+      s.stage("insertion", [&] {
+        std::vector<Index> rank(f);
+        for (std::size_t i = 0; i < f; ++i) rank[std::size_t(ord[i])] = Index(i);
+        // visited in input order (point_ids: the input row of each vertex)
+        result.insertion = insert_skipped_points(
+            mesh, around, rank.data(), s.prep.point_ids.data(), result.seeds.tetrahedra.data(),
+            result.seeds.tetrahedra.size(), labels);
+      });
   }
-  // ---- end of the clean-ups
 
-  stages.start("output");
-  // in the triangle order, each facing out of its higher-labelled side (the
-  // inside: never the infinite vertex, label 0)
-  auto emit = [&](FaceCode c, bool first_larger) {
-    Index x = Index(c >> 2);
-    int k = int(c & 3);
-    if (!first_larger) {
-      const Index j = tt.neighbors[c];
-      k = 0;
-      while (tt.neighbors[4 * std::size_t(j) + k] != x) ++k;
-      x = j;
-    }
-    const std::size_t row = result.faces.size();
-    result.faces.resize(row + 3);
-    outward_face(tt.tetrahedra.data() + 4 * std::size_t(x), k, result.faces.data() + row);
-  };
-  if (!cleanups) {
-    result.faces.reserve(3 * cut.codes.size());
-    for (std::size_t i = 0; i < cut.codes.size(); ++i) emit(cut.codes[i], cut.first_larger[i]);
-  } else {  // the clean-ups moved labels: the cut is where they now differ
-    for (const FaceCode c : order) {
-      const Index j = tt.neighbors[c];
-      const std::int32_t a = tet_labels[c >> 2], b = tet_labels[j < 0 ? Index(t) : j];
-      if (a != b) emit(c, a > b);
-    }
-  }
-  stages.start("topology");
-  const std::size_t m = result.faces.size() / 3;
-  result.topology = surface_topology(result.faces.data(), m);
-  std::vector<char> on_face(n, 0);
-  for (Index v : result.faces) on_face[v] = 1;
-  result.points_used = std::count(on_face.begin(), on_face.end(), 1);
-  stages.stop();
+  s.stage("output", [&] { result.faces = oriented_faces(labels.data()); });
+  s.stage("topology", [&] {
+    const std::size_t m = result.faces.size() / 3;
+    result.topology = surface_topology(result.faces.data(), m);
+    std::vector<char> on_face(n, 0);
+    for (Index v : result.faces) on_face[std::size_t(v)] = 1;
+    result.points_used = std::count(on_face.begin(), on_face.end(), 1);
+  });
+  labels.resize(t);
+  result.tet_labels = std::move(labels);
+  result.timings.assign(s.timings.begin() + std::ptrdiff_t(first_timing), s.timings.end());
   return result;
+}
+
+ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progress) {
+  ClosedComplex complex(input.points, input.n_points, input.threads, progress);
+  ClosedResult r = complex.reconstruct(input, false, progress);
+  // the construction's stages first
+  const auto& all = complex.stage_timings();
+  std::vector<std::pair<std::string, double>> timings(all.begin(), all.begin() + 2);
+  timings.insert(timings.end(), r.timings.begin(), r.timings.end());
+  r.timings = std::move(timings);
+  return r;
 }
 
 }  // namespace lexfilter

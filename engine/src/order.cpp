@@ -10,6 +10,7 @@
 #include "lexfilter/errors.hpp"
 
 #include "parallel.hpp"
+#include "radix_sort.hpp"
 
 
 namespace lexfilter {
@@ -201,7 +202,7 @@ std::vector<Index> triangle_order(const double* points, const Index* triangles, 
     std::memcpy(&key[t], &rb, sizeof rb);
     order[t] = Index(t);
   });
-  radix_sort(key, order);
+  detail::radix_sort(key, order);
   // runs of exactly equal R_B by the tie rule of _order._before: R_C
   // descending, sorted triple, then the row
   auto before = [&](Index x, Index y) {
