@@ -80,11 +80,16 @@ def decode_sorted_faces(enc):
 
 
 def comparable_message(message):
-    """An error message with internal tetrahedron numbers masked.
+    """An error message with internal tetrahedron and vertex numbers masked.
 
     The seed-clash message names the tetrahedron by its index in the
     backend's own numbering, which another implementation need not share.
+    The open patch's odd-degree message ("first: vertex N") named, before
+    the engine, the vertex in the Reconstructor's internal (space-filling
+    curve) numbering; the engine names the input row
+    (tests/test_open_engine.py checks which).
     """
+    message = re.sub(r"\(first: vertex \d+,", "(first: vertex <index>,", message)
     return re.sub(r"tetrahedron \d+", "tetrahedron <index>", message)
 
 

@@ -116,8 +116,8 @@ def test_cech_variant_equals_reference_alg43(seed, backend):
     loop = np.r_[np.arange(rim_n), 0]
     radius = 0.35
     c = reconstruct_open(p, loop, complex="cech", radius=radius, backend=backend)
-    from lexfilter.reconstruction._open import _cech_complex
-    tri, _ = _cech_complex(p - p.mean(axis=0), radius)
+    from _open_reference import cech_complex
+    tri, _ = cech_complex(p - p.mean(axis=0), radius)
     cycle = np.stack([loop[:-1], loop[1:]], axis=1)
     ref = lexicographic_minimal_filling(tri, triangle_order(p - p.mean(axis=0), tri), cycle,
                                         method="reference")
@@ -143,45 +143,28 @@ def test_segments_that_are_not_edges_are_routed_and_reported(backend):
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_routing_bounded_by_the_greedy_walk_finds_the_same_paths(seed):
-    """The greedy-walk bound only shortens the search: same shortest paths as
-    the plain 4x-limited search on the whole 1-skeleton, and never below them."""
-    from scipy.sparse.csgraph import dijkstra
+def test_routing_finds_the_shortest_paths_of_the_whole_skeleton(seed, backend):
+    """The engine's routing (a Dijkstra stopped at the target) gives the paths of
+    SciPy's Dijkstra on the whole Delaunay 1-skeleton, limited to 4x the segment."""
+    from scipy.spatial import cKDTree
 
-    from lexfilter import Reconstructor
-    from lexfilter.reconstruction._open import _delaunay_edges_near, _route
+    from _open_reference import delaunay_edges, route
 
     rng = np.random.default_rng(seed)
     p = sphere(4000, seed=seed)
-    rec = Reconstructor(p, backend="qhull")
-    pts = rec.local_points
-    is_edge, graph_near, bound = _delaunay_edges_near(rec, pts)
-    from scipy.spatial import cKDTree
-
-    a = rng.choice(p.shape[0], 20, replace=False)
-    k = rng.integers(10, 400, 20)  # from a few spacings to a sizeable part of the sphere
-    _, nn = cKDTree(p).query(p[a], k=400)
-    segs = np.c_[a, nn[np.arange(20), k - 1]]
-    tets = rec.tetrahedralization.tetrahedra
-    whole = lambda a, b, r: (np.arange(p.shape[0]), _edge_graph_of(pts, tets))  # noqa: E731
-    with_bound = _route(pts, segs, is_edge, graph_near, bound)
-    plain = _route(pts, segs, is_edge, whole)
-    assert len(plain[1]) >= 10  # most segments are not edges: routed
-    np.testing.assert_array_equal(with_bound[0], plain[0])
-    assert with_bound[1] == plain[1]
-    graph = _edge_graph_of(pts, tets)
-    for a, b in segs.tolist():
-        shortest = dijkstra(graph, indices=a)[b]
-        assert np.isfinite(bound(a, b))  # greedy routing is never stuck on a Delaunay graph
-        assert bound(a, b) >= shortest * (1 - 1e-12)
-
-
-def _edge_graph_of(pts, tets):
-    from lexfilter.reconstruction._open import _edge_graph
-
-    e = np.concatenate([tets[:, [i, j]] for i in range(4) for j in range(i + 1, 4)])
-    e = np.unique(np.sort(e, axis=1), axis=0)
-    return _edge_graph(pts, e)
+    rec = Reconstructor(p, backend=backend)
+    # a closed polyline of far-apart vertices: most of its segments are no edges
+    a = rng.choice(p.shape[0], 1)[0]
+    k = rng.integers(10, 200, 6)
+    _, nn = cKDTree(p).query(p[a], k=200)
+    loop = np.r_[a, nn[np.sort(k)], a]
+    loop = np.r_[loop[:-1][np.r_[True, np.diff(loop[:-1]) != 0]], a]
+    r = rec.open(loop)
+    tets = rec.point_ids[rec.tetrahedralization.tetrahedra]
+    directed, routed = route(p - p.mean(axis=0), np.c_[loop[:-1], loop[1:]], delaunay_edges(tets))
+    assert len(routed) >= 3
+    np.testing.assert_array_equal(r.boundary_edges, directed)
+    assert r.routed_segments == routed
 
 
 # ----------------------------------------------------------------- bad input

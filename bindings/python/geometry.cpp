@@ -106,6 +106,8 @@ py::tuple dual_graph(py::object tetrahedra, py::object neighbors, int threads) {
                         to_numpy(std::move(g.opposite), {f, 2}), g.n_tets);
 }
 
+}  // namespace
+
 py::dict topology_dict(const lexfilter::Topology& t) {
   py::dict d;
   d["n_faces"] = t.n_faces;
@@ -123,6 +125,8 @@ py::dict topology_dict(const lexfilter::Topology& t) {
   d["genus"] = t.genus < 0 ? py::object(py::none()) : py::object(py::int_(t.genus));
   return d;
 }
+
+namespace {
 
 py::dict surface_topology(py::object faces) {
   auto f = CArray<std::int32_t>::ensure(faces);

@@ -69,13 +69,7 @@ def _open_job(reuse):
     rec = _tiny_reconstructor(pts, reuse)
 
     def run():
-        from ._open import _greedy_path_length
-
         rec.open(np.r_[np.arange(ring), 0])  # a closed polyline: first vertex repeated
-        # the ring's segments are all edges here: the routing kernel on its own
-        indptr, incident = rec.vertex_tetrahedra
-        _greedy_path_length(rec.local_points, rec.tetrahedralization.tetrahedra, indptr,
-                            incident, 0, ring + 1)
         _big_sorts()
     return run
 

@@ -45,6 +45,17 @@ struct OpenInput {
   double radius = 0.0;             // Čech only: radius (input units), > 0
   bool make_manifold = false;      // Delaunay only (not in the engine yet: Error)
   int threads = 0;                 // 0 = the engine's default (threads.hpp)
+  // Optional: a Delaunay tetrahedralisation of the points computed elsewhere
+  // (another backend, or one kept for many reconstructions), in the input
+  // numbering: (t, 4) vertex rows and (t, 4) neighbours, -1 across the hull
+  // (delaunay.hpp's layout; rows need not be oriented). Trusted, not checked
+  // beyond index ranges. When null, the engine triangulates (CGAL).
+  const std::int32_t* tetrahedra = nullptr;
+  const std::int32_t* neighbors = nullptr;
+  std::size_t n_tetrahedra = 0;
+  // Delaunay only: also return `chain` (which triangles of the complex form
+  // the patch), e.g. for a clean-up run by the caller.
+  bool keep_chain = false;
 };
 
 // A polyline segment (a, b) that was not an edge of the complex, and the
@@ -74,6 +85,9 @@ struct OpenResult {
   std::int64_t n_triangles = 0;      // triangles of the complex (Delaunay or Čech)
   Topology topology;
   bool filling_fallback = false;     // Delaunay: the co-tree peeling stalled (exact core)
+  // with keep_chain: per triangle of the dual graph (dual.hpp's listing of
+  // the tetrahedralisation, tetrahedron by tetrahedron), 1 iff in the patch
+  std::vector<std::uint8_t> chain;
   std::string message;               // one line for the log: complex, faces, boundary, routing
   std::vector<std::pair<std::string, double>> timings;  // seconds per stage, in run order
 };
@@ -96,7 +110,17 @@ std::vector<std::vector<std::int64_t>> order_boundary_vertices(const double* poi
                                                                const std::int64_t* vertices,
                                                                std::size_t k);
 
-// The open patch. Stages (progress and timings): delaunay, dual_graph,
+// Orients a patch as reconstruct_open does: each face-connected component
+// (faces joined across the edges they share with exactly one other face) is
+// made coherent by one depth-first traversal, then reversed when more of
+// its faces run the directed boundary (r edges (a, b), row-major) backwards
+// than forwards; each row is then rotated to start at its smallest vertex.
+// `faces` (f rows, indices < n, any vertex order) is rewritten in place. O(f + n + r log r).
+void orient_open_patch(std::int32_t* faces, std::size_t f, const std::int64_t* directed,
+                       std::size_t r, std::size_t n);
+
+// The open patch. Stages (progress and timings): delaunay (or tetrahedra
+// when given: copied and checked), dual_graph,
 // boundary (routing; with the order computed meanwhile when threads allow),
 // order, filling, output, topology; Čech: delaunay (for the points used and
 // the dropped duplicates), cech_complex, boundary, order, filling, output,

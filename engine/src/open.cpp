@@ -1,0 +1,393 @@
+// The open-patch pipeline (open.hpp), as lexfilter/reconstruction/_open.py
+// computed it: boundary -> routed cycle -> lex-min filling (co-tree on the
+// Delaunay complex, or Alg 4 + 3 on the Čech complex) -> oriented faces.
+#include "lexfilter/open.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+#include "lexfilter/cotree.hpp"
+#include "lexfilter/delaunay.hpp"
+#include "lexfilter/dual.hpp"
+#include "lexfilter/errors.hpp"
+#include "lexfilter/order.hpp"
+#include "lexfilter/threads.hpp"
+#include "open_boundary.hpp"
+
+namespace lexfilter {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+struct Stages {
+  const Progress& progress;
+  std::vector<std::pair<std::string, double>>& timings;
+  const char* name = nullptr;
+  Clock::time_point t0;
+  void start(const char* stage) {
+    stop();
+    if (progress && !progress(stage, 0.0)) throw Error("cancelled");
+    name = stage;
+    t0 = Clock::now();
+  }
+  void stop() {
+    if (name == nullptr) return;
+    timings.emplace_back(name, seconds_since(t0));
+    if (progress && !progress(name, 1.0)) throw Error("cancelled");
+    name = nullptr;
+  }
+};
+
+// 1.0 for a cloud of safe extent (2^-64 .. 2^64), else the power of two
+// taking the largest absolute centred coordinate into [1, 2) (exact), as
+// Reconstructor._power_of_two_scale.
+double power_of_two_scale(const std::vector<double>& local) {
+  double extent = 0.0;
+  for (double x : local) extent = std::max(extent, std::fabs(x));
+  if (extent == 0.0 || (extent >= std::ldexp(1.0, -64) && extent <= std::ldexp(1.0, 64)))
+    return 1.0;
+  int e = 0;
+  std::frexp(extent, &e);
+  return std::ldexp(1.0, -e + 1);
+}
+
+// Vertex -> tetrahedra (CSR), by counting sort.
+struct Incidence {
+  std::vector<std::int64_t> indptr;
+  std::vector<std::int32_t> tets;
+};
+
+Incidence incidence(const std::int32_t* tets, std::size_t t, std::size_t n) {
+  Incidence inc;
+  inc.indptr.assign(n + 1, 0);
+  for (std::size_t i = 0; i < 4 * t; ++i) inc.indptr[std::size_t(tets[i]) + 1] += 1;
+  for (std::size_t v = 0; v < n; ++v) inc.indptr[v + 1] += inc.indptr[v];
+  std::vector<std::int64_t> fill(inc.indptr.begin(), inc.indptr.end() - 1);
+  inc.tets.resize(4 * t);
+  for (std::size_t j = 0; j < t; ++j)
+    for (int k = 0; k < 4; ++k) inc.tets[fill[std::size_t(tets[4 * j + k])]++] = std::int32_t(j);
+  return inc;
+}
+
+// The Čech complex of radius r on the points: pairs at distance <= 2r (as
+// scipy's cKDTree.query_pairs: squared distance <= (2r)^2), and the
+// triangles of such pairs whose smallest enclosing ball has radius <= r.
+struct Cech {
+  std::vector<std::int64_t> pair_codes;  // a * n + b, a < b, ascending
+  std::vector<std::int64_t> indptr;      // CSR of the pairs, both directions
+  std::vector<std::int32_t> nbr;
+  std::vector<std::int32_t> triangles;   // rows ascending
+};
+
+Cech cech_complex(const double* p, std::size_t n, double radius, int threads) {
+  Cech c;
+  const double reach = 2.0 * radius;
+  const double reach2 = reach * reach;
+  // uniform grid of cell size 2r: a pair lies in two neighbouring cells
+  double lo[3] = {INFINITY, INFINITY, INFINITY};
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[3 * i + k]);
+  auto cell_of = [&](std::size_t i, int k) {
+    return std::int64_t(std::floor((p[3 * i + k] - lo[k]) / reach));
+  };
+  auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
+    return (x * 2097152 + y) * 2097152 + z;  // 21 bits a coordinate
+  };
+  std::unordered_map<std::int64_t, std::vector<std::int32_t>> grid;
+  for (std::size_t i = 0; i < n; ++i)
+    grid[key(cell_of(i, 0), cell_of(i, 1), cell_of(i, 2))].push_back(std::int32_t(i));
+  std::vector<std::vector<std::int32_t>> up(n);  // neighbours above each vertex
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int64_t cx = cell_of(i, 0), cy = cell_of(i, 1), cz = cell_of(i, 2);
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = grid.find(key(cx + dx, cy + dy, cz + dz));
+          if (it == grid.end()) continue;
+          for (std::int32_t j : it->second) {
+            if (std::size_t(j) <= i) continue;
+            double d2 = 0.0;
+            for (int k = 0; k < 3; ++k) {
+              const double d = p[3 * i + k] - p[3 * std::size_t(j) + k];
+              d2 += d * d;
+            }
+            if (d2 <= reach2) up[i].push_back(j);
+          }
+        }
+    std::sort(up[i].begin(), up[i].end());
+  }
+  c.indptr.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::int32_t j : up[i]) {
+      c.pair_codes.push_back(std::int64_t(i) * std::int64_t(n) + j);
+      c.indptr[i + 1] += 1;
+      c.indptr[std::size_t(j) + 1] += 1;
+    }
+  }
+  for (std::size_t v = 0; v < n; ++v) c.indptr[v + 1] += c.indptr[v];
+  std::vector<std::int64_t> fill(c.indptr.begin(), c.indptr.end() - 1);
+  c.nbr.resize(c.pair_codes.size() * 2);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::int32_t j : up[i]) {
+      c.nbr[fill[i]++] = j;
+      c.nbr[fill[std::size_t(j)]++] = std::int32_t(i);
+    }
+  // triangles a < b < c with all three pairs
+  std::vector<std::int32_t> cand;
+  for (std::size_t a = 0; a < n; ++a) {
+    const auto& na = up[a];
+    for (std::size_t x = 0; x < na.size(); ++x) {
+      const auto& nb = up[std::size_t(na[x])];
+      // c in na (after b) and in nb
+      auto i = na.begin() + std::ptrdiff_t(x) + 1;
+      auto j = nb.begin();
+      while (i != na.end() && j != nb.end()) {
+        if (*i < *j) {
+          ++i;
+        } else if (*j < *i) {
+          ++j;
+        } else {
+          cand.insert(cand.end(), {std::int32_t(a), na[x], *i});
+          ++i;
+          ++j;
+        }
+      }
+    }
+  }
+  const std::size_t m = cand.size() / 3;
+  std::vector<double> rb(m), rc(m);
+  triangle_radii(p, cand.data(), m, rb.data(), rc.data(), threads);
+  for (std::size_t t = 0; t < m; ++t)
+    if (rb[t] <= radius) c.triangles.insert(c.triangles.end(), cand.begin() + 3 * t,
+                                            cand.begin() + 3 * t + 3);
+  return c;
+}
+
+void check_boundary_cycle(const std::vector<std::int64_t>& cycle, bool cech) {
+  const detail::OddDegree odd = detail::odd_degree(cycle);
+  if (odd.count == 0) return;
+  if (cech)
+    throw NotACycleError("`cycle` is not a cycle: its boundary contains " +
+                         std::to_string(odd.count) + " simplex(es), e.g. [" +
+                         std::to_string(odd.vertex) + "]");
+  throw NotACycleError("`cycle_edges` is not a cycle: " + std::to_string(odd.count) +
+                       " vertex/vertices have odd degree (first: vertex " +
+                       std::to_string(odd.vertex) + ", degree " + std::to_string(odd.degree) +
+                       "); every vertex of a 1-cycle must have even degree");
+}
+
+}  // namespace
+
+OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
+  const auto t_call = Clock::now();
+  OpenResult result;
+  Stages stages{progress, result.timings};
+  const std::size_t n = input.n_points;
+  const bool cech = input.complex == OpenComplex::cech;
+  check_points(input.points, n, "points");
+  if (cech && !(std::isfinite(input.radius) && input.radius > 0))
+    throw InvalidInputError("`radius` must be a positive length for complex='cech', got " +
+                            detail::format_g4(input.radius));
+  if (input.make_manifold && cech)
+    throw InvalidInputError("make_manifold is available with complex='delaunay' only");
+  if (input.make_manifold)
+    throw Error("make_manifold is not in the engine yet: run the clean-up on `chain` "
+                "(keep_chain) instead");
+  std::vector<std::int64_t> segs = detail::boundary_segments(input);
+  const int threads = stage_threads(input.threads, n);
+
+  // translated to the centroid (summed in row order, as NumPy's mean over
+  // axis 0) and scaled by a power of two when tiny or huge, as the Python
+  // pipeline does
+  // "delaunay", or "tetrahedra" when given (copied and checked)
+  stages.start(input.tetrahedra != nullptr ? "tetrahedra" : "delaunay");
+  double centroid[3] = {0.0, 0.0, 0.0};
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) centroid[k] += input.points[3 * i + k];
+  for (int k = 0; k < 3; ++k) centroid[k] /= double(n);
+  std::vector<double> local(3 * n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) local[3 * i + k] = input.points[3 * i + k] - centroid[k];
+  const double scale = power_of_two_scale(local);
+  if (scale != 1.0)
+    for (double& x : local) x *= scale;
+  Tetrahedralization tt;
+  if (input.tetrahedra != nullptr) {
+    if (input.neighbors == nullptr)
+      throw InvalidInputError("`tetrahedra` given without `neighbors`");
+    const std::size_t t = input.n_tetrahedra;
+    tt.tetrahedra.assign(input.tetrahedra, input.tetrahedra + 4 * t);
+    tt.neighbors.assign(input.neighbors, input.neighbors + 4 * t);
+    std::vector<std::uint8_t> on(n, 0);
+    for (std::int32_t v : tt.tetrahedra) {
+      if (v < 0 || std::size_t(v) >= n)
+        throw InvalidInputError("`tetrahedra` has vertex " + std::to_string(v) + " outside [0, " +
+                                std::to_string(n) + ")");
+      on[std::size_t(v)] = 1;
+    }
+    for (std::int32_t x : tt.neighbors)
+      if (x < -1 || x >= std::int64_t(t))
+        throw InvalidInputError("`neighbors` has tetrahedron " + std::to_string(x) +
+                                " outside [-1, " + std::to_string(t) + ")");
+    for (std::size_t i = 0; i < n; ++i)
+      if (!on[i]) result.dropped_points.push_back(std::int32_t(i));
+  } else {
+    DelaunayOptions options;
+    options.threads = threads;
+    tt = delaunay_3d(local.data(), n, options);
+    for (std::size_t i = 0; i < n; ++i)
+      if (tt.vertex_of_point[i] != Index(i)) result.dropped_points.push_back(std::int32_t(i));
+    std::vector<Index>().swap(tt.vertex_of_point);
+  }
+  const std::size_t t = tt.n_tetrahedra();
+  result.n_tetrahedra = std::int64_t(t);
+  result.points_dropped = std::int64_t(result.dropped_points.size());
+
+  std::vector<std::int32_t> chosen;  // triangles of the patch, in the triangle order
+  std::vector<std::int32_t> tri_storage;
+  const std::int32_t* tri = nullptr;
+  std::vector<std::int64_t> directed;
+
+  if (cech) {
+    stages.start("cech_complex");
+    const double radius = input.radius * scale;  // in the scaled local units
+    Cech c = cech_complex(local.data(), n, radius, threads);
+    if (c.pair_codes.empty())
+      throw NotABoundaryError("the Cech complex of radius " + detail::format_g4(radius) +
+                              " has no edge; increase the radius");
+    stages.start("boundary");
+    const auto is_edge = [&](std::int64_t a, std::int64_t b) {
+      const std::int64_t code = std::min(a, b) * std::int64_t(n) + std::max(a, b);
+      return std::binary_search(c.pair_codes.begin(), c.pair_codes.end(), code);
+    };
+    const detail::NeighbourFn neighbours = [&](std::int64_t v,
+                                               const std::function<void(std::int64_t)>& visit) {
+      for (std::int64_t k = c.indptr[v]; k < c.indptr[v + 1]; ++k) visit(c.nbr[k]);
+    };
+    directed = detail::route_segments(local.data(), n, segs, is_edge, neighbours, result.routed);
+    const std::vector<std::int64_t> cycle = detail::cycle_mod2(directed);
+    const std::size_t m = c.triangles.size() / 3;
+    result.n_triangles = std::int64_t(m);
+    if (m == 0)
+      throw NotABoundaryError("the Cech complex of radius " + detail::format_g4(input.radius) +
+                              " has no triangle; increase the radius");
+    stages.start("order");
+    const std::vector<Index> order = triangle_order(local.data(), c.triangles.data(), m, threads);
+    stages.start("filling");
+    check_boundary_cycle(cycle, true);
+    if (!cycle.empty()) {
+      try {
+        chosen = detail::exact_filling(c.triangles, order, cycle);
+      } catch (const NotABoundaryError& e) {
+        throw NotABoundaryError("the boundary does not bound in the Cech complex of radius " +
+                                detail::format_g4(input.radius) + ": " + e.what() +
+                                "; increase the radius");
+      }
+    }
+    tri_storage.swap(c.triangles);
+    tri = tri_storage.data();
+  } else {
+    stages.start("dual_graph");
+    DualGraph dual = dual_graph(tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
+    std::vector<Index>().swap(tt.neighbors);
+    const std::size_t f = dual.n_triangles();
+    result.n_triangles = std::int64_t(f);
+    // the triangle order (the filling's) is computed on another thread
+    // while the boundary is routed, when threads allow
+    std::vector<Index> order;
+    double order_seconds = 0.0;
+    auto compute_order = [&] {
+      const auto t0 = Clock::now();
+      order = triangle_order(local.data(), dual.triangles.data(), f, threads);
+      order_seconds = seconds_since(t0);
+    };
+    std::thread ahead;
+    if (threads >= 2) ahead = std::thread(compute_order);
+    try {
+      stages.start("boundary");
+      const Incidence inc = incidence(tt.tetrahedra.data(), t, n);
+      const std::int32_t* tets = tt.tetrahedra.data();
+      const auto is_edge = [&](std::int64_t a, std::int64_t b) {
+        for (std::int64_t k = inc.indptr[a]; k < inc.indptr[a + 1]; ++k) {
+          const std::int32_t* q = tets + 4 * std::size_t(inc.tets[k]);
+          if (q[0] == b || q[1] == b || q[2] == b || q[3] == b) return true;
+        }
+        return false;
+      };
+      const detail::NeighbourFn neighbours =
+          [&](std::int64_t v, const std::function<void(std::int64_t)>& visit) {
+            for (std::int64_t k = inc.indptr[v]; k < inc.indptr[v + 1]; ++k) {
+              const std::int32_t* q = tets + 4 * std::size_t(inc.tets[k]);
+              for (int j = 0; j < 4; ++j)
+                if (q[j] != v) visit(q[j]);
+            }
+          };
+      directed = detail::route_segments(local.data(), n, segs, is_edge, neighbours, result.routed);
+    } catch (...) {
+      if (ahead.joinable()) ahead.join();
+      throw;
+    }
+    const std::vector<std::int64_t> cycle = detail::cycle_mod2(directed);
+    if (ahead.joinable()) {
+      stages.stop();
+      ahead.join();
+      result.timings.emplace_back("order", order_seconds);
+    } else {
+      stages.start("order");
+      compute_order();
+    }
+    stages.start("filling");
+    check_boundary_cycle(cycle, false);
+    OrderedGraph<Index, Index> graph;
+    graph.n_vertices = std::int64_t(t) + 1;
+    graph.edges = {dual.dual_edges.data(), dual.dual_edges.size()};
+    graph.order = {order.data(), order.size()};
+    std::vector<std::uint8_t> chain(f, 0);
+    const CotreeInfo info = cotree_filling(graph, View<Index>{dual.triangles.data(), dual.triangles.size()},
+                                           View<std::int64_t>{cycle.data(), cycle.size()}, -1,
+                                           chain.data());
+    result.filling_fallback = info.fallback;
+    for (std::size_t i = 0; i < f; ++i)
+      if (chain[order[i]]) chosen.push_back(order[i]);
+    if (input.keep_chain) result.chain.swap(chain);
+    tri_storage.swap(dual.triangles);
+    tri = tri_storage.data();
+  }
+
+  stages.start("output");
+  result.faces.resize(3 * chosen.size());
+  for (std::size_t i = 0; i < chosen.size(); ++i)
+    for (int k = 0; k < 3; ++k) result.faces[3 * i + k] = tri[3 * std::size_t(chosen[i]) + k];
+  orient_open_patch(result.faces.data(), chosen.size(), directed.data(), directed.size() / 2, n);
+  result.boundary_edges = std::move(directed);
+
+  stages.start("topology");
+  const std::size_t m = result.faces.size() / 3;
+  result.topology = surface_topology(result.faces.data(), m);
+  std::vector<char> on_face(n, 0);
+  for (std::int32_t v : result.faces) on_face[std::size_t(v)] = 1;
+  result.points_used = std::count(on_face.begin(), on_face.end(), 1);
+  stages.stop();
+  result.message = std::string("open patch (") + (cech ? "cech" : "delaunay") + "): " +
+                   std::to_string(m) + " faces through " + std::to_string(result.points_used) +
+                   " of " + std::to_string(n) + " points, boundary of " +
+                   std::to_string(result.boundary_edges.size() / 2) + " edges (" +
+                   std::to_string(result.routed.size()) + " segment(s) routed), " +
+                   std::to_string(result.topology.boundary_loops) + " boundary loop(s), " +
+                   std::to_string(result.topology.non_manifold_edges) +
+                   " non-manifold edge(s), " + detail::format_g4(seconds_since(t_call)) + " s";
+  return result;
+}
+
+}  // namespace lexfilter

@@ -1,0 +1,108 @@
+"""The engine's open patch against the reference route of tests/_open_reference.py
+(SciPy routing, matrix filling Alg 4 + 3, SciPy orientation): the same faces, oriented and
+in the same order, on routed boundaries and on the Čech variant; and its plain-C++ API
+helpers (order_boundary_vertices, orient_open_patch) as bound."""
+
+import numpy as np
+import pytest
+
+from lexfilter import BoundaryError, InvalidInputError, Reconstructor, reconstruct_open
+from lexfilter import _engine
+
+from _clouds import hemisphere_with_clutter
+from _open_reference import reference_open
+
+
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("every", [1, 3, 6])
+def test_routed_boundary_equals_the_reference(seed, every):
+    p, rim_n, _ = hemisphere_with_clutter(600, rim_n=48, seed=seed, sigma=0.01)
+    loop = np.r_[np.arange(0, rim_n, every), 0]
+    r = reconstruct_open(p, loop)
+    faces, directed, routed = reference_open(p, loop)
+    assert (len(routed) > 0) == (every > 1)
+    assert r.routed_segments == routed
+    np.testing.assert_array_equal(r.boundary_edges, directed)
+    np.testing.assert_array_equal(r.faces, faces)
+
+
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("every", [1, 4])
+def test_cech_variant_equals_the_reference(seed, every):
+    p, rim_n, _ = hemisphere_with_clutter(250, rim_n=24, seed=seed, sigma=0.01)
+    loop = np.r_[np.arange(0, rim_n, every), 0]
+    radius = 0.3
+    r = reconstruct_open(p, loop, complex="cech", radius=radius)
+    faces, directed, routed = reference_open(p, loop, complex="cech", radius=radius)
+    assert r.faces.shape[0] > 0
+    assert r.routed_segments == routed
+    np.testing.assert_array_equal(r.boundary_edges, directed)
+    np.testing.assert_array_equal(r.faces, faces)
+
+
+@pytest.mark.parametrize("backend", ["cgal", "qhull"])
+def test_reconstructor_route_equals_the_direct_engine_call(backend):
+    """Reconstructor.open (its triangulation handed to the engine) = the engine alone."""
+    p, rim_n, _ = hemisphere_with_clutter(2000, rim_n=64, seed=3)
+    loop = np.r_[np.arange(0, rim_n, 4), 0]
+    a = Reconstructor(p, backend=backend).open(loop)
+    b = reconstruct_open(p, loop)
+    np.testing.assert_array_equal(a.faces, b.faces)
+    assert a.routed_segments == b.routed_segments
+    assert a.info.backend == backend and b.info.backend == "cgal"
+
+
+def test_engine_result_carries_the_log_line_and_timings():
+    p, rim_n, _ = hemisphere_with_clutter(800, rim_n=32, seed=1)
+    loop = np.r_[np.arange(0, rim_n, 2), 0].astype(np.int64)
+    r = _engine.reconstruct_open(p, [loop])
+    assert r["message"].startswith(f"open patch (delaunay): {r['faces'].shape[0]} faces")
+    assert f"({len(r['routed_segments'])} segment(s) routed)" in r["message"]
+    assert list(r["timings"]) == ["delaunay", "dual_graph", "boundary", "order", "filling",
+                                  "output", "topology"]
+
+
+def test_order_boundary_vertices_in_the_engine():
+    t = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    ring = np.c_[np.cos(t), np.sin(t), np.zeros(12)]
+    p = np.r_[ring, ring * 0.3 + [0, 0, 5]]  # two rings, far apart
+    perm = np.random.default_rng(0).permutation(24)
+    loops = _engine.order_boundary_vertices(p, perm.astype(np.int64))
+    assert [lp.tolist() for lp in loops] == [[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 0],
+                                             [12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23,
+                                              12]]
+
+
+@pytest.mark.parametrize("vertices, err, match", [
+    ([0, 1], BoundaryError, "at least 3 vertices, got 2"),
+    ([0, 1, 99], InvalidInputError, "out of range for size 24"),
+    ([0, 1, 2, 3], BoundaryError, "cannot be ordered into a cycle unambiguously"),
+])
+def test_order_boundary_vertices_errors(vertices, err, match):
+    t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    p = np.c_[np.cos(t), np.sin(t), np.zeros(24)]
+    with pytest.raises(err, match=match):
+        _engine.order_boundary_vertices(p, np.asarray(vertices, dtype=np.int64))
+
+
+def test_odd_degree_message_names_the_input_vertex():
+    """Before the engine this message named the vertex in the internal numbering."""
+    from lexfilter import NotACycleError
+
+    p, _, _ = hemisphere_with_clutter(1000, rim_n=48, seed=0)
+    with pytest.raises(NotACycleError, match=r"2 vertex/vertices have odd degree \(first: "
+                                             r"vertex 0, degree 1\)"):
+        reconstruct_open(p, boundary_edges=[[0, 1], [1, 2]])
+
+
+@pytest.mark.parametrize("lines, err, match", [
+    ([[0, 1, 2, 3]], BoundaryError, "boundary polyline 0 is not closed"),
+    ([[0, 1, 2, 0], [3, 4, 3]], BoundaryError, "boundary polyline 1 needs at least 3 distinct"),
+    ([[0, 1, 2, 1, 3, 0]], BoundaryError, "visits vertex 1 twice"),
+    ([[0, 1, 10 ** 6, 0]], InvalidInputError, r"`boundary\[0\]` has index 1000000, out of range"),
+])
+def test_engine_checks_polylines_itself(lines, err, match):
+    """What the MeshLab plugin relies on: the engine's own checks, today's messages."""
+    p, _, _ = hemisphere_with_clutter(300, rim_n=16, seed=0)
+    with pytest.raises(err, match=match):
+        _engine.reconstruct_open(p, [np.asarray(x, dtype=np.int64) for x in lines])
