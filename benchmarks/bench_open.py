@@ -5,6 +5,8 @@ boundary, 256 vertices in order) and 10 % clutter below, seeded. Each job
 runs in a fresh child process, one after the other in the same run:
 
 - ``qhull``: ``scipy.spatial.Delaunay`` alone;
+- ``engine-dt``: the engine's Delaunay alone (``lexfilter._engine.delaunay_3d`` on the
+  centred points, the call reconstruct_open's engine makes);
 - ``open/qhull``, ``open/cgal``: ``lexfilter.reconstruct_open`` (Delaunay
   complex, co-tree filling), everything included;
 - ``open/cech``: the paper's Čech variant (Alg. 4 + 3 on the Čech complex),
@@ -13,12 +15,14 @@ runs in a fresh child process, one after the other in the same run:
 With ``--repeat N`` (default 2) the jobs run N times, interleaved, and the
 fastest run of each is used; every time is printed.
 
-Printed ratio (issue 4 target): open/qhull time / qhull time (<= 1.35).
+Printed ratios: open/qhull time / qhull time (issue 4 target <= 1.35); open/cgal
+(the engine's open pipeline) time / the engine's Delaunay alone (issue 17 target <= 1.2).
 
 Usage::
 
     python benchmarks/bench_open.py                  # 200k and 1M, Čech at 3k
     python benchmarks/bench_open.py --sizes 20000 --cech-size 2000
+    python benchmarks/bench_open.py --sizes 1000000 --repeat 1 --skip-qhull --cech-size 0
 """
 
 import argparse
@@ -58,6 +62,15 @@ def job_qhull(points):
     return {"seconds": time.perf_counter() - t0}
 
 
+def job_engine_delaunay(points):
+    from lexfilter import _engine
+
+    t0 = time.perf_counter()
+    local = points - points.mean(axis=0)
+    tets = _engine.delaunay_3d(local)[0]
+    return {"seconds": time.perf_counter() - t0, "tetrahedra": int(tets.shape[0])}
+
+
 def job_open(points, backend, complex="delaunay", radius=None):
     import lexfilter
 
@@ -70,6 +83,7 @@ def job_open(points, backend, complex="delaunay", radius=None):
 
 
 job_qhull.prepare = _prepare
+job_engine_delaunay.prepare = _prepare
 job_open.prepare = _prepare
 
 
@@ -92,24 +106,41 @@ def main(argv=None):
     ap.add_argument("--cech-size", type=int, default=3000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeat", type=int, default=2, help="runs per job, the fastest is kept")
+    ap.add_argument("--skip-qhull", action="store_true",
+                    help="only the engine's jobs (no qhull, no open/qhull)")
     args = ap.parse_args(argv)
+    backends = ("cgal",) if args.skip_qhull else ("qhull", "cgal")
     print(f"load average at start: {os.getloadavg()}")
     print(f"{'n':>9} {'job':<11} {'time s':>8} {'peak MB':>8}  notes")
     for n in args.sizes:
-        q, rows = None, {}
+        q, dt, rows = None, None, {}
         for _ in range(args.repeat):  # interleaved, so a busy spell hits every job alike
-            q = keep_fastest(q, run_child("bench_open:job_qhull", n=n, seed=args.seed))
-            for backend in ("qhull", "cgal"):
+            if not args.skip_qhull:
+                q = keep_fastest(q, run_child("bench_open:job_qhull", n=n, seed=args.seed))
+            dt = keep_fastest(dt, run_child("bench_open:job_engine_delaunay", n=n,
+                                            seed=args.seed))
+            for backend in backends:
                 rows[backend] = keep_fastest(rows.get(backend), run_child(
                     "bench_open:job_open", n=n, seed=args.seed, backend=backend))
-        _row(n, "qhull", q)
-        for backend in ("qhull", "cgal"):
+        if q is not None:
+            _row(n, "qhull", q)
+        _row(n, "engine-dt", dt)
+        for backend in backends:
             _row(n, f"open/{backend}", rows[backend])
-        if "error" not in q and "error" not in rows["qhull"]:
+        if "error" not in dt and "error" not in rows["cgal"]:
+            inner = rows["cgal"]["stages"].get("delaunay", float("nan"))
+            print(f"{'':>9} ratio: open/cgal total / the engine's Delaunay alone "
+                  f"{rows['cgal']['seconds'] / dt['seconds']:.3f} (target <= 1.2); "
+                  f"its own delaunay stage {inner:.2f} s, total / that stage "
+                  f"{rows['cgal']['seconds'] / inner:.3f}")
+        if q is not None and "error" not in q and "error" not in rows["qhull"]:
             print(f"{'':>9} ratio: open/qhull time / qhull alone "
                   f"{rows['qhull']['seconds'] / q['seconds']:.3f} (target <= 1.35); "
                   f"open/cgal / qhull alone {rows['cgal']['seconds'] / q['seconds']:.3f}")
     n = args.cech_size
+    if n <= 0:
+        print(f"load average at end: {os.getloadavg()}")
+        return
     radius = 2.5 * np.sqrt(2 * np.pi / n)  # a few point spacings
     d = run_child("bench_open:job_open", n=n, seed=args.seed, backend="qhull")
     c = run_child("bench_open:job_open", n=n, seed=args.seed, backend="qhull", complex="cech",
