@@ -312,9 +312,15 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       order = triangle_order(local.data(), dual.triangles.data(), f, threads);
       order_seconds = seconds_since(t0);
     };
-    std::thread ahead;
-    if (threads >= 2) ahead = std::thread(compute_order);
-    try {
+    // joined on every way out (an error while routing, a cancelling progress)
+    struct Joiner {
+      std::thread thread;
+      ~Joiner() {
+        if (thread.joinable()) thread.join();
+      }
+    } ahead;
+    if (threads >= 2) ahead.thread = std::thread(compute_order);
+    {
       stages.start("boundary");
       const Incidence inc = incidence(tt.tetrahedra.data(), t, n);
       const std::int32_t* tets = tt.tetrahedra.data();
@@ -334,14 +340,11 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
             }
           };
       directed = detail::route_segments(local.data(), n, segs, is_edge, neighbours, result.routed);
-    } catch (...) {
-      if (ahead.joinable()) ahead.join();
-      throw;
     }
     const std::vector<std::int64_t> cycle = detail::cycle_mod2(directed);
-    if (ahead.joinable()) {
+    if (ahead.thread.joinable()) {
       stages.stop();
-      ahead.join();
+      ahead.thread.join();
       result.timings.emplace_back("order", order_seconds);
     } else {
       stages.start("order");

@@ -139,11 +139,8 @@ def _boundary_arguments(n, boundary, boundary_vertices, boundary_edges):
         seq = [seq]
     if len(seq) == 0:
         raise BoundaryError("`boundary` is empty: give a closed polyline [a, b, c, a]")
-    lines = [as_index_array(line, f"boundary[{k}]", upper=n) for k, line in enumerate(seq)]
-    for k, arr in enumerate(lines):
-        if arr.size == 0:  # the engine reads an empty list as "not given"
-            raise BoundaryError(f"boundary polyline {k} needs at least 3 distinct vertices, got 0")
-    return lines, None, None
+    return [as_index_array(line, f"boundary[{k}]", upper=n) for k, line in enumerate(seq)], \
+        None, None
 
 
 def _orient_patch(faces, directed_boundary, n):
