@@ -43,7 +43,9 @@ def test_open_patch_with_the_order_prefetched_equals_the_single_thread_one(ball,
         monkeypatch.setenv("LEXFILTER_THREADS", threads)
         rec = Reconstructor(ball, backend="qhull", reuse=False)
         out[threads] = rec.open(boundary)
-        assert "order" in rec.timings and out[threads].info.timings["boundary"] >= 0
+        # the engine computes the order beside the routing when it has 2 threads
+        assert "order" in out[threads].info.timings
+        assert out[threads].info.timings["boundary"] >= 0
     np.testing.assert_array_equal(out["2"].faces, out["1"].faces)
     assert out["2"].routed_segments == out["1"].routed_segments
     assert out["2"].topology.boundary_loops == 1
