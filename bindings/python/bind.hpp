@@ -7,6 +7,7 @@ namespace lexfilter_python {
 void bind_errors(pybind11::module_& m);
 void bind_graph(pybind11::module_& m);
 void bind_geometry(pybind11::module_& m);
+void bind_open(pybind11::module_& m);
 void bind_cleanups(pybind11::module_& m);
 void bind_chains(pybind11::module_& m);
 void bind_closed(pybind11::module_& m);

@@ -9,6 +9,7 @@ PYBIND11_MODULE(_engine, m) {
   lexfilter_python::bind_errors(m);
   lexfilter_python::bind_graph(m);
   lexfilter_python::bind_geometry(m);
+  lexfilter_python::bind_open(m);
   lexfilter_python::bind_cleanups(m);
   lexfilter_python::bind_chains(m);
   lexfilter_python::bind_closed(m);
