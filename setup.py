@@ -80,6 +80,10 @@ def _cgal_flags():
         libraries.append("gmp")
         if _find_header("mpfr.h"):
             libraries.append("mpfr")
+    # Eigen (header-only): the vote of the automatic labelling (autolabel.cpp)
+    eigen = _find_header("eigen3/Eigen/Sparse")
+    if eigen:
+        include_dirs.append(os.path.join(eigen, "eigen3"))
     return include_dirs, define_macros, libraries
 
 
