@@ -28,7 +28,8 @@ ROOT = os.path.dirname(HERE)
 # name -> (label, family, needs normals, interpolating, one-line description)
 METHODS = {
     "lexfilter": ("lexfilter closed", "lexfilter", False, True,
-                  "reconstruct_closed, seeds='auto' (persistence), backend='auto' (CGAL Delaunay)"),
+                  "reconstruct_closed, seeds='auto' (the engine's inside/outside labelling since "
+                  "issue 19), backend='auto' (CGAL Delaunay)"),
     "lexfilter_open": ("lexfilter open patch", "lexfilter", False, True,
                        "reconstruct_open with an automatic loop (36 sectors, 85th radius "
                        "percentile); open scans only"),
@@ -107,7 +108,7 @@ def _m_lexfilter(p, params, job):
     import lexfilter
     r = lexfilter.reconstruct_closed(p, **params)
     return p, r.faces, dict(r.info.timings), {
-        "backend": r.info.backend, "seeds": r.seeds.message,
+        "backend": r.info.backend, "seeds": r.seeds.message, "seed_source": r.seeds.source,
         "n_tetrahedra": r.info.n_tetrahedra}
 
 

@@ -4,8 +4,11 @@ on the closed shapes of known genus of ``benchmarks/shapes.py``.
 Not a test. Every method runs on every shape in a fresh child process
 (``_methods.run_in_child``), one after the other:
 
-- ``lexfilter``: ``reconstruct_closed(points)``, default seeds (``"auto"``);
+- ``lexfilter``: ``reconstruct_closed(points)``, default seeds (``"auto"``: the
+  engine's inside/outside labelling, engine/include/lexfilter/autolabel.hpp);
 - ``lexfilter+mm``: the same with ``make_manifold=True``;
+- ``persistence`` / ``persistence+mm``: ``seeds="persistence"`` (the default before
+  issue 19);
 - ``labelled`` / ``labelled+mm`` (``--prototype``): the prototype labelling of
   ``_autoseeds_proto.py`` as explicit inside/outside seeds;
 - ``poisson``: PyMeshLab normals + Screened Poisson, defaults;
@@ -48,12 +51,14 @@ from benchmarks.shapes import make_shape, shape_names  # noqa: E402
 METHODS = {
     "lexfilter": ("lexfilter", {}, True),
     "lexfilter+mm": ("lexfilter", {"make_manifold": True}, True),
+    "persistence": ("lexfilter", {"seeds": "persistence"}, True),
+    "persistence+mm": ("lexfilter", {"seeds": "persistence", "make_manifold": True}, True),
     "labelled": ("lexfilter_labelled", {}, True),
     "labelled+mm": ("lexfilter_labelled", {"make_manifold": True}, True),
     "poisson": ("ml_poisson", {}, False),
     "afsr": ("cgal_afsr", {}, True),
 }
-BASELINE = ["lexfilter", "lexfilter+mm", "poisson", "afsr"]
+BASELINE = ["lexfilter", "lexfilter+mm", "persistence", "persistence+mm", "poisson", "afsr"]
 PROTOTYPE = ["labelled", "labelled+mm"]
 SECTION = "## Automatic seeds on closed shapes of known genus (issue 19)"
 PREAMBLE = """
@@ -229,7 +234,8 @@ def summary(rows, methods):
     return "\n".join(out)
 
 
-def clean_up_changes(rows, pairs=(("lexfilter", "lexfilter+mm"), ("labelled", "labelled+mm"))):
+def clean_up_changes(rows, pairs=(("lexfilter", "lexfilter+mm"), ("persistence", "persistence+mm"),
+                                  ("labelled", "labelled+mm"))):
     """Shapes where make_manifold changed the genus of a correct result."""
     by = {(r["shape"], r["method"]): r for r in rows}
     out = []

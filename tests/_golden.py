@@ -141,6 +141,21 @@ def _plain(v):
     return str(v)
 
 
+def pinned_seed_source(kwargs):
+    """The closed call's arguments with ``seeds="auto"`` spelled out as what it meant
+    when the goldens were frozen.
+
+    ``"auto"`` became the inside/outside labelling (issue 19); the frozen faces are
+    those of the old meaning: `inside` given -> ``"explicit"``, else `normals` given
+    -> ``"normals"``, else ``"persistence"`` (the same faces, not regenerated).
+    """
+    if kwargs.get("seeds", "auto") != "auto" or kwargs.get("regions") is not None:
+        return kwargs
+    if kwargs.get("inside") is not None:
+        return dict(kwargs, seeds="explicit")
+    return dict(kwargs, seeds="normals" if kwargs.get("normals") is not None else "persistence")
+
+
 def run_case(case, arrays, backend):
     """Run every call of `case` on `backend`.
 
@@ -161,12 +176,15 @@ def run_case(case, arrays, backend):
             warnings.simplefilter("always", lexfilter.LexfilterWarning)
             try:
                 if case["api"] == "reconstruct_closed":
-                    r = lexfilter.reconstruct_closed(points, backend=backend, **init, **kwargs)
+                    r = lexfilter.reconstruct_closed(points, backend=backend, **init,
+                                                     **pinned_seed_source(kwargs))
                 elif case["api"] == "reconstruct_open":
                     r = lexfilter.reconstruct_open(points, backend=backend, **init, **kwargs)
                 else:
                     if rec is None:
                         rec = lexfilter.Reconstructor(points, backend=backend, **init)
+                    if call["method"] == "closed":
+                        kwargs = pinned_seed_source(kwargs)
                     r = getattr(rec, call["method"])(**kwargs)
             except lexfilter.LexfilterError as exc:
                 out.append({"error": {"class": type(exc).__name__, "message": str(exc)}})

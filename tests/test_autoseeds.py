@@ -40,7 +40,7 @@ def test_every_standing_void_is_inside(backend):
     # both voids (the inner ball and the shell) stand out and are both seeded inside,
     # so the two-label cut is the outer sphere alone (nested surfaces need `regions`)
     p = np.vstack([sphere(1500, radius=0.5, seed=1), sphere(3000, radius=1.0, seed=2)])
-    r = Reconstructor(p, backend=backend).closed()
+    r = Reconstructor(p, backend=backend).closed(seeds="persistence")  # "auto" before issue 19
     assert r.seeds.source == "persistence" and r.seeds.message.startswith("2 void(s)")
     assert r.topology.watertight and r.topology.components == 1 and r.topology.genus == 0
     assert r.faces.min() >= 1500 and r.info.points_used == 3000

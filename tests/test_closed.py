@@ -69,7 +69,8 @@ def test_noisy_torus_100k_with_core_seeds_is_genus1(fast_backend):
                                           (lambda: torus(40_000, seed=2), 1)])
 def test_automatic_seeds_need_no_input(cloud, genus, backend):
     p = cloud()
-    r = reconstruct_closed(p, backend=backend, make_manifold=True)
+    # seeds="auto" is the labelling since issue 19 (tests/test_autolabel.py)
+    r = reconstruct_closed(p, backend=backend, make_manifold=True, seeds="persistence")
     assert r.seeds.source == "persistence"
     assert r.seeds.voids[0].persistence >= 2.0 > r.seeds.voids[1].persistence
     assert r.topology.watertight and r.topology.genus == genus
@@ -80,7 +81,7 @@ def test_bunny_vertices_auto_matches_golden(backend):
     g = GOLDEN["bunny_vertices_auto"]
     p, _ = sample_vertices("bunny.obj")
     assert p.shape[0] == g["n_points"]
-    r = reconstruct_closed(p, backend=backend)
+    r = reconstruct_closed(p, backend=backend, seeds="persistence")  # "auto" before issue 19
     assert r.topology.watertight and r.topology.manifold and r.topology.genus == g["genus"]
     assert r.faces.shape[0] == g["n_faces"]
     assert r.info.point_share == 1.0
@@ -138,7 +139,7 @@ def test_k_label_regions_give_a_surface_between_each_pair(backend):
 def test_normals_as_seeds(backend):
     p = sphere(10_000, seed=6)
     normals = p / np.linalg.norm(p, axis=1, keepdims=True)
-    r = reconstruct_closed(p, normals=normals, backend=backend)
+    r = reconstruct_closed(p, normals=normals, backend=backend, seeds="normals")
     assert r.seeds.source == "normals"
     assert r.topology.watertight and r.info.point_share >= 0.99
 

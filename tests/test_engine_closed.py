@@ -306,9 +306,11 @@ def test_inside_and_outside_in_one_tetrahedron():
     assert str(info.value).endswith("; move one of them")
 
 
-def test_no_inside_marker_is_refused_not_guessed():
-    with pytest.raises(SeedError, match="no automatic seeds yet"):
-        _engine.reconstruct_closed(sphere(300, seed=1), None)
+def test_no_inside_marker_uses_the_labelling():
+    # issue 19: without an inside marker the engine seeds from its labelling
+    r = _engine.reconstruct_closed(sphere(300, seed=1), None)
+    assert r["seed_message"].startswith("inside/outside labelling")
+    assert r["topology"]["watertight"] and r["topology"]["genus"] == 0
 
 
 @pytest.mark.parametrize("name", ["grid-shell", "far-sphere", "duplicates"])

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "format.hpp"
+#include "lexfilter/autolabel.hpp"
 #include "lexfilter/closed.hpp"
 #include "lexfilter/delaunay.hpp"
 #include "lexfilter/dual.hpp"
@@ -84,9 +85,6 @@ ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progre
     throw Error("make_manifold and insert_skipped_points are not in the engine yet");
   const std::size_t n_inside = input.inside.size() / 3;
   const std::size_t n_outside = input.outside.size() / 3;
-  if (n_inside == 0)
-    throw SeedError(
-        "the engine has no automatic seeds yet: give at least one `inside` point");
 
   // translated to the centroid (summed in row order, as NumPy's mean over
   // axis 0), as the Python pipeline triangulates
@@ -130,6 +128,9 @@ ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progre
   for (std::size_t i = n_inside; i < n_inside + n_outside; ++i)
     out_tets.push_back(tt.located[i] < 0 ? infinite : tt.located[i]);
   out_tets = sorted_unique(std::move(out_tets));
+  // no inside marker: the automatic inside/outside labelling (autolabel.hpp, issue 19)
+  if (n_inside == 0)
+    result.seed_message = add_labelling_seeds(local.data(), n, tt, threads, in_tets, out_tets);
   std::vector<Index> both;
   std::set_intersection(in_tets.begin(), in_tets.end(), out_tets.begin(), out_tets.end(),
                         std::back_inserter(both));
@@ -140,7 +141,7 @@ ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progre
                     "; move one of them");
   result.inside_seeds = std::int64_t(in_tets.size());
   result.outside_seeds = std::int64_t(out_tets.size());
-  result.seed_message = std::to_string(n_inside) + " inside point(s) in " +
+  if (n_inside) result.seed_message = std::to_string(n_inside) + " inside point(s) in " +
                         std::to_string(in_tets.size()) + " tetrahedra; outside = infinity + " +
                         std::to_string(out_tets.size() - 1);
 

@@ -239,8 +239,10 @@ def _resolve_seeds(rec, inside, outside, normals, regions, seeds, min_persistenc
                           message=f"{len(regions)} regions plus the outside")
 
     if seeds == "auto":
-        seeds = "explicit" if inside is not None else ("normals" if normals is not None
-                                                        else "persistence")
+        if inside is None:  # issue 19: the inside/outside labelling (_autolabel.py); normals
+            from ._autolabel import labelling_seeds  # are only its hint there
+            return labelling_seeds(rec, out_tets, normals, min_persistence)
+        seeds = "explicit"
     if seeds == "explicit":
         if inside is None or inside.shape[0] == 0:
             raise SeedError("`seeds='explicit'` needs at least one `inside` point")

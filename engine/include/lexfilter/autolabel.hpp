@@ -94,4 +94,15 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tetrahed
                       const Index* neighbors, std::size_t n_tets,
                       const AutoLabelOptions& options = {});
 
+// The closed pipeline's automatic seeds (closed.cpp, no inside marker): the
+// confident tetrahedra of auto_label on the points the triangulation was
+// built on. Appends them to `inside` / `outside` (sorted, unique; an inside
+// label on an outside marker's tetrahedron is dropped) and returns the
+// seed message. Throws SeedError when nothing is confidently inside (the
+// engine has no persistence voids to fall back on; the Python front end
+// has, see lexfilter/reconstruction/_autolabel.py).
+std::string add_labelling_seeds(const double* points, std::size_t n,
+                                const Tetrahedralization& tt, int threads,
+                                std::vector<Index>& inside, std::vector<Index>& outside);
+
 }  // namespace lexfilter
