@@ -69,11 +69,13 @@ PyMeshLab's closed sample meshes and of 15 closed meshes of CGAL's data, Debian
 `libcgal-demo`). Each method in a child process, nice'd, on a shared 2-core machine
 (load average around 10: times are inflated, compare them within a row).
 
-- **lexfilter**: `reconstruct_closed(points)` (seeds `"auto"` = persistence voids);
-  **+mm**: `make_manifold=True`. **labelled**: the prototype labelling of
-  `benchmarks/_autoseeds_proto.py` as explicit inside/outside seeds (its time includes
-  the labelling; the first row's includes numba compiling it). **poisson**: PyMeshLab
-  normals + Screened Poisson, defaults. **afsr**: CGAL Advancing Front, defaults.
+- **lexfilter**: `reconstruct_closed(points)`, seeds `"auto"` = the engine's
+  inside/outside labelling (`engine/include/lexfilter/autolabel.hpp`; persistence voids
+  as its fallback where it is not trusted); **+mm**: `make_manifold=True`.
+  **persistence**: `seeds="persistence"`, the default before issue 19. **labelled**: the
+  prototype labelling of `benchmarks/_autoseeds_proto.py` as explicit inside/outside
+  seeds. **poisson**: PyMeshLab normals + Screened Poisson, defaults. **afsr**: CGAL
+  Advancing Front, defaults.
 - Cell: genus (**bold** = closed, 2-manifold, one component and the truth's genus;
   `–` = not a closed 2-manifold), watertight/2-manifold (`cc k`: k components),
   points used (interpolating methods), two-sided p95 distance to the truth mesh
@@ -136,7 +138,7 @@ def measure(shape, truth, res, interpolating, rng, n_samples=30_000):
     return row
 
 
-def run(names, methods, jobroot, timeout, log=print, json_path=None):
+def run(names, methods, jobroot, timeout, log=print, json_path=None, n_samples=30_000):
     rows = []
     for name in names:
         t0 = time.perf_counter()
@@ -150,7 +152,8 @@ def run(names, methods, jobroot, timeout, log=print, json_path=None):
             runner, params, interp = METHODS[label]
             res = run_in_child(runner, shape.points, os.path.join(jobroot, f"{name}_{label}"),
                                params=params, timeout=timeout)
-            row = dict(info, method=label, **measure(shape, truth, res, interp, rng))
+            row = dict(info, method=label,
+                       **measure(shape, truth, res, interp, rng, n_samples=n_samples))
             rows.append(row)
             log(_line(row))
         log(f"    ({name}: {time.perf_counter() - t0:.1f} s with the metrics)")
@@ -268,6 +271,8 @@ def main(argv=None):
     ap.add_argument("--methods", nargs="+", choices=list(METHODS), help="default: the baseline")
     ap.add_argument("--prototype", action="store_true", help="add the prototype labelling")
     ap.add_argument("--timeout", type=float, default=300.0)
+    ap.add_argument("--samples", type=int, default=30_000,
+                    help="area-weighted samples each way for the p95 distance")
     ap.add_argument("--json", help="write the rows to this JSON file")
     ap.add_argument("--from-json", nargs="+", help="print/report rows read from JSON files")
     ap.add_argument("--report", action="store_true", help="write the section of REPORT.md")
@@ -290,7 +295,8 @@ def main(argv=None):
             names = [n for n in names if make_shape(n).family == args.family]
         print(f"{len(names)} shapes x {len(methods)} methods; load average {os.getloadavg()}")
         with tempfile.TemporaryDirectory(prefix="bench_autoseeds_") as jobroot:
-            rows = run(names, methods, jobroot, args.timeout, json_path=args.json)
+            rows = run(names, methods, jobroot, args.timeout, json_path=args.json,
+                       n_samples=args.samples)
         print(f"load average at end {os.getloadavg()}")
     text = "\n\n".join([SECTION, PREAMBLE.strip(), summary(rows, methods),
                          table(rows, methods)])

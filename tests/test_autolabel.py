@@ -41,6 +41,16 @@ def test_sphere_labels_match_the_inside_and_the_confidence_is_a_share():
     assert lab.stats["two_sided_share"] > 0.99
 
 
+def test_labels_do_not_depend_on_the_thread_count():
+    p = _sphere(20_000, 2) * (1 + 0.003 * np.random.default_rng(2).normal(size=(20_000, 1)))
+    rec = Reconstructor(p, backend="cgal", reuse=False)
+    tt = rec.tetrahedralization
+    one, two = (label_tetrahedra(rec.local_points, tt.tetrahedra, tt.neighbors, threads=k)
+                for k in (1, 2))
+    assert np.array_equal(one.labels, two.labels) and np.array_equal(one.seed, two.seed)
+    assert np.array_equal(one.confidence, two.confidence)
+
+
 def test_engine_agrees_with_the_python_prototype_where_both_are_confident():
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(__file__)), "benchmarks"))
     proto = pytest.importorskip("_autoseeds_proto")

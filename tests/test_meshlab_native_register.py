@@ -67,25 +67,23 @@ def test_import_loads_the_installed_plugin_next_to_the_python_methods(installed,
         python = cloud()
         python_measures = getattr(python, closed)(seedsource='selection')
         native.save_filter_script('recorded.mlx')
-        try:
-            cloud().apply_filter(closed)  # automatic seeds: not in the engine yet
-            refused = None
-        except pm.PyMeshLabException as e:
-            refused = str(e)
+        automatic = cloud()  # automatic seeds: the engine's labelling (issue 19)
+        automatic.apply_filter(closed)
         out = dict(listed=sorted(n for n in pm.filter_list() if 'lexicographic' in n),
                    python_method=getattr(getattr(pm.MeshSet, closed), '_lexfilter', False),
                    same=bool((native.current_mesh().face_matrix()
                               == python.current_mesh().face_matrix()).all()),
                    faces=int(native.current_mesh().face_number()),
                    genus=python_measures['genus'], script=open('recorded.mlx').read(),
-                   refused=refused)
+                   automatic_faces=int(automatic.current_mesh().face_number()))
         """], installed, tmp_path, points=points.tolist(), condition=MARKER_CONDITION,
         closed=CLOSED)
     assert out["listed"] == sorted([CLOSED, OPEN])
     assert out["python_method"] is True  # NATIVE_MISSING is not empty: the method stays Python
     assert out["same"] and out["faces"] == 1200 and out["genus"] == 1
     assert '<filter name="Lexicographic closed reconstruction">' in out["script"]
-    assert out["refused"] is not None and "Lexicographic closed reconstruction: " in out["refused"]
+    from lexfilter import _engine  # the plugin hands every vertex to the same engine call
+    assert out["automatic_faces"] == _engine.reconstruct_closed(points, None)["faces"].shape[0]
 
 
 def test_methods_are_bound_natively_once_nothing_is_missing(installed, tmp_path):

@@ -231,75 +231,67 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   timer.lap("ball_intersections");
 
   // 3. Power Crust's pole pairs: the farthest incident circumcentre (the
-  // outside on the hull) and the farthest one on the other side
-  std::vector<Index> start(n + 1, 0), incident(4 * t);
-  for (std::size_t i = 0; i < 4 * t; ++i) ++start[std::size_t(tets[i]) + 1];
-  for (std::size_t p = 0; p < n; ++p) start[p + 1] += start[p];
-  {
-    std::vector<Index> fill(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < 4 * t; ++i) incident[fill[tets[i]]++] = Index(i / 4);
-  }
+  // outside on the hull) and the farthest one on the other side. Two passes
+  // over the tetrahedra in order (sequential reads of the balls; a point
+  // keeps the first maximum, so ties go to the smaller tetrahedron)
   std::vector<Index> plus(n, -1), minus(n, -1);
+  std::vector<std::uint8_t> is_vertex(n, 0);
+  for (std::size_t i = 0; i < 4 * t; ++i) is_vertex[tets[i]] = 1;
   if (opt.pole_weight > 0) {
-    detail::for_each_index(threads, n, [&](std::size_t p) {
-      const double* xp = points + 3 * p;
-      double dir[3] = {0.0, 0.0, 0.0};
-      bool have_dir = false;
+    std::vector<double> dir(3 * n, 0.0), best(n, -1.0);
+    std::vector<std::uint8_t> hinted(n, 0);
+    for (std::size_t p = 0; p < n; ++p) {
       if (on_hull[p]) {
         plus[p] = inf;
-        for (int m = 0; m < 3; ++m) dir[m] = hull_dir[3 * p + m];
-        have_dir = true;
+        for (int m = 0; m < 3; ++m) dir[3 * p + m] = hull_dir[3 * p + m];
       } else if (opt.normals != nullptr) {
         const double* nn = opt.normals + 3 * p;
-        if (std::isfinite(dot(nn, nn)) && dot(nn, nn) > 0) {
-          for (int m = 0; m < 3; ++m) dir[m] = nn[m];
-          have_dir = true;
-          double best = -1.0;  // hint: the farthest centre along +normal
-          for (Index s = start[p]; s < start[p + 1]; ++s) {
-            const Index tt = incident[s];
-            if (!std::isfinite(radius[tt])) continue;
-            double e[3];
-            sub(centre.data() + 3 * std::size_t(tt), xp, e);
-            if (dot(e, dir) <= 0) continue;
-            const double d2 = dot(e, e);
-            if (d2 > best) {
-              best = d2;
-              plus[p] = tt;
-            }
-          }
-          if (plus[p] < 0) return;
+        const double len2 = dot(nn, nn);
+        if (std::isfinite(len2) && len2 > 0) {
+          hinted[p] = 1;  // the farthest centre along +normal is p+
+          for (int m = 0; m < 3; ++m) dir[3 * p + m] = nn[m];
         }
       }
-      if (!have_dir) {
-        double best = -1.0;
-        for (Index s = start[p]; s < start[p + 1]; ++s) {
-          const Index tt = incident[s];
-          if (!std::isfinite(radius[tt])) continue;
-          double e[3];
-          sub(centre.data() + 3 * std::size_t(tt), xp, e);
-          const double d2 = dot(e, e);
-          if (d2 > best) {
-            best = d2;
-            plus[p] = tt;
-            for (int m = 0; m < 3; ++m) dir[m] = e[m];
-          }
-        }
-        if (plus[p] < 0) return;
-      }
-      double best = -1.0;
-      for (Index s = start[p]; s < start[p + 1]; ++s) {
-        const Index tt = incident[s];
-        if (!std::isfinite(radius[tt])) continue;
+    }
+    // pass 1: p+ of the points not on the hull
+    for (std::size_t i = 0; i < t; ++i) {
+      if (!std::isfinite(radius[i])) continue;
+      const double* ci = centre.data() + 3 * i;
+      for (int k = 0; k < 4; ++k) {
+        const Index p = tets[4 * i + k];
+        if (on_hull[p]) continue;
         double e[3];
-        sub(centre.data() + 3 * std::size_t(tt), xp, e);
-        if (dot(e, dir) >= 0) continue;
+        sub(ci, points + 3 * std::size_t(p), e);
+        if (hinted[p] && dot(e, dir.data() + 3 * std::size_t(p)) <= 0) continue;
         const double d2 = dot(e, e);
-        if (d2 > best) {
-          best = d2;
-          minus[p] = tt;
+        if (d2 > best[p]) {
+          best[p] = d2;
+          plus[p] = Index(i);
         }
       }
-    });
+    }
+    for (std::size_t p = 0; p < n; ++p) {
+      if (on_hull[p] || hinted[p] || plus[p] < 0) continue;
+      sub(centre.data() + 3 * std::size_t(plus[p]), points + 3 * p, dir.data() + 3 * p);
+    }
+    // pass 2: p-, the farthest centre on the other side of p+
+    std::fill(best.begin(), best.end(), -1.0);
+    for (std::size_t i = 0; i < t; ++i) {
+      if (!std::isfinite(radius[i])) continue;
+      const double* ci = centre.data() + 3 * i;
+      for (int k = 0; k < 4; ++k) {
+        const Index p = tets[4 * i + k];
+        if (plus[p] < 0) continue;
+        double e[3];
+        sub(ci, points + 3 * std::size_t(p), e);
+        if (dot(e, dir.data() + 3 * std::size_t(p)) >= 0) continue;
+        const double d2 = dot(e, e);
+        if (d2 > best[p]) {
+          best[p] = d2;
+          minus[p] = Index(i);
+        }
+      }
+    }
     for (std::size_t p = 0; p < n; ++p)
       if (plus[p] >= 0 && minus[p] >= 0 && plus[p] != minus[p]) {
         cons.add(std::min(plus[p], minus[p]), std::max(plus[p], minus[p]),
@@ -425,20 +417,20 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
       if (out.seed[a] && out.seed[b] && out.labels[a] == out.labels[b])
         islands.unite(a, b, 0, &unused);
     }
+    std::vector<Index> island(t + 1);
     std::vector<std::int64_t> size(t + 1, 0);
-    for (std::size_t i = 0; i <= t; ++i)
-      if (out.seed[i]) ++size[islands.find(Index(i)).first];
+    for (std::size_t i = 0; i <= t; ++i) {
+      island[i] = islands.find(Index(i)).first;
+      if (out.seed[i]) ++size[island[i]];
+    }
     std::int64_t largest[2] = {0, 0};
     for (std::size_t i = 0; i <= t; ++i)
-      if (out.seed[i] && islands.find(Index(i)).first == Index(i))
+      if (out.seed[i] && island[i] == Index(i))
         largest[out.labels[i]] = std::max(largest[out.labels[i]], size[i]);
-    const Index outside_island = islands.find(inf).first;
     for (std::size_t i = 0; i < t; ++i) {
-      if (!out.seed[i]) continue;
-      const Index r = islands.find(Index(i)).first;
-      if (r == outside_island) continue;
-      const double s = double(size[r]);
-      if (s < double(opt.min_island_tets) || s < opt.min_island_share * largest[out.labels[i]]) {
+      if (!out.seed[i] || island[i] == island[t]) continue;
+      const double sz = double(size[island[i]]);
+      if (sz < double(opt.min_island_tets) || sz < opt.min_island_share * largest[out.labels[i]]) {
         out.seed[i] = 0;
         ++out.island_tets_dropped;
       }
@@ -450,19 +442,21 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
     else ++out.outside_seeds;
   }
   // points with a seed on each side (the hull counts as an outside seed)
-  std::int64_t two_sided = 0, vertices = 0;
-  for (std::size_t p = 0; p < n; ++p) {
-    if (start[p] == start[p + 1]) continue;  // not a vertex (a duplicate)
-    ++vertices;
-    bool in = false, outs = on_hull[p] != 0;
-    for (Index s = start[p]; s < start[p + 1]; ++s) {
-      const Index tt = incident[s];
-      if (!out.seed[tt]) continue;
-      (out.labels[tt] ? in : outs) = true;
+  {
+    std::vector<std::uint8_t> sides(n, 0);  // bit 0: an outside seed, bit 1: an inside one
+    for (std::size_t p = 0; p < n; ++p) sides[p] = on_hull[p] ? 1 : 0;
+    for (std::size_t i = 0; i < t; ++i) {
+      if (!out.seed[i]) continue;
+      const std::uint8_t bit = out.labels[i] ? 2 : 1;
+      for (int k = 0; k < 4; ++k) sides[tets[4 * i + k]] |= bit;
     }
-    two_sided += in && outs;
+    std::int64_t two_sided = 0, vertices = 0;
+    for (std::size_t p = 0; p < n; ++p) {
+      vertices += is_vertex[p];
+      two_sided += is_vertex[p] && sides[p] == 3;
+    }
+    out.two_sided_share = vertices ? double(two_sided) / double(vertices) : 0.0;
   }
-  out.two_sided_share = vertices ? double(two_sided) / double(vertices) : 0.0;
   timer.lap("seeds");
   return out;
 }
