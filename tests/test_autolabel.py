@@ -105,11 +105,23 @@ def test_noisy_closed_input_gets_a_result_not_a_seed_error():
     assert r.topology.watertight and r.faces.shape[0] > 0
 
 
-def test_open_scan_is_pointed_to_the_open_patch():
+def test_open_hemisphere_is_pointed_to_the_open_patch():
+    # a range scan (face000) ends in a SeedError (tests/test_closed.py); a sampled
+    # hemisphere's cap (a third of the area) gets a result and a warning
     p = _sphere(3000, 1)
-    p[:, 2] = np.abs(p[:, 2])  # a hemisphere: open
-    with pytest.raises(SeedError, match="open surface.*open patch"):
+    p[:, 2] = np.abs(p[:, 2])
+    with pytest.warns(lexfilter.LexfilterWarning, match="open scan, use the open patch"):
         lexfilter.reconstruct_closed(p)
+
+
+def test_closed_cad_mesh_with_large_faces_is_not_taken_for_an_open_scan():
+    if not shapes.cgal_available():
+        pytest.skip(f"CGAL's data meshes are not installed ({shapes.CGAL_DATA})")
+    s = shapes.make_shape("cgal_couplingdown")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", lexfilter.LexfilterWarning)
+        r = lexfilter.reconstruct_closed(s.points)
+    assert r.topology.watertight and r.info.point_share > 0.5
 
 
 def test_outside_markers_win_over_the_labelling():

@@ -116,10 +116,15 @@ def label_tetrahedra(points, tetrahedra, neighbors, *, normals=None, tau=0.8, po
 
 
 #: share of the labelled surface's area in triangles whose longest edge is
-#: more than BIG_EDGE x the median: above OPEN_AREA_SHARE the labelling
-#: closed an opening with a cap (an open scan), it did not follow samples
+#: more than BIG_EDGE x the median: above CAPPED_SHARE the labelling may have
+#: closed an opening with a cap (warning, or the voids when they stand out);
+#: above OPEN_AREA_SHARE it did (an open scan: SeedError). Measured: range
+#: scan face000 0.61, a sampled hemisphere 0.33; closed CAD meshes of CGAL's
+#: data with large flat faces 0.29 (couplingdown) and 0.26 (rotor_small),
+#: every other closed shape of benchmarks/shapes.py at most 0.03
 BIG_EDGE = 8.0
-OPEN_AREA_SHARE = 0.25
+CAPPED_SHARE = 0.25
+OPEN_AREA_SHARE = 0.5
 
 
 def _capped_share(rec, labels):
@@ -151,11 +156,11 @@ def labelling_seeds(rec, out_tets, normals, min_persistence):
       `min_persistence`) outside: noise thicker than the sampling, where
       the balls no longer see sides;
     - when it has no confident inside tetrahedron;
-    - when its surface closes an opening with big triangles (an open scan).
-      With no void standing out either, this is the one :class:`SeedError`:
-      the open scan is pointed to the open patch. A closed input never ends
-      in a SeedError: with no void, the labelling's best guess is used and a
-      warning says so.
+    - when its surface closes an opening with big triangles (maybe an open
+      scan). With no void standing out either, a clear cap (``OPEN_AREA_SHARE``
+      of the area) or nothing inside is the one :class:`SeedError`: the open
+      scan is pointed to the open patch. Otherwise the labelling's best
+      guess is used and a warning says so (and names the open patch).
 
     Returns
     -------
@@ -192,9 +197,9 @@ def labelling_seeds(rec, out_tets, normals, min_persistence):
     capped = _capped_share(rec, lab.labels.astype(np.int64))
     if n_in == 0:
         why = "no confident inside tetrahedron"
-    elif capped > OPEN_AREA_SHARE:
+    elif capped > CAPPED_SHARE:
         why = (f"{100 * capped:.0f}% of its surface area in triangles over {BIG_EDGE:g}x the "
-               f"median edge: an opening closed by a cap")
+               f"median edge: an opening closed by a cap?")
     elif chosen:
         members = np.concatenate([v.members() for v in chosen])
         members = members[members != inf]
@@ -225,6 +230,7 @@ def labelling_seeds(rec, out_tets, normals, min_persistence):
             f"persistent void has persistence {best:.3g} (< min_persistence="
             f"{min_persistence:g}); the cloud is probably an open surface — use the open patch "
             f"(reconstruct_open / 'Lexicographic open patch') or give inside seeds")
-    msg = f"unsure inside/outside labelling ({why}); no void stands out either: used as is"
+    msg = (f"unsure inside/outside labelling ({why}); no void stands out either: used as "
+           f"is; if the cloud is an open scan, use the open patch (reconstruct_open)")
     warnings.warn(msg, LexfilterWarning, stacklevel=5)
     return SeedReport("labelling", tets, labels, message=message + "; " + msg)
