@@ -399,8 +399,12 @@ def test_far_outliers_stay_outside(backend, far):
             reconstruct_closed(q, backend=backend)
         return
     assert np.unique(r.faces).tolist() == list(range(500))
-    auto = reconstruct_closed(q, backend=backend)  # automatic seeds still find the void
+    # the persistence voids still find the void (seeds="auto" before issue 19)
+    auto = reconstruct_closed(q, backend=backend, seeds="persistence")
     assert np.array_equal(auto.faces, r.faces)
+    labelled = reconstruct_closed(q, backend=backend)  # the labelling: the same sphere
+    assert labelled.topology.watertight and labelled.topology.genus == 0
+    assert np.unique(labelled.faces).tolist() == list(range(500))
 
 
 def _cube_grid(k):

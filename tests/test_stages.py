@@ -28,7 +28,7 @@ def test_prefetched_result_equals_the_single_thread_one(ball, monkeypatch):
     two = Reconstructor(ball, backend="qhull", reuse=False).closed()
     monkeypatch.setenv("LEXFILTER_THREADS", "1")
     one = Reconstructor(ball, backend="qhull", reuse=False).closed()
-    assert two.seeds.source == one.seeds.source == "persistence"
+    assert two.seeds.source == one.seeds.source == "labelling"  # seeds="auto" (issue 19)
     np.testing.assert_array_equal(two.faces, one.faces)
     np.testing.assert_array_equal(two.tet_labels, one.tet_labels)
     assert two.topology.watertight and two.topology.genus == 0

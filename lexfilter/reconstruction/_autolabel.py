@@ -184,7 +184,6 @@ def labelling_seeds(rec, out_tets, normals, min_persistence):
         nrm = nrm[rec.point_ids]  # the internal vertex order
     lab = label_tetrahedra(rec.local_points, tt.tetrahedra, tt.neighbors, normals=nrm)
     st = lab.stats
-    rec.timings.update({f"label_{k}": v for k, v in st["timings"].items()})
     tets, labels = lab.seed_tetrahedra()
     marked = np.isin(tets, out_tets)
     tets, labels = tets[~marked], labels[~marked]

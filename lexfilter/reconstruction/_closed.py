@@ -450,7 +450,9 @@ def _closed_after_dual(rec, tt, dual, inside, outside, normals, regions, seeds, 
     if insert_skipped_points:  # after the repair: its moves keep a 2-manifold one
         from ._interpolate import insert_skipped_points as insert
         t0 = time.perf_counter()
-        labels, insertion = insert(rec, labels, report.tetrahedra)
+        # the labelling's seeds are guesses, not the user's: only the outside stays fixed
+        fixed = report.tetrahedra if report.source != "labelling" else [rec.dual.infinite]
+        labels, insertion = insert(rec, labels, np.asarray(fixed, dtype=np.int64))
         timings["insertion"] = time.perf_counter() - t0
     if labels is not part.labels:
         cut = labels[dual.dual_edges[:, 0]] != labels[dual.dual_edges[:, 1]]
