@@ -242,7 +242,8 @@ class SeedingSession:
         ----------
         mode : {"closed", "open"}
             ``"closed"``: watertight surface from the inside/outside seeds
-            (automatic persistence seeds when there is no inside seed).
+            (``seeds="auto"``, the inside/outside labelling, when there is no
+            inside seed).
             ``"open"``: patch bounded by the boundary polyline.
         progress : callable(str), optional
             Called with a line before each stage.

@@ -33,8 +33,9 @@ class SeedReport:
     ----------
     source : str
         ``"explicit"`` (points given), ``"normals"`` (points offset along
-        oriented normals), ``"persistence"`` (automatic voids) or
-        ``"regions"`` (k-label partition).
+        oriented normals), ``"labelling"`` (the automatic inside/outside
+        labelling), ``"persistence"`` (automatic voids) or ``"regions"``
+        (k-label partition).
     tetrahedra : (s,) int64
         Seed dual vertices; ``n_tetrahedra`` stands for the infinite vertex.
     labels : (s,) int64
@@ -492,15 +493,18 @@ def reconstruct_closed(points, *, inside=None, outside=None, normals=None, seeds
         Points outside the object, in addition to everything beyond the
         convex hull (always outside).
     normals : (n, 3) float64, optional
-        Outward normals; with ``seeds="normals"`` (or ``"auto"`` and no
-        `inside`) points offset by half the local spacing along ``-n`` and
-        ``+n`` become inside and outside seeds (at most 4096 of each); a
-        tetrahedron receiving both is dropped and counted.
+        Outward normals; with ``seeds="normals"`` points offset by half the
+        local spacing along ``-n`` and ``+n`` become inside and outside seeds
+        (at most 4096 of each); a tetrahedron receiving both is dropped and
+        counted. With ``"auto"`` only a hint to the labelling.
     seeds : {"auto", "explicit", "normals", "persistence"}
-        ``"auto"`` (default): `inside` if given, else `normals` if given,
-        else ``"persistence"``: the enclosed voids of the Delaunay filtration
+        ``"auto"`` (default): `inside` if given, else the inside/outside
+        labelling of the Delaunay tetrahedra (confident tetrahedra on both
+        sides, `normals` only a hint; the persistence voids where it is not
+        trusted; :mod:`lexfilter.reconstruction._autolabel`, issue 19).
+        ``"persistence"``: the enclosed voids of the Delaunay filtration
         whose persistence ratio is at least `min_persistence` (no input
-        needed, DESIGN §5).
+        needed, DESIGN §5; the ``"auto"`` of earlier versions).
     regions : sequence of (k_i, 3) float64, optional
         k-label partition: region ``i`` gets label ``i + 1``, the outside 0;
         one surface separates every pair of differently labelled regions.
