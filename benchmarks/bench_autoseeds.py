@@ -4,8 +4,11 @@ on the closed shapes of known genus of ``benchmarks/shapes.py``.
 Not a test. Every method runs on every shape in a fresh child process
 (``_methods.run_in_child``), one after the other:
 
-- ``lexfilter``: ``reconstruct_closed(points)``, default seeds (``"auto"``);
+- ``lexfilter``: ``reconstruct_closed(points)``, default seeds (``"auto"``: the
+  engine's inside/outside labelling, engine/include/lexfilter/autolabel.hpp);
 - ``lexfilter+mm``: the same with ``make_manifold=True``;
+- ``persistence`` / ``persistence+mm``: ``seeds="persistence"`` (the default before
+  issue 19);
 - ``labelled`` / ``labelled+mm`` (``--prototype``): the prototype labelling of
   ``_autoseeds_proto.py`` as explicit inside/outside seeds;
 - ``poisson``: PyMeshLab normals + Screened Poisson, defaults;
@@ -48,12 +51,14 @@ from benchmarks.shapes import make_shape, shape_names  # noqa: E402
 METHODS = {
     "lexfilter": ("lexfilter", {}, True),
     "lexfilter+mm": ("lexfilter", {"make_manifold": True}, True),
+    "persistence": ("lexfilter", {"seeds": "persistence"}, True),
+    "persistence+mm": ("lexfilter", {"seeds": "persistence", "make_manifold": True}, True),
     "labelled": ("lexfilter_labelled", {}, True),
     "labelled+mm": ("lexfilter_labelled", {"make_manifold": True}, True),
     "poisson": ("ml_poisson", {}, False),
     "afsr": ("cgal_afsr", {}, True),
 }
-BASELINE = ["lexfilter", "lexfilter+mm", "poisson", "afsr"]
+BASELINE = ["lexfilter", "lexfilter+mm", "persistence", "persistence+mm", "poisson", "afsr"]
 PROTOTYPE = ["labelled", "labelled+mm"]
 SECTION = "## Automatic seeds on closed shapes of known genus (issue 19)"
 PREAMBLE = """
@@ -64,11 +69,13 @@ PyMeshLab's closed sample meshes and of 15 closed meshes of CGAL's data, Debian
 `libcgal-demo`). Each method in a child process, nice'd, on a shared 2-core machine
 (load average around 10: times are inflated, compare them within a row).
 
-- **lexfilter**: `reconstruct_closed(points)` (seeds `"auto"` = persistence voids);
-  **+mm**: `make_manifold=True`. **labelled**: the prototype labelling of
-  `benchmarks/_autoseeds_proto.py` as explicit inside/outside seeds (its time includes
-  the labelling; the first row's includes numba compiling it). **poisson**: PyMeshLab
-  normals + Screened Poisson, defaults. **afsr**: CGAL Advancing Front, defaults.
+- **lexfilter**: `reconstruct_closed(points)`, seeds `"auto"` = the engine's
+  inside/outside labelling (`engine/include/lexfilter/autolabel.hpp`; persistence voids
+  as its fallback where it is not trusted); **+mm**: `make_manifold=True`.
+  **persistence**: `seeds="persistence"`, the default before issue 19. **labelled**: the
+  prototype labelling of `benchmarks/_autoseeds_proto.py` as explicit inside/outside
+  seeds. **poisson**: PyMeshLab normals + Screened Poisson, defaults. **afsr**: CGAL
+  Advancing Front, defaults.
 - Cell: genus (**bold** = closed, 2-manifold, one component and the truth's genus;
   `–` = not a closed 2-manifold), watertight/2-manifold (`cc k`: k components),
   points used (interpolating methods), two-sided p95 distance to the truth mesh
@@ -131,7 +138,7 @@ def measure(shape, truth, res, interpolating, rng, n_samples=30_000):
     return row
 
 
-def run(names, methods, jobroot, timeout, log=print, json_path=None):
+def run(names, methods, jobroot, timeout, log=print, json_path=None, n_samples=30_000):
     rows = []
     for name in names:
         t0 = time.perf_counter()
@@ -145,7 +152,8 @@ def run(names, methods, jobroot, timeout, log=print, json_path=None):
             runner, params, interp = METHODS[label]
             res = run_in_child(runner, shape.points, os.path.join(jobroot, f"{name}_{label}"),
                                params=params, timeout=timeout)
-            row = dict(info, method=label, **measure(shape, truth, res, interp, rng))
+            row = dict(info, method=label,
+                       **measure(shape, truth, res, interp, rng, n_samples=n_samples))
             rows.append(row)
             log(_line(row))
         log(f"    ({name}: {time.perf_counter() - t0:.1f} s with the metrics)")
@@ -229,7 +237,8 @@ def summary(rows, methods):
     return "\n".join(out)
 
 
-def clean_up_changes(rows, pairs=(("lexfilter", "lexfilter+mm"), ("labelled", "labelled+mm"))):
+def clean_up_changes(rows, pairs=(("lexfilter", "lexfilter+mm"), ("persistence", "persistence+mm"),
+                                  ("labelled", "labelled+mm"))):
     """Shapes where make_manifold changed the genus of a correct result."""
     by = {(r["shape"], r["method"]): r for r in rows}
     out = []
@@ -262,6 +271,8 @@ def main(argv=None):
     ap.add_argument("--methods", nargs="+", choices=list(METHODS), help="default: the baseline")
     ap.add_argument("--prototype", action="store_true", help="add the prototype labelling")
     ap.add_argument("--timeout", type=float, default=300.0)
+    ap.add_argument("--samples", type=int, default=30_000,
+                    help="area-weighted samples each way for the p95 distance")
     ap.add_argument("--json", help="write the rows to this JSON file")
     ap.add_argument("--from-json", nargs="+", help="print/report rows read from JSON files")
     ap.add_argument("--report", action="store_true", help="write the section of REPORT.md")
@@ -284,7 +295,8 @@ def main(argv=None):
             names = [n for n in names if make_shape(n).family == args.family]
         print(f"{len(names)} shapes x {len(methods)} methods; load average {os.getloadavg()}")
         with tempfile.TemporaryDirectory(prefix="bench_autoseeds_") as jobroot:
-            rows = run(names, methods, jobroot, args.timeout, json_path=args.json)
+            rows = run(names, methods, jobroot, args.timeout, json_path=args.json,
+                       n_samples=args.samples)
         print(f"load average at end {os.getloadavg()}")
     text = "\n\n".join([SECTION, PREAMBLE.strip(), summary(rows, methods),
                          table(rows, methods)])

@@ -314,12 +314,11 @@ def test_inside_and_outside_in_one_tetrahedron():
     assert str(info.value).endswith("; move one of them")
 
 
-def test_no_inside_marker_means_automatic_seeds():
-    """Without markers the engine takes the persistent voids, as the Python API does."""
-    p = sphere(1500, sigma=0.005, seed=1)
-    got = _engine.reconstruct_closed(p, None)
-    assert got["seeds"]["source"] == "persistence"
-    assert got["topology"]["watertight"] and got["topology"]["genus"] == 0
+def test_no_inside_marker_uses_the_labelling():
+    # issue 19: without an inside marker the engine seeds from its labelling
+    r = _engine.reconstruct_closed(sphere(300, seed=1), None)
+    assert r["seed_message"].startswith("inside/outside labelling")
+    assert r["topology"]["watertight"] and r["topology"]["genus"] == 0
 
 
 @pytest.mark.parametrize("name", ["grid-shell", "far-sphere", "duplicates"])

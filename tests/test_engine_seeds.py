@@ -135,7 +135,7 @@ def test_normal_seeds_equal_the_reference(name, max_seeds, flip, backend):
     normals[rng.random(len(p)) < flip] *= -1
     normals[::50] = 0.0  # zero normals are skipped
     rec = Reconstructor(p, backend=backend)
-    r = rec.closed(normals=normals, max_normal_seeds=max_seeds)
+    r = rec.closed(normals=normals, seeds="normals", max_normal_seeds=max_seeds)
     t_in, t_out, clash = _reference_normal_seeds(rec, normals, max_seeds)
     assert r.seeds.source == "normals" and r.seeds.n_conflicts == clash
     np.testing.assert_array_equal(r.seeds.tetrahedra, np.r_[t_in, t_out])
@@ -150,7 +150,7 @@ def test_normal_seeds_of_a_duplicated_point_clash():
     normals = p / np.linalg.norm(p, axis=1, keepdims=True)
     with pytest.warns(Warning):
         rec = Reconstructor(p, backend="cgal")
-        r = rec.closed(normals=normals)
+        r = rec.closed(normals=normals, seeds="normals")
     t_in, t_out, clash = _reference_normal_seeds(rec, normals, 4096)
     assert clash >= 1 and r.seeds.n_conflicts == clash
     np.testing.assert_array_equal(r.seeds.tetrahedra, np.r_[t_in, t_out])
@@ -193,11 +193,26 @@ def test_reseeding_on_the_kept_forest_equals_a_fresh_engine_run(seeds, kwargs):
         kwargs = {"normals": p / np.linalg.norm(p, axis=1, keepdims=True)}
     rec = Reconstructor(p, backend="cgal")  # reuse=True
     rec.closed(inside=[[0.2, 0.0, 0.0]])     # builds the forest
-    got = rec.closed(**kwargs)
-    want = _engine.reconstruct_closed(p, **kwargs)
+    source = "auto" if seeds == "regions" else seeds
+    got = rec.closed(seeds=source, **kwargs)
+    want = _engine.reconstruct_closed(p, seeds=source, **kwargs)
     np.testing.assert_array_equal(got.faces, want["faces"])
     np.testing.assert_array_equal(got.tet_labels, want["tet_labels"])
     np.testing.assert_array_equal(got.seeds.tetrahedra, want["seeds"]["tetrahedra"])
     assert got.seeds.message == want["seeds"]["message"]
     assert got.seeds.source == seeds
     assert "forest" not in got.info.timings  # kept from the first call
+
+
+def test_automatic_labelling_seeds_equal_the_engines_own():
+    """seeds="auto" without inside points: the Python API's labelling (handed to the
+    engine as "given" seeds) and the engine's own "labelling" source cut the same."""
+    p = sphere(1500, sigma=0.002, seed=12)
+    got = Reconstructor(p, backend="cgal").closed()
+    want = _engine.reconstruct_closed(p)
+    assert got.seeds.source == want["seeds"]["source"] == "labelling"
+    np.testing.assert_array_equal(got.faces, want["faces"])
+    np.testing.assert_array_equal(got.tet_labels, want["tet_labels"])
+    key = lambda t, l: sorted(zip(t.tolist(), l.tolist()))  # noqa: E731
+    assert key(got.seeds.tetrahedra, got.seeds.labels) == key(want["seeds"]["tetrahedra"],
+                                                              want["seeds"]["labels"])

@@ -28,7 +28,7 @@ def test_prefetched_result_equals_the_single_thread_one(ball, monkeypatch):
     two = Reconstructor(ball, backend="qhull", reuse=False).closed()
     monkeypatch.setenv("LEXFILTER_THREADS", "1")
     one = Reconstructor(ball, backend="qhull", reuse=False).closed()
-    assert two.seeds.source == one.seeds.source == "persistence"
+    assert two.seeds.source == one.seeds.source == "labelling"  # seeds="auto" (issue 19)
     np.testing.assert_array_equal(two.faces, one.faces)
     np.testing.assert_array_equal(two.tet_labels, one.tet_labels)
     assert two.topology.watertight and two.topology.genus == 0
@@ -69,14 +69,14 @@ def test_each_stage_computed_once_and_progress_calls_never_overlap(ball, monkeyp
     for reuse in (False, True):
         started.clear()
         rec = Reconstructor(ball, backend="qhull", progress=progress, reuse=reuse)
-        r = rec.closed()
+        r = rec.closed(seeds="persistence")  # all of the engine's kept stages
         assert len(started) == len(set(started)), started
         # the engine's kept stages report through the same callback
         assert {"delaunay", "orientation", "dual_graph", "order", "filtration_values",
                 "voids_16"} <= set(started)
         assert ("forest" in started) == reuse
         assert set(started) == set(rec.timings)
-        rec.closed()  # everything cached: nothing starts again
+        rec.closed(seeds="persistence")  # everything cached: nothing starts again
         assert len(started) == len(set(started))
         assert r.info.seconds > 0
         assert r.measures()["total_seconds"] == r.info.seconds

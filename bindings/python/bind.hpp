@@ -11,4 +11,5 @@ void bind_open(pybind11::module_& m);
 void bind_cleanups(pybind11::module_& m);
 void bind_chains(pybind11::module_& m);
 void bind_closed(pybind11::module_& m);
+void bind_autolabel(pybind11::module_& m);
 }  // namespace lexfilter_python

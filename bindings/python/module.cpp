@@ -13,4 +13,5 @@ PYBIND11_MODULE(_engine, m) {
   lexfilter_python::bind_cleanups(m);
   lexfilter_python::bind_chains(m);
   lexfilter_python::bind_closed(m);
+  lexfilter_python::bind_autolabel(m);
 }

@@ -294,10 +294,14 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
       s.stage("insertion", [&] {
         std::vector<Index> rank(f);
         for (std::size_t i = 0; i < f; ++i) rank[std::size_t(ord[i])] = Index(i);
+        // the labelling's seeds are guesses, not the user's: only the outside stays fixed
+        const Index inf = Index(t);
+        const bool guessed = result.seeds.source == "labelling";
+        const Index* fixed = guessed ? &inf : result.seeds.tetrahedra.data();
+        const std::size_t n_fixed = guessed ? 1 : result.seeds.tetrahedra.size();
         // visited in input order (point_ids: the input row of each vertex)
-        result.insertion = insert_skipped_points(
-            mesh, around, rank.data(), s.prep.point_ids.data(), result.seeds.tetrahedra.data(),
-            result.seeds.tetrahedra.size(), labels);
+        result.insertion = insert_skipped_points(mesh, around, rank.data(),
+                                                 s.prep.point_ids.data(), fixed, n_fixed, labels);
       });
   }
 

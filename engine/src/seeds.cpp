@@ -7,13 +7,14 @@
 #include <vector>
 
 #include "closed_state.hpp"
+#include "lexfilter/autolabel.hpp"
 #include "format.hpp"
 
 namespace lexfilter {
 
 namespace {
 
-const char* const kSources[] = {"auto", "explicit", "normals", "persistence"};
+const char* const kSources[] = {"auto", "explicit", "normals", "persistence", "labelling", "given"};
 
 std::string format_g(const char* spec, double x) {
   char buf[64];
@@ -193,7 +194,8 @@ SeedReport ClosedComplex::resolve_seeds(const ClosedInput& in) {
   std::string source = in.seeds;
   if (std::find(std::begin(kSources), std::end(kSources), source) == std::end(kSources))
     throw InvalidInputError(
-        "`seeds` must be one of ('auto', 'explicit', 'normals', 'persistence'), got '" +
+        "`seeds` must be one of ('auto', 'explicit', 'normals', 'persistence', 'labelling', "
+        "'given'), got '" +
         source + "'");
   check_markers(in.inside, "inside");
   check_markers(in.outside, "outside");
@@ -220,8 +222,34 @@ SeedReport ClosedComplex::resolve_seeds(const ClosedInput& in) {
       r.message = std::to_string(in.regions.size()) + " regions plus the outside";
       return;
     }
-    if (source == "auto")
-      source = !in.inside.empty() ? "explicit" : (in.normals ? "normals" : "persistence");
+    if (source == "auto")  // issue 19: without inside markers, the labelling
+      source = !in.inside.empty() ? "explicit" : "labelling";
+
+    if (source == "given") {  // the front end's choice (the Python API's labelling)
+      const std::size_t k = in.given_tetrahedra.size();
+      if (in.given_labels.size() != k)
+        throw InvalidInputError("`given_labels` must have one label per given tetrahedron");
+      for (std::size_t i = 0; i < k; ++i) {
+        if (in.given_tetrahedra[i] < 0 || in.given_tetrahedra[i] > inf)
+          throw InvalidInputError("a given seed tetrahedron is out of range");
+        r.tetrahedra.push_back(in.given_tetrahedra[i]);
+        r.labels.push_back(in.given_labels[i]);
+      }
+      check_disjoint(r, inf);
+      r.source = in.given_source;
+      r.message = in.given_message;
+      return;
+    }
+
+    if (source == "labelling") {  // autolabel.hpp; the outside markers win
+      std::vector<Index> in_tets, outside = out_tets;
+      r.message = add_labelling_seeds(s.prep.local.data(), n_points(), s.tt, s.threads, in_tets,
+                                      outside);
+      append(r, in_tets, 1);
+      append(r, outside, 0);
+      r.source = "labelling";
+      return;
+    }
 
     if (source == "explicit") {
       if (in.inside.empty())

@@ -32,8 +32,9 @@ class SeedReport:
     ----------
     source : str
         ``"explicit"`` (points given), ``"normals"`` (points offset along
-        oriented normals), ``"persistence"`` (automatic voids) or
-        ``"regions"`` (k-label partition).
+        oriented normals), ``"labelling"`` (the automatic inside/outside
+        labelling), ``"persistence"`` (automatic voids) or ``"regions"``
+        (k-label partition).
     tetrahedra : (s,) int64
         Seed dual vertices; ``n_tetrahedra`` stands for the infinite vertex.
     labels : (s,) int64
@@ -164,10 +165,11 @@ def _points_or_none(value, name):
     return as_points(arr, name, min_points=0)
 
 
-def _engine_arguments(rec, inside, outside, normals, regions, seeds):
+def _engine_arguments(rec, inside, outside, normals, regions, seeds, min_persistence):
     """The engine's seed arguments: checked here with the messages of the Python API,
-    the source resolved (``"auto"``: `inside` when given, even empty, else `normals`
-    when given, else persistence)."""
+    the source resolved (``"auto"``: `inside` when given, even empty, else the
+    inside/outside labelling with its persistence fallbacks, handed to the engine as
+    ``"given"`` seeds)."""
     inside = _points_or_none(inside, "inside")
     outside = _points_or_none(outside, "outside")
     kwargs = dict(inside=inside, outside=outside)
@@ -185,8 +187,22 @@ def _engine_arguments(rec, inside, outside, normals, regions, seeds):
             groups.append(g)
         return dict(kwargs, regions=groups, seeds="auto")
     if seeds == "auto":
-        seeds = "explicit" if inside is not None else ("normals" if normals is not None
-                                                        else "persistence")
+        if inside is None:  # issue 19: the inside/outside labelling with its fallbacks
+            from ._autolabel import labelling_seeds  # (_autolabel.py); normals only a hint
+
+            def persistence():
+                r = rec.engine.reconstruct(seeds="persistence", outside=outside,
+                                           min_persistence=min_persistence)
+                return _seed_report(r["seeds"])
+
+            out_tets = np.r_[rec.dual.infinite, rec.locate(outside) if outside is not None
+                             else np.zeros(0, dtype=np.int64)]
+            out_tets = np.unique(np.where(out_tets < 0, rec.dual.infinite, out_tets))
+            report = labelling_seeds(rec, out_tets, normals, min_persistence, persistence)
+            return dict(seeds="given", given=(report.tetrahedra.astype(np.int32),
+                                              report.labels.astype(np.int32), report.source,
+                                              report.message))
+        seeds = "explicit"
     if seeds == "explicit" and (inside is None or inside.shape[0] == 0):
         raise SeedError("`seeds='explicit'` needs at least one `inside` point")
     if seeds == "normals":
@@ -214,7 +230,7 @@ def _seed_report(seeds):
 
 
 # stages the engine runs at every call; the others it computes once and keeps
-_PER_CALL = frozenset(("seeds", "cut", "output", "topology"))
+_PER_CALL = frozenset(("seeds", "cut", "repair", "insertion", "output", "topology"))
 
 
 def _cut_faces(rec, partition):
@@ -244,12 +260,13 @@ def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, r
     t_call = time.perf_counter()
     t_start = dict(rec.timings)
     engine = rec.engine
-    args = _engine_arguments(rec, inside, outside, normals, regions, seeds)
+    args = _engine_arguments(rec, inside, outside, normals, regions, seeds, min_persistence)
     def progress(stage, seconds):  # the engine's kept stages, as the Reconstructor's own
         if stage not in _PER_CALL:
             rec._report(stage, seconds)
 
     r = engine.reconstruct(**args, min_persistence=min_persistence,
+                           make_manifold=make_manifold, insert_skipped_points=insert_skipped_points,
                            max_normal_seeds=int(max_normal_seeds), reuse=rec.reuse,
                            progress=None if rec.progress is None else progress)
     for name, seconds in r["timings"].items():  # the engine's kept stages, as the Reconstructor's
@@ -257,27 +274,8 @@ def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, r
             rec.timings.setdefault(name, seconds)
     report = _seed_report(r["seeds"])
     faces, topology = r["faces"], r["topology"]
-    repair = insertion = None
-    if make_manifold or insert_skipped_points:  # clean-ups on the labels, then the faces again
-        labels = np.r_[r["tet_labels"], 0].astype(np.int64)
-        if make_manifold:
-            from ._manifold import make_manifold_labels
-            t0 = time.perf_counter()
-            labels, repair = make_manifold_labels(rec, labels)
-            r["timings"]["repair"] = time.perf_counter() - t0
-        if insert_skipped_points:  # after the repair: its moves keep a 2-manifold one
-            from ._interpolate import insert_skipped_points as insert
-            t0 = time.perf_counter()
-            labels, insertion = insert(rec, labels, report.tetrahedra)
-            r["timings"]["insertion"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        faces = engine.oriented_faces(labels.astype(np.int32))
-        r["timings"]["output"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        from .. import _engine
-        topology = _engine.surface_topology(faces)
-        r["timings"]["topology"] = time.perf_counter() - t0
-        r["tet_labels"] = labels[:-1]
+    # the clean-ups ran in the engine (cleanups.hpp), after the cut
+    repair, insertion = r.get("repair"), r.get("insertion")
     faces = faces.astype(np.int64)
     topo = SurfaceTopology(**topology)
     # stages computed for this call (cached ones cost nothing now)
@@ -315,15 +313,18 @@ def reconstruct_closed(points, *, inside=None, outside=None, normals=None, seeds
         Points outside the object, in addition to everything beyond the
         convex hull (always outside).
     normals : (n, 3) float64, optional
-        Outward normals; with ``seeds="normals"`` (or ``"auto"`` and no
-        `inside`) points offset by half the local spacing along ``-n`` and
-        ``+n`` become inside and outside seeds (at most 4096 of each); a
-        tetrahedron receiving both is dropped and counted.
+        Outward normals; with ``seeds="normals"`` points offset by half the
+        local spacing along ``-n`` and ``+n`` become inside and outside seeds
+        (at most 4096 of each); a tetrahedron receiving both is dropped and
+        counted. With ``"auto"`` only a hint to the labelling.
     seeds : {"auto", "explicit", "normals", "persistence"}
-        ``"auto"`` (default): `inside` if given, else `normals` if given,
-        else ``"persistence"``: the enclosed voids of the Delaunay filtration
+        ``"auto"`` (default): `inside` if given, else the inside/outside
+        labelling of the Delaunay tetrahedra (confident tetrahedra on both
+        sides, `normals` only a hint; the persistence voids where it is not
+        trusted; :mod:`lexfilter.reconstruction._autolabel`, issue 19).
+        ``"persistence"``: the enclosed voids of the Delaunay filtration
         whose persistence ratio is at least `min_persistence` (no input
-        needed, DESIGN §5).
+        needed, DESIGN §5; the ``"auto"`` of earlier versions).
     regions : sequence of (k_i, 3) float64, optional
         k-label partition: region ``i`` gets label ``i + 1``, the outside 0;
         one surface separates every pair of differently labelled regions.

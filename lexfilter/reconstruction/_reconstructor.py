@@ -356,8 +356,9 @@ class Reconstructor:
             if _fits_engine(t.tetrahedra.shape[0], self.n_points):  # C++, same arrays
                 return engine_dual_graph(t.tetrahedra, t.neighbors)
             return delaunay_dual_graph(t.tetrahedra, t.neighbors, check=False)  # ours: symmetric
-        if self.backend == "cgal" and "dual_graph" not in self._cache:
-            self.engine  # noqa: B018 - the engine built (and timed) it
+        if ((self.backend == "cgal" or "engine" in self._cache)
+                and "dual_graph" not in self._cache):
+            self.engine  # noqa: B018 - the engine built (and timed and reported) it
             self._cache.setdefault("dual_graph", build())
         return self._stage("dual_graph", build, ("tetrahedralization",))
 

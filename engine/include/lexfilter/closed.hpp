@@ -34,9 +34,17 @@ using Progress = std::function<bool(const char* stage, double fraction)>;
 struct ClosedInput {
   const double* points = nullptr;   // (n, 3), row-major
   std::size_t n_points = 0;
-  // "auto" (explicit with inside markers, else normals when given, else
-  // persistence), "explicit", "normals" or "persistence" (seeds.hpp)
+  // "auto" (explicit with inside markers, else "labelling"), "explicit",
+  // "normals", "persistence", "labelling" (autolabel.hpp's confident
+  // tetrahedra on both sides) or "given" (seeds.hpp)
   std::string seeds = "auto";
+  // seeds = "given": seed dual vertices (internal numbering, n_tets = the
+  // infinite one) and their labels chosen by the front end (the Python API's
+  // labelling with its fallbacks); source and message name them in SeedReport
+  std::vector<Index> given_tetrahedra;
+  std::vector<std::int32_t> given_labels;
+  std::string given_source = "given";
+  std::string given_message;
   // inside / outside marker points (k, 3), row-major, not part of the cloud:
   // each selects the Delaunay tetrahedron containing it (beyond the convex
   // hull is always outside)
