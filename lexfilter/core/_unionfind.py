@@ -1,5 +1,10 @@
 """Union-find helpers compiled with numba, for the passes not yet in the engine.
 
+Kept only for the numba kernels of the two reconstruction modules below,
+which are being moved to the engine: delete this module (and the numba half
+of tests/test_lexmincut.py::test_union_find_matches_scipy_components) once
+neither imports it.
+
 The lexicographic cuts, the maximum spanning forest and the co-tree filling
 run in the C++ engine on ``engine/include/lexfilter/union_find.hpp``; what is
 left here serves the persistence pass of the automatic seeds
