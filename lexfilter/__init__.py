@@ -12,8 +12,8 @@ imported (in either order):
 - ``generate_surface_reconstruction_lexicographic_open``
   ("Lexicographic open patch")
 
-Importing the package is cheap: the pipelines, NumPy, numba, SciPy and
-PyMeshLab are imported on first use of a name that needs them.
+Importing the package is cheap: the pipelines, NumPy, SciPy, the C++
+engine and PyMeshLab are imported on first use of a name that needs them.
 """
 
 __version__ = "0.1.0"

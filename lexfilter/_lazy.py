@@ -1,7 +1,7 @@
 """Lazy package attributes (PEP 562), so that ``import lexfilter`` stays cheap.
 
 A package lists, for each public name, the submodule that defines it; the
-submodule (and what it imports: NumPy, numba, SciPy, the engine) is imported
+submodule (and what it imports: NumPy, SciPy, the engine) is imported
 on the first access to one of its names, and the value is then cached in the
 package's namespace, so later accesses are plain attribute look-ups.
 """
