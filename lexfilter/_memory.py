@@ -42,8 +42,8 @@ __all__ = ["MODEL", "estimate_peak_bytes", "available_memory_bytes", "parse_size
 #: more tetrahedra per point than the shell's 6.23 at 1e6) and run-to-run
 #: allocator noise. See docs/memory.md for the per-stage table.
 #: ``cold_cache`` (added after the margin, issue 21) is what the first run
-#: after an install costs on top: it compiles the numba kernels instead of
-#: loading them from their cache (``lexfilter closed`` on 100k points, CGAL:
+#: after an install costs on top (measured when the kernels were numba's,
+#: compiled on first use instead of loaded from their cache; kept as margin) (``lexfilter closed`` on 100k points, CGAL:
 #: 397 MiB peak above the RSS at the guard with an empty cache, 304 MiB with
 #: it; peaks of whole commands, docs/memory.md).
 MODEL = {

@@ -49,9 +49,9 @@ def test_tie_runs_with_truncated_collisions():
 
 
 def test_threaded_kernels_are_bit_identical_to_serial(monkeypatch):
-    # force threads on a small cloud: every row-parallel kernel of the pipeline
+    # every stage of the pipeline at 1 and 3 threads (the engine's own rules
+    # decide where threads pay)
     from lexfilter import Reconstructor
-    from lexfilter.core import _kernels
 
     from _clouds import sphere
 
@@ -65,7 +65,6 @@ def test_threaded_kernels_are_bit_identical_to_serial(monkeypatch):
         return [d.triangles, d.dual_edges, d.opposite, rec.order, tv, fv,
                 rec.voids()[0].members(), rec.closed().faces]
 
-    monkeypatch.setattr(_kernels, "_MIN_ROWS_PER_THREAD", 1)
     serial, threaded = stages(1), stages(3)
     for a, b in zip(serial, threaded):
         np.testing.assert_array_equal(a, b)
@@ -83,12 +82,6 @@ def test_thread_count_setting(monkeypatch):
 
 
 @pytest.mark.parametrize("m", [0, 1, 2, 7, 1001])
-def test_threaded_sort_equals_numpy(monkeypatch, m):
-    from lexfilter.core import _kernels
-
-    monkeypatch.setattr(_kernels, "_MIN_ROWS_PER_THREAD", 1)
-    monkeypatch.setenv("LEXFILTER_THREADS", "2")
-    x = np.random.default_rng(m).integers(0, 50, m).astype(np.uint64)
-    np.testing.assert_array_equal(_kernels._sort_in_threads(x.copy()), np.sort(x))
+def test_argsort_nonnegative_equals_numpys_stable_argsort(m):
     v = np.random.default_rng(m).integers(0, 9, m) * 0.5
     np.testing.assert_array_equal(argsort_nonnegative(v), np.argsort(v, kind="stable"))

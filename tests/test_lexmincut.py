@@ -17,7 +17,6 @@ from lexfilter.core._chains import lexicographic_optimal_homologous_chain
 from lexfilter.core._lexmincut import (MinCut, Partition, lexicographic_min_cut,
                                        lexicographic_partition, maximum_spanning_forest,
                                        partition_on_forest, spanning_forest_labelling)
-from lexfilter.core._unionfind import find
 
 
 # ----------------------------------------------------------- brute force
@@ -85,8 +84,7 @@ def test_parallel_edges_are_cut_separately():
 # ------------------------------------------------------------ union-find
 @pytest.mark.parametrize("seed", range(5))
 def test_union_find_matches_scipy_components(seed):
-    """The engine's packed disjoint sets (union_find.hpp) and numba's `find`
-    (still used by the topology measures) against SciPy's components."""
+    """The engine's packed disjoint sets (union_find.hpp) against SciPy's components."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -122,13 +120,6 @@ def test_union_find_matches_scipy_components(seed):
     for x in range(n):
         want[x] = last.get(root(x), -1)
     np.testing.assert_array_equal(set_tags, want)
-    numba_parent = np.arange(n).astype(np.int32)
-    for a, b in pairs:
-        ra, rb = find(numba_parent, a), find(numba_parent, b)
-        if ra != rb:
-            numba_parent[rb] = ra
-    numba_roots = np.array([find(numba_parent, x) for x in range(n)])
-    assert np.unique(np.c_[numba_roots, comp], axis=0).shape[0] == comp.max() + 1
 
 
 # ------------------------------------------------------- agreement on 3D

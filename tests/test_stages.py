@@ -1,21 +1,15 @@
 """Reconstructor stages across threads: prefetch beside the seeds, kernel warm-up during Delaunay."""
 
-import json
-import os
-import subprocess
-import sys
 import threading
 import time
 
 import numpy as np
 import pytest
 
-from lexfilter.reconstruction import _warmup
 from lexfilter.reconstruction._reconstructor import Reconstructor
 
 from _clouds import sphere
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 @pytest.fixture(scope="module")
@@ -116,66 +110,3 @@ def test_no_prefetch_thread_with_one_thread(ball, monkeypatch):
     rec = Reconstructor(ball, backend="qhull")
     assert rec.prefetch(["order"]) is None
     assert "order" not in rec.timings
-
-
-def test_warm_up_starts_only_when_it_can_hide_behind_delaunay(monkeypatch):
-    monkeypatch.setattr(_warmup, "_done", set())
-    monkeypatch.setenv("LEXFILTER_THREADS", "1")
-    assert _warmup.start_warm_up("closed", 10 ** 6) is None  # no second core to use
-    monkeypatch.setenv("LEXFILTER_THREADS", "2")
-    assert _warmup.start_warm_up("closed", _warmup.WARM_UP_MIN_POINTS - 1) is None
-    assert _warmup.start_warm_up("nonsense", 10 ** 6) is None
-    th = _warmup.start_warm_up("closed", 10 ** 6)
-    assert th is not None
-    th.join()
-    assert _warmup.start_warm_up("closed", 10 ** 6) is None  # once per process
-
-
-_SIGNATURES = r"""
-import json, sys, types
-import numba, numpy as np
-import lexfilter
-from lexfilter.reconstruction import _warmup
-
-def dispatchers():
-    out = {}
-    for name, mod in list(sys.modules.items()):
-        if name.startswith("lexfilter") and isinstance(mod, types.ModuleType):
-            for attr, obj in vars(mod).items():
-                if isinstance(obj, numba.core.registry.CPUDispatcher):
-                    out[f"{name}.{attr}"] = len(obj.signatures)
-    return out
-
-kind, backend, reuse = sys.argv[1], sys.argv[2], sys.argv[3] == "reuse"
-_warmup.start_warm_up(kind, 10 ** 6, reuse=reuse).join()
-before = dispatchers()
-rng = np.random.default_rng(0)
-p = rng.normal(size=(3000, 3))
-p /= np.linalg.norm(p, axis=1, keepdims=True)
-if kind == "closed" and reuse:
-    lexfilter.Reconstructor(p, backend=backend).closed()
-elif kind == "closed":
-    lexfilter.reconstruct_closed(p, backend=backend)
-else:
-    ring = np.flatnonzero(np.abs(p[:, 2]) < 0.03)
-    ring = ring[np.argsort(np.arctan2(p[ring, 1], p[ring, 0]))][::5]
-    r = lexfilter.reconstruct_open(p, boundary=np.r_[ring, ring[:1]], backend=backend)
-    assert r.routed_segments  # the routing kernels ran too
-after = dispatchers()
-print(json.dumps({k: after[k] - before.get(k, 0) for k in after if after[k] != before.get(k, 0)}))
-"""
-
-
-@pytest.mark.parametrize("kind,reuse", [("closed", "once"), ("closed", "reuse"),
-                                        ("open", "once")])
-@pytest.mark.parametrize("backend", ["qhull", "cgal"])
-def test_warm_up_loads_every_kernel_the_pipeline_needs(kind, reuse, backend):
-    from lexfilter.geometry._delaunay import _cgal_built
-
-    if backend == "cgal" and not _cgal_built():
-        pytest.skip("CGAL extension not built")
-    env = dict(os.environ, LEXFILTER_THREADS="2", PYTHONPATH=REPO)
-    out = subprocess.run([sys.executable, "-c", _SIGNATURES, kind, backend, reuse], env=env,
-                         capture_output=True, text=True, timeout=300, check=True)
-    # a kernel typed differently on the real cloud would show up here
-    assert json.loads(out.stdout.strip().splitlines()[-1]) == {}

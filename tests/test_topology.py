@@ -79,15 +79,12 @@ def test_empty():
 
 
 # --------------------------------------------------------------------------
-# the compiled pass against a straightforward reference (the original
-# argsort-based implementation, kept here only as the oracle)
-
-import numba  # noqa: E402
+# the engine's pass against a straightforward reference (the original
+# argsort-based implementation, plain Python, kept here only as the oracle)
 
 from lexfilter.reconstruction._topology import SurfaceTopology, _analyse  # noqa: E402
 
 
-@numba.njit
 def _ref_find(parent, x):
     while parent[x] != x:
         parent[x] = parent[parent[x]]
@@ -95,7 +92,6 @@ def _ref_find(parent, x):
     return x
 
 
-@numba.njit
 def _ref_kernel(faces, key, order, n_vertices):
     f = faces.shape[0]
     m = key.shape[0]

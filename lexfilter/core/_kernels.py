@@ -1,13 +1,11 @@
 """Small helpers shared by several modules: thread count, row-parallel runs, sorts."""
 
 import os
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-__all__ = ["argsort_nonnegative", "thread_count", "in_threads"]
+__all__ = ["argsort_nonnegative", "thread_count"]
 
-_MIN_ROWS_PER_THREAD = 200_000  # below this a thread costs more than it saves
 
 
 def thread_count():
@@ -24,34 +22,6 @@ def thread_count():
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not Linux
         return max(1, os.cpu_count() or 1)
-
-
-def in_threads(kernel, n, *args):
-    """Run ``kernel(lo, hi, *args)`` over ``[0, n)`` split in contiguous blocks, one per thread.
-
-    For kernels that release the GIL and whose rows are independent (each
-    writes only its own rows): the result is bit-identical to one serial
-    call. Safe when called from several threads (viewer, Dask).
-    """
-    k = min(thread_count(), max(1, n // _MIN_ROWS_PER_THREAD))
-    if k == 1:
-        kernel(0, n, *args)
-        return
-    bounds = [n * i // k for i in range(k + 1)]
-    with ThreadPoolExecutor(k) as pool:
-        for f in [pool.submit(kernel, bounds[i], bounds[i + 1], *args) for i in range(k)]:
-            f.result()  # re-raises a kernel's exception here
-
-
-def _sort_in_threads(x, sorted_bits=0):
-    """``x`` (uint64) sorted in place and returned.
-
-    Kept for the callers of the former radix sort; ``sorted_bits`` (a hint
-    that radix sort used) changes nothing here.
-    """
-    del sorted_bits
-    x.sort()
-    return x
 
 
 def argsort_nonnegative(values, *, return_ties=False):

@@ -54,15 +54,6 @@ class DualGraph:
         return self.n_tets
 
 
-def __getattr__(name):
-    # face_triangle is inlined by numba kernels of reconstruction modules not
-    # yet on the engine; it lives apart so that this module needs no numba
-    if name == "face_triangle":
-        from ._dual_numba import face_triangle
-        return face_triangle
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
 def _listed(neighbors):
     """(t, 4) bool: the faces each tetrahedron lists, those towards a larger
     neighbour or the hull (a face is listed once, by its smaller tetrahedron)."""

@@ -139,7 +139,6 @@ class Reconstructor:
         self.max_memory = max_memory
         self.check_memory = check_memory
         self.reuse = as_flag(reuse, "reuse")
-        self._next_kind = "closed"  # which pipeline's kernels to warm up during Delaunay
         self._locks = {}  # one per stage: a stage is computed once, whichever thread asks
         self._locks_lock = threading.Lock()
         self._progress_lock = threading.Lock()
@@ -327,15 +326,9 @@ class Reconstructor:
                                           self.n_points, dropped, vop[dropped].astype(np.int64),
                                           "cgal", self.timings["delaunay"])
             from .._memory import check_memory
-            from ._warmup import start_warm_up
             check_memory(self.n_points, self.backend_requested, max_memory=self.max_memory,
                          check=self.check_memory)
-            warm = start_warm_up(self._next_kind, self.n_points, reuse=self.reuse)
-            try:
-                return delaunay_3d(self._local, backend="qhull")
-            finally:
-                if warm is not None:  # no thread outlives the stage
-                    warm.join()
+            return delaunay_3d(self._local, backend="qhull")
         if "delaunay" in self._cache:
             return self._cache["delaunay"]
         if self.backend == "cgal":
@@ -450,11 +443,9 @@ class Reconstructor:
     def closed(self, inside=None, outside=None, **kwargs):
         """Watertight reconstruction; see :func:`lexfilter.reconstruct_closed`."""
         from ._closed import closed_from_reconstructor
-        self._next_kind = "closed"
         return closed_from_reconstructor(self, inside=inside, outside=outside, **kwargs)
 
     def open(self, boundary=None, **kwargs):
         """Open patch spanning `boundary`; see :func:`lexfilter.reconstruct_open`."""
         from ._open import open_from_reconstructor
-        self._next_kind = "open"
         return open_from_reconstructor(self, boundary, **kwargs)
