@@ -6,9 +6,13 @@ min and median are printed against issue 17's targets:
 
 - ``python -c "import lexfilter"``                     <= 0.3 s
 - ``python -m lexfilter --help`` and the console script <= 0.5 s
-- import + first ``reconstruct_closed`` of 10k points  <= 0.6 s, with an empty
-  numba cache (``NUMBA_CACHE_DIR`` a new empty directory for every repeat) and
-  with a warm one (a directory filled by one unmeasured run first).
+- import + first ``reconstruct_closed`` of 10k points  <= 0.6 s. Nothing is
+  compiled or cached at run time any more (the engine is C++), so a fresh
+  process after an install is the "as installed" line (the byte code pip
+  writes at install time present). The "no byte code" line is stricter than a
+  fresh install: ``PYTHONPYCACHEPREFIX`` a new empty directory and
+  ``PYTHONDONTWRITEBYTECODE=1``, so every module, the standard library
+  included, is compiled from source in every repeat.
 
 For the first reconstruction the child also reports its own split: imports
 (NumPy + lexfilter), the ``reconstruct_closed`` call, and its stage timings
@@ -41,7 +45,7 @@ t0 = time.perf_counter()
 import numpy as np
 import lexfilter
 t1 = time.perf_counter()
-reconstruct_closed = lexfilter.reconstruct_closed  # the lazy import: pipeline, numba
+reconstruct_closed = lexfilter.reconstruct_closed  # the lazy import: the pipeline
 t2 = time.perf_counter()
 from _clouds import noisy_sphere
 points = noisy_sphere(10_000, seed=0)
@@ -85,8 +89,10 @@ def _line(name, seconds, target):
 def _first_runs(repeat, cache_dir_for_repeat):
     walls, reports = [], []
     for i in range(repeat):
-        seconds, out = _timed([sys.executable, "-c", FIRST_RUN],
-                              _env(NUMBA_CACHE_DIR=cache_dir_for_repeat(i)))
+        prefix = cache_dir_for_repeat(i)
+        env = _env() if prefix is None else _env(PYTHONPYCACHEPREFIX=prefix,
+                                                   PYTHONDONTWRITEBYTECODE="1")
+        seconds, out = _timed([sys.executable, "-c", FIRST_RUN], env)
         walls.append(seconds)
         reports.append(json.loads(out.strip().splitlines()[-1]))
     return walls, reports
@@ -100,7 +106,7 @@ def _breakdown(walls, reports):
     rest = wall - r["import"] - r["pipeline_import"] - r["reconstruct"]
     print(f"    median run {wall:.3f} s = interpreter start-up, cloud and exit {rest:.3f} "
           f"+ import numpy, lexfilter {r['import']:.3f} + first use of "
-          f"lexfilter.reconstruct_closed (imports the pipeline and numba) "
+          f"lexfilter.reconstruct_closed (imports the pipeline) "
           f"{r['pipeline_import']:.3f} + reconstruct_closed {r['reconstruct']:.3f} "
           f"({r['faces']} faces)\n    its stages (s, >= 5 ms): {stages}", flush=True)
 
@@ -109,7 +115,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=5, help="fresh processes per measurement")
     ap.add_argument("--cold-repeat", type=int, default=3,
-                    help="repeats of the empty-numba-cache first run (each compiles everything)")
+                    help="repeats of the first run without any byte code")
     args = ap.parse_args(argv)
 
     print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs, "
@@ -135,13 +141,11 @@ def main(argv=None):
     try:
         walls, reports = _first_runs(args.cold_repeat,
                                      lambda i: str(scratch / f"empty-{i}"))
-        _line("import + first reconstruct_closed, 10k, cold", walls, 0.6)
+        _line("first reconstruct_closed 10k, no byte code", walls, 0.6)
         _breakdown(walls, reports)
 
-        warm = str(scratch / "warm")
-        _timed([sys.executable, "-c", FIRST_RUN], _env(NUMBA_CACHE_DIR=warm))  # fills it
-        walls, reports = _first_runs(args.repeat, lambda i: warm)
-        _line("import + first reconstruct_closed, 10k, warm", walls, 0.6)
+        walls, reports = _first_runs(args.repeat, lambda i: None)
+        _line("first reconstruct_closed 10k, as installed", walls, 0.6)
         _breakdown(walls, reports)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
