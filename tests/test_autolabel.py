@@ -52,7 +52,8 @@ def test_labels_do_not_depend_on_the_thread_count():
 
 
 def test_engine_agrees_with_the_python_prototype_where_both_are_confident():
-    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(__file__)), "benchmarks"))
+    # appended: tests/ stays first (both folders have a _clouds module)
+    sys.path.append(os.path.join(os.path.dirname(os.path.dirname(__file__)), "benchmarks"))
     proto = pytest.importorskip("_autoseeds_proto")
     s = shapes.make_shape("multitorus_g2")
     rec = Reconstructor(s.points, reuse=False)

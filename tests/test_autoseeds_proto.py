@@ -8,7 +8,8 @@ import pytest
 
 # imported under the name the benchmark's child processes use: numba's on-disk
 # cache of the kernels records the module name
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(__file__)), "benchmarks"))
+# appended: tests/ stays first (both folders have a _clouds module)
+sys.path.append(os.path.join(os.path.dirname(os.path.dirname(__file__)), "benchmarks"))
 proto = pytest.importorskip("_autoseeds_proto")
 
 
