@@ -30,7 +30,7 @@ from setuptools.command.build_py import build_py as _build_py
 
 HERE = Path(__file__).resolve().parent
 ENGINE_NAME = "lexfilter._engine"
-ENGINE_APT = "apt-get install g++ libcgal-dev libgmp-dev libtbb-dev"
+ENGINE_APT = "apt-get install g++ libcgal-dev libgmp-dev libtbb-dev libeigen3-dev"
 MANIFEST = "plugin_manifest.json"
 
 
@@ -66,6 +66,10 @@ def _cgal_flags():
     define_macros = [("NDEBUG", None), ("CGAL_NDEBUG", None)]
     libraries = []
     include_dirs = []
+    # Eigen: the principal axes of a selected region (engine/src/selection.cpp)
+    eigen = _find_header(os.path.join("eigen3", "Eigen", "Core"))
+    if eigen:
+        include_dirs.append(os.path.join(eigen, "eigen3"))
     extra = os.environ.get("LEXFILTER_CGAL_INCLUDE")
     if extra:
         include_dirs.append(extra)
@@ -117,6 +121,8 @@ class build_ext(_pybind11_build_ext):
     def build_extensions(self):
         if not _find_header("CGAL/Delaunay_triangulation_3.h"):
             _engine_failure("CGAL headers not found (CGAL/Delaunay_triangulation_3.h)")
+        if not _find_header(os.path.join("eigen3", "Eigen", "Core")):
+            _engine_failure("Eigen headers not found (eigen3/Eigen/Core)")
         try:
             super().build_extensions()
         except Exception as exc:  # CompileError, LinkError, missing compiler...

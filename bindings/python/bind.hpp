@@ -7,4 +7,5 @@ namespace lexfilter_python {
 void bind_errors(pybind11::module_& m);
 void bind_graph(pybind11::module_& m);
 void bind_geometry(pybind11::module_& m);
+void bind_selection(pybind11::module_& m);
 }  // namespace lexfilter_python

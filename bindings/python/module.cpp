@@ -9,4 +9,5 @@ PYBIND11_MODULE(_engine, m) {
   lexfilter_python::bind_errors(m);
   lexfilter_python::bind_graph(m);
   lexfilter_python::bind_geometry(m);
+  lexfilter_python::bind_selection(m);
 }

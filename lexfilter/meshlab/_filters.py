@@ -87,6 +87,18 @@ def apply_closed(ms, params, *, loaded_from=None, progress=None):
         kwargs.update(inside=side.get("inside"), outside=side.get("outside"))
         if kwargs["inside"] is None:
             kwargs["seeds"] = "persistence"
+    elif source == "selectedpart":
+        from ..reconstruction._selection import selected_part_seed
+
+        sel = np.asarray(m.vertex_selection_array(), dtype=bool)
+        if not sel.any():
+            raise SeedError(f"seedsource='selectedpart' but layer {label!r} has no selected "
+                            f"vertex; select a part of the object first{_SELECTION_HINT}")
+        seed = selected_part_seed(points, sel)[None, :]
+        if params["selectionside"] == "inside":
+            kwargs.update(inside=seed)
+        else:
+            kwargs.update(outside=seed, seeds="persistence")
     elif source == "pickpoints":
         inside, outside = split_seeds(_pp_file(params, ms, loaded_from))
         if inside.shape[0] == 0:
@@ -144,6 +156,13 @@ def apply_open(ms, params, *, loaded_from=None, progress=None):
                                 f"selected vertex; select the boundary vertices first"
                                 f"{_SELECTION_HINT}")
         boundary = dict(boundary_vertices=sel)
+    elif source == "selectedregion":
+        region = np.asarray(m.vertex_selection_array(), dtype=bool)
+        if not region.any():
+            raise BoundaryError(f"boundarysource='selectedregion' but layer {label!r} has no "
+                                f"selected vertex; select the patch region first"
+                                f"{_SELECTION_HINT}")
+        boundary = dict(region=region)
     elif source == "pickpoints":
         picked = _pp_file(params, ms, loaded_from)
         idx = snapped(picked.points, "PickPoints")

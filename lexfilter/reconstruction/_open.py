@@ -18,7 +18,7 @@ from scipy.spatial import cKDTree
 
 from .._errors import BoundaryError, InvalidInputError, NotABoundaryError
 from ..core._kernels import _sort_in_threads
-from ..core._validation import as_flag, as_index_array
+from ..core._validation import as_flag, as_index_array, as_points
 from ..geometry._orientation import smallest_first
 from ._closed import ReconstructionInfo
 from ._topology import SurfaceTopology, surface_topology
@@ -642,8 +642,8 @@ def _open_after_complex(rec, pts, ids, tri, segs, complex, radius, make_manifold
 
 
 def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_edges=None,
-                     complex="delaunay", radius=None, make_manifold=False, backend="auto",
-                     progress=None):
+                     region=None, complex="delaunay", radius=None, make_manifold=False,
+                     backend="auto", progress=None):
     """Triangulated patch through the points, bounded exactly by a given cycle.
 
     Parameters
@@ -657,6 +657,12 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
         :func:`order_boundary_vertices` (refused when ambiguous).
     boundary_edges : (r, 2) int64, optional
         Boundary as edges (e.g. an edge layer); must form cycles.
+    region : (n,) bool or (k,) int64, optional
+        The patch region (e.g. a MeshLab vertex selection); instead of a
+        boundary. Its outer ring (:func:`selected_region_ring`) is the
+        boundary and the patch lives in the complex of the region's points
+        only; faces still index `points` (``info`` counts the region's
+        points).
     complex : {"delaunay", "cech"}
         ``"delaunay"``: co-tree filling in the Delaunay complex (always
         bounded). ``"cech"``: the paper's §6.2 variant, triangles of
@@ -700,7 +706,26 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
     """
     from ._reconstructor import Reconstructor
 
+    if region is not None:
+        if boundary is not None or boundary_vertices is not None or boundary_edges is not None:
+            raise BoundaryError("give either `region` or a boundary, not both")
+        return _open_on_region(points, region, complex=complex, radius=radius,
+                               make_manifold=make_manifold, backend=backend, progress=progress)
     rec = Reconstructor(points, backend=backend, reuse=False, progress=progress)
     return rec.open(boundary, boundary_vertices=boundary_vertices,
                     boundary_edges=boundary_edges, complex=complex, radius=radius,
                     make_manifold=make_manifold)
+
+
+def _open_on_region(points, region, **kwargs):
+    """The patch of a selected region, bounded by its outer ring, in its own complex."""
+    from ._selection import region_indices, selected_region_ring
+
+    pts = as_points(points)
+    idx = region_indices(region, pts.shape[0], "region").astype(np.int64)
+    ring = selected_region_ring(pts, idx)
+    local = reconstruct_open(pts[idx], np.searchsorted(idx, ring), **kwargs)
+    return dataclasses.replace(
+        local, faces=idx[local.faces], boundary_edges=idx[local.boundary_edges],
+        routed_segments=tuple((int(idx[a]), int(idx[b]), tuple(int(idx[v]) for v in path))
+                              for a, b, path in local.routed_segments))
