@@ -4,6 +4,7 @@
 // same conversion from NumPy.
 #include "filter_lexfilter.h"
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -16,6 +17,7 @@
 
 #include "lexfilter/closed.hpp"
 #include "lexfilter/errors.hpp"
+#include "lexfilter/selection.hpp"
 #include "lexfilter/version.hpp"
 #include "manifest_generated.h"
 
@@ -229,6 +231,25 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
     if (n_markers == 0)
       fail(CLOSED, "seedsource='selection' but layer " + quoted(layer.label()) +
                        " has no selected vertex; select the seed markers first");
+  } else if (source == "selectedpart") {
+    // the selection is a part of the object: it stays in the cloud, and the
+    // engine places the part's seed (lexfilter/selection.hpp), as the Python API does
+    points = live;
+    std::vector<std::int32_t> part;
+    for (std::size_t i = 0; i < n_live; ++i)
+      if (selected[i]) part.push_back(std::int32_t(i));
+    if (part.empty())
+      fail(CLOSED, "seedsource='selectedpart' but layer " + quoted(layer.label()) +
+                       " has no selected vertex; select a part of the object first (e.g. a "
+                       "rectangle across a limb)");
+    const std::array<double, 3> seed =
+        lexfilter::selected_part_seed(live.data(), n_live, part.data(), part.size());
+    const bool inside = enumValue(CLOSED, par, "selectionside") == "inside";
+    (inside ? input.inside : input.outside).assign(seed.begin(), seed.end());
+    n_markers = part.size();
+    logLine("selected part: " + std::to_string(part.size()) + " vertices, seed (" +
+            std::to_string(seed[0]) + ", " + std::to_string(seed[1]) + ", " +
+            std::to_string(seed[2]) + ") " + (inside ? "inside" : "outside"));
   } else {
     points = live;
     if (source == "pickpoints") {

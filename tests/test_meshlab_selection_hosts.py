@@ -1,0 +1,77 @@
+"""Selection semantics in both real hosts: a MeshLab selection (here MeshLab's own
+Conditional Vertex Selection) seeds the plugin's run as it seeds lexfilter's API,
+face for face (engine/include/lexfilter/selection.hpp). Skipped, saying which build
+is missing, when a plugin is not built (see tests/test_meshlab_plugin.py)."""
+
+import numpy as np
+import pytest
+
+from _clouds import torus, write_ply
+from test_meshlab_plugin import (CLOSED, LOAD_CLOUD, closed_step, meshlab_host, meshlabserver,
+                                 mlx_2020, read_mesh, require, run_pymeshlab)
+
+SLAB = "(x > 0.8) && (x < 1.4)"  # across one side of the torus's tube, through its depth
+SELECT_SLAB = ("Conditional Vertex Selection", [("RichString", "condSelect", SLAB, "")])
+
+
+def slab_torus(n):
+    """A torus cloud, float32-exact (MeshLab 2020.09 holds float vertices), and its slab."""
+    points = torus(n, seed=4).astype(np.float32).astype(np.float64)
+    return points, (points[:, 0] > 0.8) & (points[:, 0] < 1.4)
+
+
+def expected_faces(points, part, side="inside"):
+    import lexfilter
+    from lexfilter.reconstruction import selected_part_seed
+
+    seed = selected_part_seed(points, part)[None]
+    return lexfilter.reconstruct_closed(points, **{side: seed}).faces
+
+
+@pytest.mark.parametrize("n", [600, 5000])
+def test_meshlabserver_selected_part_equals_python_api(tmp_path, n):
+    """meshlabserver: a native selection of a slab of the tube, then ours with
+    seedsource=selectedpart: the watertight genus-1 torus through every point, the faces of
+    lexfilter.reconstruct_closed seeded by lexfilter's selected_part_seed."""
+    binary = meshlab_host(tmp_path, require("2020.09", "real"))
+    points, part = slab_torus(n)
+    write_ply(tmp_path / "cloud.ply", points, binary=True)
+    (tmp_path / "s.mlx").write_text(mlx_2020([SELECT_SLAB, closed_step(seedsource="selectedpart")]))
+    rc, log = meshlabserver(binary, "-i", "cloud.ply", "-o", "out.ply", "-s", "s.mlx",
+                            cwd=tmp_path)
+    assert rc == 0, log
+    assert f"selected part: {int(part.sum())} vertices" in log
+    assert "topology: watertight, genus 1, 0 non-manifold edges" in log
+    vertices, faces = read_mesh(tmp_path / "out.ply")
+    np.testing.assert_array_equal(vertices, points)
+    np.testing.assert_array_equal(faces, expected_faces(points, part))
+    assert np.unique(faces).size == n
+
+
+@pytest.mark.parametrize("n", [600, 5000])
+def test_pymeshlab_selected_part_equals_python_api(n):
+    plugin = require("2025.07", "real")
+    points, part = slab_torus(n)
+    out = run_pymeshlab(plugin, LOAD_CLOUD, """
+        ms.apply_filter('compute_selection_by_condition_per_vertex', condselect=condition)
+        selected = ms.current_mesh().vertex_selection_array().tolist()
+        m = ms.apply_filter(closed, seedsource='selectedpart')
+        out = dict(m=m, selected=selected, faces=ms.current_mesh().face_matrix().tolist())
+        """, points=points.tolist(), condition=SLAB, closed=CLOSED)
+    np.testing.assert_array_equal(np.array(out["selected"]), part)
+    np.testing.assert_array_equal(np.array(out["faces"]), expected_faces(points, part))
+    m = out["m"]
+    assert (m["genus"], m["is_watertight"], m["seed_markers"]) == (1, True, int(part.sum()))
+
+
+def test_selected_part_without_selection_is_a_pymeshlab_exception():
+    plugin = require("2025.07", "real")
+    points, _ = slab_torus(300)
+    out = run_pymeshlab(plugin, LOAD_CLOUD, """
+        try:
+            ms.apply_filter(closed, seedsource='selectedpart')
+            out = None
+        except pm.PyMeshLabException as e:
+            out = str(e)
+        """, points=points.tolist(), closed=CLOSED)
+    assert out is not None and "has no selected vertex; select a part of the object" in out
