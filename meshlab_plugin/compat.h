@@ -75,6 +75,16 @@ inline void addMesh(RichParameterList& out, const QString& name, const MeshModel
 #endif
 }
 
+// The layer a RichMesh parameter names (nullptr when it names none)
+inline MeshModel* meshParam(MeshDocument& md, const RichParameterList& par, const QString& name) {
+#ifdef LEXFILTER_HOST_2020
+  (void)md;
+  return par.getMesh(name);
+#else
+  return md.getMesh(par.getMeshId(name));
+#endif
+}
+
 // A new layer named `label`, filled by `fill`, made current; returns it.
 inline MeshModel* addLayer(MeshDocument& md, const QString& label,
                            const std::function<void(CMeshO&)>& fill) {

@@ -4,6 +4,7 @@
 // same conversion from NumPy.
 #include "filter_lexfilter.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -17,6 +18,9 @@
 
 #include "lexfilter/closed.hpp"
 #include "lexfilter/errors.hpp"
+#if __has_include("lexfilter/open.hpp")
+#include "lexfilter/open.hpp"
+#endif
 #include "lexfilter/selection.hpp"
 #include "lexfilter/version.hpp"
 #include "manifest_generated.h"
@@ -56,7 +60,7 @@ std::string quoted(const QString& s) { return "'" + s.toStdString() + "'"; }
 // Active points of a MeshLab PickPoints file; names starting with "out"
 // (any case) are outside seeds, the others inside (lexfilter/io/_pickpoints.py).
 void readPickPoints(const QString& path, std::vector<double>& inside,
-                    std::vector<double>& outside) {
+                    std::vector<double>& outside, std::vector<double>* in_order = nullptr) {
   QFile file(path);
   if (!file.open(QIODevice::ReadOnly))
     throw lexfilter::SeedError("cannot open the PickPoints file " + quoted(path));
@@ -87,6 +91,7 @@ void readPickPoints(const QString& path, std::vector<double>& inside,
     }
     const bool out = a.value("name").trimmed().toString().toLower().startsWith("out");
     (out ? outside : inside).insert((out ? outside : inside).end(), xyz, xyz + 3);
+    if (in_order != nullptr) in_order->insert(in_order->end(), xyz, xyz + 3);
   }
   if (xml.hasError())
     throw lexfilter::SeedError("PickPoints file " + quoted(path) + ": " +
@@ -99,6 +104,17 @@ void readPickPoints(const QString& path, std::vector<double>& inside,
 QVariant count(std::int64_t n) {
   if (n < INT32_MIN || n > INT32_MAX) throw std::overflow_error("count beyond int32");
   return QVariant(int(n));
+}
+
+// The live (not deleted) vertices of a layer, row-major, and whether each is
+// selected: vertex k of a new layer is the k-th live one.
+void liveVertices(const CMeshO& cloud, std::vector<double>& live, std::vector<bool>& selected) {
+  live.reserve(3 * std::size_t(cloud.vn));
+  for (const auto& v : cloud.vert) {
+    if (v.IsD()) continue;
+    for (int k = 0; k < 3; ++k) live.push_back(double(v.cP()[k]));
+    selected.push_back(v.IsS());
+  }
 }
 
 }  // namespace
@@ -176,7 +192,7 @@ compat::Measures LexfilterPlugin::run(compat::FilterId id, MeshDocument& md,
                                       const RichParameterList& par, vcg::CallBackPos* cb) {
   if (md.mm() == nullptr) fail(id, "the document has no layer; load a point cloud first");
   try {
-    return id == CLOSED ? runClosed(md, par, cb) : runOpen(md, par);
+    return id == CLOSED ? runClosed(md, par, cb) : runOpen(md, par, cb);
   } catch (const lexfilter::Error& e) {
     fail(id, e.what());
   }
@@ -198,12 +214,7 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
   // live vertices in order: vertex k of the new layer is the k-th live one
   std::vector<double> live;
   std::vector<bool> selected;
-  live.reserve(3 * std::size_t(cloud.vn));
-  for (const auto& v : cloud.vert) {
-    if (v.IsD()) continue;
-    for (int k = 0; k < 3; ++k) live.push_back(double(v.cP()[k]));
-    selected.push_back(v.IsS());
-  }
+  liveVertices(cloud, live, selected);
   const std::size_t n_live = selected.size();
 
   lexfilter::ClosedInput input;
@@ -342,9 +353,179 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
   return m;
 }
 
-compat::Measures LexfilterPlugin::runOpen(MeshDocument&, const RichParameterList&) {
+#if __has_include("lexfilter/open.hpp")
+namespace {
+
+// The nearest live vertex of each point (rows of xyz), refused beyond `snap`:
+// the Python filter's snapping (lexfilter/meshlab/_filters.py), brute force
+// over the few points of a polyline.
+std::vector<std::int64_t> snapToCloud(const std::vector<double>& live, const double* xyz,
+                                      std::size_t k, double snap, const std::string& what) {
+  const std::size_t n = live.size() / 3;
+  std::vector<std::int64_t> out(k);
+  for (std::size_t i = 0; i < k; ++i) {
+    double best = INFINITY;
+    for (std::size_t j = 0; j < n; ++j) {
+      double d2 = 0.0;
+      for (int c = 0; c < 3; ++c) d2 += (live[3 * j + c] - xyz[3 * i + c]) * (live[3 * j + c] - xyz[3 * i + c]);
+      if (d2 < best) best = d2, out[i] = std::int64_t(j);
+    }
+    if (std::sqrt(best) > snap)
+      throw lexfilter::BoundaryError(what + " point " + std::to_string(i) + " is " +
+                                     std::to_string(std::sqrt(best)) + " from the nearest cloud "
+                                     "vertex, farther than snapdistance=" + std::to_string(snap) +
+                                     "; pick points on the cloud or raise snapdistance");
+  }
+  return out;
+}
+
+double bboxDiagonal(const std::vector<double>& live) {
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (std::size_t i = 0; i < live.size(); ++i) {
+    lo[i % 3] = std::min(lo[i % 3], live[i]);
+    hi[i % 3] = std::max(hi[i % 3], live[i]);
+  }
+  return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                   (hi[2] - lo[2]) * (hi[2] - lo[2]));
+}
+
+}  // namespace
+
+compat::Measures LexfilterPlugin::runOpen(MeshDocument& md, const RichParameterList& par,
+                                          vcg::CallBackPos* cb) {
+  MeshModel& layer = *md.mm();
+  const std::string source = enumValue(OPEN, par, "boundarysource");
+  if (enumValue(OPEN, par, "backend") == "qhull")
+    fail(OPEN, "backend='qhull' is the Python package's SciPy fallback; the native plugin "
+               "triangulates with CGAL: use backend='auto' or 'cgal'");
+  std::vector<double> live;
+  std::vector<bool> selected;
+  liveVertices(layer.cm, live, selected);
+  const std::size_t n_live = selected.size();
+  const double snap_given = par.getAbsPerc("snapdistance");
+  const double snap = snap_given > 0 ? snap_given : 0.01 * bboxDiagonal(live);
+
+  lexfilter::OpenInput input;
+  input.points = live.data();
+  input.n_points = n_live;
+  std::vector<double> region_points;   // selectedregion: the region's points only
+  std::vector<std::int32_t> region;    // and their live indices, ascending
+  std::vector<std::int64_t> picked;
+  if (source == "selection" || source == "selectedregion") {
+    for (std::size_t i = 0; i < n_live; ++i)
+      if (selected[i]) region.push_back(std::int32_t(i));
+    if (region.empty())
+      fail(OPEN, "boundarysource='" + source + "' but layer " + quoted(layer.label()) +
+                     " has no selected vertex; select the " +
+                     (source == "selection" ? "boundary vertices" : "patch region") + " first");
+    if (source == "selection") {
+      input.boundary_vertices.assign(region.begin(), region.end());
+      region.clear();
+    } else {
+      // the region's outer ring bounds a patch of the region's own points
+      // (lexfilter/selection.hpp), as reconstruct_open(points, region=) does
+      const lexfilter::RegionRing ring =
+          lexfilter::selected_region_ring(live.data(), n_live, region.data(), region.size());
+      for (std::int32_t i : region)
+        region_points.insert(region_points.end(), &live[3 * std::size_t(i)], &live[3 * std::size_t(i)] + 3);
+      std::vector<std::int64_t> cycle;
+      for (std::int32_t v : ring.ring)
+        cycle.push_back(std::lower_bound(region.begin(), region.end(), v) - region.begin());
+      cycle.push_back(cycle.front());
+      input.boundary.push_back(std::move(cycle));
+      input.points = region_points.data();
+      input.n_points = region.size();
+      logLine("selected region: " + std::to_string(region.size()) + " vertices, outer ring of " +
+              std::to_string(ring.ring.size()) + " (" + std::to_string(ring.dug) +
+              " triangles dug beyond the convex hull)");
+    }
+  } else if (source == "pickpoints") {
+    const QString path = par.getString("ppfile");
+    if (path.isEmpty())
+      fail(OPEN, "'ppfile' is empty: give the path of the PickPoints file");
+    std::vector<double> inside, outside, all;
+    readPickPoints(path, inside, outside, &all);
+    picked = snapToCloud(live, all.data(), all.size() / 3, snap, "PickPoints");
+    picked.push_back(picked.front());  // picked in order, closed implicitly
+    input.boundary.push_back(picked);
+  } else {  // edgelayer
+    MeshModel* edges = compat::meshParam(md, par, "boundarymesh");
+    if (edges == nullptr || edges->cm.en == 0)
+      fail(OPEN, "boundarysource='edgelayer' needs 'boundarymesh', a layer with edges");
+    std::vector<double> xyz;
+    std::vector<std::int64_t> index(edges->cm.vert.size(), -1);
+    for (std::size_t i = 0; i < edges->cm.vert.size(); ++i) {
+      const auto& v = edges->cm.vert[i];
+      if (v.IsD()) continue;
+      index[i] = std::int64_t(xyz.size() / 3);
+      for (int k = 0; k < 3; ++k) xyz.push_back(double(v.cP()[k]));
+    }
+    const std::vector<std::int64_t> snapped = snapToCloud(
+        live, xyz.data(), xyz.size() / 3, snap, "layer " + std::to_string(edges->id()));
+    for (const auto& e : edges->cm.edge) {
+      if (e.IsD()) continue;
+      for (int k = 0; k < 2; ++k)
+        input.boundary_edges.push_back(
+            snapped[std::size_t(index[vcg::tri::Index(edges->cm, e.cV(k))])]);
+    }
+  }
+  if (enumValue(OPEN, par, "complex") == "cech") {
+    input.complex = lexfilter::OpenComplex::cech;
+    input.radius = par.getAbsPerc("radius");
+    if (!(input.radius > 0))
+      fail(OPEN, "complex='cech' needs a radius > 0 in the native plugin (the automatic radius "
+                 "is the Python filter's); give 'radius'");
+  }
+  const lexfilter::Progress progress = [cb](const char* stage, double fraction) {
+    if (cb != nullptr) cb(int(100.0 * fraction), stage);
+    return true;
+  };
+  const lexfilter::OpenResult result = lexfilter::reconstruct_open(input, progress);
+  const std::size_t n_faces = result.faces.size() / 3;
+  const QString name = layer.label() + " lexicographic open";
+  compat::addLayer(md, name, [&](CMeshO& out) {
+    auto vi = vcg::tri::Allocator<CMeshO>::AddVertices(out, n_live);
+    for (std::size_t i = 0; i < n_live; ++i, ++vi)
+      vi->P() = CMeshO::CoordType(Scalarm(live[3 * i]), Scalarm(live[3 * i + 1]),
+                                  Scalarm(live[3 * i + 2]));
+    auto fi = vcg::tri::Allocator<CMeshO>::AddFaces(out, n_faces);
+    for (std::size_t f = 0; f < n_faces; ++f, ++fi)
+      for (int k = 0; k < 3; ++k) {
+        const std::int32_t p = result.faces[3 * f + k];
+        fi->V(k) = &out.vert[region.empty() ? std::size_t(p) : std::size_t(region[p])];
+      }
+  });
+  const lexfilter::Topology& t = result.topology;
+  logLine("Lexicographic open patch: " + result.message + "; new layer " + quoted(name));
+  logLine("topology: " + std::to_string(t.boundary_loops) + " boundary loop(s), " +
+          std::to_string(t.boundary_edges) + " boundary edges, Euler characteristic " +
+          std::to_string(t.euler_characteristic) + ", " + std::to_string(t.non_manifold_edges) +
+          " non-manifold edges, " + std::to_string(t.non_manifold_vertices) +
+          " non-manifold vertices");
+  compat::Measures m;
+  m["vertices_number"] = count(std::int64_t(n_live));
+  m["faces_number"] = count(t.n_faces);
+  m["edges_number"] = count(t.n_edges);
+  m["boundary_edges"] = count(t.boundary_edges);
+  m["connected_components_number"] = count(t.connected_components);
+  m["is_mesh_two_manifold"] = QVariant(t.two_manifold);
+  m["non_two_manifold_edges"] = count(t.non_manifold_edges);
+  m["non_two_manifold_vertices"] = count(t.non_manifold_vertices);
+  m["unreferenced_vertices"] = count(std::int64_t(n_live) - result.points_used);
+  m["is_watertight"] = QVariant(t.watertight);
+  m["euler_characteristic"] = count(t.euler_characteristic);
+  m["boundary_loops"] = count(t.boundary_loops);
+  m["points_used"] = count(result.points_used);
+  m["boundary_cycle_edges"] = count(std::int64_t(result.boundary_edges.size() / 2));
+  m["routed_segments"] = count(std::int64_t(result.routed.size()));
+  return m;
+}
+#else
+compat::Measures LexfilterPlugin::runOpen(MeshDocument&, const RichParameterList&,
+                                          vcg::CallBackPos*) {
   fail(OPEN, "not available in this build yet: the native engine has no reconstruct_open; "
              "use lexfilter.reconstruct_open (Python) meanwhile");
 }
+#endif
 
 MESHLAB_PLUGIN_NAME_EXPORTER(LexfilterPlugin)

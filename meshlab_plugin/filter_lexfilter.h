@@ -37,5 +37,6 @@ class LexfilterPlugin : public QObject, public compat::FilterBase {
  private:
   compat::Measures runClosed(MeshDocument& md, const RichParameterList& par,
                              vcg::CallBackPos* cb);
-  compat::Measures runOpen(MeshDocument& md, const RichParameterList& par);
+  compat::Measures runOpen(MeshDocument& md, const RichParameterList& par,
+                           vcg::CallBackPos* cb);
 };
