@@ -130,8 +130,22 @@ class build_ext(_pybind11_build_ext):
             _engine_failure(f"compilation failed ({type(exc).__name__})")
 
 
+# What `lexfilter install-meshlab-plugin` builds the MeshLab plugin from: a
+# wheel ships them as lexfilter/_plugin_source/ (the checkout's layout), so
+# that a non-editable install needs no --source
+PLUGIN_SOURCES = ["meshlab_plugin/*.txt", "meshlab_plugin/*.cpp", "meshlab_plugin/*.h",
+                  "meshlab_plugin/*.sh", "meshlab_plugin/*.py", "meshlab_plugin/tests/*.cpp",
+                  "engine/include/lexfilter/*.hpp", "engine/src/*.cpp", "engine/src/*.hpp",
+                  MANIFEST, "lexfilter/__init__.py"]
+
+
+def _plugin_source_files():
+    return sorted({f for pattern in PLUGIN_SOURCES for f in glob.glob(str(HERE / pattern))})
+
+
 class build_py(_build_py):
-    """Also ship the repository-root plugin_manifest.json inside the package."""
+    """Also ship the repository-root plugin_manifest.json inside the package, and the
+    MeshLab plugin's sources (non-editable builds)."""
 
     def run(self):
         super().run()
@@ -143,6 +157,10 @@ class build_py(_build_py):
         dst = Path(self.build_lib) / "lexfilter" / MANIFEST
         dst.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src, dst)
+        for f in _plugin_source_files():
+            out = Path(self.build_lib) / "lexfilter" / "_plugin_source" / Path(f).relative_to(HERE)
+            out.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(f, out)
 
     def get_outputs(self, *args, **kwargs):
         outputs = list(super().get_outputs(*args, **kwargs))
@@ -150,6 +168,8 @@ class build_py(_build_py):
             dst = os.path.join(self.build_lib, "lexfilter", MANIFEST)
             if dst not in outputs:
                 outputs.append(dst)
+            outputs += [os.path.join(self.build_lib, "lexfilter", "_plugin_source",
+                                     os.path.relpath(f, HERE)) for f in _plugin_source_files()]
         return outputs
 
 

@@ -100,3 +100,30 @@ def test_install_outside_a_source_checkout(tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "is not a lexfilter source checkout" in lines[0], proc.stderr
     assert "meshlab_plugin/CMakeLists.txt" in lines[0]
+
+
+def test_a_wheel_carries_the_plugin_sources(tmp_path):
+    """``pip install .`` (not editable) ships the plugin's sources in
+    lexfilter/_plugin_source, where install-meshlab-plugin finds them without --source;
+    the copy configures with CMake as the checkout does."""
+    lib = tmp_path / "lib"
+    proc = subprocess.run([sys.executable, "setup.py", "-q", "build_py", "--build-lib", lib],
+                          capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    found = subprocess.run(
+        [sys.executable, "-c", "from lexfilter.meshlab._install import find_source_tree as f; "
+                               "print(f())"],
+        capture_output=True, text=True, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(lib)})
+    assert found.returncode == 0, found.stderr
+    shipped = lib / "lexfilter" / "_plugin_source"
+    assert found.stdout.strip() == str(shipped)
+    for name in ("meshlab_plugin/CMakeLists.txt", "meshlab_plugin/filter_lexfilter.cpp",
+                 "meshlab_plugin/fetch_headers.sh", "engine/src/selection.cpp",
+                 "engine/include/lexfilter/closed.hpp", "plugin_manifest.json"):
+        assert (shipped / name).is_file(), name
+    require_headers("2025.07")
+    configure = subprocess.run(
+        ["cmake", "-S", shipped / "meshlab_plugin", "-B", tmp_path / "tree", "-DHOST=2025.07",
+         f"-DMESHLAB_HEADERS_CACHE={os.path.join(CACHE, 'meshlab-headers')}",
+         f"-DPython3_EXECUTABLE={sys.executable}"], capture_output=True, text=True, timeout=300)
+    assert configure.returncode == 0, configure.stdout[-2000:] + configure.stderr[-2000:]

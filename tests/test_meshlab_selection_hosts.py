@@ -75,3 +75,25 @@ def test_selected_part_without_selection_is_a_pymeshlab_exception():
             out = str(e)
         """, points=points.tolist(), closed=CLOSED)
     assert out is not None and "has no selected vertex; select a part of the object" in out
+
+
+# keys of PyMeshLab's get_topological_measures our filters return too (plugin_manifest.json)
+TOPOLOGY_KEYS = ["faces_number", "edges_number", "vertices_number", "unreferenced_vertices",
+                 "boundary_edges", "non_two_manifold_edges", "non_two_manifold_vertices",
+                 "connected_components_number", "is_mesh_two_manifold", "genus"]
+
+
+def test_pymeshlab_native_dict_says_what_get_topological_measures_says():
+    """The native filter's dict uses get_topological_measures' key names, and on the new
+    layer PyMeshLab's own measures give the same values."""
+    plugin = require("2025.07", "real")
+    points, _ = slab_torus(600)
+    out = run_pymeshlab(plugin, LOAD_CLOUD, """
+        ms.apply_filter('compute_selection_by_condition_per_vertex', condselect=condition)
+        m = ms.apply_filter(closed, seedsource='selectedpart')
+        out = dict(m=m, topo=ms.get_topological_measures())
+        """, points=points.tolist(), condition=SLAB, closed=CLOSED)
+    m, topo = out["m"], out["topo"]
+    assert set(TOPOLOGY_KEYS) <= set(m) and set(TOPOLOGY_KEYS) <= set(topo)
+    assert {k: m[k] for k in TOPOLOGY_KEYS} == {k: topo[k] for k in TOPOLOGY_KEYS}
+    assert type(m["faces_number"]) is int and type(m["is_mesh_two_manifold"]) is bool

@@ -59,10 +59,18 @@ def find_source_tree(source=None):
     Raises
     ------
     BackendUnavailableError
-        `source` (or, by default, the folder above this package) is not one.
+        `source` (or, by default, the folder above this package, else the
+        plugin sources a wheel ships in ``lexfilter/_plugin_source``) is not one.
     """
-    root = Path(source) if source is not None else Path(__file__).resolve().parents[2]
     needed = ("meshlab_plugin/CMakeLists.txt", "engine/src/closed.cpp", "plugin_manifest.json")
+    if source is not None:
+        root = Path(source)
+    else:
+        # a checkout (editable install), else the copy a wheel ships (setup.py's build_py)
+        here = Path(__file__).resolve()
+        candidates = [here.parents[2], here.parents[1] / "_plugin_source"]
+        root = next((c for c in candidates if all((c / name).is_file() for name in needed)),
+                    candidates[0])
     absent = [name for name in needed if not (root / name).is_file()]
     if absent:
         raise BackendUnavailableError(
