@@ -97,3 +97,94 @@ def test_pymeshlab_native_dict_says_what_get_topological_measures_says():
     assert set(TOPOLOGY_KEYS) <= set(m) and set(TOPOLOGY_KEYS) <= set(topo)
     assert {k: m[k] for k in TOPOLOGY_KEYS} == {k: topo[k] for k in TOPOLOGY_KEYS}
     assert type(m["faces_number"]) is int and type(m["is_mesh_two_manifold"]) is bool
+
+
+# ------------------------------------------------------------------ the open patch
+
+OPEN_DISPLAY = "Lexicographic open patch"
+CAP = "z > 0.2"  # a cap of the unit sphere: the patch region
+SELECT_CAP = ("Conditional Vertex Selection", [("RichString", "condSelect", CAP, "")])
+
+
+def require_native_open():
+    from lexfilter import _engine
+
+    if not hasattr(_engine, "reconstruct_open"):
+        pytest.skip("the engine has no reconstruct_open yet (engine/include/lexfilter/open.hpp): "
+                    "the plugin's open filter is built with it")
+
+
+def sphere_cap_cloud(n):
+    """A unit-sphere cloud (float32-exact) and its cap z > 0.2."""
+    rng = np.random.default_rng(11)
+    points = rng.normal(size=(n, 3))
+    points /= np.linalg.norm(points, axis=1, keepdims=True)
+    points = points.astype(np.float32).astype(np.float64)
+    return points, points[:, 2] > 0.2
+
+
+def open_step(**values):
+    """Our open filter with every manifest parameter, in MeshLab 2020.09's script form."""
+    from test_meshlab_plugin import spec
+
+    kinds = {"enum": "RichEnum", "string": "RichString", "mesh": "RichMesh",
+             "absperc": "RichAbsPerc"}
+    params = []
+    for p in spec("generate_surface_reconstruction_lexicographic_open")["parameters"]:
+        value = values.get(p["name"], p["default"])
+        extra = ""
+        if p["type"] == "enum":
+            extra = f' enum_cardinality="{len(p["values"])}"' + "".join(
+                f' enum_val{i}="{v}"' for i, v in enumerate(p["values"]))
+            value = p["values"].index(value)
+        elif p["type"] == "mesh":
+            value = 0
+        elif p["type"] == "absperc":
+            extra = ' min="0" max="10"'
+        params.append((kinds[p["type"]], p["name"], value, extra))
+    return (OPEN_DISPLAY, params)
+
+
+@pytest.mark.parametrize("n", [800, 6000])
+def test_meshlabserver_selected_region_equals_python_api(tmp_path, n):
+    """meshlabserver: a native selection of a cap, then our open filter with
+    boundarysource=selectedregion: the faces of lexfilter.reconstruct_open(points,
+    region=...), a disk through the cap's points."""
+    require_native_open()
+    import lexfilter
+
+    binary = meshlab_host(tmp_path, require("2020.09", "real"))
+    points, region = sphere_cap_cloud(n)
+    write_ply(tmp_path / "cloud.ply", points, binary=True)
+    (tmp_path / "s.mlx").write_text(mlx_2020([SELECT_CAP,
+                                              open_step(boundarysource="selectedregion")]))
+    rc, log = meshlabserver(binary, "-i", "cloud.ply", "-o", "out.ply", "-s", "s.mlx",
+                            cwd=tmp_path)
+    assert rc == 0, log
+    assert f"selected region: {int(region.sum())} vertices" in log
+    _, faces = read_mesh(tmp_path / "out.ply")
+    expected = lexfilter.reconstruct_open(points, region=region)
+    np.testing.assert_array_equal(faces, expected.faces)
+    assert expected.topology.boundary_loops == 1 and expected.topology.euler_characteristic == 1
+
+
+@pytest.mark.parametrize("n", [800, 6000])
+def test_pymeshlab_selected_region_equals_python_api(n):
+    require_native_open()
+    import lexfilter
+
+    plugin = require("2025.07", "real")
+    points, region = sphere_cap_cloud(n)
+    out = run_pymeshlab(plugin, LOAD_CLOUD, """
+        ms.apply_filter('compute_selection_by_condition_per_vertex', condselect=condition)
+        m = ms.apply_filter(open_, boundarysource='selectedregion')
+        out = dict(m=m, faces=ms.current_mesh().face_matrix().tolist(),
+                   topo=ms.get_topological_measures())
+        """, points=points.tolist(), condition=CAP,
+        open_="generate_surface_reconstruction_lexicographic_open")
+    expected = lexfilter.reconstruct_open(points, region=region)
+    np.testing.assert_array_equal(np.array(out["faces"]), expected.faces)
+    m, topo = out["m"], out["topo"]
+    assert m["boundary_loops"] == 1 and m["euler_characteristic"] == 1
+    shared = [k for k in TOPOLOGY_KEYS if k != "genus"]  # an open patch has no genus key
+    assert {k: m[k] for k in shared} == {k: topo[k] for k in shared}

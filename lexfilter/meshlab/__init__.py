@@ -20,19 +20,37 @@ from ._install import installed_plugin
 from ._manifest import coerce_parameters, filter_spec, load_manifest
 
 __all__ = ["register", "registered_filters", "load_manifest", "filter_spec",
-           "coerce_parameters", "load_native_plugin", "NATIVE_MISSING"]
+           "coerce_parameters", "load_native_plugin", "NATIVE_MISSING", "native_missing"]
 
-# What the native plugin cannot do yet, per filter (the engine's closed
-# pipeline takes explicit markers only): while a filter has an entry here its
-# MeshSet method stays the Python implementation, which does all of it.
+# What the native plugin cannot do yet, per filter: while a filter has an
+# entry here its MeshSet method stays the Python implementation, which does
+# all of it (filter_list, apply_filter and scripts are native regardless).
+# backend='qhull' is not listed: it is the Python package's SciPy fallback,
+# which the native plugin refuses by design (it triangulates with CGAL).
 NATIVE_MISSING = {
     "generate_surface_reconstruction_lexicographic_closed": [
         "seedsource='automatic' (persistence seeds)", "seedsource='normals'",
         "selectionside='outside' (automatic inside seeds)", "makemanifold",
-        "insertskippedpoints", "backend='qhull'"],
-    "generate_surface_reconstruction_lexicographic_open": ["the whole filter (no engine "
-                                                           "reconstruct_open)"],
+        "insertskippedpoints"],
+    "generate_surface_reconstruction_lexicographic_open": [
+        "complex='cech' with radius=0 (the automatic radius)"],
 }
+
+
+def _engine_has_open():
+    from .. import _engine
+
+    return hasattr(_engine, "reconstruct_open")
+
+
+def native_missing(name):
+    """What the native build of filter `name` cannot do (NATIVE_MISSING, plus the whole
+    open patch while the engine has no reconstruct_open, so the plugin has none)."""
+    missing = list(NATIVE_MISSING.get(name, []))
+    if name.endswith("_open") and not _engine_has_open():
+        missing.insert(0, "the whole filter (the engine has no reconstruct_open)")
+    return missing
+
 
 _native = {}  # path of the loaded native plugin, once loaded
 
@@ -77,7 +95,7 @@ def register(meshset_class=None):
     for spec in load_manifest()["filters"]:
         name = spec["python_name"]
         current = getattr(meshset_class, name, None)
-        if native and not NATIVE_MISSING.get(name):
+        if native and not native_missing(name):
             if current is None or getattr(current, "_lexfilter", False):
                 method = pymeshlab.bind_function(name)  # PyMeshLab's own (apply_filter)
                 method.__qualname__ = f"MeshSet.{name}"
