@@ -188,3 +188,24 @@ def test_pymeshlab_selected_region_equals_python_api(n):
     assert m["boundary_loops"] == 1 and m["euler_characteristic"] == 1
     shared = [k for k in TOPOLOGY_KEYS if k != "genus"]  # an open patch has no genus key
     assert {k: m[k] for k in shared} == {k: topo[k] for k in shared}
+
+
+def test_script_saved_by_the_meshlab_2020_gui_runs_in_pymeshlab():
+    """tests/data/meshlab2020_gui_saved_selectedpart.mlx was saved by Debian's MeshLab
+    2020.09 GUI (Filters > Show current filter script > Save Script) after a run of our
+    closed filter seeded by a rectangle selection (screenshots.sh's steps, under Xvfb). In
+    PyMeshLab 2025.7, after the same kind of selection, it gives lexfilter's faces."""
+    plugin = require("2025.07", "real")
+    import os
+
+    script = os.path.join(os.path.dirname(__file__), "data",
+                          "meshlab2020_gui_saved_selectedpart.mlx")
+    points, part = slab_torus(2000)
+    out = run_pymeshlab(plugin, LOAD_CLOUD, """
+        ms.apply_filter('compute_selection_by_condition_per_vertex', condselect=condition)
+        ms.load_filter_script(script)
+        ms.apply_filter_script()
+        out = dict(layers=ms.mesh_number(), faces=ms.current_mesh().face_matrix().tolist())
+        """, points=points.tolist(), condition=SLAB, script=script)
+    assert out["layers"] == 2
+    np.testing.assert_array_equal(np.array(out["faces"]), expected_faces(points, part))
