@@ -21,6 +21,10 @@
 #if __has_include("lexfilter/open.hpp")
 #include "lexfilter/open.hpp"
 #endif
+// the engine's seed sources (automatic, normals, outside-only: seeds.hpp)
+#if __has_include("lexfilter/seeds.hpp")
+#define LEXFILTER_ENGINE_HAS_SEEDS 1
+#endif
 #include "lexfilter/selection.hpp"
 #include "lexfilter/version.hpp"
 #include "manifest_generated.h"
@@ -207,9 +211,11 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
   if (backend == "qhull")
     fail(CLOSED, "backend='qhull' is the Python package's SciPy fallback; the native plugin "
                  "triangulates with CGAL: use backend='auto' or 'cgal'");
+#ifndef LEXFILTER_ENGINE_HAS_SEEDS
   if (source == "normals")
     fail(CLOSED, "seedsource='normals' is not available in the native plugin yet (the engine "
                  "takes no normals); use 'selection', 'pickpoints' or 'automatic'");
+#endif
 
   // live vertices in order: vertex k of the new layer is the k-th live one
   std::vector<double> live;
@@ -282,6 +288,31 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
   }
   input.points = points.data();
   input.n_points = points.size() / 3;
+#ifdef LEXFILTER_ENGINE_HAS_SEEDS
+  // as the Python filter chooses: normals when asked, else the markers with
+  // automatic (persistence) inside seeds when no marker is inside
+  std::vector<double> normals;
+  if (source == "normals") {
+    bool any = false;
+    for (const auto& v : cloud.vert) {
+      if (v.IsD()) continue;
+      for (int k = 0; k < 3; ++k) {
+        normals.push_back(double(v.cN()[k]));
+        any = any || normals.back() != 0.0;
+      }
+    }
+    if (!any)
+      fail(CLOSED, "seedsource='normals' but layer " + quoted(layer.label()) + " has no vertex "
+                   "normals; compute them (Normals, Curvatures and Orientation > Compute normals "
+                   "for point sets) first");
+    input.normals = normals.data();
+    input.seeds = "normals";
+  } else if (input.inside.empty()) {
+    input.seeds = "persistence";
+  } else {
+    input.seeds = "explicit";
+  }
+#endif
 
   const lexfilter::Progress progress = [cb](const char* stage, double fraction) {
     // MeshLab's callbacks report, they do not cancel: their return value is ignored

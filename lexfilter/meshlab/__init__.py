@@ -22,34 +22,40 @@ from ._manifest import coerce_parameters, filter_spec, load_manifest
 __all__ = ["register", "registered_filters", "load_manifest", "filter_spec",
            "coerce_parameters", "load_native_plugin", "NATIVE_MISSING", "native_missing"]
 
-# What the native plugin cannot do yet, per filter: while a filter has an
-# entry here its MeshSet method stays the Python implementation, which does
-# all of it (filter_list, apply_filter and scripts are native regardless).
+# What the native plugin cannot do without an engine feature, per filter, and
+# how to tell that this package's engine (which the plugin is built from:
+# lexfilter install-meshlab-plugin) has it. While a filter misses something
+# its MeshSet method stays the Python implementation, which does all of it
+# (filter_list, apply_filter and scripts are native regardless).
 # backend='qhull' is not listed: it is the Python package's SciPy fallback,
 # which the native plugin refuses by design (it triangulates with CGAL).
 NATIVE_MISSING = {
     "generate_surface_reconstruction_lexicographic_closed": [
-        "seedsource='automatic' (persistence seeds)", "seedsource='normals'",
-        "selectionside='outside' (automatic inside seeds)", "makemanifold",
-        "insertskippedpoints"],
+        ("seedsource='automatic' (persistence seeds)", "seeds"),
+        ("seedsource='normals'", "seeds"),
+        ("selectionside='outside' (automatic inside seeds)", "seeds"),
+        ("makemanifold", "cleanups"), ("insertskippedpoints", "cleanups")],
     "generate_surface_reconstruction_lexicographic_open": [
-        "complex='cech' with radius=0 (the automatic radius)"],
+        ("the whole filter (the engine has no reconstruct_open)", "open"),
+        ("complex='cech' with radius=0 (the automatic radius)", None)],
 }
 
 
-def _engine_has_open():
+def _engine_features():
     from .. import _engine
 
-    return hasattr(_engine, "reconstruct_open")
+    doc = getattr(_engine.reconstruct_closed, "__doc__", "") or ""
+    return {"seeds": hasattr(_engine, "ClosedComplex"),
+            "cleanups": "make_manifold" in doc,
+            "open": hasattr(_engine, "reconstruct_open")}
 
 
 def native_missing(name):
-    """What the native build of filter `name` cannot do (NATIVE_MISSING, plus the whole
-    open patch while the engine has no reconstruct_open, so the plugin has none)."""
-    missing = list(NATIVE_MISSING.get(name, []))
-    if name.endswith("_open") and not _engine_has_open():
-        missing.insert(0, "the whole filter (the engine has no reconstruct_open)")
-    return missing
+    """What the native build of filter `name` cannot do: the NATIVE_MISSING entries
+    whose engine feature this package's engine lacks (None: no engine has it yet)."""
+    features = _engine_features()
+    return [what for what, feature in NATIVE_MISSING.get(name, [])
+            if feature is None or not features[feature]]
 
 
 _native = {}  # path of the loaded native plugin, once loaded
