@@ -138,3 +138,20 @@ def test_a_refused_plugin_warns_and_the_filters_stay_python(tmp_path):
     assert out["loaded"] is None and out["python_method"] is True
     assert len(out["warnings"]) == 1 and "rebuild it: lexfilter install-meshlab-plugin" \
         in out["warnings"][0]
+
+
+@pytest.mark.parametrize("features, closed_missing, open_missing", [
+    (dict(seeds=False, cleanups=False, open=False), 5, 2),
+    (dict(seeds=True, cleanups=False, open=True), 2, 1),
+    (dict(seeds=True, cleanups=True, open=True), 0, 1),  # the automatic Cech radius remains
+])
+def test_native_missing_follows_the_engine_features(monkeypatch, features, closed_missing,
+                                                    open_missing):
+    import lexfilter.meshlab as adapter
+
+    monkeypatch.setattr(adapter, "_engine_features", lambda: features)
+    assert len(adapter.native_missing(CLOSED)) == closed_missing
+    assert len(adapter.native_missing(OPEN)) == open_missing
+    if open_missing == 1:
+        assert adapter.native_missing(OPEN) == ["complex='cech' with radius=0 (the automatic "
+                                                "radius)"]
