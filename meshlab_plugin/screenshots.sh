@@ -90,10 +90,16 @@ start "$sheet"
 select_rectangle 120 250 320 470             # the middle of the sheet
 open_filter_menu
 choose 387                                   # Lexicographic open patch
-xdotool mousemove 310 298 click 1; sleep 1   # Boundary source
+xdotool mousemove 319 298 click 1; sleep 1   # Boundary source
 xdotool key Down Down Down Return; sleep 1   # selection -> selectedregion
 shot "$out/meshlab_open_dialog.png"
 apply_and_close 15
+xdotool mousemove 217 300 click 1; xdotool key Escape; sleep 1   # leave the selection tool
+xdotool mousemove 217 480 mousedown 1; sleep 0.2   # tilt the view: the sheet's relief
+xdotool mousemove 217 430; sleep 0.2
+xdotool mousemove 217 380; sleep 0.2
+xdotool mouseup 1; sleep 0.5
+xdotool mousemove 640 800; sleep 1           # off the canvas: no trackball drawn
 shot "$out/meshlab_open_result.png"
 kill "\$gui"
 OPEN
