@@ -209,3 +209,38 @@ def test_script_saved_by_the_meshlab_2020_gui_runs_in_pymeshlab():
         """, points=points.tolist(), condition=SLAB, script=script)
     assert out["layers"] == 2
     np.testing.assert_array_equal(np.array(out["faces"]), expected_faces(points, part))
+
+
+@pytest.mark.parametrize("host", ["2020.09", "2025.07"])
+def test_selected_boundary_vertices_equal_python_api(tmp_path, host):
+    """boundarysource=selection (the selected vertices are the boundary, ordered by the
+    engine): the rim of an open hemisphere scan, selected by a native conditional
+    selection, gives reconstruct_open(boundary_vertices=...)'s faces in both hosts."""
+    require_native_open()
+    import lexfilter
+    from _clouds import hemisphere_with_clutter
+
+    points, rim_n, _ = hemisphere_with_clutter(1500)
+    points = points.astype(np.float32).astype(np.float64)
+    rim = "abs(z) < 0.0001"
+    selected = np.abs(points[:, 2]) < 0.0001
+    assert selected.sum() == rim_n
+    expected = lexfilter.reconstruct_open(points, boundary_vertices=np.flatnonzero(selected))
+    if host == "2020.09":
+        binary = meshlab_host(tmp_path, require(host, "real"))
+        write_ply(tmp_path / "cloud.ply", points, binary=True)
+        select = ("Conditional Vertex Selection", [("RichString", "condSelect", rim, "")])
+        (tmp_path / "s.mlx").write_text(mlx_2020([select, open_step(boundarysource="selection")]))
+        rc, log = meshlabserver(binary, "-i", "cloud.ply", "-o", "out.ply", "-s", "s.mlx",
+                                cwd=tmp_path)
+        assert rc == 0, log
+        _, faces = read_mesh(tmp_path / "out.ply")
+    else:
+        out = run_pymeshlab(require(host, "real"), LOAD_CLOUD, """
+            ms.apply_filter('compute_selection_by_condition_per_vertex', condselect=condition)
+            ms.apply_filter(open_, boundarysource='selection')
+            out = ms.current_mesh().face_matrix().tolist()
+            """, points=points.tolist(), condition=rim,
+            open_="generate_surface_reconstruction_lexicographic_open")
+        faces = np.array(out)
+    np.testing.assert_array_equal(faces, expected.faces)
