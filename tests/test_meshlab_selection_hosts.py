@@ -244,3 +244,40 @@ def test_selected_boundary_vertices_equal_python_api(tmp_path, host):
             open_="generate_surface_reconstruction_lexicographic_open")
         faces = np.array(out)
     np.testing.assert_array_equal(faces, expected.faces)
+
+
+@pytest.mark.parametrize("host", ["2020.09", "2025.07"])
+def test_cleanups_natively_equal_python_api(tmp_path, host):
+    """makemanifold and insertskippedpoints run in the engine's closed pipeline: a noisy
+    torus seeded by a selected part, with both clean-ups, gives lexfilter's faces (here 93
+    skipped points inserted: every point on the surface) in both hosts."""
+    from lexfilter.meshlab import native_missing
+
+    if "makemanifold" in native_missing(CLOSED):
+        pytest.skip("the engine has no clean-ups yet")
+    import lexfilter
+    from lexfilter.reconstruction import selected_part_seed
+
+    points = torus(3000, sigma=0.02, seed=4).astype(np.float32).astype(np.float64)
+    part = (points[:, 0] > 0.8) & (points[:, 0] < 1.4)
+    expected = lexfilter.reconstruct_closed(points, inside=selected_part_seed(points, part)[None],
+                                            make_manifold=True, insert_skipped_points=True)
+    if host == "2020.09":
+        binary = meshlab_host(tmp_path, require(host, "real"))
+        write_ply(tmp_path / "cloud.ply", points, binary=True)
+        (tmp_path / "s.mlx").write_text(mlx_2020([SELECT_SLAB, closed_step(
+            seedsource="selectedpart", makemanifold=True, insertskippedpoints=True)]))
+        rc, log = meshlabserver(binary, "-i", "cloud.ply", "-o", "out.ply", "-s", "s.mlx",
+                                cwd=tmp_path)
+        assert rc == 0, log
+        _, faces = read_mesh(tmp_path / "out.ply")
+    else:
+        out = run_pymeshlab(require(host, "real"), LOAD_CLOUD, """
+            ms.apply_filter('compute_selection_by_condition_per_vertex', condselect=condition)
+            ms.apply_filter(closed, seedsource='selectedpart', makemanifold=True,
+                            insertskippedpoints=True)
+            out = ms.current_mesh().face_matrix().tolist()
+            """, points=points.tolist(), condition=SLAB, closed=CLOSED)
+        faces = np.array(out)
+    np.testing.assert_array_equal(faces, expected.faces)
+    assert np.unique(faces).size == len(points)
