@@ -117,6 +117,11 @@ function(lexfilter_plugin target)
   # as setup.py builds the Python engine: no fused multiply-add, so that the
   # triangle order rounds bit for bit as the Python API's does
   target_compile_options(${target} PRIVATE -ffp-contract=off)
+  # the native open patch needs the engine's implementation, not only its
+  # header (a module links with undefined symbols: the host would fail at run time)
+  if(EXISTS "${REPO_ROOT}/engine/src/open.cpp")
+    target_compile_definitions(${target} PRIVATE LEXFILTER_ENGINE_HAS_OPEN)
+  endif()
   target_include_directories(${target} PRIVATE
     "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/generated" "${REPO_ROOT}/engine/include"
     "${MESHLAB_INCLUDE}" "${MESHLAB_INCLUDE}/vcglib" "${EIGEN_INCLUDE}" "${GLEW_INCLUDE}")

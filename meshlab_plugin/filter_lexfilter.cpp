@@ -18,7 +18,9 @@
 
 #include "lexfilter/closed.hpp"
 #include "lexfilter/errors.hpp"
-#if __has_include("lexfilter/open.hpp")
+// the open pipeline: CMake defines LEXFILTER_ENGINE_HAS_OPEN when the engine
+// has its implementation (engine/src/open.cpp), not only the header
+#ifdef LEXFILTER_ENGINE_HAS_OPEN
 #include "lexfilter/open.hpp"
 #endif
 // the engine's seed sources (automatic, normals, outside-only: seeds.hpp)
@@ -384,7 +386,7 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
   return m;
 }
 
-#if __has_include("lexfilter/open.hpp")
+#ifdef LEXFILTER_ENGINE_HAS_OPEN
 namespace {
 
 // The nearest live vertex of each point (rows of xyz), refused beyond `snap`:
