@@ -8,6 +8,7 @@ void bind_errors(pybind11::module_& m);
 void bind_graph(pybind11::module_& m);
 void bind_geometry(pybind11::module_& m);
 void bind_open(pybind11::module_& m);
+void bind_selection(pybind11::module_& m);
 void bind_cleanups(pybind11::module_& m);
 void bind_chains(pybind11::module_& m);
 void bind_closed(pybind11::module_& m);

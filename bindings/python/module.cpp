@@ -10,6 +10,7 @@ PYBIND11_MODULE(_engine, m) {
   lexfilter_python::bind_graph(m);
   lexfilter_python::bind_geometry(m);
   lexfilter_python::bind_open(m);
+  lexfilter_python::bind_selection(m);
   lexfilter_python::bind_cleanups(m);
   lexfilter_python::bind_chains(m);
   lexfilter_python::bind_closed(m);
