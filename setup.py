@@ -30,7 +30,7 @@ from setuptools.command.build_py import build_py as _build_py
 
 HERE = Path(__file__).resolve().parent
 ENGINE_NAME = "lexfilter._engine"
-ENGINE_APT = "apt-get install g++ libcgal-dev libgmp-dev libtbb-dev"
+ENGINE_APT = "apt-get install g++ libcgal-dev libgmp-dev libtbb-dev libeigen3-dev"
 MANIFEST = "plugin_manifest.json"
 
 
@@ -66,6 +66,10 @@ def _cgal_flags():
     define_macros = [("NDEBUG", None), ("CGAL_NDEBUG", None)]
     libraries = []
     include_dirs = []
+    # Eigen: the principal axes of a selected region (engine/src/selection.cpp)
+    eigen = _find_header(os.path.join("eigen3", "Eigen", "Core"))
+    if eigen:
+        include_dirs.append(os.path.join(eigen, "eigen3"))
     extra = os.environ.get("LEXFILTER_CGAL_INCLUDE")
     if extra:
         include_dirs.append(extra)
@@ -121,6 +125,8 @@ class build_ext(_pybind11_build_ext):
     def build_extensions(self):
         if not _find_header("CGAL/Delaunay_triangulation_3.h"):
             _engine_failure("CGAL headers not found (CGAL/Delaunay_triangulation_3.h)")
+        if not _find_header(os.path.join("eigen3", "Eigen", "Core")):
+            _engine_failure("Eigen headers not found (eigen3/Eigen/Core)")
         try:
             super().build_extensions()
         except Exception as exc:  # CompileError, LinkError, missing compiler...
@@ -128,8 +134,22 @@ class build_ext(_pybind11_build_ext):
             _engine_failure(f"compilation failed ({type(exc).__name__})")
 
 
+# What `lexfilter install-meshlab-plugin` builds the MeshLab plugin from: a
+# wheel ships them as lexfilter/_plugin_source/ (the checkout's layout), so
+# that a non-editable install needs no --source
+PLUGIN_SOURCES = ["meshlab_plugin/*.txt", "meshlab_plugin/*.cpp", "meshlab_plugin/*.h",
+                  "meshlab_plugin/*.sh", "meshlab_plugin/*.py", "meshlab_plugin/tests/*.cpp",
+                  "engine/include/lexfilter/*.hpp", "engine/src/*.cpp", "engine/src/*.hpp",
+                  MANIFEST, "lexfilter/__init__.py"]
+
+
+def _plugin_source_files():
+    return sorted({f for pattern in PLUGIN_SOURCES for f in glob.glob(str(HERE / pattern))})
+
+
 class build_py(_build_py):
-    """Also ship the repository-root plugin_manifest.json inside the package."""
+    """Also ship the repository-root plugin_manifest.json inside the package, and the
+    MeshLab plugin's sources (non-editable builds)."""
 
     def run(self):
         super().run()
@@ -141,6 +161,10 @@ class build_py(_build_py):
         dst = Path(self.build_lib) / "lexfilter" / MANIFEST
         dst.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src, dst)
+        for f in _plugin_source_files():
+            out = Path(self.build_lib) / "lexfilter" / "_plugin_source" / Path(f).relative_to(HERE)
+            out.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(f, out)
 
     def get_outputs(self, *args, **kwargs):
         outputs = list(super().get_outputs(*args, **kwargs))
@@ -148,6 +172,8 @@ class build_py(_build_py):
             dst = os.path.join(self.build_lib, "lexfilter", MANIFEST)
             if dst not in outputs:
                 outputs.append(dst)
+            outputs += [os.path.join(self.build_lib, "lexfilter", "_plugin_source",
+                                     os.path.relpath(f, HERE)) for f in _plugin_source_files()]
         return outputs
 
 

@@ -229,8 +229,8 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
 
 
 def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_edges=None,
-                     complex="delaunay", radius=None, make_manifold=False, backend="auto",
-                     progress=None):
+                     region=None, complex="delaunay", radius=None, make_manifold=False,
+                     backend="auto", progress=None):
     """Triangulated patch through the points, bounded exactly by a given cycle.
 
     Parameters
@@ -244,6 +244,12 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
         :func:`order_boundary_vertices` (refused when ambiguous).
     boundary_edges : (r, 2) int64, optional
         Boundary as edges (e.g. an edge layer); must form cycles.
+    region : (n,) bool or (k,) int64, optional
+        The patch region (e.g. a MeshLab vertex selection); instead of a
+        boundary. Its outer ring (:func:`selected_region_ring`) is the
+        boundary and the patch lives in the complex of the region's points
+        only; faces still index `points` (``info`` counts the region's
+        points).
     complex : {"delaunay", "cech"}
         ``"delaunay"``: co-tree filling in the Delaunay complex (always
         bounded). ``"cech"``: the paper's §6.2 variant, triangles of
@@ -287,6 +293,11 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
     """
     from ._reconstructor import Reconstructor
 
+    if region is not None:
+        if boundary is not None or boundary_vertices is not None or boundary_edges is not None:
+            raise BoundaryError("give either `region` or a boundary, not both")
+        return _open_on_region(points, region, complex=complex, radius=radius,
+                               make_manifold=make_manifold, backend=backend, progress=progress)
     if backend not in ("auto", "cgal") or as_flag(make_manifold, "make_manifold"):
         # qhull's triangulation, or the clean-up (which needs the Reconstructor's stages)
         rec = Reconstructor(points, backend=backend, reuse=False, progress=progress)
@@ -306,3 +317,17 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
                                  False, progress)
     return _result(r, n, complex, "cgal", r["dropped_points"].astype(np.int64),
                    pts.mean(axis=0), t_call)
+
+
+def _open_on_region(points, region, **kwargs):
+    """The patch of a selected region, bounded by its outer ring, in its own complex."""
+    from ._selection import region_indices, selected_region_ring
+
+    pts = as_points(points)
+    idx = region_indices(region, pts.shape[0], "region").astype(np.int64)
+    ring = selected_region_ring(pts, idx)
+    local = reconstruct_open(pts[idx], np.searchsorted(idx, ring), **kwargs)
+    return dataclasses.replace(
+        local, faces=idx[local.faces], boundary_edges=idx[local.boundary_edges],
+        routed_segments=tuple((int(idx[a]), int(idx[b]), tuple(int(idx[v]) for v in path))
+                              for a, b, path in local.routed_segments))
