@@ -59,31 +59,41 @@ def cloud():
 
 
 def test_import_loads_the_installed_plugin_next_to_the_python_methods(installed, tmp_path):
-    """Native apply_filter and the (still Python) MeshSet method give the same faces."""
+    """Native apply_filter, the MeshSet method (native now: the closed filter misses
+    nothing) and the Python implementation of the manifest give the same faces."""
     points, _ = marked_torus(600)
     out = run([LOAD, """
+        from lexfilter.meshlab._filters import make_method
         native = cloud()
         native.apply_filter(closed, seedsource='selection')
+        method = cloud()
+        method_measures = getattr(method, closed)(seedsource='selection')
         python = cloud()
-        python_measures = getattr(python, closed)(seedsource='selection')
+        python_measures = make_method(closed)(python, seedsource='selection')
         native.save_filter_script('recorded.mlx')
-        automatic = cloud()  # automatic seeds: the engine's labelling (issue 19)
-        automatic.apply_filter(closed)
+        automatic = cloud()  # automatic: the persistence voids, as the Python filter
+        try:
+            automatic.apply_filter(closed)
+            automatic_error = None
+        except pm.PyMeshLabException as e:
+            automatic_error = str(e)
+        faces = lambda ms: ms.current_mesh().face_matrix().tolist()
         out = dict(listed=sorted(n for n in pm.filter_list() if 'lexicographic' in n),
                    python_method=getattr(getattr(pm.MeshSet, closed), '_lexfilter', False),
-                   same=bool((native.current_mesh().face_matrix()
-                              == python.current_mesh().face_matrix()).all()),
+                   same=faces(native) == faces(python) == faces(method),
                    faces=int(native.current_mesh().face_number()),
-                   genus=python_measures['genus'], script=open('recorded.mlx').read(),
-                   automatic_faces=int(automatic.current_mesh().face_number()))
+                   genus=python_measures['genus'], method_genus=method_measures['genus'],
+                   script=open('recorded.mlx').read(), automatic_error=automatic_error)
         """], installed, tmp_path, points=points.tolist(), condition=MARKER_CONDITION,
         closed=CLOSED)
     assert out["listed"] == sorted([CLOSED, OPEN])
-    assert out["python_method"] is True  # NATIVE_MISSING is not empty: the method stays Python
-    assert out["same"] and out["faces"] == 1200 and out["genus"] == 1
+    assert out["python_method"] is False  # PyMeshLab's own method: one registration
+    assert out["same"] and out["faces"] == 1200 and out["genus"] == out["method_genus"] == 1
     assert '<filter name="Lexicographic closed reconstruction">' in out["script"]
-    from lexfilter import _engine  # the plugin hands every vertex to the same engine call
-    assert out["automatic_faces"] == _engine.reconstruct_closed(points, None)["faces"].shape[0]
+    from lexfilter import SeedError, _engine  # the plugin hands every vertex to the engine
+    with pytest.raises(SeedError) as want:
+        _engine.reconstruct_closed(points, None, seeds="persistence")
+    assert out["automatic_error"] is not None and str(want.value) in out["automatic_error"]
 
 
 def test_methods_are_bound_natively_once_nothing_is_missing(installed, tmp_path):

@@ -82,7 +82,7 @@ def _build_test_double(host):
 
 def require(host, kind):
     path = plugin_path(host, kind)
-    if kind == "double" and not os.path.exists(path):
+    if kind == "double":  # (re)built once per session: cmake rebuilds what changed
         _build_test_double(host)
     if not os.path.exists(path):
         how = ("cmake -S meshlab_plugin -B build/plugin-{h} -DHOST={h}" +
@@ -277,13 +277,12 @@ def test_pymeshlab_pickpoints_split_by_name(tmp_path, cloud):
 
 ERRORS = [
     pytest.param(CLOSED, dict(seedsource="selection"), "no selected vertex", id="no-selection"),
-    pytest.param(CLOSED, dict(seedsource="normals"), "'normals' is not available",
-                 id="normals"),
+    pytest.param(CLOSED, dict(seedsource="normals"), "has no vertex normals", id="normals"),
     pytest.param(CLOSED, dict(backend="qhull"), "native plugin triangulates with CGAL",
                  id="qhull"),
     pytest.param(CLOSED, dict(seedsource="pickpoints", ppfile="/nonexistent/seeds.pp"),
                  "cannot open the PickPoints file", id="missing-pp"),
-    pytest.param(OPEN, {}, "not available in this build yet", id="open"),
+    pytest.param(OPEN, {}, "has no selected vertex", id="open"),
 ]
 
 

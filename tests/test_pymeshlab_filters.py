@@ -21,8 +21,18 @@ CLOSED = "generate_surface_reconstruction_lexicographic_closed"
 OPEN = "generate_surface_reconstruction_lexicographic_open"
 
 
+class PythonFilters(pymeshlab.MeshSet):
+    """A MeshSet whose two filters are the package's Python implementation of the
+    manifest (what backend='qhull' runs, and the native plugin's reference: the host
+    tests check the native build against it); pymeshlab.MeshSet itself has the native
+    ones bound when the plugin has everything."""
+
+
+register(PythonFilters)
+
+
 def _meshset(points, name="cloud"):
-    ms = pymeshlab.MeshSet()
+    ms = PythonFilters()
     ms.add_mesh(pymeshlab.Mesh(vertex_matrix=np.asarray(points, dtype=np.float64)), name)
     return ms
 
@@ -72,7 +82,7 @@ def test_closed_filter_as_a_user_runs_it(tmp_path):
     assert np.array_equal(ms.mesh(0).face_matrix(), f0)
     assert out["is_watertight"] and out["genus"] == 0
     assert out["faces_number"] == new.face_number() == 56172
-    assert out["seed_source"] == "persistence"
+    assert out["inside_seeds"] > 0 and out["outside_seeds"] >= 1  # persistence voids
     # PyMeshLab agrees on the topology of the new layer
     topo = ms.get_topological_measures()
     assert topo["boundary_edges"] == 0 and topo["genus"] == 0
@@ -166,7 +176,7 @@ def test_returned_topology_uses_pymeshlab_names_and_values(tmp_path, kind):
 
 def test_closed_filter_with_normals():
     p = sphere(6000, seed=3)
-    ms = pymeshlab.MeshSet()
+    ms = PythonFilters()
     ms.add_mesh(pymeshlab.Mesh(vertex_matrix=p, v_normals_matrix=p / np.linalg.norm(p, axis=1)[:, None]))
     out = ms.generate_surface_reconstruction_lexicographic_closed(seedsource="normals")
     assert out["seed_source"] == "normals" and out["is_watertight"]

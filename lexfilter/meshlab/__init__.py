@@ -107,7 +107,8 @@ def register(meshset_class=None):
                 method.__qualname__ = f"MeshSet.{name}"
                 method.__doc__ = _docstring(spec)  # PyMeshLab's carry none
                 setattr(meshset_class, name, method)
-        elif current is None or getattr(current, "_lexfilter", False):
+        elif (current is None or getattr(current, "_lexfilter", False)
+              or (not native and name not in vars(meshset_class))):  # a subclass of ours
             setattr(meshset_class, name, make_method(name))
         names.append(name)
     return names
