@@ -506,8 +506,8 @@ compat::Measures LexfilterPlugin::runOpen(MeshDocument& md, const RichParameterL
     input.complex = lexfilter::OpenComplex::cech;
     input.radius = par.getAbsPerc("radius");
     if (!(input.radius > 0))
-      fail(OPEN, "complex='cech' needs a radius > 0 in the native plugin (the automatic radius "
-                 "is the Python filter's); give 'radius'");
+      fail(OPEN, "complex='cech' needs a radius > 0 (there is no automatic Cech radius); "
+                 "give 'radius'");
   }
   const lexfilter::Progress progress = [cb](const char* stage, double fraction) {
     if (cb != nullptr) cb(int(100.0 * fraction), stage);

@@ -149,9 +149,9 @@ def test_a_refused_plugin_warns_and_the_filters_stay_python(tmp_path):
 
 
 @pytest.mark.parametrize("features, closed_missing, open_missing", [
-    (dict(seeds=False, cleanups=False, open=False), 5, 2),
-    (dict(seeds=True, cleanups=False, open=True), 2, 1),
-    (dict(seeds=True, cleanups=True, open=True), 0, 1),  # the automatic Cech radius remains
+    (dict(seeds=False, cleanups=False, open=False), 5, 1),
+    (dict(seeds=True, cleanups=False, open=True), 2, 0),
+    (dict(seeds=True, cleanups=True, open=True), 0, 0),  # this engine: nothing missing
 ])
 def test_native_missing_follows_the_engine_features(monkeypatch, features, closed_missing,
                                                     open_missing):
@@ -161,5 +161,5 @@ def test_native_missing_follows_the_engine_features(monkeypatch, features, close
     assert len(adapter.native_missing(CLOSED)) == closed_missing
     assert len(adapter.native_missing(OPEN)) == open_missing
     if open_missing == 1:
-        assert adapter.native_missing(OPEN) == ["complex='cech' with radius=0 (the automatic "
-                                                "radius)"]
+        assert adapter.native_missing(OPEN) == ["the whole filter (the engine has no "
+                                                "reconstruct_open)"]

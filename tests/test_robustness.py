@@ -316,16 +316,34 @@ def test_pipeline_accepts_layouts_and_never_writes_inputs(cloud, layout):
 def test_empty_meshset_is_a_clear_error():
     """Regression: the filters on an empty MeshSet raised PyMeshLab's 'no current Mesh'."""
     pymeshlab = pytest.importorskip("pymeshlab")
-    ms = pymeshlab.MeshSet()
+    with pytest.raises(pymeshlab.PyMeshLabException, match="at least one mesh loaded"):
+        pymeshlab.MeshSet().generate_surface_reconstruction_lexicographic_closed()  # native
+    ms = _python_filters(pymeshlab)()  # the Python implementation of the manifest
     with pytest.raises(InvalidInputError, match="the MeshSet has no layer"):
         ms.generate_surface_reconstruction_lexicographic_closed()
     with pytest.raises(InvalidInputError, match="the MeshSet has no layer"):
         ms.generate_surface_reconstruction_lexicographic_open()
 
 
+def _python_filters(pymeshlab):
+    """A MeshSet subclass bound to the Python implementation of our two filters
+    (pymeshlab.MeshSet has the native ones when the plugin can do everything)."""
+    from lexfilter.meshlab import register
+
+    class PythonFilters(pymeshlab.MeshSet):
+        pass
+
+    register(PythonFilters)
+    return PythonFilters
+
+
 def test_filter_parameters_validated(cloud):
     pymeshlab = pytest.importorskip("pymeshlab")
-    ms = pymeshlab.MeshSet()
+    with pytest.raises(pymeshlab.InvalidEnumException, match="not valid"):  # native: PyMeshLab's
+        native = pymeshlab.MeshSet()
+        native.add_mesh(pymeshlab.Mesh(vertex_matrix=cloud))
+        native.generate_surface_reconstruction_lexicographic_closed(seedsource=7)
+    ms = _python_filters(pymeshlab)()
     ms.add_mesh(pymeshlab.Mesh(vertex_matrix=cloud))
     for kw, match in [(dict(seedsource=7), "is not one of"), (dict(minpersistence="a"),
                                                                "expected a number"),

@@ -57,7 +57,9 @@ _CHECK_FILTERS = (
     "import json, sys\n"
     "import pymeshlab\n"
     "ms = pymeshlab.MeshSet()\n"
-    f"bound = [getattr(getattr(ms, n, None), '_lexfilter', False) for n in ({CLOSED!r}, {OPEN!r})]\n"
+    # bound: ours (Python) or PyMeshLab's own binding of the native plugin, with our docstring
+    f"bound = ['SoCG 2020' in (getattr(getattr(ms, n, None), '__doc__', '') or '') "
+    f"for n in ({CLOSED!r}, {OPEN!r})]\n"
     "waiting = [type(f).__name__ for f in sys.meta_path if type(f).__module__.startswith('lexfilter')]\n"
     "print(json.dumps({'bound': bound, 'waiting': waiting}))\n")
 

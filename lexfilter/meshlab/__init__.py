@@ -36,8 +36,7 @@ NATIVE_MISSING = {
         ("selectionside='outside' (automatic inside seeds)", "seeds"),
         ("makemanifold", "cleanups"), ("insertskippedpoints", "cleanups")],
     "generate_surface_reconstruction_lexicographic_open": [
-        ("the whole filter (the engine has no reconstruct_open)", "open"),
-        ("complex='cech' with radius=0 (the automatic radius)", None)],
+        ("the whole filter (the engine has no reconstruct_open)", "open")],
 }
 
 
