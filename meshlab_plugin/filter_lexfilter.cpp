@@ -114,6 +114,26 @@ QVariant count(std::int64_t n) {
 
 // The live (not deleted) vertices of a layer, row-major, and whether each is
 // selected: vertex k of a new layer is the k-th live one.
+// The keys both filters return, named as PyMeshLab's get_topological_measures
+// names them where it has them, for a new layer of n_live vertices.
+compat::Measures topologyMeasures(const lexfilter::Topology& t, std::size_t n_live,
+                                  std::int64_t points_used) {
+  compat::Measures m;
+  m["vertices_number"] = count(std::int64_t(n_live));
+  m["faces_number"] = count(t.n_faces);
+  m["edges_number"] = count(t.n_edges);
+  m["boundary_edges"] = count(t.boundary_edges);
+  m["connected_components_number"] = count(t.connected_components);
+  m["is_mesh_two_manifold"] = QVariant(t.two_manifold);
+  m["non_two_manifold_edges"] = count(t.non_manifold_edges);
+  m["non_two_manifold_vertices"] = count(t.non_manifold_vertices);
+  m["unreferenced_vertices"] = count(std::int64_t(n_live) - points_used);
+  m["is_watertight"] = QVariant(t.watertight);
+  m["euler_characteristic"] = count(t.euler_characteristic);
+  m["points_used"] = count(points_used);
+  return m;
+}
+
 void liveVertices(const CMeshO& cloud, std::vector<double>& live, std::vector<bool>& selected) {
   live.reserve(3 * std::size_t(cloud.vn));
   for (const auto& v : cloud.vert) {
@@ -364,20 +384,8 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
   // keys of PyMeshLab's get_topological_measures where one exists; numbers
   // and bools only (PyMeshLab 2025.7 drops QString values from the dict:
   // the seed source and message are in the log)
-  compat::Measures m;
-  m["vertices_number"] = count(std::int64_t(n_live));
-  m["faces_number"] = count(t.n_faces);
-  m["edges_number"] = count(t.n_edges);
-  m["boundary_edges"] = count(t.boundary_edges);
-  m["connected_components_number"] = count(t.connected_components);
+  compat::Measures m = topologyMeasures(t, n_live, result.points_used);
   m["genus"] = count(t.genus);
-  m["is_mesh_two_manifold"] = QVariant(t.two_manifold);
-  m["non_two_manifold_edges"] = count(t.non_manifold_edges);
-  m["non_two_manifold_vertices"] = count(t.non_manifold_vertices);
-  m["unreferenced_vertices"] = count(std::int64_t(n_live) - result.points_used);
-  m["is_watertight"] = QVariant(t.watertight);
-  m["euler_characteristic"] = count(t.euler_characteristic);
-  m["points_used"] = count(result.points_used);
   m["point_share"] = QVariant(share);
   m["n_dropped_points"] = count(result.points_dropped);
   m["seed_markers"] = count(std::int64_t(n_markers));
@@ -535,20 +543,8 @@ compat::Measures LexfilterPlugin::runOpen(MeshDocument& md, const RichParameterL
           std::to_string(t.euler_characteristic) + ", " + std::to_string(t.non_manifold_edges) +
           " non-manifold edges, " + std::to_string(t.non_manifold_vertices) +
           " non-manifold vertices");
-  compat::Measures m;
-  m["vertices_number"] = count(std::int64_t(n_live));
-  m["faces_number"] = count(t.n_faces);
-  m["edges_number"] = count(t.n_edges);
-  m["boundary_edges"] = count(t.boundary_edges);
-  m["connected_components_number"] = count(t.connected_components);
-  m["is_mesh_two_manifold"] = QVariant(t.two_manifold);
-  m["non_two_manifold_edges"] = count(t.non_manifold_edges);
-  m["non_two_manifold_vertices"] = count(t.non_manifold_vertices);
-  m["unreferenced_vertices"] = count(std::int64_t(n_live) - result.points_used);
-  m["is_watertight"] = QVariant(t.watertight);
-  m["euler_characteristic"] = count(t.euler_characteristic);
+  compat::Measures m = topologyMeasures(t, n_live, result.points_used);
   m["boundary_loops"] = count(t.boundary_loops);
-  m["points_used"] = count(result.points_used);
   m["boundary_cycle_edges"] = count(std::int64_t(result.boundary_edges.size() / 2));
   m["routed_segments"] = count(std::int64_t(result.routed.size()));
   return m;
