@@ -18,13 +18,7 @@ py::dict auto_label(CArray<double> points, py::object tetrahedra, py::object nei
                     double min_island_share, std::int64_t min_island_tets, int max_iterations,
                     double tolerance, int threads) {
   require_shape(points, 3, "points");
-  auto tets = CArray<std::int32_t>::ensure(tetrahedra);
-  auto nbrs = CArray<std::int32_t>::ensure(neighbors);
-  if (!tets || !nbrs) throw py::error_already_set();
-  require_shape(tets, 4, "tetrahedra");
-  require_shape(nbrs, 4, "neighbors");
-  if (tets.shape(0) != nbrs.shape(0))
-    throw py::value_error("`tetrahedra` and `neighbors` must have the same number of rows");
+  auto [tets, nbrs] = tets_and_neighbors(tetrahedra, neighbors);
   lexfilter::AutoLabelOptions opt;
   CArray<double> nrm;
   if (!normals.is_none()) {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "bind.hpp"
+#include "cleanup_reports.hpp"
 #include "lexfilter/cleanups.hpp"
 #include "lexfilter/errors.hpp"
 #include "lexfilter/topology.hpp"
@@ -163,14 +164,7 @@ py::tuple make_manifold_labels(py::object tetrahedra, py::object triangles, py::
     const auto around = lexfilter::vertex_tetrahedra(m.view.tetrahedra, m.view.n_tets, n_vertices);
     r = lexfilter::make_manifold_labels(m.view, around, lab, max_rounds);
   }
-  py::dict report;
-  report["rounds"] = r.rounds;
-  report["tetrahedra_relabelled"] = r.tetrahedra_relabelled;
-  report["nonmanifold_edges_before"] = r.nonmanifold_edges_before;
-  report["nonmanifold_vertices_before"] = r.nonmanifold_vertices_before;
-  report["nonmanifold_edges_after"] = r.nonmanifold_edges_after;
-  report["nonmanifold_vertices_after"] = r.nonmanifold_vertices_after;
-  return py::make_tuple(labels_out(lab), report);
+  return py::make_tuple(labels_out(lab), manifold_report_dict(r));
 }
 
 py::tuple make_manifold_chain(py::object tetrahedra, py::object neighbors, py::object triangles,
@@ -223,12 +217,7 @@ py::tuple insert_skipped_points(py::object tetrahedra, py::object neighbors, py:
                                          input_row.is_none() ? nullptr : rows.data(), fx.data(),
                                          std::size_t(fx.size()), lab, max_passes);
   }
-  py::dict report;
-  report["points_skipped_before"] = r.points_skipped_before;
-  report["points_inserted"] = r.points_inserted;
-  report["points_left"] = r.points_left;
-  report["passes"] = r.passes;
-  return py::make_tuple(labels_out(lab), report);
+  return py::make_tuple(labels_out(lab), insertion_report_dict(r));
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "bind.hpp"
+#include "cleanup_reports.hpp"
 #include "lexfilter/closed.hpp"
 #include "numpy_util.hpp"
 
@@ -138,24 +139,8 @@ py::dict result_dict(lexfilter::ClosedResult&& r, bool make_manifold = false,
   const auto t = static_cast<py::ssize_t>(r.tet_labels.size());
   d["tet_labels"] = to_numpy(std::move(r.tet_labels), {t});
   d["seeds"] = seeds_dict(std::move(r.seeds));
-  if (make_manifold) {  // as ReconstructionInfo.repair
-    py::dict rep;
-    rep["rounds"] = r.manifold.rounds;
-    rep["tetrahedra_relabelled"] = r.manifold.tetrahedra_relabelled;
-    rep["nonmanifold_edges_before"] = r.manifold.nonmanifold_edges_before;
-    rep["nonmanifold_vertices_before"] = r.manifold.nonmanifold_vertices_before;
-    rep["nonmanifold_edges_after"] = r.manifold.nonmanifold_edges_after;
-    rep["nonmanifold_vertices_after"] = r.manifold.nonmanifold_vertices_after;
-    d["repair"] = rep;
-  }
-  if (insert_skipped_points) {  // as ReconstructionInfo.insertion
-    py::dict ins;
-    ins["points_skipped_before"] = r.insertion.points_skipped_before;
-    ins["points_inserted"] = r.insertion.points_inserted;
-    ins["points_left"] = r.insertion.points_left;
-    ins["passes"] = r.insertion.passes;
-    d["insertion"] = ins;
-  }
+  if (make_manifold) d["repair"] = manifold_report_dict(r.manifold);
+  if (insert_skipped_points) d["insertion"] = insertion_report_dict(r.insertion);
   py::dict timings;
   for (const auto& [name, seconds] : r.timings) timings[py::str(name)] = seconds;
   d["timings"] = timings;

@@ -101,19 +101,6 @@ py::tuple tetrahedron_radii(CArray<double> points, py::object tetrahedra) {
                         to_numpy(std::move(rc), {py::ssize_t(m)}));
 }
 
-// (t, 4) tetrahedra and neighbours as int32 with the same row count
-std::pair<CArray<std::int32_t>, CArray<std::int32_t>> tets_and_neighbors(py::object tetrahedra,
-                                                                        py::object neighbors) {
-  auto tets = CArray<std::int32_t>::ensure(tetrahedra);
-  auto nbrs = CArray<std::int32_t>::ensure(neighbors);
-  if (!tets || !nbrs) throw py::error_already_set();
-  require_shape(tets, 4, "tetrahedra");
-  require_shape(nbrs, 4, "neighbors");
-  if (tets.shape(0) != nbrs.shape(0))
-    throw py::value_error("`tetrahedra` and `neighbors` must have the same number of rows");
-  return {tets, nbrs};
-}
-
 py::array_t<std::int8_t> propagate_orientation(py::object tetrahedra, py::object neighbors,
                                                std::size_t start, int start_sign) {
   auto [tets, nbrs] = tets_and_neighbors(tetrahedra, neighbors);

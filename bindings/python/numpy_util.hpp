@@ -5,6 +5,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
@@ -37,6 +38,19 @@ void require_shape(const CArray<T>& a, py::ssize_t width, const char* name) {
     throw py::value_error(std::string("`") + name + "` must have shape (n, " +
                           std::to_string(width) + "), got " +
                           std::string(py::str(py::getattr(a, "shape"))));
+}
+
+// (t, 4) tetrahedra and neighbours as int32 with the same row count
+inline std::pair<CArray<std::int32_t>, CArray<std::int32_t>> tets_and_neighbors(
+    py::object tetrahedra, py::object neighbors) {
+  auto tets = CArray<std::int32_t>::ensure(tetrahedra);
+  auto nbrs = CArray<std::int32_t>::ensure(neighbors);
+  if (!tets || !nbrs) throw py::error_already_set();
+  require_shape(tets, 4, "tetrahedra");
+  require_shape(nbrs, 4, "neighbors");
+  if (tets.shape(0) != nbrs.shape(0))
+    throw py::value_error("`tetrahedra` and `neighbors` must have the same number of rows");
+  return {tets, nbrs};
 }
 
 }  // namespace lexfilter_python
