@@ -78,32 +78,32 @@ void circumsphere(const double* a, const double* b, const double* c, const doubl
   *radius = std::sqrt(dot(off, off));
 }
 
-// Union-find with the parity of each element relative to its root.
+// Union-find with the parity of each element relative to its root, one
+// 32-bit word per element (parent << 1 | parity: a find touches one array;
+// a root is its own parent) and ranks apart (read at unions only). Which
+// element is a root does not matter to the labelling: a cluster's parities
+// relative to another root are all flipped, and so is its unknown in the
+// vote (exactly: a sign change), so the labels and confidences are the same.
 class ParityDisjointSets {
  public:
-  explicit ParityDisjointSets(std::size_t n) : parent_(n), parity_(n, 0), rank_(n, 0) {
-    for (std::size_t i = 0; i < n; ++i) parent_[i] = Index(i);
+  explicit ParityDisjointSets(std::size_t n) : word_(n), rank_(n, 0) {
+    for (std::size_t i = 0; i < n; ++i) word_[i] = std::uint32_t(i) << 1;
   }
   // root of x and x's parity relative to it (path compression)
   std::pair<Index, std::uint8_t> find(Index x) {
-    Index r = x;
-    std::uint8_t p = 0;
-    while (parent_[r] != r) {
-      p ^= parity_[r];
-      r = parent_[r];
+    std::uint32_t r = std::uint32_t(x), p = 0;
+    for (std::uint32_t w = word_[r]; (w >> 1) != r; w = word_[r]) {
+      p ^= w & 1u;
+      r = w >> 1;
     }
     // second walk: point every node at the root with its own parity
-    std::uint8_t acc = p;
-    Index q = x;
-    while (parent_[q] != q) {
-      const Index next = parent_[q];
-      const std::uint8_t old = parity_[q];
-      parent_[q] = r;
-      parity_[q] = acc;
-      acc ^= old;
-      q = next;
+    std::uint32_t acc = p, q = std::uint32_t(x);
+    for (std::uint32_t w = word_[q]; (w >> 1) != r && (w >> 1) != q; w = word_[q]) {
+      word_[q] = (r << 1) | acc;
+      acc ^= w & 1u;
+      q = w >> 1;
     }
-    return {r, p};
+    return {Index(r), std::uint8_t(p)};
   }
   // Adds "parity(u) xor parity(v) == s"; false when it contradicts what is known.
   bool unite(Index u, Index v, std::uint8_t s, bool* contradiction) {
@@ -115,15 +115,13 @@ class ParityDisjointSets {
     }
     *contradiction = false;
     if (rank_[ru] < rank_[rv]) std::swap(ru, rv);
-    parent_[rv] = ru;
-    parity_[rv] = std::uint8_t(pu ^ pv ^ s);
+    word_[rv] = (std::uint32_t(ru) << 1) | std::uint32_t(pu ^ pv ^ s);
     if (rank_[ru] == rank_[rv]) ++rank_[ru];
     return true;
   }
 
  private:
-  std::vector<Index> parent_;
-  std::vector<std::uint8_t> parity_;
+  std::vector<std::uint32_t> word_;
   std::vector<std::uint8_t> rank_;
 };
 
@@ -301,38 +299,65 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   }
   timer.lap("poles");
 
-  // 4. greedy pass on the strong constraints, strongest first: a counting
-  // sort on |w| in 2^16 buckets over [tau, 1] (ties within a bucket in
-  // constraint order), then the signed union-find
+  // 4. greedy pass on the strong constraints, strongest first: buckets of
+  // |w| (2^16 over [tau, 1], ties within a bucket in constraint order) into
+  // the signed union-find. The order matters only where a constraint
+  // contradicts stronger ones: the strongest buckets (|w| >~ 0.99, most of
+  // the constraints) are first united in constraint order, unsorted; when
+  // none of them contradicts another they are consistent, which any order
+  // would have found, and they leave the same clusters and relative
+  // parities. Only the weaker strong ones are then sorted (a counting sort).
+  // When one of the strongest does contradict, everything is redone sorted.
   const std::size_t c_total = cons.size();
   constexpr int kBuckets = 1 << 16;
+  constexpr double kUnsortedStrength = 0.99;
   const double tau = opt.tau;
   const double to_bucket = (kBuckets - 1) / (1.0 - tau);
-  std::vector<std::int32_t> bucket_start(kBuckets + 1, 0);
   auto bucket_of = [&](float w) {
     const double a = std::abs(double(w));
     return a < tau ? -1 : std::min(kBuckets - 1, int((a - tau) * to_bucket));
   };
-  for (std::size_t e = 0; e < c_total; ++e) {
-    const int b = bucket_of(cons.w[e]);
-    if (b >= 0) ++bucket_start[kBuckets - b];  // highest bucket first
-  }
-  for (int b = 0; b < kBuckets; ++b) bucket_start[b + 1] += bucket_start[b];
-  std::vector<Index> strong(static_cast<std::size_t>(bucket_start[kBuckets]));
-  {
-    std::vector<std::int32_t> fill(bucket_start.begin(), bucket_start.end() - 1);
+  struct Strong {
+    Index u, v;
+    std::uint8_t opposite;
+  };
+  ParityDisjointSets sets(t + 1);
+  // strong constraints of the buckets [0, top) sorted, strongest first
+  auto unite_sorted = [&](int top) {
+    std::vector<std::int32_t> bucket_start(std::size_t(top) + 1, 0);
     for (std::size_t e = 0; e < c_total; ++e) {
       const int b = bucket_of(cons.w[e]);
-      if (b >= 0) strong[std::size_t(fill[kBuckets - 1 - b]++)] = Index(e);
+      if (b >= 0 && b < top) ++bucket_start[std::size_t(top - b)];  // highest bucket first
     }
-  }
-  ParityDisjointSets sets(t + 1);
-  for (Index e : strong) {
+    for (int b = 0; b < top; ++b) bucket_start[b + 1] += bucket_start[b];
+    std::vector<Strong> strong(static_cast<std::size_t>(bucket_start[std::size_t(top)]));
+    for (std::size_t e = 0; e < c_total; ++e) {
+      const int b = bucket_of(cons.w[e]);
+      if (b >= 0 && b < top)
+        strong[std::size_t(bucket_start[std::size_t(top - 1 - b)]++)] = {
+            cons.u[e], cons.v[e], std::uint8_t(cons.w[e] < 0)};
+    }
+    for (const Strong& c : strong) {
+      bool contradiction = false;
+      sets.unite(c.u, c.v, c.opposite, &contradiction);
+      out.conflicts += contradiction;
+    }
+  };
+  const int unsorted_from =
+      std::min(kBuckets - 1, int((std::max(tau, kUnsortedStrength) - tau) * to_bucket));
+  bool consistent = true;
+  for (std::size_t e = 0; e < c_total && consistent; ++e) {
+    if (bucket_of(cons.w[e]) < unsorted_from) continue;
     bool contradiction = false;
     sets.unite(cons.u[e], cons.v[e], cons.w[e] < 0 ? 1 : 0, &contradiction);
-    out.conflicts += contradiction;
+    consistent = !contradiction;
   }
-  std::vector<Index>().swap(strong);
+  if (consistent) {
+    unite_sorted(unsorted_from);
+  } else {
+    sets = ParityDisjointSets(t + 1);
+    unite_sorted(kBuckets);
+  }
   std::vector<Index> root(t + 1);
   std::vector<std::uint8_t> parity(t + 1);
   for (std::size_t x = 0; x <= t; ++x) {

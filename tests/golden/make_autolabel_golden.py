@@ -71,6 +71,8 @@ def _cases():
     out = [
         ("multitorus_g2", "multitorus_g2", multitorus, None, {}),
         ("multitorus_g2_tau0.5", "multitorus_g2", multitorus, None, {"tau": 0.5}),
+        # pole pairs as strong as the strongest faces: they contradict some of them
+        ("multitorus_g2_poles0.995", "multitorus_g2", multitorus, None, {"pole_weight": 0.995}),
         ("sparse_g2_300a", "sparse_g2_300a", shape("sparse_g2_300a"), None, {}),
         ("sparse_g2_300_thin", "sparse_g2_300_thin", shape("sparse_g2_300_thin"), None, {}),
         ("torus_noise0.5", "torus_noise0.5", shape("torus_noise0.5"), None, {}),
@@ -82,6 +84,10 @@ def _cases():
         ("sample_torus", "sample_torus", torus, None, {}),
         ("sample_torus_random_normals", "sample_torus", torus, random_normals, {}),
         ("sample_torus_no_poles", "sample_torus", torus, None, {"pole_weight": 0.0}),
+        ("sample_torus_poles0.995", "sample_torus", torus, None, {"pole_weight": 0.995}),
+        ("sample_torus_tau0.98", "sample_torus", torus, None, {"tau": 0.98}),
+        ("cgal_couplingdown_poles1", "cgal_couplingdown", shape("cgal_couplingdown"), None,
+         {"pole_weight": 1.0}),
         ("noisy_sphere_20k", "noisy_sphere_20k", _noisy_sphere(20_000, 0.002, 0), None, {}),
     ]
     return out
