@@ -2,15 +2,25 @@
 // balls -> constraints (ball intersections, pole pairs) -> greedy signed
 // union-find on the strong ones -> signed-Laplacian vote on the clusters it
 // left apart -> confidence, seeds, island filter.
+//
+// Speed: every pass reads the tetrahedra in order, and the random accesses
+// (to neighbours and vertices) are what costs at 1M points. Hence: a point's
+// pole-search state in one cache line, the balls in 32 bytes, the ball
+// intersections kept per (tetrahedron, face) slot with no (u, v) arrays,
+// fused passes (balls with the farthest centres, ball intersections with
+// the opposite poles), and a sort-free greedy pass for the strongest
+// constraints. Results do not depend on the thread count: the parallel
+// passes write only their own slots, or keep per-thread farthest centres
+// merged by an order-free rule (largest distance, then smallest index).
 #include "lexfilter/autolabel.hpp"
 
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCore>
 #include <algorithm>
-#include <iterator>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <vector>
@@ -49,10 +59,28 @@ inline double dot(const double* u, const double* v) {
   return u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
 }
 
+// The passes read the tetrahedra in order but their vertices' and
+// neighbours' data at random: asking for those a few tetrahedra ahead lets
+// the memory fetch them in parallel (results do not change).
+constexpr std::size_t kAhead = 16;
+inline void prefetch(const void* address) {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(address);
+#else
+  (void)address;
+#endif
+}
+
+// A circumscribed ball: one 32-byte read for a neighbour.
+struct alignas(32) Ball {
+  double centre[3];
+  double radius;  // +inf when the tetrahedron is flat
+};
+
 // Circumcentre and radius of tetrahedron abcd; radius +inf when it is flat
 // (|det| below 1e-12 of its scale cubed: such balls carry no information).
 void circumsphere(const double* a, const double* b, const double* c, const double* d,
-                  double* centre, double* radius) {
+                  Ball* ball) {
   double u[3], v[3], w[3], vw[3], wu[3], uv[3];
   sub(b, a, u);
   sub(c, a, v);
@@ -65,17 +93,36 @@ void circumsphere(const double* a, const double* b, const double* c, const doubl
   for (int k = 0; k < 3; ++k)
     scale = std::max({scale, std::abs(u[k]), std::abs(v[k]), std::abs(w[k])});
   if (!(std::abs(det) > 1e-12 * scale * scale * scale)) {
-    centre[0] = a[0];
-    centre[1] = a[1];
-    centre[2] = a[2];
-    *radius = std::numeric_limits<double>::infinity();
+    ball->centre[0] = a[0];
+    ball->centre[1] = a[1];
+    ball->centre[2] = a[2];
+    ball->radius = std::numeric_limits<double>::infinity();
     return;
   }
   const double uu = dot(u, u), vv = dot(v, v), ww = dot(w, w);
   double off[3];
   for (int k = 0; k < 3; ++k) off[k] = (uu * vw[k] + vv * wu[k] + ww * uv[k]) / (2.0 * det);
-  for (int k = 0; k < 3; ++k) centre[k] = a[k] + off[k];
-  *radius = std::sqrt(dot(off, off));
+  for (int k = 0; k < 3; ++k) ball->centre[k] = a[k] + off[k];
+  ball->radius = std::sqrt(dot(off, off));
+}
+
+// Unit normal of hull triangle k of tetrahedron q (the face opposite q[k]),
+// pointing away from q[k]; its corners in abc.
+void hull_normal(const double* points, const Index* q, int k, Index* abc, double* nrm) {
+  abc[0] = q[(k + 1) & 3];
+  abc[1] = q[(k + 2) & 3];
+  abc[2] = q[(k + 3) & 3];
+  const double* pa = points + 3 * std::size_t(abc[0]);
+  double e1[3], e2[3], off[3];
+  sub(points + 3 * std::size_t(abc[1]), pa, e1);
+  sub(points + 3 * std::size_t(abc[2]), pa, e2);
+  cross(e1, e2, nrm);
+  const double len = std::sqrt(dot(nrm, nrm));
+  if (len > 0)
+    for (int m = 0; m < 3; ++m) nrm[m] /= len;
+  sub(points + 3 * std::size_t(q[k]), pa, off);
+  if (dot(off, nrm) > 0)
+    for (int m = 0; m < 3; ++m) nrm[m] = -nrm[m];
 }
 
 // Union-find with the parity of each element relative to its root, one
@@ -105,6 +152,8 @@ class ParityDisjointSets {
     }
     return {Index(r), std::uint8_t(p)};
   }
+  void prefetch(Index x) const { lexfilter::prefetch(&word_[x]); }
+  void prefetch_parent(Index x) const { lexfilter::prefetch(&word_[word_[x] >> 1]); }
   // Adds "parity(u) xor parity(v) == s"; false when it contradicts what is known.
   bool unite(Index u, Index v, std::uint8_t s, bool* contradiction) {
     auto [ru, pu] = find(u);
@@ -125,19 +174,81 @@ class ParityDisjointSets {
   std::vector<std::uint8_t> rank_;
 };
 
-// Constraints: "u and v on the same side" (w > 0) or "on opposite sides"
-// (w < 0), strength |w| <= 1. v == t is the infinite vertex.
-struct Constraints {
-  std::vector<Index> u, v;
-  std::vector<float> w;
-  std::size_t n_faces = 0;  // the first n_faces are triangles (dual edges), then pole pairs
-  void add(Index a, Index b, float weight) {
-    u.push_back(a);
-    v.push_back(b);
-    w.push_back(weight);
+// Union-find by size: a root holds minus its set's size, so the islands'
+// sizes come with the sets.
+class SizedDisjointSets {
+ public:
+  explicit SizedDisjointSets(std::size_t n) : parent_(n, -1) {}
+  Index find(Index x) {
+    Index r = x;
+    while (parent_[r] >= 0) r = parent_[r];
+    while (parent_[x] >= 0 && parent_[x] != r) {
+      const Index next = parent_[x];
+      parent_[x] = r;
+      x = next;
+    }
+    return r;
   }
-  std::size_t size() const { return w.size(); }
+  void unite(Index a, Index b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return;
+    if (parent_[a] > parent_[b]) std::swap(a, b);  // a: the larger set
+    parent_[a] += parent_[b];
+    parent_[b] = a;
+  }
+  bool is_root(Index x) const { return parent_[x] < 0; }
+  void prefetch(Index x) const { lexfilter::prefetch(&parent_[x]); }
+  void prefetch_parent(Index x) const {
+    if (parent_[x] >= 0) lexfilter::prefetch(&parent_[parent_[x]]);
+  }
+  std::int64_t size_of_root(Index r) const { return -std::int64_t(parent_[r]); }
+
+ private:
+  std::vector<Index> parent_;
 };
+
+// What the pole search needs of a point, in one cache line: its coordinates
+// (also read by the balls), the direction its poles are searched in, p+.
+struct alignas(64) PointState {
+  double p[3];
+  double dir[3];
+  Index plus = -1;          // p+ (the infinite vertex on the hull), -1: none
+  std::uint8_t on_hull = 0;
+  std::uint8_t hinted = 0;  // a normal gives dir before p+ is known
+};
+
+// The farthest centre found so far for a point. Kept by an order-free rule
+// (largest squared distance, then smallest tetrahedron) so that per-thread
+// results merge into what one pass in tetrahedron order finds: its first
+// maximum.
+struct Farthest {
+  double d2 = -1.0;
+  Index tet = -1;
+};
+inline void keep_farthest(Farthest& f, double d2, Index tet) {
+  if (d2 > f.d2 || (d2 == f.d2 && tet < f.tet)) {
+    f.d2 = d2;
+    f.tet = tet;
+  }
+}
+
+// f(range, first, last) on `ranges` contiguous ranges of [0, n), in parallel.
+template <class F>
+void for_each_range(int ranges, std::size_t n, const F& f) {
+  detail::for_each_index(
+      ranges, std::size_t(ranges),
+      [&](std::size_t r) { f(r, n * r / std::size_t(ranges), n * (r + 1) / std::size_t(ranges)); },
+      1);
+}
+
+// The farthest centres of every point over all ranges, into the first.
+void merge_farthest(std::vector<std::vector<Farthest>>& per_range) {
+  std::vector<Farthest>& all = per_range[0];
+  for (std::size_t r = 1; r < per_range.size(); ++r)
+    for (std::size_t p = 0; p < all.size(); ++p)
+      keep_farthest(all[p], per_range[r][p].d2, per_range[r][p].tet);
+}
 
 void check_triangulation(const Index* tets, const Index* nbrs, std::size_t n, std::size_t t) {
   for (std::size_t i = 0; i < 4 * t; ++i) {
@@ -164,140 +275,182 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   Timer timer{out.timings};
   const int threads = stage_threads(opt.threads, t);
   const Index inf = Index(t);
+  const bool poles = opt.pole_weight > 0;
 
-  // 1. circumscribed balls
-  std::vector<double> centre(3 * t), radius(t);
-  detail::for_each_index(threads, t, [&](std::size_t i) {
-    const Index* q = tets + 4 * i;
-    circumsphere(points + 3 * std::size_t(q[0]), points + 3 * std::size_t(q[1]),
-                 points + 3 * std::size_t(q[2]), points + 3 * std::size_t(q[3]),
-                 centre.data() + 3 * i, radius.data() + i);
-  });
-  timer.lap("balls");
-
-  // 2. one constraint per triangle: the angle at which the balls meet
-  Constraints cons;
-  cons.u.reserve(2 * t + n + 8);
-  cons.v.reserve(2 * t + n + 8);
-  cons.w.reserve(2 * t + n + 8);
-  std::vector<double> hull_dir(3 * n, 0.0);  // sum of the outward hull normals at each point
+  // 1. the hull: its points (their p+ is the outside) and the sum of the
+  // outward normals of the hull triangles at each, in triangle order
+  std::vector<PointState> state(n);
   std::vector<std::uint8_t> on_hull(n, 0);
-  for (std::size_t i = 0; i < t; ++i) {
-    const double ri = radius[i];
-    const double* ci = centre.data() + 3 * i;
+  for (std::size_t p = 0; p < n; ++p)
+    for (int m = 0; m < 3; ++m) {
+      state[p].p[m] = points[3 * p + m];
+      state[p].dir[m] = 0.0;
+    }
+  for (std::size_t i = 0; i < t; ++i)
     for (int k = 0; k < 4; ++k) {
-      const Index j = nbrs[4 * i + k];
-      if (j >= 0 && std::size_t(j) < i) continue;  // listed from the smaller one
-      float w = 0.0f;
-      if (j >= 0) {
-        const double rj = radius[j];
-        if (std::isfinite(ri) && std::isfinite(rj)) {
-          double d[3];
-          sub(ci, centre.data() + 3 * std::size_t(j), d);
-          const double c = (ri * ri + rj * rj - dot(d, d)) / (2.0 * ri * rj);
-          w = float(std::clamp(c, -1.0, 1.0));
-        }
-        cons.add(Index(i), j, w);
-        continue;
-      }
-      // hull triangle: plane through it, normal away from the opposite vertex
-      const Index* q = tets + 4 * i;
-      const Index a = q[(k + 1) & 3], b = q[(k + 2) & 3], c = q[(k + 3) & 3];
-      const double* pa = points + 3 * std::size_t(a);
-      double e1[3], e2[3], nrm[3], off[3];
-      sub(points + 3 * std::size_t(b), pa, e1);
-      sub(points + 3 * std::size_t(c), pa, e2);
-      cross(e1, e2, nrm);
-      const double len = std::sqrt(dot(nrm, nrm));
-      if (len > 0)
-        for (double& x : nrm) x /= len;
-      sub(points + 3 * std::size_t(q[k]), pa, off);
-      if (dot(off, nrm) > 0)
-        for (double& x : nrm) x = -x;
-      for (Index p : {a, b, c}) {
+      if (nbrs[4 * i + k] >= 0) continue;
+      Index abc[3];
+      double nrm[3];
+      hull_normal(points, tets + 4 * i, k, abc, nrm);
+      for (Index p : abc) {
         on_hull[p] = 1;
-        for (int m = 0; m < 3; ++m) hull_dir[3 * std::size_t(p) + m] += nrm[m];
+        state[p].on_hull = 1;
+        state[p].plus = inf;
+        for (int m = 0; m < 3; ++m) state[p].dir[m] += nrm[m];
       }
-      if (std::isfinite(ri)) {
-        sub(ci, pa, off);
-        w = float(std::clamp(dot(off, nrm) / ri, -1.0, 1.0));
-      }
-      cons.add(Index(i), inf, w);
     }
-  }
-  cons.n_faces = cons.size();
-  timer.lap("ball_intersections");
+  if (poles && opt.normals != nullptr)
+    for (std::size_t p = 0; p < n; ++p) {
+      const double* nn = opt.normals + 3 * p;
+      const double len2 = dot(nn, nn);
+      if (state[p].on_hull || !(std::isfinite(len2) && len2 > 0)) continue;
+      state[p].hinted = 1;  // the farthest centre along +normal is p+
+      for (int m = 0; m < 3; ++m) state[p].dir[m] = nn[m];
+    }
+  timer.lap("hull");
 
-  // 3. Power Crust's pole pairs: the farthest incident circumcentre (the
-  // outside on the hull) and the farthest one on the other side. Two passes
-  // over the tetrahedra in order (sequential reads of the balls; a point
-  // keeps the first maximum, so ties go to the smaller tetrahedron)
-  std::vector<Index> plus(n, -1), minus(n, -1);
-  std::vector<std::uint8_t> is_vertex(n, 0);
-  for (std::size_t i = 0; i < 4 * t; ++i) is_vertex[tets[i]] = 1;
-  if (opt.pole_weight > 0) {
-    std::vector<double> dir(3 * n, 0.0), best(n, -1.0);
-    std::vector<std::uint8_t> hinted(n, 0);
-    for (std::size_t p = 0; p < n; ++p) {
-      if (on_hull[p]) {
-        plus[p] = inf;
-        for (int m = 0; m < 3; ++m) dir[3 * p + m] = hull_dir[3 * p + m];
-      } else if (opt.normals != nullptr) {
-        const double* nn = opt.normals + 3 * p;
-        const double len2 = dot(nn, nn);
-        if (std::isfinite(len2) && len2 > 0) {
-          hinted[p] = 1;  // the farthest centre along +normal is p+
-          for (int m = 0; m < 3; ++m) dir[3 * p + m] = nn[m];
+  // 2. circumscribed balls, and Power Crust's p+ of the points off the hull:
+  // the farthest incident circumcentre (along the normal when one is given)
+  std::vector<Ball> balls(t);
+  const int ranges = threads > 1 ? threads : 1;
+  std::vector<std::vector<Farthest>> farthest(std::size_t(poles ? ranges : 0),
+                                              std::vector<Farthest>(n));
+  for_each_range(ranges, t, [&](std::size_t r, std::size_t first, std::size_t last) {
+    for (std::size_t i = first; i < last; ++i) {
+      if (i + kAhead < last)
+        for (int k = 0; k < 4; ++k) {
+          const Index p = tets[4 * (i + kAhead) + k];
+          prefetch(&state[p]);
+          if (poles) prefetch(&farthest[r][p]);
         }
-      }
-    }
-    // pass 1: p+ of the points not on the hull
-    for (std::size_t i = 0; i < t; ++i) {
-      if (!std::isfinite(radius[i])) continue;
-      const double* ci = centre.data() + 3 * i;
+      const Index* q = tets + 4 * i;
+      const PointState* s[4] = {&state[q[0]], &state[q[1]], &state[q[2]], &state[q[3]]};
+      Ball& b = balls[i];
+      circumsphere(s[0]->p, s[1]->p, s[2]->p, s[3]->p, &b);
+      if (!poles || !std::isfinite(b.radius)) continue;
       for (int k = 0; k < 4; ++k) {
-        const Index p = tets[4 * i + k];
-        if (on_hull[p]) continue;
+        if (s[k]->on_hull) continue;
         double e[3];
-        sub(ci, points + 3 * std::size_t(p), e);
-        if (hinted[p] && dot(e, dir.data() + 3 * std::size_t(p)) <= 0) continue;
-        const double d2 = dot(e, e);
-        if (d2 > best[p]) {
-          best[p] = d2;
-          plus[p] = Index(i);
-        }
+        sub(b.centre, s[k]->p, e);
+        if (s[k]->hinted && dot(e, s[k]->dir) <= 0) continue;
+        keep_farthest(farthest[r][q[k]], dot(e, e), Index(i));
       }
     }
+  });
+  if (poles) {
+    merge_farthest(farthest);
     for (std::size_t p = 0; p < n; ++p) {
-      if (on_hull[p] || hinted[p] || plus[p] < 0) continue;
-      sub(centre.data() + 3 * std::size_t(plus[p]), points + 3 * p, dir.data() + 3 * p);
+      if (p + kAhead < n && farthest[0][p + kAhead].tet >= 0)
+        prefetch(&balls[farthest[0][p + kAhead].tet]);
+      PointState& sp = state[p];
+      if (sp.on_hull) continue;
+      sp.plus = farthest[0][p].tet;
+      if (!sp.hinted && sp.plus >= 0) sub(balls[sp.plus].centre, sp.p, sp.dir);
     }
-    // pass 2: p-, the farthest centre on the other side of p+
-    std::fill(best.begin(), best.end(), -1.0);
-    for (std::size_t i = 0; i < t; ++i) {
-      if (!std::isfinite(radius[i])) continue;
-      const double* ci = centre.data() + 3 * i;
-      for (int k = 0; k < 4; ++k) {
-        const Index p = tets[4 * i + k];
-        if (plus[p] < 0) continue;
-        double e[3];
-        sub(ci, points + 3 * std::size_t(p), e);
-        if (dot(e, dir.data() + 3 * std::size_t(p)) >= 0) continue;
-        const double d2 = dot(e, e);
-        if (d2 > best[p]) {
-          best[p] = d2;
-          minus[p] = Index(i);
-        }
-      }
-    }
-    for (std::size_t p = 0; p < n; ++p)
-      if (plus[p] >= 0 && minus[p] >= 0 && plus[p] != minus[p]) {
-        cons.add(std::min(plus[p], minus[p]), std::max(plus[p], minus[p]),
-                 -float(opt.pole_weight));
-        ++out.pole_pairs;
-      }
+    for (auto& f : farthest) std::fill(f.begin(), f.end(), Farthest{});
   }
-  timer.lap("poles");
+  timer.lap("balls_and_plus_poles");
+
+  // 3. one constraint per triangle, kept in its slot 4 i + k of the
+  // tetrahedron i with the smaller index (or on the hull): the angle at
+  // which the balls meet. With it, p-: the farthest incident centre on the
+  // other side of p+
+  std::vector<float> face_w(4 * t, 0.0f);
+  for_each_range(ranges, t, [&](std::size_t r, std::size_t first, std::size_t last) {
+    for (std::size_t i = first; i < last; ++i) {
+      if (i + kAhead < last)
+        for (int k = 0; k < 4; ++k) {
+          const Index j = nbrs[4 * (i + kAhead) + k];
+          if (j > Index(i + kAhead)) prefetch(&balls[j]);
+          if (!poles) continue;
+          const Index p = tets[4 * (i + kAhead) + k];
+          prefetch(&state[p]);
+          prefetch(&farthest[r][p]);
+        }
+      const Ball& bi = balls[i];
+      const double ri = bi.radius;
+      for (int k = 0; k < 4; ++k) {
+        const Index j = nbrs[4 * i + k];
+        if (j >= 0 && std::size_t(j) < i) continue;  // listed from the smaller one
+        float w = 0.0f;
+        if (j >= 0) {
+          const Ball& bj = balls[j];
+          const double rj = bj.radius;
+          if (std::isfinite(ri) && std::isfinite(rj)) {
+            double d[3];
+            sub(bi.centre, bj.centre, d);
+            const double c = (ri * ri + rj * rj - dot(d, d)) / (2.0 * ri * rj);
+            w = float(std::clamp(c, -1.0, 1.0));
+          }
+        } else if (std::isfinite(ri)) {
+          // hull triangle: the ball against the outside half-space
+          Index abc[3];
+          double nrm[3], off[3];
+          hull_normal(points, tets + 4 * i, k, abc, nrm);
+          sub(bi.centre, points + 3 * std::size_t(abc[0]), off);
+          w = float(std::clamp(dot(off, nrm) / ri, -1.0, 1.0));
+        }
+        face_w[4 * i + k] = w;
+      }
+      if (!poles || !std::isfinite(ri)) continue;
+      const Index* q = tets + 4 * i;
+      for (int k = 0; k < 4; ++k) {
+        const PointState& sp = state[q[k]];
+        if (sp.plus < 0) continue;
+        double e[3];
+        sub(bi.centre, sp.p, e);
+        if (dot(e, sp.dir) >= 0) continue;
+        keep_farthest(farthest[r][q[k]], dot(e, e), Index(i));
+      }
+    }
+  });
+  // the pole pairs, "opposite" constraints after the triangles, in point order
+  std::vector<Index> pole_u, pole_v;
+  const float pole_w = -float(opt.pole_weight);
+  if (poles) {
+    merge_farthest(farthest);
+    for (std::size_t p = 0; p < n; ++p) {
+      const Index plus = state[p].plus, minus = farthest[0][p].tet;
+      if (plus >= 0 && minus >= 0 && plus != minus) {
+        pole_u.push_back(std::min(plus, minus));
+        pole_v.push_back(std::max(plus, minus));
+      }
+    }
+    out.pole_pairs = std::int64_t(pole_u.size());
+  }
+  std::vector<std::vector<Farthest>>().swap(farthest);
+  std::vector<PointState>().swap(state);
+  std::vector<Ball>().swap(balls);
+  timer.lap("faces_and_minus_poles");
+
+  // every constraint f(u, v, w) in order: the triangles by slot, then the
+  // pole pairs; ahead(v) is called for the v of the constraints kAhead
+  // tetrahedra (or pole pairs) later, to prefetch what f will read of it
+  auto for_each_face = [&](auto&& f, auto&& ahead) {
+    for (std::size_t i = 0; i < t; ++i) {
+      if (i + kAhead < t)
+        for (int k = 0; k < 4; ++k) {
+          const Index j = nbrs[4 * (i + kAhead) + k];
+          if (j > Index(i + kAhead)) ahead(j);
+        }
+      for (int k = 0; k < 4; ++k) {
+        const Index j = nbrs[4 * i + k];
+        if (j >= 0 && std::size_t(j) < i) continue;
+        f(Index(i), j < 0 ? inf : j, face_w[4 * i + k]);
+      }
+    }
+  };
+  auto for_each_constraint = [&](auto&& f, auto&& ahead) {
+    for_each_face(f, ahead);
+    for (std::size_t e = 0; e < pole_u.size(); ++e) {
+      if (e + kAhead < pole_u.size()) {
+        ahead(pole_u[e + kAhead]);
+        ahead(pole_v[e + kAhead]);
+      }
+      f(pole_u[e], pole_v[e], pole_w);
+    }
+  };
+  auto nothing_ahead = [](Index) {};
 
   // 4. greedy pass on the strong constraints, strongest first: buckets of
   // |w| (2^16 over [tau, 1], ties within a bucket in constraint order) into
@@ -308,7 +461,6 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   // would have found, and they leave the same clusters and relative
   // parities. Only the weaker strong ones are then sorted (a counting sort).
   // When one of the strongest does contradict, everything is redone sorted.
-  const std::size_t c_total = cons.size();
   constexpr int kBuckets = 1 << 16;
   constexpr double kUnsortedStrength = 0.99;
   const double tau = opt.tau;
@@ -325,19 +477,24 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   // strong constraints of the buckets [0, top) sorted, strongest first
   auto unite_sorted = [&](int top) {
     std::vector<std::int32_t> bucket_start(std::size_t(top) + 1, 0);
-    for (std::size_t e = 0; e < c_total; ++e) {
-      const int b = bucket_of(cons.w[e]);
+    for_each_constraint([&](Index, Index, float w) {
+      const int b = bucket_of(w);
       if (b >= 0 && b < top) ++bucket_start[std::size_t(top - b)];  // highest bucket first
-    }
+    }, nothing_ahead);
     for (int b = 0; b < top; ++b) bucket_start[b + 1] += bucket_start[b];
     std::vector<Strong> strong(static_cast<std::size_t>(bucket_start[std::size_t(top)]));
-    for (std::size_t e = 0; e < c_total; ++e) {
-      const int b = bucket_of(cons.w[e]);
+    for_each_constraint([&](Index u, Index v, float w) {
+      const int b = bucket_of(w);
       if (b >= 0 && b < top)
-        strong[std::size_t(bucket_start[std::size_t(top - 1 - b)]++)] = {
-            cons.u[e], cons.v[e], std::uint8_t(cons.w[e] < 0)};
-    }
-    for (const Strong& c : strong) {
+        strong[std::size_t(bucket_start[std::size_t(top - 1 - b)]++)] = {u, v,
+                                                                          std::uint8_t(w < 0)};
+    }, nothing_ahead);
+    for (std::size_t e = 0; e < strong.size(); ++e) {
+      if (e + kAhead < strong.size()) {
+        sets.prefetch(strong[e + kAhead].u);
+        sets.prefetch(strong[e + kAhead].v);
+      }
+      const Strong& c = strong[e];
       bool contradiction = false;
       sets.unite(c.u, c.v, c.opposite, &contradiction);
       out.conflicts += contradiction;
@@ -346,37 +503,43 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   const int unsorted_from =
       std::min(kBuckets - 1, int((std::max(tau, kUnsortedStrength) - tau) * to_bucket));
   bool consistent = true;
-  for (std::size_t e = 0; e < c_total && consistent; ++e) {
-    if (bucket_of(cons.w[e]) < unsorted_from) continue;
+  for_each_constraint([&](Index u, Index v, float w) {
+    if (!consistent || bucket_of(w) < unsorted_from) return;
     bool contradiction = false;
-    sets.unite(cons.u[e], cons.v[e], cons.w[e] < 0 ? 1 : 0, &contradiction);
+    sets.unite(u, v, w < 0 ? 1 : 0, &contradiction);
     consistent = !contradiction;
-  }
+  }, [&](Index v) { sets.prefetch(v); });
   if (consistent) {
     unite_sorted(unsorted_from);
   } else {
     sets = ParityDisjointSets(t + 1);
     unite_sorted(kBuckets);
   }
-  std::vector<Index> root(t + 1);
-  std::vector<std::uint8_t> parity(t + 1);
-  for (std::size_t x = 0; x <= t; ++x) {
-    const auto rp = sets.find(Index(x));
-    root[x] = rp.first;
-    parity[x] = rp.second;
+  // each tetrahedron's cluster and parity in one word: (unknown + 1) << 1 |
+  // parity, unknown + 1 == 0 for the outside's cluster; the other clusters
+  // are numbered in the order of their first tetrahedron
+  const auto [outside_root, outside_parity] = sets.find(inf);
+  const double outside_x = outside_parity ? 1.0 : -1.0;  // the infinite vertex's value is -1
+  std::vector<std::uint32_t> code(t + 1);
+  Index m = 0;
+  {
+    std::vector<Index> unknown(t + 1, -1);  // by root
+    for (std::size_t x = 0; x <= t; ++x) {
+      if (x + kAhead <= t) sets.prefetch_parent(Index(x + kAhead));
+      const auto [r, parity] = sets.find(Index(x));
+      std::uint32_t cluster = 0;
+      if (r != outside_root) {
+        if (unknown[r] < 0) unknown[r] = m++;
+        cluster = std::uint32_t(unknown[r]) + 1;
+      }
+      code[x] = (cluster << 1) | parity;
+    }
   }
+  sets = ParityDisjointSets(0);
   timer.lap("greedy");
 
   // 5. the vote: one unknown per cluster other than the outside's; value
   // of a tetrahedron = x[cluster] * (+1 or -1 by its parity); inside +1
-  const Index outside_root = root[inf];
-  const double outside_x = parity[inf] ? 1.0 : -1.0;  // the infinite vertex's value is -1
-  std::vector<Index> unknown(t + 1, -1);
-  Index m = 0;
-  for (std::size_t x = 0; x <= t; ++x) {
-    const Index r = root[x];
-    if (r != outside_root && unknown[r] < 0) unknown[r] = m++;
-  }
   out.clusters_voted = m;
   std::vector<double> x(std::size_t(m), 0.0);
   if (m > 0) {
@@ -384,26 +547,26 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
     entries.reserve(3 * std::size_t(m) + 16);
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(m);
     std::vector<double> diag(std::size_t(m), 0.0);
-    for (std::size_t e = 0; e < c_total; ++e) {
-      const Index ru = root[cons.u[e]], rv = root[cons.v[e]];
-      if (ru == rv || cons.w[e] == 0.0f) continue;
-      const double a = std::abs(double(cons.w[e]));
-      const double sigma = ((cons.w[e] < 0) != (parity[cons.u[e]] != parity[cons.v[e]]))
-                               ? -1.0 : 1.0;
+    for_each_constraint([&](Index u, Index v, float w) {
+      const std::uint32_t cu = code[u], cv = code[v];
+      if ((cu >> 1) == (cv >> 1) || w == 0.0f) return;
+      const double a = std::abs(double(w));
+      const double sigma = ((w < 0) != (((cu ^ cv) & 1u) != 0)) ? -1.0 : 1.0;
+      const Index ku = Index(cu >> 1) - 1, kv = Index(cv >> 1) - 1;
       // a (x_u - sigma x_v)^2, x of the outside cluster fixed
-      if (ru == outside_root) {
-        diag[unknown[rv]] += a;
-        rhs[unknown[rv]] += a * sigma * outside_x;
-      } else if (rv == outside_root) {
-        diag[unknown[ru]] += a;
-        rhs[unknown[ru]] += a * sigma * outside_x;
+      if (ku < 0) {
+        diag[kv] += a;
+        rhs[kv] += a * sigma * outside_x;
+      } else if (kv < 0) {
+        diag[ku] += a;
+        rhs[ku] += a * sigma * outside_x;
       } else {
-        diag[unknown[ru]] += a;
-        diag[unknown[rv]] += a;
-        entries.emplace_back(unknown[ru], unknown[rv], -a * sigma);
-        entries.emplace_back(unknown[rv], unknown[ru], -a * sigma);
+        diag[ku] += a;
+        diag[kv] += a;
+        entries.emplace_back(ku, kv, -a * sigma);
+        entries.emplace_back(kv, ku, -a * sigma);
       }
-    }
+    }, [&](Index v) { prefetch(&code[v]); });
     // a cluster with no constraint at all: x = 0 (no information)
     for (Index k = 0; k < m; ++k) entries.emplace_back(k, k, diag[k] * (1 + 1e-9) + 1e-12);
     Eigen::SparseMatrix<double> matrix(m, m);
@@ -423,62 +586,63 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   out.labels.assign(t + 1, 0);
   out.confidence.assign(t + 1, 0.0f);
   out.seed.assign(t + 1, 0);
-  for (std::size_t i = 0; i <= t; ++i) {
-    const double sign = parity[i] ? -1.0 : 1.0;
-    const double value = root[i] == outside_root ? outside_x * sign : x[unknown[root[i]]] * sign;
+  detail::for_each_index(threads, t + 1, [&](std::size_t i) {
+    const std::uint32_t c = code[i];
+    const double sign = (c & 1u) ? -1.0 : 1.0;
+    const double value = (c >> 1) == 0 ? outside_x * sign : x[(c >> 1) - 1] * sign;
     out.labels[i] = value > 0 ? 1 : 0;
     out.confidence[i] = float(std::min(1.0, std::abs(value)));
     out.seed[i] = out.confidence[i] >= opt.min_confidence;
-  }
+  });
+  std::vector<std::uint32_t>().swap(code);
   out.labels[t] = 0;
   out.confidence[t] = 1.0f;
   out.seed[t] = 1;
   // islands: connected sets of seeds with one label (through triangles)
   {
-    ParityDisjointSets islands(t + 1);
-    bool unused = false;
-    for (std::size_t e = 0; e < cons.n_faces; ++e) {
-      const Index a = cons.u[e], b = cons.v[e];
-      if (out.seed[a] && out.seed[b] && out.labels[a] == out.labels[b])
-        islands.unite(a, b, 0, &unused);
-    }
-    std::vector<Index> island(t + 1);
-    std::vector<std::int64_t> size(t + 1, 0);
-    for (std::size_t i = 0; i <= t; ++i) {
-      island[i] = islands.find(Index(i)).first;
-      if (out.seed[i]) ++size[island[i]];
-    }
+    std::vector<std::uint8_t> kind(t + 1);  // 0: no seed, 1 + label
+    for (std::size_t i = 0; i <= t; ++i) kind[i] = out.seed[i] ? 1 + out.labels[i] : 0;
+    SizedDisjointSets islands(t + 1);
+    for_each_face([&](Index a, Index b, float) {
+      if (kind[a] != 0 && kind[a] == kind[b]) islands.unite(a, b);
+    }, [&](Index b) {
+      prefetch(&kind[b]);
+      islands.prefetch(b);
+    });
     std::int64_t largest[2] = {0, 0};
     for (std::size_t i = 0; i <= t; ++i)
-      if (out.seed[i] && island[i] == Index(i))
-        largest[out.labels[i]] = std::max(largest[out.labels[i]], size[i]);
+      if (kind[i] != 0 && islands.is_root(Index(i)))
+        largest[kind[i] - 1] = std::max(largest[kind[i] - 1], islands.size_of_root(Index(i)));
+    const Index outside_island = islands.find(inf);
     for (std::size_t i = 0; i < t; ++i) {
-      if (!out.seed[i] || island[i] == island[t]) continue;
-      const double sz = double(size[island[i]]);
-      if (sz < double(opt.min_island_tets) || sz < opt.min_island_share * largest[out.labels[i]]) {
+      if (i + kAhead < t) islands.prefetch_parent(Index(i + kAhead));
+      if (kind[i] == 0) continue;
+      const Index island = islands.find(Index(i));
+      if (island == outside_island) continue;
+      const double sz = double(islands.size_of_root(island));
+      if (sz < double(opt.min_island_tets) || sz < opt.min_island_share * largest[kind[i] - 1]) {
         out.seed[i] = 0;
         ++out.island_tets_dropped;
       }
     }
   }
-  for (std::size_t i = 0; i < t; ++i) {
-    if (!out.seed[i]) ++out.uncertain;
-    else if (out.labels[i]) ++out.inside_seeds;
-    else ++out.outside_seeds;
-  }
   // points with a seed on each side (the hull counts as an outside seed)
   {
-    std::vector<std::uint8_t> sides(n, 0);  // bit 0: an outside seed, bit 1: an inside one
-    for (std::size_t p = 0; p < n; ++p) sides[p] = on_hull[p] ? 1 : 0;
+    // bit 0: an outside seed, bit 1: an inside one, bit 2: a vertex
+    std::vector<std::uint8_t> sides(std::move(on_hull));
     for (std::size_t i = 0; i < t; ++i) {
-      if (!out.seed[i]) continue;
-      const std::uint8_t bit = out.labels[i] ? 2 : 1;
-      for (int k = 0; k < 4; ++k) sides[tets[4 * i + k]] |= bit;
+      if (i + kAhead < t)
+        for (int k = 0; k < 4; ++k) prefetch(&sides[tets[4 * (i + kAhead) + k]]);
+      std::uint8_t bits = 4;
+      if (!out.seed[i]) ++out.uncertain;
+      else if (out.labels[i]) ++out.inside_seeds, bits |= 2;
+      else ++out.outside_seeds, bits |= 1;
+      for (int k = 0; k < 4; ++k) sides[tets[4 * i + k]] |= bits;
     }
     std::int64_t two_sided = 0, vertices = 0;
     for (std::size_t p = 0; p < n; ++p) {
-      vertices += is_vertex[p];
-      two_sided += is_vertex[p] && sides[p] == 3;
+      vertices += (sides[p] & 4) != 0;
+      two_sided += sides[p] == 7;
     }
     out.two_sided_share = vertices ? double(two_sided) / double(vertices) : 0.0;
   }
