@@ -28,6 +28,7 @@
 #include "lexfilter/errors.hpp"
 #include "lexfilter/threads.hpp"
 #include "parallel.hpp"
+#include "radix_sort.hpp"
 
 namespace lexfilter {
 
@@ -126,26 +127,28 @@ void hull_normal(const double* points, const Index* q, int k, Index* abc, double
 }
 
 // Union-find with the parity of each element relative to its root, one
-// 32-bit word per element (parent << 1 | parity: a find touches one array;
-// a root is its own parent) and ranks apart (read at unions only). Which
-// element is a root does not matter to the labelling: a cluster's parities
-// relative to another root are all flipped, and so is its unknown in the
-// vote (exactly: a sign change), so the labels and confidences are the same.
+// 32-bit word per element, so that a find touches one array: parent << 1 |
+// parity, or for a root kRoot - its rank. Which element is a root does not
+// matter to the labelling: a cluster's parities relative to another root
+// are all flipped, and so is its unknown in the vote (exactly: a sign
+// change), so the labels and confidences are the same.
 class ParityDisjointSets {
  public:
-  explicit ParityDisjointSets(std::size_t n) : word_(n), rank_(n, 0) {
-    for (std::size_t i = 0; i < n; ++i) word_[i] = std::uint32_t(i) << 1;
-  }
+  static constexpr std::uint32_t kRoot = 0xFFFFFFFFu;
+  static constexpr std::uint32_t kRootMin = kRoot - 63;  // ranks stay below log2(n) + 1
+  static constexpr std::size_t kMaxSize = (std::size_t(kRootMin) >> 1);
+
+  explicit ParityDisjointSets(std::size_t n) : word_(n, kRoot) {}
   // root of x and x's parity relative to it (path compression)
   std::pair<Index, std::uint8_t> find(Index x) {
     std::uint32_t r = std::uint32_t(x), p = 0;
-    for (std::uint32_t w = word_[r]; (w >> 1) != r; w = word_[r]) {
+    for (std::uint32_t w = word_[r]; w < kRootMin; w = word_[r]) {
       p ^= w & 1u;
       r = w >> 1;
     }
     // second walk: point every node at the root with its own parity
     std::uint32_t acc = p, q = std::uint32_t(x);
-    for (std::uint32_t w = word_[q]; (w >> 1) != r && (w >> 1) != q; w = word_[q]) {
+    for (std::uint32_t w = word_[q]; w < kRootMin && (w >> 1) != r; w = word_[q]) {
       word_[q] = (r << 1) | acc;
       acc ^= w & 1u;
       q = w >> 1;
@@ -153,7 +156,9 @@ class ParityDisjointSets {
     return {Index(r), std::uint8_t(p)};
   }
   void prefetch(Index x) const { lexfilter::prefetch(&word_[x]); }
-  void prefetch_parent(Index x) const { lexfilter::prefetch(&word_[word_[x] >> 1]); }
+  void prefetch_parent(Index x) const {
+    if (word_[x] < kRootMin) lexfilter::prefetch(&word_[word_[x] >> 1]);
+  }
   // Adds "parity(u) xor parity(v) == s"; false when it contradicts what is known.
   bool unite(Index u, Index v, std::uint8_t s, bool* contradiction) {
     auto [ru, pu] = find(u);
@@ -163,15 +168,15 @@ class ParityDisjointSets {
       return false;
     }
     *contradiction = false;
-    if (rank_[ru] < rank_[rv]) std::swap(ru, rv);
+    // the larger rank is the smaller word
+    if (word_[ru] > word_[rv]) std::swap(ru, rv);
+    if (word_[ru] == word_[rv]) --word_[ru];
     word_[rv] = (std::uint32_t(ru) << 1) | std::uint32_t(pu ^ pv ^ s);
-    if (rank_[ru] == rank_[rv]) ++rank_[ru];
     return true;
   }
 
  private:
   std::vector<std::uint32_t> word_;
-  std::vector<std::uint8_t> rank_;
 };
 
 // Union-find by size: a root holds minus its set's size, so the islands'
@@ -266,7 +271,8 @@ void check_triangulation(const Index* tets, const Index* nbrs, std::size_t n, st
 AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
                       const Index* nbrs, std::size_t t, const AutoLabelOptions& opt) {
   if (t == 0) throw InvalidInputError("the triangulation has no tetrahedra");
-  if (t >= std::size_t(std::numeric_limits<Index>::max()) - 1)
+  if (t >= std::min(std::size_t(std::numeric_limits<Index>::max()) - 1,
+                    ParityDisjointSets::kMaxSize - 1))
     throw InvalidInputError("too many tetrahedra for int32 indices");
   if (!(opt.tau > 0.0 && opt.tau < 1.0))
     throw InvalidInputError("`tau` must lie in (0, 1), got " + std::to_string(opt.tau));
@@ -450,71 +456,109 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
       f(pole_u[e], pole_v[e], pole_w);
     }
   };
-  auto nothing_ahead = [](Index) {};
 
   // 4. greedy pass on the strong constraints, strongest first: buckets of
   // |w| (2^16 over [tau, 1], ties within a bucket in constraint order) into
   // the signed union-find. The order matters only where a constraint
-  // contradicts stronger ones: the strongest buckets (|w| >~ 0.99, most of
-  // the constraints) are first united in constraint order, unsorted; when
-  // none of them contradicts another they are consistent, which any order
-  // would have found, and they leave the same clusters and relative
-  // parities. Only the weaker strong ones are then sorted (a counting sort).
-  // When one of the strongest does contradict, everything is redone sorted.
+  // contradicts stronger ones. So the strong constraints go by levels of
+  // strength, strongest first, each united in constraint order, unsorted:
+  // when a level contradicts neither itself nor the stronger ones, it is
+  // consistent with them, which any order would have found, and it leaves
+  // the same clusters and relative parities. A level that does contradict is
+  // undone (a copy of the union-find taken before it), and it and all the
+  // weaker ones are sorted (a radix sort on the bucket) and taken one by one.
+  // The first level is united while the constraints are read; when it
+  // contradicts itself, everything is read again and sorted.
   constexpr int kBuckets = 1 << 16;
-  constexpr double kUnsortedStrength = 0.99;
+  constexpr double kLevels[] = {0.99, 0.95, 0.9, 0.85};  // lower bounds, strongest first
   const double tau = opt.tau;
   const double to_bucket = (kBuckets - 1) / (1.0 - tau);
   auto bucket_of = [&](float w) {
     const double a = std::abs(double(w));
     return a < tau ? -1 : std::min(kBuckets - 1, int((a - tau) * to_bucket));
   };
+  auto first_bucket_at = [&](double strength) {  // of the buckets of |w| >~ strength
+    return std::min(kBuckets - 1, int((std::max(tau, strength) - tau) * to_bucket));
+  };
   struct Strong {
     Index u, v;
     std::uint8_t opposite;
+    std::uint16_t bucket;
   };
   ParityDisjointSets sets(t + 1);
-  // strong constraints of the buckets [0, top) sorted, strongest first
-  auto unite_sorted = [&](int top) {
-    std::vector<std::int32_t> bucket_start(std::size_t(top) + 1, 0);
-    for_each_constraint([&](Index, Index, float w) {
-      const int b = bucket_of(w);
-      if (b >= 0 && b < top) ++bucket_start[std::size_t(top - b)];  // highest bucket first
-    }, nothing_ahead);
-    for (int b = 0; b < top; ++b) bucket_start[b + 1] += bucket_start[b];
-    std::vector<Strong> strong(static_cast<std::size_t>(bucket_start[std::size_t(top)]));
+  // the strong constraints of the buckets below `top` in constraint order;
+  // the others are united as they come while they are consistent
+  std::vector<Strong> pending;
+  bool consistent = true;
+  auto collect = [&](int top) {
+    pending.clear();
+    pending.reserve(4 * t / 2 + pole_u.size() + 8);  // address space only: no pages touched
     for_each_constraint([&](Index u, Index v, float w) {
       const int b = bucket_of(w);
-      if (b >= 0 && b < top)
-        strong[std::size_t(bucket_start[std::size_t(top - 1 - b)]++)] = {u, v,
-                                                                          std::uint8_t(w < 0)};
-    }, nothing_ahead);
-    for (std::size_t e = 0; e < strong.size(); ++e) {
-      if (e + kAhead < strong.size()) {
-        sets.prefetch(strong[e + kAhead].u);
-        sets.prefetch(strong[e + kAhead].v);
+      if (b < 0) return;
+      const std::uint8_t opposite = w < 0;
+      if (b < top) {
+        pending.push_back({u, v, opposite, std::uint16_t(b)});
+      } else if (consistent) {
+        bool contradiction = false;
+        sets.unite(u, v, opposite, &contradiction);
+        consistent = !contradiction;
       }
-      const Strong& c = strong[e];
+    }, [&](Index v) { sets.prefetch(v); });
+  };
+  collect(first_bucket_at(kLevels[0]));
+  if (!consistent) {
+    sets = ParityDisjointSets(t + 1);
+    collect(kBuckets);
+  } else {
+    for (std::size_t level = 1; level < std::size(kLevels); ++level) {
+      const int from = first_bucket_at(kLevels[level]);
+      ParityDisjointSets before = sets;
+      bool level_consistent = true;
+      for (std::size_t e = 0; e < pending.size() && level_consistent; ++e) {
+        if (e + kAhead < pending.size()) {
+          sets.prefetch(pending[e + kAhead].u);
+          sets.prefetch(pending[e + kAhead].v);
+        }
+        const Strong& c = pending[e];
+        if (c.bucket < from) continue;
+        bool contradiction = false;
+        sets.unite(c.u, c.v, c.opposite, &contradiction);
+        level_consistent = !contradiction;
+      }
+      if (!level_consistent) {
+        sets = std::move(before);
+        break;
+      }
+      pending.erase(std::remove_if(pending.begin(), pending.end(),
+                                   [&](const Strong& c) { return c.bucket >= from; }),
+                    pending.end());
+      if (from == 0) break;
+    }
+  }
+  {
+    std::vector<std::uint64_t> key(pending.size());
+    std::vector<Index> order(pending.size());
+    for (std::size_t e = 0; e < order.size(); ++e) {
+      key[e] = std::uint64_t(kBuckets - 1 - pending[e].bucket);
+      order[e] = Index(e);
+    }
+    detail::radix_sort(key, order);  // stable: ties in constraint order
+    std::vector<std::uint64_t>().swap(key);
+    for (std::size_t e = 0; e < order.size(); ++e) {
+      if (e + 2 * kAhead < order.size()) prefetch(&pending[order[e + 2 * kAhead]]);
+      if (e + kAhead < order.size()) {
+        sets.prefetch(pending[order[e + kAhead]].u);
+        sets.prefetch(pending[order[e + kAhead]].v);
+      }
+      const Strong& c = pending[order[e]];
       bool contradiction = false;
       sets.unite(c.u, c.v, c.opposite, &contradiction);
       out.conflicts += contradiction;
     }
-  };
-  const int unsorted_from =
-      std::min(kBuckets - 1, int((std::max(tau, kUnsortedStrength) - tau) * to_bucket));
-  bool consistent = true;
-  for_each_constraint([&](Index u, Index v, float w) {
-    if (!consistent || bucket_of(w) < unsorted_from) return;
-    bool contradiction = false;
-    sets.unite(u, v, w < 0 ? 1 : 0, &contradiction);
-    consistent = !contradiction;
-  }, [&](Index v) { sets.prefetch(v); });
-  if (consistent) {
-    unite_sorted(unsorted_from);
-  } else {
-    sets = ParityDisjointSets(t + 1);
-    unite_sorted(kBuckets);
+    std::vector<Strong>().swap(pending);
   }
+  timer.lap("greedy");
   // each tetrahedron's cluster and parity in one word: (unknown + 1) << 1 |
   // parity, unknown + 1 == 0 for the outside's cluster; the other clusters
   // are numbered in the order of their first tetrahedron
@@ -536,7 +580,7 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
     }
   }
   sets = ParityDisjointSets(0);
-  timer.lap("greedy");
+  timer.lap("clusters");
 
   // 5. the vote: one unknown per cluster other than the outside's; value
   // of a tetrahedron = x[cluster] * (+1 or -1 by its parity); inside +1
