@@ -58,8 +58,8 @@ def test_engine_result_carries_the_log_line_and_timings():
     r = _engine.reconstruct_open(p, [loop])
     assert r["message"].startswith(f"open patch (delaunay): {r['faces'].shape[0]} faces")
     assert f"({len(r['routed_segments'])} segment(s) routed)" in r["message"]
-    assert list(r["timings"]) == ["delaunay", "dual_graph", "boundary", "order", "filling",
-                                  "output", "topology"]
+    assert list(r["timings"]) == ["delaunay", "boundary", "order", "filling", "output",
+                                  "topology"]
 
 
 def test_order_boundary_vertices_in_the_engine():

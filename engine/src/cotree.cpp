@@ -33,16 +33,17 @@ std::string pair_text(const std::int64_t* pair) {
 // over to the edge ids (the peeling then runs about 1.7x faster on a
 // randomly ordered cloud). Then one counting sort of the slots by their
 // lower vertex and one pass per bucket numbering the distinct upper vertices.
-template <class Index>
-std::int64_t edge_ids(const Index* tri, const std::vector<std::int32_t>& rows,
-                      std::int64_t n_points, const std::int64_t* cyc, std::size_t r,
-                      std::int32_t* eid, std::int64_t* cycle_ids) {
-  const std::size_t f = rows.size();
+// `vertices(t, q)` writes the three vertices of row t into q.
+template <class Vertices>
+std::int64_t edge_ids(const Vertices& vertices, std::size_t f, std::int64_t n_points,
+                      const std::int64_t* cyc, std::size_t r, std::int32_t* eid,
+                      std::int64_t* cycle_ids) {
   LargeArray<std::int32_t> rank(static_cast<std::size_t>(n_points), -1);
   LargeArray<std::int64_t> start(static_cast<std::size_t>(n_points) + 1, 0);
   std::int32_t nr = 0;
   for (std::size_t t = 0; t < f; ++t) {
-    const Index* row = tri + 3 * static_cast<std::size_t>(rows[t]);
+    std::int32_t row[3];
+    vertices(t, row);
     std::int32_t q[3];
     for (int j = 0; j < 3; ++j) {
       std::int32_t& k = rank[static_cast<std::size_t>(row[j])];
@@ -71,7 +72,8 @@ std::int64_t edge_ids(const Index* tri, const std::vector<std::int32_t>& rows,
   // cycle edges, so that in each bucket a cycle edge comes after every slot
   LargeArray<std::int64_t> entry(3 * f + r);
   for (std::size_t t = 0; t < f; ++t) {
-    const Index* row = tri + 3 * static_cast<std::size_t>(rows[t]);
+    std::int32_t row[3];
+    vertices(t, row);
     std::int32_t a = rank[row[0]], b = rank[row[1]], c = rank[row[2]];
     sort3(a, b, c);
     const std::int64_t s = 3 * static_cast<std::int64_t>(t);
@@ -241,6 +243,70 @@ void fill_core(const std::int32_t* eid, std::size_t f, const std::uint8_t* alive
     if (gamma[j]) chain[core[j]] = 1;
 }
 
+// The chain on the k co-tree rows N (`row_vertices(t, q)`: the vertices of
+// row t), from edge ids, peeling and, when peeling stalls, the exact finish:
+// chain_n[t] = 1 iff row t is in Γ (k entries, zeroed by the caller). The
+// complex's f triangles (`all_vertices`) serve the error messages only.
+// Fills info's n_cotree, n_edges, n_peeled, n_core, fallback.
+template <class RowVertices, class AllVertices>
+void fill_cotree(const RowVertices& row_vertices, std::size_t k,
+                 const AllVertices& all_vertices, std::size_t f, std::int64_t n_points,
+                 View<std::int64_t> cycle_edges, std::int64_t max_peel_steps, CotreeInfo& info,
+                 std::uint8_t* chain_n) {
+  info.n_cotree = static_cast<std::int64_t>(k);
+  const std::size_t r = cycle_edges.size / 2;
+  LargeArray<std::int32_t> eid(3 * k);
+  std::vector<std::int64_t> cycle_ids(r);
+  info.n_edges = edge_ids(row_vertices, k, n_points, cycle_edges.data, r, eid.data(),
+                          cycle_ids.data());
+  std::vector<std::size_t> missing;
+  for (std::size_t j = 0; j < r; ++j)
+    if (cycle_ids[j] < 0) missing.push_back(j);
+  if (!missing.empty()) {
+    // in a 3-ball every edge lies on some N-triangle: tell a pair that is
+    // no edge at all from one that lies only on tree triangles
+    std::vector<std::int64_t> pairs;
+    for (std::size_t j : missing) {
+      pairs.push_back(cycle_edges[2 * j]);
+      pairs.push_back(cycle_edges[2 * j + 1]);
+    }
+    std::vector<std::int64_t> ids(missing.size());
+    LargeArray<std::int32_t> all_eid(3 * f);
+    edge_ids(all_vertices, f, n_points, pairs.data(), missing.size(), all_eid.data(),
+             ids.data());
+    std::vector<std::size_t> absent;
+    for (std::size_t i = 0; i < missing.size(); ++i)
+      if (ids[i] < 0) absent.push_back(missing[i]);
+    if (!absent.empty())
+      throw NotABoundaryError("`cycle_edges` has " + std::to_string(absent.size()) +
+                              " edge(s) that are not edges of any triangle (first: " +
+                              pair_text(cycle_edges.data + 2 * absent[0]) + ", row " +
+                              std::to_string(absent[0]) +
+                              "); the cycle cannot bound in this complex");
+    throw NotACycleError("`cycle_edges` does not bound: " + std::to_string(missing.size()) +
+                         " of its edges lie only on triangles of the spanning tree (first: " +
+                         pair_text(cycle_edges.data + 2 * missing[0]) +
+                         "); the complex is not a 3-ball");
+  }
+  LargeArray<std::uint8_t> cyc(static_cast<std::size_t>(info.n_edges), 0);
+  for (std::size_t j = 0; j < r; ++j) cyc[cycle_ids[j]] ^= 1;  // Z/2: twice cancels
+  LargeArray<std::uint8_t> alive(k, 1);
+  info.n_peeled = peel(eid.data(), k, alive.data(), cyc.data(), info.n_edges,
+                       max_peel_steps, chain_n);
+  info.n_core = info.n_cotree - info.n_peeled;
+  info.fallback = info.n_core > 0;
+  if (info.fallback) {
+    fill_core(eid.data(), k, alive.data(), cyc.data(), info.n_edges, chain_n);
+  } else {
+    std::int64_t left = 0;
+    for (std::int64_t e = 0; e < info.n_edges; ++e) left += cyc[e];
+    if (left)
+      throw NotACycleError("`cycle_edges` does not bound: after filling, " +
+                           std::to_string(left) + " edge(s) of the cycle are left over" +
+                           kNotBall);
+  }
+}
+
 }  // namespace
 
 template <class Index, class Rank>
@@ -285,63 +351,18 @@ CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> tri
     for (std::size_t t = 0; t < f; ++t)
       if (!in_tree[t]) rows.push_back(static_cast<std::int32_t>(t));
     in_tree = LargeArray<std::uint8_t>();
-    const std::size_t k = rows.size();
-    info.n_cotree = static_cast<std::int64_t>(k);
-    const std::size_t r = cycle_edges.size / 2;
-    LargeArray<std::int32_t> eid(3 * k);
-    std::vector<std::int64_t> cycle_ids(r);
-    info.n_edges = edge_ids(triangles.data, rows, n_points, cycle_edges.data, r, eid.data(),
-                            cycle_ids.data());
-    std::vector<std::size_t> missing;
-    for (std::size_t j = 0; j < r; ++j)
-      if (cycle_ids[j] < 0) missing.push_back(j);
-    if (!missing.empty()) {
-      // in a 3-ball every edge lies on some N-triangle: tell a pair that is
-      // no edge at all from one that lies only on tree triangles
-      std::vector<std::int32_t> all(f);
-      for (std::size_t t = 0; t < f; ++t) all[t] = static_cast<std::int32_t>(t);
-      std::vector<std::int64_t> pairs;
-      for (std::size_t j : missing) {
-        pairs.push_back(cycle_edges[2 * j]);
-        pairs.push_back(cycle_edges[2 * j + 1]);
-      }
-      std::vector<std::int64_t> ids(missing.size());
-      LargeArray<std::int32_t> all_eid(3 * f);
-      edge_ids(triangles.data, all, n_points, pairs.data(), missing.size(), all_eid.data(),
-               ids.data());
-      std::vector<std::size_t> absent;
-      for (std::size_t i = 0; i < missing.size(); ++i)
-        if (ids[i] < 0) absent.push_back(missing[i]);
-      if (!absent.empty())
-        throw NotABoundaryError("`cycle_edges` has " + std::to_string(absent.size()) +
-                                " edge(s) that are not edges of any triangle (first: " +
-                                pair_text(cycle_edges.data + 2 * absent[0]) + ", row " +
-                                std::to_string(absent[0]) +
-                                "); the cycle cannot bound in this complex");
-      throw NotACycleError("`cycle_edges` does not bound: " + std::to_string(missing.size()) +
-                           " of its edges lie only on triangles of the spanning tree (first: " +
-                           pair_text(cycle_edges.data + 2 * missing[0]) +
-                           "); the complex is not a 3-ball");
-    }
-    LargeArray<std::uint8_t> cyc(static_cast<std::size_t>(info.n_edges), 0);
-    for (std::size_t j = 0; j < r; ++j) cyc[cycle_ids[j]] ^= 1;  // Z/2: twice cancels
-    LargeArray<std::uint8_t> alive(k, 1);
-    LargeArray<std::uint8_t> chain_n(k, 0);
-    info.n_peeled = peel(eid.data(), k, alive.data(), cyc.data(), info.n_edges,
-                         max_peel_steps, chain_n.data());
-    info.n_core = info.n_cotree - info.n_peeled;
-    info.fallback = info.n_core > 0;
-    if (info.fallback) {
-      fill_core(eid.data(), k, alive.data(), cyc.data(), info.n_edges, chain_n.data());
-    } else {
-      std::int64_t left = 0;
-      for (std::int64_t e = 0; e < info.n_edges; ++e) left += cyc[e];
-      if (left)
-        throw NotACycleError("`cycle_edges` does not bound: after filling, " +
-                             std::to_string(left) + " edge(s) of the cycle are left over" +
-                             kNotBall);
-    }
-    for (std::size_t t = 0; t < k; ++t)
+    const auto row_vertices = [&](std::size_t t, std::int32_t* q) {
+      const Index* row = triangles.data + 3 * static_cast<std::size_t>(rows[t]);
+      for (int j = 0; j < 3; ++j) q[j] = static_cast<std::int32_t>(row[j]);
+    };
+    const auto all_vertices = [&](std::size_t t, std::int32_t* q) {
+      const Index* row = triangles.data + 3 * t;
+      for (int j = 0; j < 3; ++j) q[j] = static_cast<std::int32_t>(row[j]);
+    };
+    LargeArray<std::uint8_t> chain_n(rows.size(), 0);
+    fill_cotree(row_vertices, rows.size(), all_vertices, f, n_points, cycle_edges,
+                max_peel_steps, info, chain_n.data());
+    for (std::size_t t = 0; t < rows.size(); ++t)
       if (chain_n[t]) chain[rows[t]] = 1;
   }
   return info;
@@ -359,5 +380,56 @@ template CotreeInfo cotree_filling(const OrderedGraph<std::int64_t, std::int32_t
 template CotreeInfo cotree_filling(const OrderedGraph<std::int64_t, std::int64_t>&,
                                    View<std::int64_t>, View<std::int64_t>, std::int64_t,
                                    std::uint8_t*);
+
+FaceFilling cotree_filling_of_faces(const Index* tetrahedra, const Index* neighbors,
+                                    std::size_t n_tets, std::size_t n_points,
+                                    View<FaceCode> order, View<std::int64_t> cycle_edges,
+                                    std::int64_t max_peel_steps) {
+  if (order.size == 0) throw InvalidInputError("`triangles` is empty");
+  if (order.size >= (std::size_t{1} << 31) / 3)
+    throw InvalidInputError(std::to_string(order.size) + " triangles exceed the int32 index range");
+  if (cycle_edges.size % 2) throw InvalidInputError("`cycle_edges` must be vertex pairs");
+  const std::size_t words = (4 * n_tets + 63) / 64;
+  FaceFilling out;
+  CotreeInfo& info = out.info;
+  // the co-tree N: the listed codes off the forest, ascending (dual_graph's rows)
+  std::vector<FaceCode> rows;
+  {
+    LargeArray<std::uint64_t> in_tree(words);
+    info.n_tree = maximum_spanning_forest_of_faces(neighbors, n_tets, order, in_tree.data());
+    rows.reserve(order.size - static_cast<std::size_t>(info.n_tree));
+    for (std::size_t i = 0; i < n_tets; ++i) {
+      const unsigned bits = unsigned(in_tree[i >> 4] >> (4 * (i & 15))) & 15u;
+      for (unsigned k = 0; k < 4; ++k) {
+        const Index j = neighbors[4 * i + k];
+        if ((j < 0 || std::size_t(j) > i) && !(bits >> k & 1u))
+          rows.push_back(FaceCode(4 * i + k));
+      }
+    }
+  }
+  // rows' vertices ascending, as dual_graph lists them (the first-appearance
+  // numbering of the edge ids reads them in that order)
+  const auto sorted_face = [tetrahedra](FaceCode c, std::int32_t* q) {
+    Index v[3];
+    face_vertices(tetrahedra, c, v);
+    sort3(v[0], v[1], v[2]);
+    q[0] = v[0];
+    q[1] = v[1];
+    q[2] = v[2];
+  };
+  const auto row_vertices = [&](std::size_t t, std::int32_t* q) { sorted_face(rows[t], q); };
+  const auto all_vertices = [&](std::size_t t, std::int32_t* q) { sorted_face(order[t], q); };
+  LargeArray<std::uint8_t> chain_n(rows.size(), 0);
+  fill_cotree(row_vertices, rows.size(), all_vertices, order.size,
+              static_cast<std::int64_t>(n_points), cycle_edges, max_peel_steps, info,
+              chain_n.data());
+  out.chain.assign(words, 0);
+  for (std::size_t t = 0; t < rows.size(); ++t)
+    if (chain_n[t]) {
+      out.chain[rows[t] >> 6] |= std::uint64_t{1} << (rows[t] & 63);
+      ++out.n_chain;
+    }
+  return out;
+}
 
 }  // namespace lexfilter

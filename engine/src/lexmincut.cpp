@@ -291,6 +291,35 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
   return out;
 }
 
+std::int64_t maximum_spanning_forest_of_faces(const Index* neighbors, std::size_t n_tets,
+                                              View<FaceCode> order, std::uint64_t* in_forest) {
+  const std::int64_t n = static_cast<std::int64_t>(n_tets) + 1;
+  detail::check_vertex_count(n);
+  PackedDisjointSets sets(static_cast<std::size_t>(n));
+  std::memset(in_forest, 0, sizeof(std::uint64_t) * ((4 * n_tets + 63) / 64));
+  struct Faces {
+    const FaceCode* order;
+    const Index* neighbors;
+    std::int32_t outside;
+    std::uint64_t edge_at(std::int64_t p) const { return order[p]; }
+    void prefetch_row(std::uint64_t c) const { __builtin_prefetch(neighbors + c); }
+    void ends(std::uint64_t c, std::int32_t& u, std::int32_t& v) const {
+      u = static_cast<std::int32_t>(c >> 2);
+      const Index j = neighbors[c];
+      v = j < 0 ? outside : j;
+    }
+  };
+  std::int64_t k = 0;
+  pipelined_pass(Faces{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
+                 static_cast<std::int64_t>(order.size), sets,
+                 [&](std::int64_t c, std::int32_t ru, std::int32_t rv) {
+                   sets.link(ru, rv, -1);
+                   in_forest[c >> 6] |= std::uint64_t{1} << (c & 63);
+                   ++k;
+                 });
+  return k;
+}
+
 // ---------------------------------------------------------------- instances
 #define LEXFILTER_GRAPH_INSTANCES(I, R)                                                      \
   template std::int64_t lexicographic_partition(const OrderedGraph<I, R>&,                   \

@@ -174,6 +174,20 @@ Cech cech_complex(const double* p, std::size_t n, double radius, int threads) {
   return c;
 }
 
+// Each neighbour of larger index lists the tetrahedron back (dual_graph's
+// check, for a triangulation given by the caller).
+void check_symmetric(const Index* nbrs, std::size_t t) {
+  for (std::size_t i = 0; i < t; ++i)
+    for (int k = 0; k < 4; ++k) {
+      const Index j = nbrs[4 * i + k];
+      if (j < 0 || std::size_t(j) <= i) continue;
+      const Index* back = nbrs + 4 * std::size_t(j);
+      if (back[0] != Index(i) && back[1] != Index(i) && back[2] != Index(i) && back[3] != Index(i))
+        throw InvalidInputError("`neighbors` is not symmetric: tetrahedron " + std::to_string(i) +
+                                " lists a neighbour that does not list it back");
+    }
+}
+
 void check_boundary_cycle(const std::vector<std::int64_t>& cycle, bool cech) {
   const detail::OddDegree odd = detail::odd_degree(cycle);
   if (odd.count == 0) return;
@@ -254,7 +268,8 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
   result.n_tetrahedra = std::int64_t(t);
   result.points_dropped = std::int64_t(result.dropped_points.size());
 
-  std::vector<std::int32_t> chosen;  // triangles of the patch, in the triangle order
+  std::vector<std::int32_t> chosen;  // Čech: triangles of the patch, in the triangle order
+  std::vector<FaceCode> chosen_codes;  // Delaunay: the same as face codes
   std::vector<std::int32_t> tri_storage;
   const std::int32_t* tri = nullptr;
   std::vector<std::int64_t> directed;
@@ -298,18 +313,17 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     tri_storage.swap(c.triangles);
     tri = tri_storage.data();
   } else {
-    stages.start("dual_graph");
-    DualGraph dual = dual_graph(tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
-    std::vector<Index>().swap(tt.neighbors);
-    const std::size_t f = dual.n_triangles();
-    result.n_triangles = std::int64_t(f);
-    // the triangle order (the filling's) is computed on another thread
+    if (input.tetrahedra != nullptr) check_symmetric(tt.neighbors.data(), t);
+    const Index* tets = tt.tetrahedra.data();
+    const Index* nbrs = tt.neighbors.data();
+    // the triangle order as face codes (no triangle or dual-edge arrays: the
+    // filling reads both from the tetrahedra), computed on another thread
     // while the boundary is routed, when threads allow
-    std::vector<Index> order;
+    std::vector<FaceCode> order;
     double order_seconds = 0.0;
     auto compute_order = [&] {
       const auto t0 = Clock::now();
-      order = triangle_order(local.data(), dual.triangles.data(), f, threads);
+      order = face_order(local.data(), tets, nbrs, t, threads);
       order_seconds = seconds_since(t0);
     };
     // joined on every way out (an error while routing, a cancelling progress)
@@ -322,8 +336,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     if (threads >= 2) ahead.thread = std::thread(compute_order);
     {
       stages.start("boundary");
-      const Incidence inc = incidence(tt.tetrahedra.data(), t, n);
-      const std::int32_t* tets = tt.tetrahedra.data();
+      const Incidence inc = incidence(tets, t, n);
       const auto is_edge = [&](std::int64_t a, std::int64_t b) {
         for (std::int64_t k = inc.indptr[a]; k < inc.indptr[a + 1]; ++k) {
           const std::int32_t* q = tets + 4 * std::size_t(inc.tets[k]);
@@ -350,29 +363,46 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       stages.start("order");
       compute_order();
     }
+    const std::size_t f = order.size();
+    result.n_triangles = std::int64_t(f);
     stages.start("filling");
     check_boundary_cycle(cycle, false);
-    OrderedGraph<Index, Index> graph;
-    graph.n_vertices = std::int64_t(t) + 1;
-    graph.edges = {dual.dual_edges.data(), dual.dual_edges.size()};
-    graph.order = {order.data(), order.size()};
-    std::vector<std::uint8_t> chain(f, 0);
-    const CotreeInfo info = cotree_filling(graph, View<Index>{dual.triangles.data(), dual.triangles.size()},
-                                           View<std::int64_t>{cycle.data(), cycle.size()}, -1,
-                                           chain.data());
-    result.filling_fallback = info.fallback;
-    for (std::size_t i = 0; i < f; ++i)
-      if (chain[order[i]]) chosen.push_back(order[i]);
-    if (input.keep_chain) result.chain.swap(chain);
-    tri_storage.swap(dual.triangles);
-    tri = tri_storage.data();
+    const FaceFilling filling =
+        cotree_filling_of_faces(tets, nbrs, t, n, View<FaceCode>{order.data(), f},
+                                View<std::int64_t>{cycle.data(), cycle.size()});
+    result.filling_fallback = filling.info.fallback;
+    const auto in_chain = [&](FaceCode c) { return filling.chain[c >> 6] >> (c & 63) & 1u; };
+    chosen_codes.reserve(std::size_t(filling.n_chain));
+    for (FaceCode c : order)
+      if (in_chain(c)) chosen_codes.push_back(c);
+    if (input.keep_chain) {  // over dual_graph's rows: the listed codes, ascending
+      result.chain.assign(f, 0);
+      std::size_t row = 0;
+      for (std::size_t i = 0; i < t; ++i)
+        for (int k = 0; k < 4; ++k) {
+          const Index j = nbrs[4 * i + k];
+          if (j < 0 || std::size_t(j) > i) result.chain[row++] = in_chain(FaceCode(4 * i + k));
+        }
+    }
   }
 
   stages.start("output");
-  result.faces.resize(3 * chosen.size());
-  for (std::size_t i = 0; i < chosen.size(); ++i)
-    for (int k = 0; k < 3; ++k) result.faces[3 * i + k] = tri[3 * std::size_t(chosen[i]) + k];
-  orient_open_patch(result.faces.data(), chosen.size(), directed.data(), directed.size() / 2, n);
+  if (cech) {
+    result.faces.resize(3 * chosen.size());
+    for (std::size_t i = 0; i < chosen.size(); ++i)
+      for (int k = 0; k < 3; ++k) result.faces[3 * i + k] = tri[3 * std::size_t(chosen[i]) + k];
+  } else {  // rows ascending, as dual_graph lists them
+    result.faces.resize(3 * chosen_codes.size());
+    for (std::size_t i = 0; i < chosen_codes.size(); ++i) {
+      Index* v = result.faces.data() + 3 * i;
+      face_vertices(tt.tetrahedra.data(), chosen_codes[i], v);
+      if (v[0] > v[1]) std::swap(v[0], v[1]);
+      if (v[1] > v[2]) std::swap(v[1], v[2]);
+      if (v[0] > v[1]) std::swap(v[0], v[1]);
+    }
+  }
+  const std::size_t n_faces = result.faces.size() / 3;
+  orient_open_patch(result.faces.data(), n_faces, directed.data(), directed.size() / 2, n);
   result.boundary_edges = std::move(directed);
 
   stages.start("topology");

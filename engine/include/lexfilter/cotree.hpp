@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "lexfilter/lexmincut.hpp"
 #include "lexfilter/types.hpp"
@@ -61,5 +62,29 @@ template <class Index, class Rank>
 CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> triangles,
                           View<std::int64_t> cycle_edges, std::int64_t max_peel_steps,
                           std::uint8_t* chain);
+
+// The same filling on the dual graph of a tetrahedralization given by face
+// codes (dual.hpp: code 4 i + k is the face of tetrahedron i opposite its
+// k-th vertex, listed by the tetrahedron of smaller index, dual edge from i
+// to neighbors[4 i + k] or the outside), without a triangle or dual-edge
+// array: `order` = the listed codes smallest first (face_order). Triangle
+// rows, edge ids and peeling as cotree_filling's on dual_graph's arrays, so
+// the chain (and `fallback`) are the same, triangle for triangle.
+//
+// Output: chain bit c (4 n_tets bits) set iff face code c is in Γ.
+// Preconditions (engine-internal, not checked): tetrahedra and neighbors as
+// delaunay_3d returns them (vertices < n_points), order a permutation of
+// the listed codes. Throws as cotree_filling does for a cycle that does not
+// bound or has an edge on no triangle.
+struct FaceFilling {
+  CotreeInfo info;
+  std::vector<std::uint64_t> chain;  // bit per face code
+  std::int64_t n_chain = 0;          // triangles in Γ
+};
+
+FaceFilling cotree_filling_of_faces(const Index* tetrahedra, const Index* neighbors,
+                                    std::size_t n_tets, std::size_t n_points,
+                                    View<FaceCode> order, View<std::int64_t> cycle_edges,
+                                    std::int64_t max_peel_steps = -1);
 
 }  // namespace lexfilter

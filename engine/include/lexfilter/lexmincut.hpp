@@ -138,4 +138,11 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
                                          View<FaceCode> order, const LabelledSeeds& seeds,
                                          std::int32_t* labels = nullptr);
 
+// maximum_spanning_forest on the same dual graph of face codes (no seeds):
+// bit c of in_forest (4 n_tets bits, all written) is set iff face code c is
+// a forest edge. Preconditions as lexicographic_partition_of_faces's.
+// Returns the number of forest edges. Complexity: O(f α(t) + t).
+std::int64_t maximum_spanning_forest_of_faces(const Index* neighbors, std::size_t n_tets,
+                                              View<FaceCode> order, std::uint64_t* in_forest);
+
 }  // namespace lexfilter

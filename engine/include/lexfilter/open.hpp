@@ -120,9 +120,10 @@ void orient_open_patch(std::int32_t* faces, std::size_t f, const std::int64_t* d
                        std::size_t r, std::size_t n);
 
 // The open patch. Stages (progress and timings): delaunay (or tetrahedra
-// when given: copied and checked), dual_graph,
-// boundary (routing; with the order computed meanwhile when threads allow),
-// order, filling, output, topology; Čech: delaunay (for the points used and
+// when given: copied and checked), boundary (routing; with the order, as
+// face codes, computed meanwhile when threads allow), order, filling
+// (co-tree on the face codes: no triangle or dual-edge array is built),
+// output, topology; Čech: delaunay (for the points used and
 // the dropped duplicates), cech_complex, boundary, order, filling, output,
 // topology.
 //
