@@ -425,97 +425,93 @@ std::vector<std::vector<std::int64_t>> order_boundary_vertices(const double* poi
   return loops;
 }
 
-namespace {
-
-inline std::int32_t edge_low(const std::vector<std::int32_t>& faces, std::int64_t d) {
-  const std::int64_t i = d / 3, k = d % 3;
-  return std::min(faces[3 * i + k], faces[3 * i + (k + 1) % 3]);
-}
-
-}  // namespace
-
 void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_t* directed,
                        std::size_t r, std::size_t n) {
   if (f == 0) return;
   std::vector<std::int32_t> faces(face_data, face_data + 3 * f);
-  // _face_pairs: directed edges bucketed by their smaller vertex, each
-  // bucket ordered by (larger vertex, directed-edge index)
-  const std::int64_t m = 3 * std::int64_t(f);
-  std::vector<std::int64_t> count(n + 1, 0);
-  for (std::int64_t d = 0; d < m; ++d) count[edge_low(faces, d) + 1] += 1;
-  for (std::size_t v = 0; v < n; ++v) count[v + 1] += count[v];
-  std::vector<std::int64_t> fill(count.begin(), count.end() - 1);
-  std::vector<std::int64_t> bucket(m), other(m);
-  for (std::int64_t d = 0; d < m; ++d) {
-    const std::int64_t i = d / 3, k = d % 3;
-    const std::int32_t a = faces[3 * i + k], b = faces[3 * i + (k + 1) % 3];
-    const std::int32_t lo = std::min(a, b), hi = std::max(a, b);
-    std::int64_t j = fill[lo];
-    while (j > count[lo] && other[j - 1] > hi) {
-      bucket[j] = bucket[j - 1];
-      other[j] = other[j - 1];
-      --j;
+  const std::size_t m = 3 * f;  // directed edges d = 3 i + k: faces[d] -> faces[3 i + (k + 1) % 3]
+  auto head = [](std::size_t d) { return d % 3 == 2 ? d - 2 : d + 1; };
+  // _face_pairs: the directed edges grouped by undirected edge, each group
+  // ordered by d. The vertices are renumbered by first appearance (the faces
+  // come in the triangle order, scattered in space: this keeps the buckets'
+  // counters compact), then the edges are bucketed by their lower vertex
+  // (counting sort, stable in d) and each bucket sorted by (upper, d).
+  std::vector<std::int32_t> local(n, -1), lf(m);
+  std::int32_t u = 0;
+  for (std::size_t d = 0; d < m; ++d) {
+    std::int32_t& x = local[std::size_t(faces[d])];
+    if (x < 0) x = u++;
+    lf[d] = x;
+  }
+  std::vector<std::int32_t>().swap(local);
+  std::vector<std::uint32_t> start(std::size_t(u) + 1, 0);
+  for (std::size_t d = 0; d < m; ++d) start[std::size_t(std::min(lf[d], lf[head(d)])) + 1] += 1;
+  for (std::size_t v = 0; v < std::size_t(u); ++v) start[v + 1] += start[v];
+  std::vector<std::uint64_t> item(m);  // (upper << 32) | d
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t d = 0; d < m; ++d) {
+      const std::int32_t a = lf[d], b = lf[head(d)];
+      item[fill[std::size_t(std::min(a, b))]++] = (std::uint64_t(std::max(a, b)) << 32) | d;
     }
-    bucket[j] = d;
-    other[j] = hi;
-    fill[lo] += 1;
   }
-  std::vector<std::int64_t> fa, fb;
-  std::vector<std::uint8_t> same;
-  for (std::int64_t s = 0; s < m;) {
-    std::int64_t e = s + 1;
-    while (e < m && other[e] == other[s] && edge_low(faces, bucket[e]) == edge_low(faces, bucket[s]))
-      ++e;
-    if (e - s == 2) {
-      const std::int64_t d0 = bucket[s], d1 = bucket[s + 1];
-      fa.push_back(d0 / 3);
-      fb.push_back(d1 / 3);
-      same.push_back(faces[3 * (d0 / 3) + d0 % 3] == faces[3 * (d1 / 3) + d1 % 3]);
-    }
-    s = e;
-  }
-  // _adjacency: CSR, rows sorted by neighbour, weight 2 = run the same way
-  std::vector<std::int64_t> indptr(f + 1, 0);
-  for (std::size_t p = 0; p < fa.size(); ++p) {
-    indptr[fa[p] + 1] += 1;
-    indptr[fb[p] + 1] += 1;
-  }
-  for (std::size_t i = 0; i < f; ++i) indptr[i + 1] += indptr[i];
-  std::vector<std::int64_t> rowfill(indptr.begin(), indptr.end() - 1);
-  std::vector<std::int64_t> nbr(indptr[f]);
-  std::vector<std::int8_t> w(indptr[f]);
-  for (std::size_t p = 0; p < fa.size(); ++p) {
-    const std::int64_t xy[2][2] = {{fa[p], fb[p]}, {fb[p], fa[p]}};
-    for (const auto& pr : xy) {
-      const std::int64_t x = pr[0], y = pr[1];
-      std::int64_t j = rowfill[x];
-      while (j > indptr[x] && nbr[j - 1] > y) {
-        nbr[j] = nbr[j - 1];
-        w[j] = w[j - 1];
-        --j;
+  std::vector<std::int32_t>().swap(lf);
+  // per face its (at most 3) neighbours across edges shared with exactly one
+  // other face; weight 2 = the two faces run the edge the same way
+  std::vector<std::int32_t> nbr(m, -1);
+  std::vector<std::int8_t> w(m, 0);
+  std::vector<std::uint8_t> deg(f, 0);
+  auto add = [&](std::size_t x, std::size_t y, std::int8_t weight) {
+    const std::size_t k = 3 * x + deg[x]++;
+    nbr[k] = std::int32_t(y);
+    w[k] = weight;
+  };
+  for (std::size_t v = 0; v < std::size_t(u); ++v) {
+    std::uint64_t* lo = item.data() + start[v];
+    std::uint64_t* hi = item.data() + start[v + 1];
+    for (std::uint64_t* p = lo + 1; p < hi; ++p)  // insertion sort: buckets are small
+      for (std::uint64_t* q = p; q > lo && q[-1] > q[0]; --q) std::swap(q[-1], q[0]);
+    for (std::uint64_t* p = lo; p < hi;) {
+      std::uint64_t* e = p + 1;
+      while (e < hi && (*e >> 32) == (*p >> 32)) ++e;
+      if (e - p == 2) {
+        const std::size_t d0 = std::size_t(p[0] & 0xFFFFFFFFu), d1 = std::size_t(p[1] & 0xFFFFFFFFu);
+        const std::int8_t weight = faces[d0] == faces[d1] ? 2 : 1;
+        add(d0 / 3, d1 / 3, weight);
+        add(d1 / 3, d0 / 3, weight);
       }
-      nbr[j] = y;
-      w[j] = same[p] ? 2 : 1;
-      rowfill[x] += 1;
+      p = e;
     }
+  }
+  std::vector<std::uint64_t>().swap(item);
+  std::vector<std::uint32_t>().swap(start);
+  // _adjacency: each face's neighbours by increasing index
+  for (std::size_t x = 0; x < f; ++x) {
+    std::int32_t* y = nbr.data() + 3 * x;
+    std::int8_t* wx = w.data() + 3 * x;
+    for (int i = 1; i < deg[x]; ++i)
+      for (int j = i; j > 0 && y[j - 1] > y[j]; --j) {
+        std::swap(y[j - 1], y[j]);
+        std::swap(wx[j - 1], wx[j]);
+      }
   }
   // _coherent_components: one depth-first traversal with a stack
   std::vector<std::int64_t> comp(f, -1);
   std::vector<std::int8_t> flip(f, 0);
-  std::vector<std::int64_t> stack(f);
+  std::vector<std::int32_t> stack(f);
   std::int64_t n_comp = 0;
   for (std::size_t seed = 0; seed < f; ++seed) {
     if (comp[seed] >= 0) continue;
     comp[seed] = n_comp;
     std::int64_t top = 0;
-    stack[0] = std::int64_t(seed);
+    stack[0] = std::int32_t(seed);
     while (top >= 0) {
-      const std::int64_t x = stack[top--];
-      for (std::int64_t k = indptr[x]; k < indptr[x + 1]; ++k) {
-        const std::int64_t y = nbr[k];
+      const std::size_t x = std::size_t(stack[top--]);
+      for (int i = 0; i < deg[x]; ++i) {
+        const std::int32_t y = nbr[3 * x + i];
         if (comp[y] < 0) {
           comp[y] = n_comp;
-          flip[y] = std::int8_t(flip[x] ^ (w[k] == 2 ? 1 : 0));
+          flip[y] = std::int8_t(flip[x] ^ (w[3 * x + i] == 2 ? 1 : 0));
           stack[++top] = y;
         }
       }
