@@ -2,6 +2,7 @@
 #include "lexfilter/cotree.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -25,92 +26,70 @@ std::string pair_text(const std::int64_t* pair) {
   return "[" + std::to_string(pair[0]) + ", " + std::to_string(pair[1]) + "]";
 }
 
-// Edge ids of the triangles tri[rows[t]] (slot 3t + j: (a,b), (a,c), (b,c)
-// of the row's rank-sorted vertices) and of the cycle edges (-1 for a pair
-// that is no edge of these triangles). Vertices are renumbered by their
-// first appearance: triangles listed tetrahedron by tetrahedron come in
-// small spatially coherent runs, and the renumbering carries that locality
-// over to the edge ids (the peeling then runs about 1.7x faster on a
-// randomly ordered cloud). Then one counting sort of the slots by their
-// lower vertex and one pass per bucket numbering the distinct upper vertices.
-// `vertices(t, q)` writes the three vertices of row t into q.
+// Edge ids of the f rows (`vertices(t, q)`: the three vertices of row t;
+// slot 3t + j: (a,b), (a,c), (b,c) of the row's rank-sorted vertices) and of
+// the cycle edges (-1 for a pair that is no edge of these rows). Vertices are
+// renumbered by their first appearance, and edges are numbered by theirs, in
+// one pass over the rows: each vertex keeps the distinct upper ends seen so
+// far (with their ids) in a segment sized by its slot count, searched
+// linearly (a Delaunay vertex has a few dozen edges at most). Rows that come
+// in a spatially coherent order give coherent ranks and edge ids, which is
+// what the peeling's speed depends on.
 template <class Vertices>
 std::int64_t edge_ids(const Vertices& vertices, std::size_t f, std::int64_t n_points,
                       const std::int64_t* cyc, std::size_t r, std::int32_t* eid,
                       std::int64_t* cycle_ids) {
   LargeArray<std::int32_t> rank(static_cast<std::size_t>(n_points), -1);
-  LargeArray<std::int64_t> start(static_cast<std::size_t>(n_points) + 1, 0);
+  LargeArray<std::int32_t> q(3 * f);  // the rows' ranks, sorted
   std::int32_t nr = 0;
   for (std::size_t t = 0; t < f; ++t) {
     std::int32_t row[3];
     vertices(t, row);
-    std::int32_t q[3];
+    std::int32_t* x = q.data() + 3 * t;
     for (int j = 0; j < 3; ++j) {
       std::int32_t& k = rank[static_cast<std::size_t>(row[j])];
       if (k < 0) k = nr++;
-      q[j] = k;
+      x[j] = k;
     }
-    sort3(q[0], q[1], q[2]);
-    start[q[0] + 1] += 2;
-    start[q[1] + 1] += 1;
+    sort3(x[0], x[1], x[2]);
   }
-  // cycle edges between two triangle vertices join the buckets; others are
-  // no edge of these triangles (cycle_ids stays -1)
-  std::vector<std::uint8_t> cyc_ok(r, 0);
+  // segment of each lower end: as many entries as slots have it as lower end
+  LargeArray<std::int64_t> start(static_cast<std::size_t>(nr) + 1, 0);
+  for (std::size_t t = 0; t < f; ++t) {
+    start[q[3 * t] + 1] += 2;
+    start[q[3 * t + 1] + 1] += 1;
+  }
+  for (std::int32_t v = 0; v < nr; ++v) start[v + 1] += start[v];
+  struct Entry {
+    std::int32_t upper, id;
+  };
+  LargeArray<Entry> entry(3 * f);
+  LargeArray<std::int32_t> used(static_cast<std::size_t>(nr), 0);
+  std::int32_t n_edges = 0;
+  auto id_of = [&](std::int32_t lo, std::int32_t hi) {
+    Entry* e = entry.data() + start[lo];
+    const std::int32_t k = used[lo];
+    for (std::int32_t i = 0; i < k; ++i)
+      if (e[i].upper == hi) return e[i].id;
+    e[k] = Entry{hi, n_edges};
+    used[lo] = k + 1;
+    return n_edges++;
+  };
+  for (std::size_t t = 0; t < f; ++t) {
+    const std::int32_t a = q[3 * t], b = q[3 * t + 1], c = q[3 * t + 2];
+    eid[3 * t] = id_of(a, b);
+    eid[3 * t + 1] = id_of(a, c);
+    eid[3 * t + 2] = id_of(b, c);
+  }
   for (std::size_t j = 0; j < r; ++j) {
     cycle_ids[j] = -1;
     const std::int64_t u = cyc[2 * j], v = cyc[2 * j + 1];
-    if (u >= 0 && v >= 0 && u < n_points && v < n_points && rank[u] >= 0 && rank[v] >= 0) {
-      cyc_ok[j] = 1;
-      start[std::min(rank[u], rank[v]) + 1] += 1;
-    }
-  }
-  for (std::int32_t v = 0; v < nr; ++v) start[v + 1] += start[v];
-  LargeArray<std::int64_t> pos(static_cast<std::size_t>(nr));
-  std::memcpy(pos.data(), start.data(), sizeof(std::int64_t) * static_cast<std::size_t>(nr));
-  // entry = (upper vertex << 32) | slot; the triangles' slots first, then the
-  // cycle edges, so that in each bucket a cycle edge comes after every slot
-  LargeArray<std::int64_t> entry(3 * f + r);
-  for (std::size_t t = 0; t < f; ++t) {
-    std::int32_t row[3];
-    vertices(t, row);
-    std::int32_t a = rank[row[0]], b = rank[row[1]], c = rank[row[2]];
-    sort3(a, b, c);
-    const std::int64_t s = 3 * static_cast<std::int64_t>(t);
-    std::int64_t p = pos[a];
-    entry[p] = (std::int64_t{b} << 32) | s;
-    entry[p + 1] = (std::int64_t{c} << 32) | (s + 1);
-    pos[a] = p + 2;
-    p = pos[b];
-    entry[p] = (std::int64_t{c} << 32) | (s + 2);
-    pos[b] = p + 1;
-  }
-  const std::int64_t slots = 3 * static_cast<std::int64_t>(f);
-  for (std::size_t j = 0; j < r; ++j) {
-    if (!cyc_ok[j]) continue;
-    std::int32_t a = rank[cyc[2 * j]], b = rank[cyc[2 * j + 1]];
-    if (a > b) std::swap(a, b);
-    const std::int64_t p = pos[a]++;
-    entry[p] = (std::int64_t{b} << 32) | (slots + static_cast<std::int64_t>(j));
-  }
-  LargeArray<std::int32_t> mark(static_cast<std::size_t>(nr), -1);
-  LargeArray<std::int32_t> idof(static_cast<std::size_t>(nr));
-  std::int32_t n_edges = 0;
-  for (std::int32_t a = 0; a < nr; ++a) {
-    for (std::int64_t p = start[a]; p < start[a + 1]; ++p) {
-      const std::int64_t x = entry[p];
-      const std::int32_t hi = static_cast<std::int32_t>(x >> 32);
-      const std::int64_t s = x & 0xFFFFFFFFLL;
-      if (s < slots) {
-        if (mark[hi] != a) {
-          mark[hi] = a;
-          idof[hi] = n_edges++;
-        }
-        eid[s] = idof[hi];
-      } else if (mark[hi] == a) {
-        cycle_ids[s - slots] = idof[hi];
-      }
-    }
+    if (!(u >= 0 && v >= 0 && u < n_points && v < n_points && rank[u] >= 0 && rank[v] >= 0))
+      continue;
+    const std::int32_t lo = std::min(rank[u], rank[v]), hi = std::max(rank[u], rank[v]);
+    const Entry* e = entry.data() + start[lo];
+    for (std::int32_t i = 0; i < used[lo]; ++i)
+      if (e[i].upper == hi) cycle_ids[j] = e[i].id;
   }
   return n_edges;
 }
@@ -307,6 +286,72 @@ void fill_cotree(const RowVertices& row_vertices, std::size_t k,
   }
 }
 
+// The tetrahedra ordered by a Morton code (10 bits an axis) of their
+// smallest vertex, ties by index: two counting sorts of the vertices (15 bits
+// a pass), then one of the tetrahedra by their smallest vertex's rank.
+std::vector<std::uint32_t> spatial_tet_order(const double* p, std::size_t n, const Index* tets,
+                                             std::size_t t) {
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], p[3 * i + k]);
+      hi[k] = std::max(hi[k], p[3 * i + k]);
+    }
+  double scale[3];
+  for (int k = 0; k < 3; ++k) scale[k] = hi[k] > lo[k] ? 1023.999 / (hi[k] - lo[k]) : 0.0;
+  auto spread = [](std::uint32_t x) {  // 10 bits -> every third of 30
+    x &= 0x3FF;
+    x = (x | (x << 16)) & 0x030000FF;
+    x = (x | (x << 8)) & 0x0300F00F;
+    x = (x | (x << 4)) & 0x030C30C3;
+    x = (x | (x << 2)) & 0x09249249;
+    return x;
+  };
+  std::vector<std::uint32_t> code(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t c = 0;
+    for (int k = 0; k < 3; ++k)
+      c |= spread(std::uint32_t((p[3 * i + k] - lo[k]) * scale[k])) << k;
+    code[i] = c;
+  }
+  // LSD: vertices by code (stable), two passes of 15 bits
+  std::vector<std::uint32_t> a(n), b(n);
+  for (std::size_t i = 0; i < n; ++i) a[i] = std::uint32_t(i);
+  std::vector<std::uint32_t> count(std::size_t(1) << 15);
+  for (int pass = 0; pass < 2; ++pass) {
+    const int shift = 15 * pass;
+    std::fill(count.begin(), count.end(), 0);
+    for (std::size_t i = 0; i < n; ++i) ++count[(code[i] >> shift) & 0x7FFF];
+    std::uint32_t sum = 0;
+    for (auto& c : count) {
+      const std::uint32_t k = c;
+      c = sum;
+      sum += k;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t v = a[i];
+      b[count[(code[v] >> shift) & 0x7FFF]++] = v;
+    }
+    a.swap(b);
+  }
+  std::vector<std::uint32_t>& rank = code;  // reused: the vertex's place in the order
+  for (std::size_t r = 0; r < n; ++r) rank[a[r]] = std::uint32_t(r);
+  std::vector<std::uint32_t>().swap(b);
+  // tetrahedra by the rank of their smallest vertex (counting sort, stable)
+  std::vector<std::uint32_t>& start = a;  // reused: n + 1 bucket starts
+  start.assign(n + 1, 0);
+  std::vector<std::uint32_t> key(t);
+  for (std::size_t i = 0; i < t; ++i) {
+    const Index* q = tets + 4 * i;
+    key[i] = rank[std::size_t(std::min(std::min(q[0], q[1]), std::min(q[2], q[3])))];
+    ++start[key[i] + 1];
+  }
+  for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
+  std::vector<std::uint32_t> out(t);
+  for (std::size_t i = 0; i < t; ++i) out[start[key[i]]++] = std::uint32_t(i);
+  return out;
+}
+
 }  // namespace
 
 template <class Index, class Rank>
@@ -381,9 +426,10 @@ template CotreeInfo cotree_filling(const OrderedGraph<std::int64_t, std::int64_t
                                    View<std::int64_t>, View<std::int64_t>, std::int64_t,
                                    std::uint8_t*);
 
-FaceFilling cotree_filling_of_faces(const Index* tetrahedra, const Index* neighbors,
-                                    std::size_t n_tets, std::size_t n_points,
-                                    View<FaceCode> order, View<std::int64_t> cycle_edges,
+FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
+                                    const Index* neighbors, std::size_t n_tets,
+                                    std::size_t n_points, View<FaceCode> order,
+                                    View<std::int64_t> cycle_edges,
                                     std::int64_t max_peel_steps) {
   if (order.size == 0) throw InvalidInputError("`triangles` is empty");
   if (order.size >= (std::size_t{1} << 31) / 3)
@@ -392,23 +438,7 @@ FaceFilling cotree_filling_of_faces(const Index* tetrahedra, const Index* neighb
   const std::size_t words = (4 * n_tets + 63) / 64;
   FaceFilling out;
   CotreeInfo& info = out.info;
-  // the co-tree N: the listed codes off the forest, ascending (dual_graph's rows)
-  std::vector<FaceCode> rows;
-  {
-    LargeArray<std::uint64_t> in_tree(words);
-    info.n_tree = maximum_spanning_forest_of_faces(neighbors, n_tets, order, in_tree.data());
-    rows.reserve(order.size - static_cast<std::size_t>(info.n_tree));
-    for (std::size_t i = 0; i < n_tets; ++i) {
-      const unsigned bits = unsigned(in_tree[i >> 4] >> (4 * (i & 15))) & 15u;
-      for (unsigned k = 0; k < 4; ++k) {
-        const Index j = neighbors[4 * i + k];
-        if ((j < 0 || std::size_t(j) > i) && !(bits >> k & 1u))
-          rows.push_back(FaceCode(4 * i + k));
-      }
-    }
-  }
-  // rows' vertices ascending, as dual_graph lists them (the first-appearance
-  // numbering of the edge ids reads them in that order)
+  // a row's vertices ascending, as dual_graph lists them
   const auto sorted_face = [tetrahedra](FaceCode c, std::int32_t* q) {
     Index v[3];
     face_vertices(tetrahedra, c, v);
@@ -417,7 +447,38 @@ FaceFilling cotree_filling_of_faces(const Index* tetrahedra, const Index* neighb
     q[1] = v[1];
     q[2] = v[2];
   };
-  const auto row_vertices = [&](std::size_t t, std::int32_t* q) { sorted_face(rows[t], q); };
+  // the co-tree N: the listed codes off the forest, tetrahedron by
+  // tetrahedron in a spatial order (the chain is unique on N: any row order
+  // gives it; this one keeps vertex ranks, edge ids and rows coherent in
+  // space, so that peeling's front walks through nearby memory: about 2x
+  // faster peeling at 200k points than the tetrahedra's own order)
+  std::vector<FaceCode> rows;
+  std::vector<std::int32_t> tri;  // the rows' vertices, read by the edge ids
+  {
+    const std::vector<std::uint32_t> tets_in_order =
+        spatial_tet_order(points, n_points, tetrahedra, n_tets);
+    LargeArray<std::uint64_t> in_tree(words);
+    info.n_tree = maximum_spanning_forest_of_faces(neighbors, n_tets, order, in_tree.data());
+    rows.reserve(order.size - static_cast<std::size_t>(info.n_tree));
+    tri.reserve(3 * rows.capacity());
+    for (std::uint32_t i : tets_in_order) {
+      const unsigned bits = unsigned(in_tree[i >> 4] >> (4 * (i & 15))) & 15u;
+      for (unsigned k = 0; k < 4; ++k) {
+        const Index j = neighbors[4 * std::size_t(i) + k];
+        if ((j < 0 || std::uint32_t(j) > i) && !(bits >> k & 1u)) {
+          rows.push_back(FaceCode(4 * i + k));
+          std::int32_t q[3];
+          sorted_face(FaceCode(4 * i + k), q);
+          tri.insert(tri.end(), q, q + 3);
+        }
+      }
+    }
+  }
+  const auto row_vertices = [&](std::size_t t, std::int32_t* q) {
+    q[0] = tri[3 * t];
+    q[1] = tri[3 * t + 1];
+    q[2] = tri[3 * t + 2];
+  };
   const auto all_vertices = [&](std::size_t t, std::int32_t* q) { sorted_face(order[t], q); };
   LargeArray<std::uint8_t> chain_n(rows.size(), 0);
   fill_cotree(row_vertices, rows.size(), all_vertices, order.size,

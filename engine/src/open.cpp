@@ -368,7 +368,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     stages.start("filling");
     check_boundary_cycle(cycle, false);
     const FaceFilling filling =
-        cotree_filling_of_faces(tets, nbrs, t, n, View<FaceCode>{order.data(), f},
+        cotree_filling_of_faces(local.data(), tets, nbrs, t, n, View<FaceCode>{order.data(), f},
                                 View<std::int64_t>{cycle.data(), cycle.size()});
     result.filling_fallback = filling.info.fallback;
     const auto in_chain = [&](FaceCode c) { return filling.chain[c >> 6] >> (c & 63) & 1u; };

@@ -54,9 +54,9 @@ struct CotreeInfo {
 // them); here a cycle edge listed twice cancels, as over Z/2.
 //
 // Trusted, not checked: that dual_edges match triangles and form a 3-ball.
-// Complexity: O(f + n_points + r) for the edge ids (one counting sort of the
-// N-triangles' edges by their smaller vertex, vertices renumbered by first
-// appearance for locality), one union-find pass, one peeling pass; the
+// Complexity: O(f + n_points + r) for the edge ids (vertices renumbered by
+// first appearance for locality, edges numbered by theirs in one pass with a
+// short linear search per vertex), one union-find pass, one peeling pass; the
 // exact fallback is a sparse Z/2 reduction of the core only.
 template <class Index, class Rank>
 CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> triangles,
@@ -67,9 +67,11 @@ CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> tri
 // codes (dual.hpp: code 4 i + k is the face of tetrahedron i opposite its
 // k-th vertex, listed by the tetrahedron of smaller index, dual edge from i
 // to neighbors[4 i + k] or the outside), without a triangle or dual-edge
-// array: `order` = the listed codes smallest first (face_order). Triangle
-// rows, edge ids and peeling as cotree_filling's on dual_graph's arrays, so
-// the chain (and `fallback`) are the same, triangle for triangle.
+// array: `order` = the listed codes smallest first (face_order). The forest
+// is the same as cotree_filling's on dual_graph's arrays, hence N and the
+// chain (unique on N), triangle for triangle; N's rows are numbered in a
+// spatial order (a Morton code of `points`, (n_points, 3)) for locality, so
+// whether peeling stalls (`fallback`) may differ on a complex where it can.
 //
 // Output: chain bit c (4 n_tets bits) set iff face code c is in Γ.
 // Preconditions (engine-internal, not checked): tetrahedra and neighbors as
@@ -82,9 +84,10 @@ struct FaceFilling {
   std::int64_t n_chain = 0;          // triangles in Γ
 };
 
-FaceFilling cotree_filling_of_faces(const Index* tetrahedra, const Index* neighbors,
-                                    std::size_t n_tets, std::size_t n_points,
-                                    View<FaceCode> order, View<std::int64_t> cycle_edges,
+FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
+                                    const Index* neighbors, std::size_t n_tets,
+                                    std::size_t n_points, View<FaceCode> order,
+                                    View<std::int64_t> cycle_edges,
                                     std::int64_t max_peel_steps = -1);
 
 }  // namespace lexfilter
