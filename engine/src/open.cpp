@@ -336,16 +336,31 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     if (threads >= 2) ahead.thread = std::thread(compute_order);
     {
       stages.start("boundary");
-      const Incidence inc = incidence(tets, t, n);
+      // edges at the boundary's own vertices from one pass over the
+      // tetrahedra (their incident tetrahedra, ascending); the whole vertex
+      // -> tetrahedra incidence only once a segment must be routed
+      std::vector<std::uint8_t> on_boundary(n, 0);
+      for (std::int64_t v : segs) on_boundary[std::size_t(v)] = 1;
+      std::vector<std::pair<std::int32_t, std::int32_t>> at_boundary;  // (vertex, tetrahedron)
+      for (std::size_t i = 0; i < t; ++i)
+        for (int k = 0; k < 4; ++k)
+          if (on_boundary[std::size_t(tets[4 * i + k])])
+            at_boundary.emplace_back(tets[4 * i + k], std::int32_t(i));
+      std::stable_sort(at_boundary.begin(), at_boundary.end(),
+                       [](const auto& x, const auto& y) { return x.first < y.first; });
       const auto is_edge = [&](std::int64_t a, std::int64_t b) {
-        for (std::int64_t k = inc.indptr[a]; k < inc.indptr[a + 1]; ++k) {
-          const std::int32_t* q = tets + 4 * std::size_t(inc.tets[k]);
+        auto it = std::lower_bound(at_boundary.begin(), at_boundary.end(), std::int32_t(a),
+                                   [](const auto& x, std::int32_t v) { return x.first < v; });
+        for (; it != at_boundary.end() && it->first == a; ++it) {
+          const std::int32_t* q = tets + 4 * std::size_t(it->second);
           if (q[0] == b || q[1] == b || q[2] == b || q[3] == b) return true;
         }
         return false;
       };
+      Incidence inc;
       const detail::NeighbourFn neighbours =
           [&](std::int64_t v, const std::function<void(std::int64_t)>& visit) {
+            if (inc.indptr.empty()) inc = incidence(tets, t, n);
             for (std::int64_t k = inc.indptr[v]; k < inc.indptr[v + 1]; ++k) {
               const std::int32_t* q = tets + 4 * std::size_t(inc.tets[k]);
               for (int j = 0; j < 4; ++j)
