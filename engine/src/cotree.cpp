@@ -461,7 +461,15 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
     info.n_tree = maximum_spanning_forest_of_faces(neighbors, n_tets, order, in_tree.data());
     rows.reserve(order.size - static_cast<std::size_t>(info.n_tree));
     tri.reserve(3 * rows.capacity());
-    for (std::uint32_t i : tets_in_order) {
+    constexpr std::size_t kAhead = 16;  // the tetrahedra are visited out of place: prefetch
+    for (std::size_t r = 0; r < n_tets; ++r) {
+      if (r + kAhead < n_tets) {
+        const std::uint32_t ahead = tets_in_order[r + kAhead];
+        __builtin_prefetch(neighbors + 4 * std::size_t(ahead));
+        __builtin_prefetch(tetrahedra + 4 * std::size_t(ahead));
+        __builtin_prefetch(in_tree.data() + (ahead >> 4));
+      }
+      const std::uint32_t i = tets_in_order[r];
       const unsigned bits = unsigned(in_tree[i >> 4] >> (4 * (i & 15))) & 15u;
       for (unsigned k = 0; k < 4; ++k) {
         const Index j = neighbors[4 * std::size_t(i) + k];

@@ -447,12 +447,15 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
   std::vector<std::uint32_t> start(std::size_t(u) + 1, 0);
   for (std::size_t d = 0; d < m; ++d) start[std::size_t(std::min(lf[d], lf[head(d)])) + 1] += 1;
   for (std::size_t v = 0; v < std::size_t(u); ++v) start[v + 1] += start[v];
-  std::vector<std::uint64_t> item(m);  // (upper << 32) | d
+  // (upper << 33) | (d << 1) | (d runs from the lower end): sorting the
+  // words sorts by (upper, d), and the direction is read without the faces
+  std::vector<std::uint64_t> item(m);
   {
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
     for (std::size_t d = 0; d < m; ++d) {
       const std::int32_t a = lf[d], b = lf[head(d)];
-      item[fill[std::size_t(std::min(a, b))]++] = (std::uint64_t(std::max(a, b)) << 32) | d;
+      item[fill[std::size_t(std::min(a, b))]++] =
+          (std::uint64_t(std::max(a, b)) << 33) | (std::uint64_t(d) << 1) | std::uint64_t(a < b);
     }
   }
   std::vector<std::int32_t>().swap(lf);
@@ -473,10 +476,11 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
       for (std::uint64_t* q = p; q > lo && q[-1] > q[0]; --q) std::swap(q[-1], q[0]);
     for (std::uint64_t* p = lo; p < hi;) {
       std::uint64_t* e = p + 1;
-      while (e < hi && (*e >> 32) == (*p >> 32)) ++e;
+      while (e < hi && (*e >> 33) == (*p >> 33)) ++e;
       if (e - p == 2) {
-        const std::size_t d0 = std::size_t(p[0] & 0xFFFFFFFFu), d1 = std::size_t(p[1] & 0xFFFFFFFFu);
-        const std::int8_t weight = faces[d0] == faces[d1] ? 2 : 1;
+        const std::size_t d0 = std::size_t(p[0] >> 1 & 0xFFFFFFFFu);
+        const std::size_t d1 = std::size_t(p[1] >> 1 & 0xFFFFFFFFu);
+        const std::int8_t weight = (p[0] & 1) == (p[1] & 1) ? 2 : 1;  // run the same way
         add(d0 / 3, d1 / 3, weight);
         add(d1 / 3, d0 / 3, weight);
       }
@@ -496,10 +500,10 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
       }
   }
   // _coherent_components: one depth-first traversal with a stack
-  std::vector<std::int64_t> comp(f, -1);
+  std::vector<std::int32_t> comp(f, -1);
   std::vector<std::int8_t> flip(f, 0);
   std::vector<std::int32_t> stack(f);
-  std::int64_t n_comp = 0;
+  std::int32_t n_comp = 0;
   for (std::size_t seed = 0; seed < f; ++seed) {
     if (comp[seed] >= 0) continue;
     comp[seed] = n_comp;
