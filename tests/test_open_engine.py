@@ -52,6 +52,39 @@ def test_reconstructor_route_equals_the_direct_engine_call(backend):
     assert a.info.backend == backend and b.info.backend == "cgal"
 
 
+@pytest.mark.parametrize("backend", ["cgal", "qhull"])
+def test_reconstructor_keeps_the_triangle_order_for_its_next_patches(backend):
+    """The second patch on one Reconstructor reuses the first one's order (no "order"
+    stage) and equals the patch of a fresh Reconstructor, face for face."""
+    p, rim_n, _ = hemisphere_with_clutter(1500, rim_n=48, seed=5)
+    loops = [np.r_[np.arange(0, rim_n, 2), 0], np.r_[np.arange(1, rim_n, 3), 1]]
+    rec = Reconstructor(p, backend=backend)
+    first = rec.open(loops[0])
+    second = rec.open(loops[1])
+    assert "order" in first.info.timings and "order" not in second.info.timings
+    for loop, kept in zip(loops, (first, second)):
+        fresh = Reconstructor(p, backend=backend).open(loop)
+        np.testing.assert_array_equal(kept.faces, fresh.faces)
+        assert kept.routed_segments == fresh.routed_segments
+
+
+def test_engine_refuses_an_order_that_is_not_the_triangulations():
+    p, rim_n, _ = hemisphere_with_clutter(500, rim_n=24, seed=2)
+    loop = np.r_[np.arange(rim_n), 0].astype(np.int64)
+    tets, nbrs = _engine.delaunay_3d(p - p.mean(axis=0))[:2]
+    r = _engine.reconstruct_open(p, [loop], tetrahedra=tets, neighbors=nbrs, keep_order=True)
+    again = _engine.reconstruct_open(p, [loop], tetrahedra=tets, neighbors=nbrs,
+                                     order=r["order"])
+    np.testing.assert_array_equal(again["faces"], r["faces"])
+    bad = r["order"].copy()
+    bad[0] = bad[1]  # one code twice
+    with pytest.raises(InvalidInputError, match="not the triangle order of these tetrahedra"):
+        _engine.reconstruct_open(p, [loop], tetrahedra=tets, neighbors=nbrs, order=bad)
+    with pytest.raises(InvalidInputError, match="not the triangle order"):
+        _engine.reconstruct_open(p, [loop], tetrahedra=tets, neighbors=nbrs,
+                                 order=r["order"][:-1])
+
+
 def test_engine_result_carries_the_log_line_and_timings():
     p, rim_n, _ = hemisphere_with_clutter(800, rim_n=32, seed=1)
     loop = np.r_[np.arange(0, rim_n, 2), 0].astype(np.int64)

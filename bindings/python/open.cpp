@@ -31,7 +31,7 @@ py::dict reconstruct_open(CArray<double> points, py::object boundary,
                           py::object boundary_vertices, py::object boundary_edges,
                           const std::string& complex, double radius, int threads,
                           py::object tetrahedra, py::object neighbors, bool keep_chain,
-                          py::object progress) {
+                          py::object progress, py::object order, bool keep_order) {
   require_shape(points, 3, "points");
   lexfilter::OpenInput input;
   input.points = points.data();
@@ -64,6 +64,15 @@ py::dict reconstruct_open(CArray<double> points, py::object boundary,
     input.neighbors = nbrs.data();
     input.n_tetrahedra = static_cast<std::size_t>(tets.shape(0));
   }
+  CArray<std::uint32_t> given_order;
+  if (!order.is_none()) {
+    given_order = CArray<std::uint32_t>::ensure(order);
+    if (!given_order) throw py::error_already_set();
+    if (given_order.ndim() != 1) throw py::value_error("`order` must be one-dimensional");
+    input.order = given_order.data();
+    input.n_order = static_cast<std::size_t>(given_order.size());
+  }
+  input.keep_order = keep_order;
   // progress(stage, None) when a stage starts, progress(stage, seconds) when
   // it ends, as Reconstructor's callback
   using Clock = std::chrono::steady_clock;
@@ -105,6 +114,8 @@ py::dict reconstruct_open(CArray<double> points, py::object boundary,
   d["message"] = r.message;
   const auto c = static_cast<py::ssize_t>(r.chain.size());
   d["chain"] = keep_chain ? py::object(to_numpy(std::move(r.chain), {c})) : py::object(py::none());
+  const auto o = static_cast<py::ssize_t>(r.order.size());
+  d["order"] = keep_order ? py::object(to_numpy(std::move(r.order), {o})) : py::object(py::none());
   py::dict timings;
   for (const auto& [name, seconds] : r.timings) timings[py::str(name)] = seconds;
   d["timings"] = timings;
@@ -157,7 +168,8 @@ void bind_open(py::module_& m) {
         py::arg("boundary_edges") = py::none(), py::arg("complex") = "delaunay",
         py::arg("radius") = 0.0, py::arg("threads") = 0, py::arg("tetrahedra") = py::none(),
         py::arg("neighbors") = py::none(), py::arg("keep_chain") = false,
-        py::arg("progress") = py::none(),
+        py::arg("progress") = py::none(), py::arg("order") = py::none(),
+        py::arg("keep_order") = false,
         R"doc(The engine's open patch (engine/include/lexfilter/open.hpp).
 
 `boundary`: a list of closed polylines (int64 arrays); `boundary_vertices`
@@ -167,7 +179,9 @@ elsewhere (else CGAL here). Returns a dict: faces (m, 3) int32 (oriented,
 in the triangle order), boundary_edges (r, 2) int64, routed_segments,
 points_used, points_dropped, dropped_points, n_tetrahedra, n_triangles,
 filling_fallback, topology (dict), message, chain (with keep_chain: (f,)
-uint8 over the dual graph's triangles), timings.)doc");
+uint8 over the dual graph's triangles), order (with keep_order: the triangle
+order as (f,) uint32 face codes, to give back as `order` with the same
+points and `tetrahedra`), timings.)doc");
   m.def("order_boundary_vertices", &order_boundary_vertices, py::arg("points"),
         py::arg("vertices"),
         "Closed polylines (int64, first vertex repeated) through an unordered vertex set.");

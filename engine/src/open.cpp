@@ -188,6 +188,28 @@ void check_symmetric(const Index* nbrs, std::size_t t) {
     }
 }
 
+// `order` is a permutation of the codes the tetrahedra list (each face once,
+// by the tetrahedron of smaller index: dual_graph's rows).
+void check_face_order(const std::vector<FaceCode>& order, const Index* nbrs, std::size_t t) {
+  const auto bad = [] {
+    return InvalidInputError("`order` is not the triangle order of these tetrahedra (a "
+                             "permutation of their face codes)");
+  };
+  std::vector<std::uint64_t> seen((4 * t + 63) / 64, 0);
+  for (FaceCode c : order) {
+    if (c >= 4 * t) throw bad();
+    const Index j = nbrs[c];
+    if (!(j < 0 || std::size_t(j) > (c >> 2))) throw bad();
+    std::uint64_t& w = seen[c >> 6];
+    const std::uint64_t bit = std::uint64_t{1} << (c & 63);
+    if (w & bit) throw bad();
+    w |= bit;
+  }
+  std::size_t listed = 0;
+  for (std::size_t i = 0; i < 4 * t; ++i) listed += nbrs[i] < 0 || std::size_t(nbrs[i]) > i / 4;
+  if (listed != order.size()) throw bad();
+}
+
 void check_boundary_cycle(const std::vector<std::int64_t>& cycle, bool cech) {
   const detail::OddDegree odd = detail::odd_degree(cycle);
   if (odd.count == 0) return;
@@ -333,7 +355,14 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
         if (thread.joinable()) thread.join();
       }
     } ahead;
-    if (threads >= 2) ahead.thread = std::thread(compute_order);
+    if (input.order != nullptr) {  // an earlier call's, for these tetrahedra
+      if (input.tetrahedra == nullptr)
+        throw InvalidInputError("`order` is given without `tetrahedra`");
+      order.assign(input.order, input.order + input.n_order);
+      check_face_order(order, nbrs, t);
+    } else if (threads >= 2) {
+      ahead.thread = std::thread(compute_order);
+    }
     {
       stages.start("boundary");
       // edges at the boundary's own vertices from one pass over the
@@ -374,7 +403,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       stages.stop();
       ahead.thread.join();
       result.timings.emplace_back("order", order_seconds);
-    } else {
+    } else if (input.order == nullptr) {
       stages.start("order");
       compute_order();
     }
@@ -390,6 +419,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     chosen_codes.reserve(std::size_t(filling.n_chain));
     for (FaceCode c : order)
       if (in_chain(c)) chosen_codes.push_back(c);
+    if (input.keep_order) result.order = order;
     if (input.keep_chain) {  // over dual_graph's rows: the listed codes, ascending
       result.chain.assign(f, 0);
       std::size_t row = 0;

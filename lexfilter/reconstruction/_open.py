@@ -204,11 +204,20 @@ def open_from_reconstructor(rec, boundary=None, *, boundary_vertices=None, bound
     n = rec.n_points
     lines, vertices, edges = _boundary_arguments(n, boundary, boundary_vertices, boundary_edges)
     tt = rec.tetrahedralization
-    # the engine works in the input numbering
-    tets = rec.point_ids.astype(np.int32)[tt.tetrahedra]
+    # the engine works in the input numbering; the arrays and the triangle order
+    # (face codes) are kept on the Reconstructor after the first Delaunay patch
+    kept = rec._cache.get("open_complex")
+    if kept is None:
+        tets = rec.point_ids.astype(np.int32)[tt.tetrahedra]
+        kept = (tets, np.ascontiguousarray(tt.neighbors, dtype=np.int32), None)
+    tets, nbrs, order = kept
+    delaunay = complex == "delaunay"
     r = _engine.reconstruct_open(rec.points, lines, vertices, edges, complex, radius, 0, tets,
-                                 np.ascontiguousarray(tt.neighbors, dtype=np.int32),
-                                 make_manifold, rec.progress)
+                                 nbrs, make_manifold, rec.progress,
+                                 order=order if delaunay else None,
+                                 keep_order=delaunay and order is None)
+    if delaunay and order is None:
+        rec._cache["open_complex"] = (tets, nbrs, r["order"])
     stage = {k: v for k, v in rec.timings.items() if k not in t_before}
     faces = repair = None
     if make_manifold:

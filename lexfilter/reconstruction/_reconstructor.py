@@ -147,8 +147,10 @@ class Reconstructor:
         state = self.__dict__.copy()
         for k in ("_locks", "_locks_lock", "_progress_lock"):
             del state[k]
+        # the open patches' kept arrays (open_from_reconstructor) are redone, not pickled
+        state["_cache"] = {k: v for k, v in self._cache.items() if k != "open_complex"}
         if "engine" in self._cache:  # the engine's complex travels as its triangulation
-            cache = dict(self._cache)
+            cache = dict(state["_cache"])
             del cache["engine"]
             state["_cache"] = cache
             state["_engine_arrays"] = self._engine_arrays()

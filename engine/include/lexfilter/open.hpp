@@ -56,6 +56,13 @@ struct OpenInput {
   // Delaunay only: also return `chain` (which triangles of the complex form
   // the patch), e.g. for a clean-up run by the caller.
   bool keep_chain = false;
+  // Delaunay with `tetrahedra` given: the triangle order as face codes
+  // (dual.hpp), as an earlier call returned it in OpenResult::order for the
+  // same points and tetrahedra (checked: a permutation of the listed codes),
+  // so that many patches on one triangulation sort its triangles once.
+  const std::uint32_t* order = nullptr;
+  std::size_t n_order = 0;
+  bool keep_order = false;  // Delaunay: return the order (OpenResult::order)
 };
 
 // A polyline segment (a, b) that was not an edge of the complex, and the
@@ -88,6 +95,8 @@ struct OpenResult {
   // with keep_chain: per triangle of the dual graph (dual.hpp's listing of
   // the tetrahedralisation, tetrahedron by tetrahedron), 1 iff in the patch
   std::vector<std::uint8_t> chain;
+  // with keep_order: the triangle order, face codes smallest first
+  std::vector<std::uint32_t> order;
   std::string message;               // one line for the log: complex, faces, boundary, routing
   std::vector<std::pair<std::string, double>> timings;  // seconds per stage, in run order
 };
