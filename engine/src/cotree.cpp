@@ -286,72 +286,6 @@ void fill_cotree(const RowVertices& row_vertices, std::size_t k,
   }
 }
 
-// The tetrahedra ordered by a Morton code (10 bits an axis) of their
-// smallest vertex, ties by index: two counting sorts of the vertices (15 bits
-// a pass), then one of the tetrahedra by their smallest vertex's rank.
-std::vector<std::uint32_t> spatial_tet_order(const double* p, std::size_t n, const Index* tets,
-                                             std::size_t t) {
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = std::min(lo[k], p[3 * i + k]);
-      hi[k] = std::max(hi[k], p[3 * i + k]);
-    }
-  double scale[3];
-  for (int k = 0; k < 3; ++k) scale[k] = hi[k] > lo[k] ? 1023.999 / (hi[k] - lo[k]) : 0.0;
-  auto spread = [](std::uint32_t x) {  // 10 bits -> every third of 30
-    x &= 0x3FF;
-    x = (x | (x << 16)) & 0x030000FF;
-    x = (x | (x << 8)) & 0x0300F00F;
-    x = (x | (x << 4)) & 0x030C30C3;
-    x = (x | (x << 2)) & 0x09249249;
-    return x;
-  };
-  std::vector<std::uint32_t> code(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t c = 0;
-    for (int k = 0; k < 3; ++k)
-      c |= spread(std::uint32_t((p[3 * i + k] - lo[k]) * scale[k])) << k;
-    code[i] = c;
-  }
-  // LSD: vertices by code (stable), two passes of 15 bits
-  std::vector<std::uint32_t> a(n), b(n);
-  for (std::size_t i = 0; i < n; ++i) a[i] = std::uint32_t(i);
-  std::vector<std::uint32_t> count(std::size_t(1) << 15);
-  for (int pass = 0; pass < 2; ++pass) {
-    const int shift = 15 * pass;
-    std::fill(count.begin(), count.end(), 0);
-    for (std::size_t i = 0; i < n; ++i) ++count[(code[i] >> shift) & 0x7FFF];
-    std::uint32_t sum = 0;
-    for (auto& c : count) {
-      const std::uint32_t k = c;
-      c = sum;
-      sum += k;
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t v = a[i];
-      b[count[(code[v] >> shift) & 0x7FFF]++] = v;
-    }
-    a.swap(b);
-  }
-  std::vector<std::uint32_t>& rank = code;  // reused: the vertex's place in the order
-  for (std::size_t r = 0; r < n; ++r) rank[a[r]] = std::uint32_t(r);
-  std::vector<std::uint32_t>().swap(b);
-  // tetrahedra by the rank of their smallest vertex (counting sort, stable)
-  std::vector<std::uint32_t>& start = a;  // reused: n + 1 bucket starts
-  start.assign(n + 1, 0);
-  std::vector<std::uint32_t> key(t);
-  for (std::size_t i = 0; i < t; ++i) {
-    const Index* q = tets + 4 * i;
-    key[i] = rank[std::size_t(std::min(std::min(q[0], q[1]), std::min(q[2], q[3])))];
-    ++start[key[i] + 1];
-  }
-  for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
-  std::vector<std::uint32_t> out(t);
-  for (std::size_t i = 0; i < t; ++i) out[start[key[i]]++] = std::uint32_t(i);
-  return out;
-}
-
 }  // namespace
 
 template <class Index, class Rank>
@@ -426,10 +360,76 @@ template CotreeInfo cotree_filling(const OrderedGraph<std::int64_t, std::int64_t
                                    View<std::int64_t>, View<std::int64_t>, std::int64_t,
                                    std::uint8_t*);
 
+// Two counting sorts of the vertices by their Morton code (15 bits a pass),
+// then one of the tetrahedra by their smallest vertex's rank.
+std::vector<std::uint32_t> spatial_tet_order(const double* p, std::size_t n, const Index* tets,
+                                             std::size_t t) {
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], p[3 * i + k]);
+      hi[k] = std::max(hi[k], p[3 * i + k]);
+    }
+  double scale[3];
+  for (int k = 0; k < 3; ++k) scale[k] = hi[k] > lo[k] ? 1023.999 / (hi[k] - lo[k]) : 0.0;
+  auto spread = [](std::uint32_t x) {  // 10 bits -> every third of 30
+    x &= 0x3FF;
+    x = (x | (x << 16)) & 0x030000FF;
+    x = (x | (x << 8)) & 0x0300F00F;
+    x = (x | (x << 4)) & 0x030C30C3;
+    x = (x | (x << 2)) & 0x09249249;
+    return x;
+  };
+  std::vector<std::uint32_t> code(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t c = 0;
+    for (int k = 0; k < 3; ++k)
+      c |= spread(std::uint32_t((p[3 * i + k] - lo[k]) * scale[k])) << k;
+    code[i] = c;
+  }
+  // LSD: vertices by code (stable), two passes of 15 bits
+  std::vector<std::uint32_t> a(n), b(n);
+  for (std::size_t i = 0; i < n; ++i) a[i] = std::uint32_t(i);
+  std::vector<std::uint32_t> count(std::size_t(1) << 15);
+  for (int pass = 0; pass < 2; ++pass) {
+    const int shift = 15 * pass;
+    std::fill(count.begin(), count.end(), 0);
+    for (std::size_t i = 0; i < n; ++i) ++count[(code[i] >> shift) & 0x7FFF];
+    std::uint32_t sum = 0;
+    for (auto& c : count) {
+      const std::uint32_t k = c;
+      c = sum;
+      sum += k;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t v = a[i];
+      b[count[(code[v] >> shift) & 0x7FFF]++] = v;
+    }
+    a.swap(b);
+  }
+  std::vector<std::uint32_t>& rank = code;  // reused: the vertex's place in the order
+  for (std::size_t r = 0; r < n; ++r) rank[a[r]] = std::uint32_t(r);
+  std::vector<std::uint32_t>().swap(b);
+  // tetrahedra by the rank of their smallest vertex (counting sort, stable)
+  std::vector<std::uint32_t>& start = a;  // reused: n + 1 bucket starts
+  start.assign(n + 1, 0);
+  std::vector<std::uint32_t> key(t);
+  for (std::size_t i = 0; i < t; ++i) {
+    const Index* q = tets + 4 * i;
+    key[i] = rank[std::size_t(std::min(std::min(q[0], q[1]), std::min(q[2], q[3])))];
+    ++start[key[i] + 1];
+  }
+  for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
+  std::vector<std::uint32_t> out(t);
+  for (std::size_t i = 0; i < t; ++i) out[start[key[i]]++] = std::uint32_t(i);
+  return out;
+}
+
 FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
                                     const Index* neighbors, std::size_t n_tets,
                                     std::size_t n_points, View<FaceCode> order,
                                     View<std::int64_t> cycle_edges,
+                                    std::vector<std::uint32_t> tet_order,
                                     std::int64_t max_peel_steps) {
   if (order.size == 0) throw InvalidInputError("`triangles` is empty");
   if (order.size >= (std::size_t{1} << 31) / 3)
@@ -455,8 +455,9 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
   std::vector<FaceCode> rows;
   std::vector<std::int32_t> tri;  // the rows' vertices, read by the edge ids
   {
-    const std::vector<std::uint32_t> tets_in_order =
-        spatial_tet_order(points, n_points, tetrahedra, n_tets);
+    if (tet_order.size() != n_tets)
+      tet_order = spatial_tet_order(points, n_points, tetrahedra, n_tets);
+    const std::vector<std::uint32_t>& tets_in_order = tet_order;
     LargeArray<std::uint64_t> in_tree(words);
     info.n_tree = maximum_spanning_forest_of_faces(neighbors, n_tets, order, in_tree.data());
     rows.reserve(order.size - static_cast<std::size_t>(info.n_tree));

@@ -399,6 +399,10 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       directed = detail::route_segments(local.data(), n, segs, is_edge, neighbours, result.routed);
     }
     const std::vector<std::int64_t> cycle = detail::cycle_mod2(directed);
+    // the co-tree's row order does not need the triangle order: while it is
+    // sorted on the other thread
+    std::vector<std::uint32_t> tet_order;
+    if (ahead.thread.joinable()) tet_order = spatial_tet_order(local.data(), n, tets, t);
     if (ahead.thread.joinable()) {
       stages.stop();
       ahead.thread.join();
@@ -413,7 +417,8 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     check_boundary_cycle(cycle, false);
     const FaceFilling filling =
         cotree_filling_of_faces(local.data(), tets, nbrs, t, n, View<FaceCode>{order.data(), f},
-                                View<std::int64_t>{cycle.data(), cycle.size()});
+                                View<std::int64_t>{cycle.data(), cycle.size()},
+                                std::move(tet_order));
     result.filling_fallback = filling.info.fallback;
     const auto in_chain = [&](FaceCode c) { return filling.chain[c >> 6] >> (c & 63) & 1u; };
     chosen_codes.reserve(std::size_t(filling.n_chain));
@@ -438,7 +443,10 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       for (int k = 0; k < 3; ++k) result.faces[3 * i + k] = tri[3 * std::size_t(chosen[i]) + k];
   } else {  // rows ascending, as dual_graph lists them
     result.faces.resize(3 * chosen_codes.size());
+    constexpr std::size_t kAhead = 16;  // the codes come in the triangle order: scattered
     for (std::size_t i = 0; i < chosen_codes.size(); ++i) {
+      if (i + kAhead < chosen_codes.size())
+        __builtin_prefetch(tt.tetrahedra.data() + 4 * std::size_t(chosen_codes[i + kAhead] >> 2));
       Index* v = result.faces.data() + 3 * i;
       face_vertices(tt.tetrahedra.data(), chosen_codes[i], v);
       if (v[0] > v[1]) std::swap(v[0], v[1]);

@@ -84,10 +84,19 @@ struct FaceFilling {
   std::int64_t n_chain = 0;          // triangles in Γ
 };
 
+// `tet_order`: spatial_tet_order(points, ...) when computed ahead (e.g. while
+// the order is sorted on another thread), else empty (computed here).
 FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
                                     const Index* neighbors, std::size_t n_tets,
                                     std::size_t n_points, View<FaceCode> order,
                                     View<std::int64_t> cycle_edges,
+                                    std::vector<std::uint32_t> tet_order = {},
                                     std::int64_t max_peel_steps = -1);
+
+// The tetrahedra (t rows of `tetrahedra`, vertices < n) ordered by a Morton
+// code (10 bits an axis, over the bounding box of `points`) of their
+// smallest vertex, ties by index: the co-tree's row order. O(n + t).
+std::vector<std::uint32_t> spatial_tet_order(const double* points, std::size_t n,
+                                             const Index* tetrahedra, std::size_t t);
 
 }  // namespace lexfilter
