@@ -497,8 +497,9 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
   for (std::size_t t = 0; t < rows.size(); ++t)
     if (chain_n[t]) {
       out.chain[rows[t] >> 6] |= std::uint64_t{1} << (rows[t] & 63);
-      ++out.n_chain;
+      out.spatial_chain.push_back(rows[t]);
     }
+  out.n_chain = static_cast<std::int64_t>(out.spatial_chain.size());
   return out;
 }
 

@@ -292,6 +292,8 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
 
   std::vector<std::int32_t> chosen;  // Čech: triangles of the patch, in the triangle order
   std::vector<FaceCode> chosen_codes;  // Delaunay: the same as face codes
+  FaceFilling filling;                 // Delaunay: the co-tree filling
+  std::vector<std::uint32_t> spatial;  // Delaunay: the patch's faces in a spatial order
   std::vector<std::int32_t> tri_storage;
   const std::int32_t* tri = nullptr;
   std::vector<std::int64_t> directed;
@@ -415,7 +417,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     result.n_triangles = std::int64_t(f);
     stages.start("filling");
     check_boundary_cycle(cycle, false);
-    const FaceFilling filling =
+    filling =
         cotree_filling_of_faces(local.data(), tets, nbrs, t, n, View<FaceCode>{order.data(), f},
                                 View<std::int64_t>{cycle.data(), cycle.size()},
                                 std::move(tet_order));
@@ -441,21 +443,36 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     result.faces.resize(3 * chosen.size());
     for (std::size_t i = 0; i < chosen.size(); ++i)
       for (int k = 0; k < 3; ++k) result.faces[3 * i + k] = tri[3 * std::size_t(chosen[i]) + k];
-  } else {  // rows ascending, as dual_graph lists them
-    result.faces.resize(3 * chosen_codes.size());
-    constexpr std::size_t kAhead = 16;  // the codes come in the triangle order: scattered
-    for (std::size_t i = 0; i < chosen_codes.size(); ++i) {
-      if (i + kAhead < chosen_codes.size())
-        __builtin_prefetch(tt.tetrahedra.data() + 4 * std::size_t(chosen_codes[i + kAhead] >> 2));
-      Index* v = result.faces.data() + 3 * i;
-      face_vertices(tt.tetrahedra.data(), chosen_codes[i], v);
+  } else {
+    // where each face of the patch goes in the output (the triangle order),
+    // listed in the co-tree's spatial order: through each code's rank among
+    // the patch's codes (popcounts of the chain bitmap)
+    const std::vector<std::uint64_t>& bits = filling.chain;
+    std::vector<std::uint32_t> before(bits.size() + 1, 0);
+    for (std::size_t w = 0; w < bits.size(); ++w)
+      before[w + 1] = before[w] + std::uint32_t(__builtin_popcountll(bits[w]));
+    const auto rank_of = [&](FaceCode c) {
+      const std::uint64_t below = bits[c >> 6] & ((std::uint64_t{1} << (c & 63)) - 1);
+      return before[c >> 6] + std::uint32_t(__builtin_popcountll(below));
+    };
+    const std::size_t m = chosen_codes.size();
+    std::vector<std::uint32_t> out_of_rank(m);
+    for (std::size_t i = 0; i < m; ++i) out_of_rank[rank_of(chosen_codes[i])] = std::uint32_t(i);
+    spatial.resize(m);
+    for (std::size_t p = 0; p < m; ++p) spatial[p] = out_of_rank[rank_of(filling.spatial_chain[p])];
+    // rows ascending, as dual_graph lists them; read in the spatial order
+    result.faces.resize(3 * m);
+    for (std::size_t p = 0; p < m; ++p) {
+      Index* v = result.faces.data() + 3 * std::size_t(spatial[p]);
+      face_vertices(tt.tetrahedra.data(), filling.spatial_chain[p], v);
       if (v[0] > v[1]) std::swap(v[0], v[1]);
       if (v[1] > v[2]) std::swap(v[1], v[2]);
       if (v[0] > v[1]) std::swap(v[0], v[1]);
     }
   }
   const std::size_t n_faces = result.faces.size() / 3;
-  orient_open_patch(result.faces.data(), n_faces, directed.data(), directed.size() / 2, n);
+  orient_open_patch(result.faces.data(), n_faces, directed.data(), directed.size() / 2, n,
+                    spatial.empty() ? nullptr : spatial.data());
   result.boundary_edges = std::move(directed);
 
   stages.start("topology");

@@ -426,16 +426,23 @@ std::vector<std::vector<std::int64_t>> order_boundary_vertices(const double* poi
 }
 
 void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_t* directed,
-                       std::size_t r, std::size_t n) {
+                       std::size_t r, std::size_t n, const std::uint32_t* spatial) {
   if (f == 0) return;
-  std::vector<std::int32_t> faces(face_data, face_data + 3 * f);
-  const std::size_t m = 3 * f;  // directed edges d = 3 i + k: faces[d] -> faces[3 i + (k + 1) % 3]
+  // The work arrays list the faces at positions p in `spatial`'s order (the
+  // faces' own without it): face perm[p] at position p. The result does not
+  // depend on it: the traversal below visits the faces in their own order.
+  std::vector<std::uint32_t> perm(f), pos(f);
+  for (std::size_t p = 0; p < f; ++p) perm[p] = spatial ? spatial[p] : std::uint32_t(p);
+  for (std::size_t p = 0; p < f; ++p) pos[perm[p]] = std::uint32_t(p);
+  std::vector<std::int32_t> faces(3 * f);
+  for (std::size_t p = 0; p < f; ++p)
+    std::copy_n(face_data + 3 * std::size_t(perm[p]), 3, faces.data() + 3 * p);
+  const std::size_t m = 3 * f;  // directed edges d = 3 p + k: faces[d] -> faces[3 p + (k + 1) % 3]
   auto head = [](std::size_t d) { return d % 3 == 2 ? d - 2 : d + 1; };
-  // _face_pairs: the directed edges grouped by undirected edge, each group
-  // ordered by d. The vertices are renumbered by first appearance (the faces
-  // come in the triangle order, scattered in space: this keeps the buckets'
-  // counters compact), then the edges are bucketed by their lower vertex
-  // (counting sort, stable in d) and each bucket sorted by (upper, d).
+  // _face_pairs: the directed edges grouped by undirected edge. The vertices
+  // are renumbered by first appearance (compact buckets), then the edges are
+  // bucketed by their lower vertex (counting sort) and each bucket sorted by
+  // (upper, d).
   std::vector<std::int32_t> local(n, -1), lf(m);
   std::int32_t u = 0;
   for (std::size_t d = 0; d < m; ++d) {
@@ -489,22 +496,24 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
   }
   std::vector<std::uint64_t>().swap(item);
   std::vector<std::uint32_t>().swap(start);
-  // _adjacency: each face's neighbours by increasing index
+  // _adjacency: each face's neighbours by increasing face index
   for (std::size_t x = 0; x < f; ++x) {
     std::int32_t* y = nbr.data() + 3 * x;
     std::int8_t* wx = w.data() + 3 * x;
     for (int i = 1; i < deg[x]; ++i)
-      for (int j = i; j > 0 && y[j - 1] > y[j]; --j) {
+      for (int j = i; j > 0 && perm[y[j - 1]] > perm[y[j]]; --j) {
         std::swap(y[j - 1], y[j]);
         std::swap(wx[j - 1], wx[j]);
       }
   }
-  // _coherent_components: one depth-first traversal with a stack
+  // _coherent_components: one depth-first traversal with a stack, seeded
+  // at the faces in their own order
   std::vector<std::int32_t> comp(f, -1);
   std::vector<std::int8_t> flip(f, 0);
   std::vector<std::int32_t> stack(f);
   std::int32_t n_comp = 0;
-  for (std::size_t seed = 0; seed < f; ++seed) {
+  for (std::size_t first = 0; first < f; ++first) {
+    const std::size_t seed = pos[first];
     if (comp[seed] >= 0) continue;
     comp[seed] = n_comp;
     std::int64_t top = 0;
@@ -549,7 +558,7 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
     if (disagree[comp[i]] > agree[comp[i]]) std::swap(row[0], row[2]);
     // smallest_first: rotate, orientation kept
     const int k = row[1] < row[0] ? (row[2] < row[1] ? 2 : 1) : (row[2] < row[0] ? 2 : 0);
-    std::int32_t* out = face_data + 3 * i;
+    std::int32_t* out = face_data + 3 * std::size_t(perm[i]);
     for (int j = 0; j < 3; ++j) out[j] = row[(k + j) % 3];
   }
 }

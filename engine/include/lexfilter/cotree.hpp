@@ -82,6 +82,7 @@ struct FaceFilling {
   CotreeInfo info;
   std::vector<std::uint64_t> chain;  // bit per face code
   std::int64_t n_chain = 0;          // triangles in Γ
+  std::vector<FaceCode> spatial_chain;  // Γ's codes in the rows' spatial order
 };
 
 // `tet_order`: spatial_tet_order(points, ...) when computed ahead (e.g. while

@@ -125,8 +125,11 @@ std::vector<std::vector<std::int64_t>> order_boundary_vertices(const double* poi
 // its faces run the directed boundary (r edges (a, b), row-major) backwards
 // than forwards; each row is then rotated to start at its smallest vertex.
 // `faces` (f rows, indices < n, any vertex order) is rewritten in place. O(f + n + r log r).
+// `spatial` (optional, f entries): the faces listed in a spatially coherent
+// order (a permutation of 0 .. f-1); the result is the same, the traversal
+// then reads nearby memory.
 void orient_open_patch(std::int32_t* faces, std::size_t f, const std::int64_t* directed,
-                       std::size_t r, std::size_t n);
+                       std::size_t r, std::size_t n, const std::uint32_t* spatial = nullptr);
 
 // The open patch. Stages (progress and timings): delaunay (or tetrahedra
 // when given: copied and checked), boundary (routing; with the order, as
