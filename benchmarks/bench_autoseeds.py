@@ -45,7 +45,7 @@ sys.path.insert(0, os.path.dirname(HERE))
 from _methods import run_in_child  # noqa: E402
 from _metrics import MeshDistance, sample_mesh, weld  # noqa: E402
 
-from benchmarks.shapes import make_shape, shape_names  # noqa: E402
+from benchmarks.shapes import make_shape, shape_family, shape_names  # noqa: E402
 
 # row label -> (runner in _methods.RUNNERS, params, interpolating)
 METHODS = {
@@ -62,12 +62,15 @@ BASELINE = ["lexfilter", "lexfilter+mm", "persistence", "persistence+mm", "poiss
 PROTOTYPE = ["labelled", "labelled+mm"]
 SECTION = "## Automatic seeds on closed shapes of known genus (issue 19)"
 PREAMBLE = """
-`python benchmarks/bench_autoseeds.py` on the 48 shapes of `benchmarks/shapes.py`
+`python benchmarks/bench_autoseeds.py` on the {n_shapes} shapes of `benchmarks/shapes.py`
 (synthetic: implicit surfaces meshed by PyMeshLab's `create_implicit_surface`, points
 sampled at random on the mesh, area-weighted and seeded; public: the vertices of
 PyMeshLab's closed sample meshes and of 15 closed meshes of CGAL's data, Debian
-`libcgal-demo`). Each method in a child process, nice'd, on a shared 2-core machine
-(load average around 10: times are inflated, compare them within a row).
+`libcgal-demo`; **mesh vertices** (`*_vertices`): the dense synthetic shapes
+remeshed by PyMeshLab's `meshing_isotropic_explicit_remeshing`, the cloud being the
+remeshed truth mesh's own vertices). Each method in a child process, nice'd, on a
+shared 2-core machine (load average around 10: times are inflated, compare them
+within a row).
 
 - **lexfilter**: `reconstruct_closed(points)`, seeds `"auto"` = the engine's
   inside/outside labelling (`engine/include/lexfilter/autolabel.hpp`; persistence voids
@@ -88,7 +91,16 @@ PyMeshLab's closed sample meshes and of 15 closed meshes of CGAL's data, Debian
   and noise-free; `*` marks the others (sparse, noisy, or coarse public meshes).
 - The p95 of random samples measures the chords between samples on curved parts
   (sagitta ~ h^2 / 8 r): the 0.01 % target can only be met where the points are the
-  truth mesh's own vertices.
+  truth mesh's own vertices. The **mesh-vertex** clouds are that test, as issue 19's
+  held-out set ("the clouds are the vertices of public meshes"), on dense meshes: the
+  marching-cubes surface remeshed isotropically (vertices reprojected on it) at the
+  edge length that gives the random variant's spacing (its sparse part's for the
+  density variants, whose bands are remeshed at 1/sqrt(w) of it), capped at
+  rho <= 0.45, and the truth is the remeshed mesh; every one is dense by the same
+  criterion (rho = h / f <= 0.5 with h = sqrt(area / vertices), f as for the random
+  variant). The columns "(dense, mesh vertices)" count the dense rows whose cloud
+  is its truth mesh's vertices (the `*_vertices` shapes; no public mesh here is
+  dense).
 """
 
 
@@ -147,7 +159,8 @@ def run(names, methods, jobroot, timeout, log=print, json_path=None, n_samples=3
         truth = TruthMesh(shape, rng)
         info = {"shape": name, "family": shape.family, "genus_truth": shape.genus,
                 "n_points": int(shape.points.shape[0]), "rho": float(shape.rho),
-                "dense": bool(shape.dense), "noise": shape.noise, "outliers": shape.outliers}
+                "dense": bool(shape.dense), "noise": shape.noise, "outliers": shape.outliers,
+                "vertex_cloud": bool(shape.vertex_cloud)}
         for label in methods:
             runner, params, interp = METHODS[label]
             res = run_in_child(runner, shape.points, os.path.join(jobroot, f"{name}_{label}"),
@@ -208,11 +221,23 @@ def table(rows, methods):
     return "\n".join(out)
 
 
+#: families whose clouds are their truth mesh's vertices (rows written before the
+#: ``vertex_cloud`` key existed)
+VERTEX_FAMILIES = ("mesh vertices", "PyMeshLab sample", "CGAL data")
+
+
+def _vertex_cloud(row):
+    return row.get("vertex_cloud", row["family"] in VERTEX_FAMILIES)
+
+
 def summary(rows, methods):
-    """Per method: counts over all shapes and over the dense noise-free ones."""
+    """Per method: counts over all shapes, over the dense noise-free ones, and over the
+    dense ones whose points are their truth mesh's vertices."""
     out = ["| method | genus correct (all) | genus correct (dense) | watertight | 2-manifold | "
            "no output | points used ≥ 99 % (noise-free) | median p95 % (dense) | "
-           "p95 ≤ 0.01 % (dense) | median time s |", "|---|---|---|---|---|---|---|---|---|---|"]
+           "p95 ≤ 0.01 % (dense) | genus correct (dense, mesh vertices) | "
+           "p95 ≤ 0.01 % (dense, mesh vertices) | median time s |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for m in methods:
         rs = [r for r in rows if r["method"] == m]
         if not rs:
@@ -223,6 +248,8 @@ def summary(rows, methods):
         clean = [r for r in rs if r["noise"] == 0 and r["outliers"] == 0]
         used = [r for r in clean if r["status"] == "ok" and r.get("points_used") is not None]
         p95 = [r["p95"] for r in dense_ok]
+        dense_v = [r for r in dense if _vertex_cloud(r)]
+        p95_v = [r["p95"] for r in dense_v if r["status"] == "ok"]
         secs = [r["seconds"] for r in ok if r.get("seconds") is not None]
         used_cell = (f"{sum(r['points_used'] >= 0.99 for r in used)}/{len(clean)}"
                      if any(r.get("points_used") is not None for r in used) else "–")
@@ -233,6 +260,8 @@ def summary(rows, methods):
             f"{sum(r.get('manifold', False) for r in rs)}/{len(rs)} | {len(rs) - len(ok)} | "
             f"{used_cell} | {_fmt_pct(float(np.median(p95)) if p95 else None)} | "
             f"{sum(p <= 1e-4 for p in p95)}/{len(dense)} | "
+            f"{sum(r.get('genus_ok', False) for r in dense_v)}/{len(dense_v)} | "
+            f"{sum(p <= 1e-4 for p in p95_v)}/{len(dense_v)} | "
             f"{np.median(secs):.2f} |" if secs else f"| {m} | no result |")
     return "\n".join(out)
 
@@ -253,13 +282,28 @@ def clean_up_changes(rows, pairs=(("lexfilter", "lexfilter+mm"), ("persistence",
     return out
 
 
+#: ends the generated part of the section; what follows it (the hand-written run notes
+#: and analysis) is kept by write_report
+END_GENERATED = "<!-- end of bench_autoseeds.py output: hand-written text below is kept -->"
+
+
 def write_report(text, path=os.path.join(HERE, "REPORT.md")):
+    """Replace the generated part of our section of REPORT.md by `text`.
+
+    The section runs from SECTION to the next "## " heading; the part after
+    END_GENERATED in it is kept (without the marker, the whole section is replaced)."""
     with open(path) as fh:
         old = fh.read()
-    if SECTION in old:  # replace our section (up to the next "## " heading)
+    kept = ""
+    if SECTION in old:
         start = old.index(SECTION)
         nxt = old.find("\n## ", start + len(SECTION))
-        old = old[:start].rstrip() + "\n\n" + (old[nxt + 1:] if nxt >= 0 else "")
+        end = nxt + 1 if nxt >= 0 else len(old)
+        section = old[start:end]
+        if END_GENERATED in section:
+            kept = section[section.index(END_GENERATED) + len(END_GENERATED):].strip()
+        old = old[:start].rstrip() + "\n\n" + old[end:]
+    text = text.rstrip() + "\n\n" + END_GENERATED + ("\n\n" + kept if kept else "")
     with open(path, "w") as fh:
         fh.write(old.rstrip() + "\n\n" + text.rstrip() + "\n")
 
@@ -292,14 +336,15 @@ def main(argv=None):
     else:
         names = args.shapes or shape_names()
         if args.family:
-            names = [n for n in names if make_shape(n).family == args.family]
+            names = [n for n in names if shape_family(n) == args.family]
         print(f"{len(names)} shapes x {len(methods)} methods; load average {os.getloadavg()}")
         with tempfile.TemporaryDirectory(prefix="bench_autoseeds_") as jobroot:
             rows = run(names, methods, jobroot, args.timeout, json_path=args.json,
                        n_samples=args.samples)
         print(f"load average at end {os.getloadavg()}")
-    text = "\n\n".join([SECTION, PREAMBLE.strip(), summary(rows, methods),
-                         table(rows, methods)])
+    n_shapes = len({r["shape"] for r in rows})
+    text = "\n\n".join([SECTION, PREAMBLE.format(n_shapes=n_shapes).strip(),
+                         summary(rows, methods), table(rows, methods)])
     changes = clean_up_changes(rows)
     text += ("\n\n`make_manifold` changed the genus of a correct result: "
              + ("; ".join(changes) or "never"))

@@ -20,6 +20,16 @@ Where the truth meshes come from
   5 % outliers, 10:1 density changes.
 - **PyMeshLab's sample meshes** (``pymeshlab/tests/sample_meshes``): the
   closed ones; points = their referenced vertices.
+- **Mesh vertices** (family ``"mesh vertices"``, names ``<synthetic>_vertices``): for
+  the dense synthetic shapes (multi-tori, thin limbs, porous, density), the
+  marching-cubes mesh remeshed by PyMeshLab's
+  ``meshing_isotropic_explicit_remeshing`` (vertices reprojected on it), and
+  the cloud is that remeshed mesh's own vertices, the truth its faces: the
+  kind of cloud of issue 19's held-out set ("the vertices of public
+  meshes"), noise-free and dense. The target edge length gives about the
+  random variant's number of points (its spacing ``h``), capped so that
+  ``rho <= 0.45``; the density variants remesh bands of the surface at
+  ``1/sqrt(w)`` times that length (``w``: the band's density factor).
 - **CGAL's data meshes**, shipped by Debian's ``libcgal-demo`` package
   (``/usr/share/doc/libcgal-dev/data.tar.gz``; skipped with a note when not
   installed): closed single-component ones; points = their vertices.
@@ -35,7 +45,8 @@ for, else :class:`ValueError`.
 Sampling criterion
 ------------------
 ``rho = h / f`` with ``h = sqrt(A / n)`` the mean spacing of the surface
-samples (for a 10:1 density change, the spacing of the sparse part) and
+samples or vertices (for a 10:1 density change, the spacing of the sparse
+part) and
 ``f`` the local feature size of the thinnest part: half the thickness of
 the thinnest limb, tube, wall or gap (analytic for the synthetic shapes; for
 the public meshes, the 2nd percentile of the shrinking-ball medial radii of
@@ -59,7 +70,8 @@ import tempfile
 
 import numpy as np
 
-__all__ = ["Shape", "all_shapes", "make_shape", "shape_names", "CGAL_DATA", "DENSE_RHO"]
+__all__ = ["Shape", "all_shapes", "make_shape", "shape_names", "CGAL_DATA", "DENSE_RHO",
+           "VERTEX_VARIANTS", "shape_family"]
 
 DENSE_RHO = 0.5
 CGAL_DATA = "/usr/share/doc/libcgal-dev/data.tar.gz"
@@ -89,6 +101,9 @@ class Shape:
         Fraction of the points that are outliers (uniform in the box).
     note : str
         How the shape was built and sampled.
+    vertex_cloud : bool
+        The points are the truth mesh's own vertices (public meshes, mesh-vertex
+        variants), not random samples on it.
     """
 
     name: str
@@ -102,6 +117,7 @@ class Shape:
     noise: float = 0.0
     outliers: float = 0.0
     note: str = ""
+    vertex_cloud: bool = False
 
     @property
     def rho(self):
@@ -367,6 +383,89 @@ def _synthetic(name, family, mesh_f, designed_genus, n, seed, note, weight=None,
     return Shape(name, family, pts, v, f, genus, feature, spacing, noise, outliers, note)
 
 
+
+# --------------------------------------------------------------------------- mesh vertices
+
+#: equilateral triangles of side L have sqrt(3)/2 L^2 of area per vertex: h = 0.93 L
+_SPACING_PER_EDGE = float(np.sqrt(np.sqrt(3) / 2))
+#: the mesh-vertex variants aim below the dense limit, with a margin
+VERTEX_RHO = 0.45
+
+
+def remesh_isotropic(ms, edge_length, selected_only=False, iterations=10):
+    """PyMeshLab's isotropic explicit remeshing of the current mesh of `ms`, in place.
+
+    Vertices are reprojected on the input surface (the filter's default) and may
+    leave it by at most a quarter of `edge_length` while edges are collapsed or
+    flipped (the default, 1 % of the diagonal, is wider than the thinnest limbs)."""
+    import pymeshlab
+    ms.meshing_isotropic_explicit_remeshing(
+        iterations=iterations, selectedonly=selected_only,
+        targetlen=pymeshlab.PureValue(float(edge_length)),
+        maxsurfdist=pymeshlab.PureValue(float(edge_length) / 4))
+
+
+def _mesh_vertices(name, mesh_f, designed_genus, n, note, bands=None):
+    """The cloud is the vertices of the (remeshed) truth mesh itself.
+
+    `n` is the random variant's number of samples: the target edge length gives
+    about the same spacing (of the sparsest part), capped so that rho <= VERTEX_RHO.
+    `bands` = (axis, [(coordinate, w), ...]): after the whole surface, the faces
+    beyond each coordinate along the axis (increasing w) are remeshed at
+    1/sqrt(w) times the edge length (w times the density)."""
+    import pymeshlab
+    (v, f, _), feature = mesh_f()
+    axis, steps = bands if bands else (0, [])
+    centroid = v[f].mean(axis=1)[:, axis]
+    w = np.ones(f.shape[0])
+    for coord, factor in steps:
+        w[centroid > coord] = factor
+    area = _areas(v, f)
+    h_target = min(float(np.sqrt((area * w).sum() / (n * w.min()))), VERTEX_RHO * feature)
+    edge = h_target / _SPACING_PER_EDGE
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=v, face_matrix=f))
+    remesh_isotropic(ms, edge)
+    xyz = "xyz"[axis]
+    for coord, factor in steps:
+        ms.compute_selection_by_condition_per_face(
+            condselect=" && ".join(f"({xyz}{k} > {float(coord)!r})" for k in range(3)))
+        remesh_isotropic(ms, edge / np.sqrt(factor), selected_only=True)
+        ms.set_selection_none()
+    ms.meshing_remove_unreferenced_vertices()
+    genus = _closed_genus(ms, name)
+    if genus != designed_genus:
+        raise ValueError(f"{name}: remeshed truth mesh has genus {genus}, built for {designed_genus}")
+    v, f = _mesh_arrays(ms)
+    sparse = f if not steps else f[v[f].mean(axis=1)[:, axis] <= steps[0][0]]
+    spacing = float(np.sqrt(_areas(v, sparse).sum() / np.unique(sparse).size))
+    shape = Shape(name, "mesh vertices", v[np.unique(f)], v, f, genus, feature, spacing, 0.0, 0.0,
+                  f"{note}; cloud = the {v.shape[0]} vertices of the truth mesh, PyMeshLab "
+                  f"isotropic remeshing of the marching cubes, edge {edge:.4g}"
+                  + (f" (x{' x'.join(f'{fa:g}' for _, fa in steps)} density beyond "
+                     f"{xyz} = {', '.join(f'{c:.3g}' for c, _ in steps)})" if steps else ""),
+                  vertex_cloud=True)
+    if not shape.dense:
+        raise ValueError(f"{name}: rho {shape.rho:.3f} > {DENSE_RHO}: not dense")
+    return shape
+
+
+def _g3_thirds():
+    """x of the thirds of the 3-tori chain (for the 10:1 density in three steps)."""
+    lo, hi = -(R_TORUS + r_TORUS), 2 * (2 * R_TORUS + r_TORUS) + R_TORUS + r_TORUS
+    return lo + (hi - lo) / 3, lo + 2 * (hi - lo) / 3
+
+
+#: random-sample shape -> density bands of its mesh-vertex variant (None: uniform)
+VERTEX_VARIANTS = {**{f"multitorus_g{g}": None for g in range(11)},
+                   **{n: None for n in ("quadruped", "quadruped_thin", "humanoid", "ladder_g3",
+                                        "wire_cube_g5", "porous_g56", "porous_g64",
+                                        "sponge_3x3x3")},
+                   "torus_density10": (0, [(0.0, 10.0)]),
+                   "g3_density10": (0, list(zip(_g3_thirds(), (np.sqrt(10.0), 10.0)))),
+                   "humanoid_density10": (2, [(0.3, 10.0)])}
+
+
 def _specs():
     """name -> builder of every shape (lazy: a shape is built when asked for)."""
     S = {}
@@ -441,6 +540,12 @@ def _specs():
         S[f"pml_{name}"] = functools.partial(_pymeshlab_sample, name)
     for name in CGAL_MESHES:
         S[f"cgal_{name}"] = functools.partial(_cgal_mesh, name)
+    for name, bands in VERTEX_VARIANTS.items():  # after the 48, so their order is kept
+        # the random variant's own recipe: the same truth surface, genus, number of points
+        _, _, mesh_f, genus, n, _, note = S[name].args
+        S[f"{name}_vertices"] = functools.partial(
+            _mesh_vertices, f"{name}_vertices", mesh_f, genus, n,
+            note.split(";")[0], bands)
     return S
 
 
@@ -463,7 +568,7 @@ def _public(name, family, ms, designed, note):
     pts = v[used]
     spacing = float(np.sqrt(_areas(v, f).sum() / used.size))
     return Shape(name, family, pts, v, f, genus, medial_feature_size(v, f), spacing, 0.0, 0.0,
-                 note)
+                 note, vertex_cloud=True)
 
 
 def _pymeshlab_sample(name):
@@ -511,6 +616,15 @@ def shape_names(include_cgal=None):
     unless `include_cgal` says otherwise)."""
     include_cgal = cgal_available() if include_cgal is None else include_cgal
     return [n for n in _spec_table() if include_cgal or not n.startswith("cgal_")]
+
+
+def shape_family(name):
+    """The family of shape `name`, without building it."""
+    builder = _spec_table()[name]
+    if builder.func is _synthetic:
+        return builder.args[1]
+    return {_mesh_vertices: "mesh vertices", _pymeshlab_sample: "PyMeshLab sample",
+            _cgal_mesh: "CGAL data"}[builder.func]
 
 
 def make_shape(name, voxel_scale=1.0):

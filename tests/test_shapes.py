@@ -7,7 +7,9 @@ import pytest
 pytest.importorskip("pymeshlab")
 shapes = pytest.importorskip("benchmarks.shapes")
 
-SYNTHETIC = [n for n in shapes.shape_names(include_cgal=False) if not n.startswith("pml_")]
+SYNTHETIC = [n for n in shapes.shape_names(include_cgal=False)
+             if not n.startswith("pml_") and not n.endswith("_vertices")]
+VERTICES = [n for n in shapes.shape_names(include_cgal=False) if n.endswith("_vertices")]
 PUBLIC = [n for n in shapes.shape_names(include_cgal=True) if n.startswith(("pml_", "cgal_"))]
 
 
@@ -76,3 +78,50 @@ def test_dense_criterion():
 def test_unknown_shape_names_the_known_ones():
     with pytest.raises(KeyError, match="multitorus_g0"):
         shapes.make_shape("no_such_shape")
+
+
+def test_the_48_shapes_keep_their_names_and_order():
+    names = shapes.shape_names(include_cgal=True)
+    assert names[:48] == SYNTHETIC + PUBLIC
+    assert len(SYNTHETIC) == 29 and names[48:] == VERTICES
+
+
+def test_every_dense_synthetic_family_has_mesh_vertex_variants():
+    assert VERTICES == [f"{n}_vertices" for n in shapes.VERTEX_VARIANTS]
+    families = {shapes.shape_family(n) for n in shapes.VERTEX_VARIANTS}
+    assert families == {"multi-torus", "thin limbs", "porous", "density"}
+    assert {shapes.shape_family(n) for n in VERTICES} == {"mesh vertices"}
+
+
+@pytest.mark.parametrize("name", ["multitorus_g0", "ladder_g3", "pml_bone", "cgal_eight"])
+def test_shape_family_without_building(name):
+    if name.startswith("cgal_") and not shapes.cgal_available():
+        pytest.skip("CGAL's data meshes need Debian's libcgal-demo")
+    assert shapes.shape_family(name) == shapes.make_shape(name, voxel_scale=2.0).family
+
+
+@pytest.mark.parametrize("name", ["multitorus_g2", "ladder_g3", "wire_cube_g5"])
+def test_mesh_vertex_cloud_is_the_truth_mesh_vertices(name):
+    random = shapes.make_shape(name, voxel_scale=2.0)
+    s = shapes.make_shape(f"{name}_vertices", voxel_scale=2.0)
+    assert s.family == "mesh vertices" and s.vertex_cloud and not random.vertex_cloud
+    assert _measured_genus(s.vertices, s.faces) == s.genus == random.genus
+    # every vertex is referenced, and the cloud is exactly the vertices
+    assert np.unique(s.faces).size == s.vertices.shape[0]
+    np.testing.assert_array_equal(s.points, s.vertices)
+    assert s.dense and s.rho <= shapes.VERTEX_RHO + 0.02
+    assert s.feature_size == random.feature_size
+    # the target edge length gives about the random variant's number of points
+    assert 0.8 < s.points.shape[0] / random.points.shape[0] < 1.25
+
+
+def test_mesh_vertex_density_change_is_ten_to_one():
+    s = shapes.make_shape("torus_density10_vertices", voxel_scale=2.0)
+    x = s.vertices[s.faces].mean(axis=1)[:, 0]
+    density = []
+    for part in (x <= 0, x > 0):
+        f = s.faces[part]
+        density.append(np.unique(f).size / shapes._areas(s.vertices, f).sum())
+    assert 7 < density[1] / density[0] < 13
+    # the spacing is the sparse half's
+    assert s.spacing == pytest.approx(density[0] ** -0.5, rel=0.05)
