@@ -27,6 +27,16 @@ Usage::
     python benchmarks/bench_autoseeds.py                       # every shape, baseline methods
     python benchmarks/bench_autoseeds.py --shapes multitorus_g3 cgal_eight --prototype
     python benchmarks/bench_autoseeds.py --report              # also rewrite REPORT.md's section
+    python benchmarks/bench_autoseeds.py --family "mesh vertices" --methods poisson --json p.json
+
+Re-running only the lexfilter columns, in shards, and keeping the other methods' rows
+(``benchmarks/results/``: the rows of the runs the report shows; with ``--from-json`` a
+(shape, method) row is taken from the first file that has it)::
+
+    nice python benchmarks/bench_autoseeds.py --methods lexfilter lexfilter+mm \
+        --shapes multitorus_g0 ... --json /tmp/lex1.json          # one shard, and so on
+    python benchmarks/bench_autoseeds.py --from-json /tmp/lex*.json benchmarks/results/*.json \
+        --report                                                  # hand-written notes kept
 """
 
 import argparse
@@ -98,9 +108,9 @@ within a row).
   density variants, whose bands are remeshed at 1/sqrt(w) of it), capped at
   rho <= 0.45, and the truth is the remeshed mesh; every one is dense by the same
   criterion (rho = h / f <= 0.5 with h = sqrt(area / vertices), f as for the random
-  variant). The columns "(dense, mesh vertices)" count the dense rows whose cloud
-  is its truth mesh's vertices (the `*_vertices` shapes; no public mesh here is
-  dense).
+  variant). The summary's p95 columns count the dense rows apart: "(dense, random
+  samples)" and "(dense, mesh vertices)", whose cloud is its truth mesh's vertices
+  (the `*_vertices` shapes; no public mesh here is dense).
 """
 
 
@@ -231,11 +241,12 @@ def _vertex_cloud(row):
 
 
 def summary(rows, methods):
-    """Per method: counts over all shapes, over the dense noise-free ones, and over the
-    dense ones whose points are their truth mesh's vertices."""
+    """Per method: counts over all shapes and over the dense noise-free ones; the p95
+    apart for random samples (chords between samples) and for clouds that are their truth
+    mesh's vertices."""
     out = ["| method | genus correct (all) | genus correct (dense) | watertight | 2-manifold | "
-           "no output | points used ≥ 99 % (noise-free) | median p95 % (dense) | "
-           "p95 ≤ 0.01 % (dense) | genus correct (dense, mesh vertices) | "
+           "no output | points used ≥ 99 % (noise-free) | median p95 % (dense, random samples) | "
+           "p95 ≤ 0.01 % (dense, random samples) | genus correct (dense, mesh vertices) | "
            "p95 ≤ 0.01 % (dense, mesh vertices) | median time s |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for m in methods:
@@ -244,10 +255,10 @@ def summary(rows, methods):
             continue
         ok = [r for r in rs if r["status"] == "ok"]
         dense = [r for r in rs if r["dense"]]
-        dense_ok = [r for r in dense if r["status"] == "ok"]
         clean = [r for r in rs if r["noise"] == 0 and r["outliers"] == 0]
         used = [r for r in clean if r["status"] == "ok" and r.get("points_used") is not None]
-        p95 = [r["p95"] for r in dense_ok]
+        dense_r = [r for r in dense if not _vertex_cloud(r)]
+        p95 = [r["p95"] for r in dense_r if r["status"] == "ok"]
         dense_v = [r for r in dense if _vertex_cloud(r)]
         p95_v = [r["p95"] for r in dense_v if r["status"] == "ok"]
         secs = [r["seconds"] for r in ok if r.get("seconds") is not None]
@@ -259,7 +270,7 @@ def summary(rows, methods):
             f"{sum(r.get('watertight', False) for r in rs)}/{len(rs)} | "
             f"{sum(r.get('manifold', False) for r in rs)}/{len(rs)} | {len(rs) - len(ok)} | "
             f"{used_cell} | {_fmt_pct(float(np.median(p95)) if p95 else None)} | "
-            f"{sum(p <= 1e-4 for p in p95)}/{len(dense)} | "
+            f"{sum(p <= 1e-4 for p in p95)}/{len(dense_r)} | "
             f"{sum(r.get('genus_ok', False) for r in dense_v)}/{len(dense_v)} | "
             f"{sum(p <= 1e-4 for p in p95_v)}/{len(dense_v)} | "
             f"{np.median(secs):.2f} |" if secs else f"| {m} | no result |")

@@ -43,6 +43,7 @@ def test_summary_counts_the_dense_mesh_vertex_clouds():
     cells = [c.strip() for c in line.strip("|").split("|")]
     head = [c.strip() for c in bench.summary(rows, ["lexfilter"]).splitlines()[0].strip("|").split("|")]
     got = dict(zip(head, cells))
-    assert got["p95 ≤ 0.01 % (dense)"] == "3/4"
+    assert got["p95 ≤ 0.01 % (dense, random samples)"] == "1/1"
+    assert got["median p95 % (dense, random samples)"] == "0.001"
     assert got["p95 ≤ 0.01 % (dense, mesh vertices)"] == "2/3"
     assert got["genus correct (dense, mesh vertices)"] == "2/3"
