@@ -435,7 +435,8 @@ def _mesh_vertices(name, mesh_f, designed_genus, n, note, bands=None):
     ms.meshing_remove_unreferenced_vertices()
     genus = _closed_genus(ms, name)
     if genus != designed_genus:
-        raise ValueError(f"{name}: remeshed truth mesh has genus {genus}, built for {designed_genus}")
+        raise ValueError(
+            f"{name}: remeshed truth mesh has genus {genus}, built for {designed_genus}")
     v, f = _mesh_arrays(ms)
     sparse = f if not steps else f[v[f].mean(axis=1)[:, axis] <= steps[0][0]]
     spacing = float(np.sqrt(_areas(v, sparse).sum() / np.unique(sparse).size))

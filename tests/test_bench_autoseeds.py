@@ -39,10 +39,9 @@ def test_summary_counts_the_dense_mesh_vertex_clouds():
             _row("c", "lexfilter", "multi-torus", 1e-5, vertex_cloud=False),
             # written before the key existed: the family says it is a vertex cloud
             _row("pml_x", "lexfilter", "PyMeshLab sample", 1e-16, genus_ok=False)]
-    line = bench.summary(rows, ["lexfilter"]).splitlines()[2]
-    cells = [c.strip() for c in line.strip("|").split("|")]
-    head = [c.strip() for c in bench.summary(rows, ["lexfilter"]).splitlines()[0].strip("|").split("|")]
-    got = dict(zip(head, cells))
+    head, _, line = bench.summary(rows, ["lexfilter"]).splitlines()
+    got = dict(zip([c.strip() for c in head.strip("|").split("|")],
+                   [c.strip() for c in line.strip("|").split("|")]))
     assert got["p95 ≤ 0.01 % (dense, random samples)"] == "1/1"
     assert got["median p95 % (dense, random samples)"] == "0.001"
     assert got["p95 ≤ 0.01 % (dense, mesh vertices)"] == "2/3"
