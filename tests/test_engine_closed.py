@@ -343,3 +343,60 @@ def test_reconstructor_stages_from_the_engine_equal_the_references(name):
     in_input[rec.point_ids] = rec.local_points
     np.testing.assert_array_equal(
         rec.order, _references.triangle_order(in_input, rec.point_ids[ref_tri]))
+
+
+# ---------------------------------------------------------------- oriented faces
+
+_OUTWARD = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])  # face opposite vertex k
+
+
+def reference_oriented_faces(complex_, labels):
+    """ClosedComplex.oriented_faces in NumPy: the triangles whose two sides differ in
+    label, in the triangle order, facing out of the higher label (into the finite
+    tetrahedron when the outside is higher), input rows, smallest index first."""
+    tets = complex_.tetrahedralization()[0]
+    _, edges, opposite, n_tets = complex_.dual_graph()
+    rows = complex_.order()
+    u, v = edges[rows, 0], edges[rows, 1]
+    keep = labels[u] != labels[v]
+    rows, u, v = rows[keep], u[keep], v[keep]
+    outside_higher = (labels[v] > labels[u]) & (v == n_tets)
+    first = (labels[u] > labels[v]) | outside_higher
+    x = np.where(first, u, v)
+    o = np.where(first, opposite[rows, 0], opposite[rows, 1])
+    k = np.argmax(tets[x] == o[:, None], axis=1)
+    faces = np.take_along_axis(tets[x], _OUTWARD[k], axis=1)
+    faces[outside_higher] = faces[outside_higher][:, [0, 2, 1]]
+    faces = complex_.point_ids[faces]
+    shift = np.argmin(faces, axis=1)
+    return np.take_along_axis(faces, (shift[:, None] + np.arange(3)) % 3, axis=1)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_oriented_faces_of_any_labelling_equal_the_reference(seed):
+    """Random labellings, the outside labelled lowest, highest or in between."""
+    rng = np.random.default_rng(seed)
+    c = _engine.ClosedComplex(sphere(1500, seed=seed), threads=1)
+    t = c.tetrahedralization()[0].shape[0]
+    labels = np.r_[rng.integers(0, 3, t), [0, 2, 1, 2][seed]].astype(np.int32)
+    got = c.oriented_faces(labels)
+    assert got.shape[0] > 0
+    np.testing.assert_array_equal(got, reference_oriented_faces(c, labels))
+
+
+def test_oriented_faces_of_the_outside_reverse_the_hull():
+    """The hull between the tetrahedra and the outside, both ways round: the same
+    triangles in the same order, opposite orientations (out of the higher side)."""
+    c = _engine.ClosedComplex(sphere(800, seed=9), threads=1)
+    t = c.tetrahedralization()[0].shape[0]
+    out = c.oriented_faces(np.r_[np.ones(t), [0]].astype(np.int32))
+    into = c.oriented_faces(np.r_[np.zeros(t), [1]].astype(np.int32))
+    assert out.shape[0] > 0
+    np.testing.assert_array_equal(into, out[:, [0, 2, 1]])
+
+
+def test_oriented_faces_of_the_cut_equal_the_reconstruction():
+    c = _engine.ClosedComplex(torus(6000, seed=2), threads=1)
+    r = c.reconstruct(seeds="explicit", inside=np.array([[1.0, 0.0, 0.0]]))
+    labels = np.r_[r["tet_labels"], [0]].astype(np.int32)
+    np.testing.assert_array_equal(c.oriented_faces(labels), r["faces"])

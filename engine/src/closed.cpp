@@ -206,30 +206,91 @@ std::vector<Index> ClosedComplex::locate(const double* xyz, std::size_t k) {
   return out;
 }
 
-std::vector<std::int32_t> ClosedComplex::oriented_faces(const std::int32_t* labels) {
-  State& s = *s_;
-  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
-  const std::vector<Index>& ord = order();
-  const std::vector<Index>& ids = s.prep.point_ids;
-  std::vector<std::int32_t> faces;
-  for (const Index e : ord) {
-    const Index u = s.dual.dual_edges[2 * std::size_t(e)];
-    const Index v = s.dual.dual_edges[2 * std::size_t(e) + 1];
-    if (labels[u] == labels[v]) continue;
-    const bool first = labels[u] > labels[v];
-    const Index x = first ? u : v;  // the higher label: never the infinite vertex (label 0)
-    const Index o = s.dual.opposite[2 * std::size_t(e) + (first ? 0 : 1)];
-    const Index* tet = s.tt.tetrahedra.data() + 4 * std::size_t(x);
+namespace {
+
+// The cut triangles of a labelling (labels differ across the dual edge),
+// each oriented out of its higher-labelled tetrahedron, in two passes that
+// read the big arrays in sequence: the rows of the dual graph in their own
+// order (a tetrahedron's rows are adjacent, so its labels and vertices are
+// near), then the triangle order, which only tests bits of a row bitmap
+// (with running counts: f / 4 bytes, in cache) and gathers the few cut
+// faces. One pass along the order touching rows, labels and tetrahedra at
+// random cost three times as much at 1M points (0.8 s against 0.23 s).
+std::vector<std::int32_t> cut_faces(const ClosedComplex::State& s, const std::vector<Index>& ord,
+                                    const std::int32_t* labels) {
+  const std::size_t f = s.dual.n_triangles();
+  const Index* rows = s.dual.dual_edges.data();
+  const Index* opposite = s.dual.opposite.data();
+  const Index* tets = s.tt.tetrahedra.data();
+  const bool signed_rows = !s.signs.empty();
+  std::vector<std::uint64_t> bits((f + 63) / 64, 0);
+  std::vector<Index> by_row;
+  by_row.reserve(3 * (f / 8 + 16));
+  for (std::size_t e = 0; e < f; ++e) {
+    const Index u = rows[2 * e], v = rows[2 * e + 1];
+    const std::int32_t lu = labels[u], lv = labels[v];
+    if (lu == lv) continue;
+    bits[e >> 6] |= std::uint64_t{1} << (e & 63);
+    // out of the higher label; when that is the outside (v == n_tets, as a
+    // given labelling may have it), into u
+    const bool outside_higher = lv > lu && v == s.dual.n_tets;
+    const bool first = lu > lv || outside_higher;
+    const Index x = first ? u : v;
+    const Index o = opposite[2 * e + (first ? 0 : 1)];
+    const Index* tet = tets + 4 * std::size_t(x);
     int k = 0;
     while (tet[k] != o) ++k;
     Index face[3];
     outward_face(tet, k, face);
-    if (!s.signs.empty() && s.signs[std::size_t(x)] < 0) std::swap(face[1], face[2]);
-    for (Index& a : face) a = ids[std::size_t(a)];
+    const bool negative = signed_rows && s.signs[std::size_t(x)] < 0;
+    if (negative != outside_higher) std::swap(face[1], face[2]);
+    by_row.insert(by_row.end(), face, face + 3);
+  }
+  // rank of a cut row among the cut rows: set bits before its word + in it;
+  // word and count side by side, one cache line per test
+  struct Word {
+    std::uint64_t bits;
+    std::uint64_t before;
+  };
+  std::vector<Word> words(bits.size());
+  std::uint64_t count = 0;
+  for (std::size_t w = 0; w < bits.size(); ++w) {
+    words[w] = {bits[w], count};
+    count += std::uint64_t(__builtin_popcountll(bits[w]));
+  }
+  std::vector<std::uint64_t>().swap(bits);
+  // the cut rows in the triangle order, without a branch per triangle (a
+  // cut is one triangle in seven, at random: the branch would mispredict)
+  std::vector<std::uint32_t> rank_rows(count + 1);
+  std::size_t k = 0;
+  for (const Index e : ord) {
+    const Word& w = words[std::size_t(e) >> 6];
+    const unsigned b = unsigned(e) & 63;
+    const std::uint64_t below = w.bits & ((std::uint64_t{1} << b) - 1);
+    rank_rows[k] = std::uint32_t(w.before + std::uint64_t(__builtin_popcountll(below)));
+    k += (w.bits >> b) & 1;
+  }
+  std::vector<Word>().swap(words);
+  const Index* ids = s.prep.point_ids.data();
+  std::vector<std::int32_t> faces(3 * count);
+  constexpr std::size_t kAhead = 16;  // the rows are at random: their loads ahead
+  for (std::size_t i = 0; i < count; ++i) {
+    if (i + kAhead < count)
+      __builtin_prefetch(by_row.data() + 3 * std::size_t(rank_rows[i + kAhead]));
+    const Index* r = by_row.data() + 3 * std::size_t(rank_rows[i]);
+    Index face[3] = {ids[std::size_t(r[0])], ids[std::size_t(r[1])], ids[std::size_t(r[2])]};
     smallest_first(face);
-    faces.insert(faces.end(), face, face + 3);
+    std::copy(face, face + 3, faces.data() + 3 * i);
   }
   return faces;
+}
+
+}  // namespace
+
+std::vector<std::int32_t> ClosedComplex::oriented_faces(const std::int32_t* labels) {
+  State& s = *s_;
+  const std::lock_guard<std::recursive_mutex> lock(s.mutex);
+  return cut_faces(s, order(), labels);
 }
 
 // ------------------------------------------------------------ one call
