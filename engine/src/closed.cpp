@@ -327,6 +327,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   graph.n_vertices = std::int64_t(t) + 1;
   graph.edges = {s.dual.dual_edges.data(), s.dual.dual_edges.size()};
   graph.order = {ord.data(), ord.size()};
+  graph.order_is_permutation = true;  // the complex's own order
   if (reuse && !s.has_forest)
     s.stage("forest", [&] {
       s.forest.resize(2 * std::min(s.dual.n_triangles(), t));

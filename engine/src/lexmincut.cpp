@@ -75,7 +75,7 @@ void greedy_pass(const OrderedGraph<Index, Rank>& g, PackedDisjointSets& sets, V
   // `order` a permutation: every rank in range, and m distinct ones (one bit
   // per edge, 1.7 MB at 13.5M edges). A pass of its own: fused into the
   // pass below, the bitmap's read-modify-writes slowed it by about 15 %.
-  {
+  if (!g.order_is_permutation) {
     LargeArray<std::uint64_t> seen((um + 63) / 64, 0);
     std::uint64_t* bits = seen.data();
     for (std::int64_t p = 0; p < m; ++p) {

@@ -36,6 +36,9 @@ struct OrderedGraph {
   std::int64_t n_vertices = 0;  // 1 <= n_vertices < 2^31 - 1
   View<Index> edges;            // 2 m entries: edge e = (edges[2e], edges[2e + 1])
   View<Rank> order;             // m entries: a permutation of 0 .. m-1, smallest first
+  // true when `order` is known to be a permutation (the engine's own order):
+  // its check, a pass over the m ranks, is skipped (edges are still checked)
+  bool order_is_permutation = false;
   // the arguments' names, for the error messages
   const char* edges_name = "edges";
   const char* order_name = "order";
