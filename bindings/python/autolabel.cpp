@@ -60,6 +60,10 @@ py::dict auto_label(CArray<double> points, py::object tetrahedra, py::object nei
   d["clusters_voted"] = r.clusters_voted;
   d["vote_iterations"] = r.vote_iterations;
   d["two_sided_share"] = r.two_sided_share;
+  d["noise_mode"] = r.noise_mode;
+  d["enclosed_components"] = r.enclosed_components;
+  d["enclosed_outside_share"] = r.enclosed_outside_share;
+  d["outliers"] = r.outliers;
   py::dict timings;
   for (const auto& [name, seconds] : r.timings) timings[py::str(name)] = seconds;
   d["timings"] = timings;
@@ -84,7 +88,8 @@ Returns a dict: labels (t + 1,) int8 (1 inside, 0 outside; index t is the
 infinite vertex), confidence (t + 1,) float32 in [0, 1], seed (t + 1,) uint8,
 and the counts inside_seeds, outside_seeds, uncertain, island_tets_dropped,
 conflicts, pole_pairs, clusters_voted, vote_iterations, two_sided_share,
-timings (seconds per step).)doc");
+noise_mode, enclosed_components, enclosed_outside_share, outliers (the
+scale-aware check of engine/src/noise_labels.hpp), timings (seconds per step).)doc");
 }
 
 }  // namespace lexfilter_python

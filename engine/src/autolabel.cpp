@@ -17,6 +17,7 @@
 
 #include "lexfilter/errors.hpp"
 #include "lexfilter/threads.hpp"
+#include "noise_labels.hpp"
 #include "parallel.hpp"
 
 namespace lexfilter {
@@ -458,6 +459,10 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
     out.two_sided_share = vertices ? double(two_sided) / double(vertices) : 0.0;
   }
   timer.lap("seeds");
+  // noise wider than the sampling: scale-aware seeds where these contradict
+  // the enclosed big balls (noise_labels.hpp)
+  detail::apply_noise_labels(points, n, tets, nbrs, t, centre, radius, opt.min_confidence,
+                             threads, out);
   return out;
 }
 

@@ -1,0 +1,253 @@
+// Scale-aware seeds for noisy clouds (noise_labels.hpp): k-NN spacing,
+// components of big balls, the band labelling of the noise layer.
+#include "noise_labels.hpp"
+
+#include <CGAL/Orthogonal_k_neighbor_search.h>
+#include <CGAL/Search_traits_3.h>
+#include <CGAL/Search_traits_adapter.h>
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/property_map.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include <boost/iterator/counting_iterator.hpp>
+
+#include "lexfilter/union_find.hpp"
+#include "parallel.hpp"
+
+namespace lexfilter::detail {
+
+namespace {
+
+using Kernel = CGAL::Simple_cartesian<double>;
+using Point = Kernel::Point_3;
+using PointMap = CGAL::Pointer_property_map<Point>::type;
+using Traits = CGAL::Search_traits_adapter<std::size_t, PointMap, CGAL::Search_traits_3<Kernel>>;
+using Search = CGAL::Orthogonal_k_neighbor_search<Traits>;
+using Tree = Search::Tree;
+
+// A kd-tree over some points (indices into `points` are the results).
+class PointTree {
+ public:
+  explicit PointTree(std::vector<Point> points)
+      : points_(std::move(points)),
+        map_(CGAL::make_property_map(points_)),
+        tree_(boost::counting_iterator<std::size_t>(0),
+              boost::counting_iterator<std::size_t>(points_.size()), Tree::Splitter(),
+              Traits(map_)),
+        distance_(map_) {
+    tree_.build();  // before the (concurrent, read-only) queries
+  }
+  std::size_t size() const { return points_.size(); }
+  // the k nearest (index, distance), nearest first
+  template <class F>
+  void nearest(const Point& q, int k, const F& visit) const {
+    Search search(tree_, q, unsigned(std::min<std::size_t>(k, points_.size())), 0.0, true,
+                  distance_);
+    for (const auto& hit : search) visit(hit.first, std::sqrt(hit.second));
+  }
+
+ private:
+  std::vector<Point> points_;
+  PointMap map_;
+  Tree tree_;
+  Search::Distance distance_;
+};
+
+double median_of(std::vector<double>& v) {  // numpy's median (mean of the middle two)
+  if (v.empty()) return 0.0;
+  const std::size_t h = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + h, v.end());
+  const double hi = v[h];
+  if (v.size() % 2) return hi;
+  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + h));
+}
+
+double median4(double a, double b, double c, double d) {
+  double v[4] = {a, b, c, d};
+  std::sort(v, v + 4);
+  return 0.5 * (v[1] + v[2]);
+}
+
+}  // namespace
+
+void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
+                        const Index* nbrs, std::size_t t, const std::vector<double>& centre,
+                        const std::vector<double>& radius, double min_confidence, int threads,
+                        AutoLabels& out, const NoiseLabelOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Index inf = Index(t);
+  std::vector<std::uint8_t> is_vertex(n, 0);
+  for (std::size_t i = 0; i < 4 * t; ++i) is_vertex[tets[i]] = 1;
+  std::vector<std::size_t> vertices;
+  for (std::size_t p = 0; p < n; ++p)
+    if (is_vertex[p]) vertices.push_back(p);
+  if (vertices.size() <= std::size_t(opt.neighbours) + 1) return;
+
+  // 1. k-NN spacing of every vertex, then the inliers' median around it
+  std::vector<Point> pts;
+  pts.reserve(vertices.size());
+  for (std::size_t p : vertices) pts.emplace_back(points[3 * p], points[3 * p + 1], points[3 * p + 2]);
+  const PointTree all(pts);
+  const int k = opt.neighbours;
+  std::vector<double> knn(vertices.size());
+  for_each_index(threads, vertices.size(), [&](std::size_t i) {
+    double last = 0.0;  // the query point itself comes first
+    all.nearest(pts[i], k + 1, [&](std::size_t, double d) { last = d; });
+    knn[i] = last;
+  });
+  std::vector<double> tmp(knn);
+  const double median = median_of(tmp);
+  std::vector<Point> inlier_pts;
+  std::vector<double> inlier_knn;
+  for (std::size_t i = 0; i < vertices.size(); ++i)
+    if (knn[i] <= opt.outlier_ratio * median) {
+      inlier_pts.push_back(pts[i]);
+      inlier_knn.push_back(knn[i]);
+    }
+  if (inlier_pts.size() < std::size_t(k)) return;
+  const PointTree inliers(inlier_pts);
+  std::vector<double> spacing(n, 0.0);
+  std::vector<std::uint8_t> outlier(vertices.size(), 0);
+  for_each_index(threads, vertices.size(), [&](std::size_t i) {
+    double v[64];
+    int m = 0;
+    inliers.nearest(pts[i], std::min(k, 64), [&](std::size_t j, double) { v[m++] = inlier_knn[j]; });
+    std::vector<double> w(v, v + m);
+    spacing[vertices[i]] = median_of(w);
+    outlier[i] = knn[i] > 2.5 * spacing[vertices[i]];
+  });
+  std::int64_t n_outliers = 0;
+  for (auto o : outlier) n_outliers += o;
+
+  // 2. big balls and their components (the outside through the hull)
+  std::vector<double> local(t);
+  std::vector<std::uint8_t> big(t + 1, 0);
+  big[t] = 1;
+  for (std::size_t i = 0; i < t; ++i) {
+    const Index* q = tets + 4 * i;
+    local[i] = median4(spacing[q[0]], spacing[q[1]], spacing[q[2]], spacing[q[3]]);
+    big[i] = std::isfinite(radius[i]) && radius[i] >= opt.big_ratio * local[i];
+  }
+  PackedDisjointSets sets(t + 1);
+  for (std::size_t i = 0; i < t; ++i) {
+    if (!big[i]) continue;
+    for (int f = 0; f < 4; ++f) {
+      const Index j = nbrs[4 * i + f];
+      if (j >= 0 && (std::size_t(j) < i || !big[j])) continue;
+      if (j >= 0) {
+        const double* ci = centre.data() + 3 * i;
+        const double* cj = centre.data() + 3 * std::size_t(j);
+        const double d2 = (ci[0] - cj[0]) * (ci[0] - cj[0]) + (ci[1] - cj[1]) * (ci[1] - cj[1]) +
+                          (ci[2] - cj[2]) * (ci[2] - cj[2]);
+        // the balls meet at a positive angle: Power Crust's "same side"
+        if (!(radius[i] * radius[i] + radius[j] * radius[j] - d2 > 0)) continue;
+      }
+      const std::int32_t a = sets.find(Index(i)), b = sets.find(j >= 0 ? j : inf);
+      if (a != b) sets.link(a, b, -1);
+    }
+  }
+  std::vector<std::int32_t> comp(t + 1);
+  std::vector<std::int64_t> size(t + 1, 0);
+  for (std::size_t i = 0; i <= t; ++i) {
+    comp[i] = sets.find(Index(i));
+    if (big[i]) ++size[comp[i]];
+  }
+  const std::int32_t outside_comp = comp[t];
+  // seeds of the components: 0 none, 1 outside, 2 inside
+  std::vector<std::uint8_t> side(t + 1, 0), counted(t + 1, 0);
+  std::int64_t enclosed = 0, enclosed_out = 0, enclosed_components = 0;
+  for (std::size_t i = 0; i < t; ++i) {
+    if (!big[i]) continue;
+    if (comp[i] == outside_comp) {
+      side[i] = 1;
+    } else if (size[comp[i]] >= opt.min_component) {
+      side[i] = 2;
+      ++enclosed;
+      enclosed_out += out.labels[i] == 0;
+      if (!counted[comp[i]]) {
+        counted[comp[i]] = 1;
+        ++enclosed_components;
+      }
+    }
+  }
+  out.enclosed_components = enclosed_components;
+  out.outliers = n_outliers;
+  out.enclosed_outside_share = enclosed ? double(enclosed_out) / double(enclosed) : 0.0;
+  const auto lap = [&] {
+    out.timings.emplace_back(
+        "noise", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  };
+  std::vector<Point> in_centres, out_centres;
+  std::vector<double> in_radii, out_radii;
+  for (std::size_t i = 0; i < t; ++i) {
+    if (!side[i]) continue;
+    const Point c(centre[3 * i], centre[3 * i + 1], centre[3 * i + 2]);
+    (side[i] == 2 ? in_centres : out_centres).push_back(c);
+    (side[i] == 2 ? in_radii : out_radii).push_back(radius[i]);
+  }
+  if (enclosed == 0 || out.enclosed_outside_share <= opt.max_outside_share ||
+      out_centres.empty()) {
+    lap();
+    return;
+  }
+
+  // 3-4. noise mode: the components' seeds, the band labelling of the rest
+  out.noise_mode = true;
+  const PointTree in_tree(in_centres), out_tree(out_centres);
+  const double no_ball = std::numeric_limits<double>::infinity();
+  for_each_index(threads, t, [&](std::size_t i) {
+    if (side[i]) {
+      out.labels[i] = side[i] == 2 ? 1 : 0;
+      out.confidence[i] = 1.0f;
+      out.seed[i] = 1;
+      return;
+    }
+    const Index* q = tets + 4 * i;
+    double x[3];
+    for (int m = 0; m < 3; ++m)
+      x[m] = 0.25 * (points[3 * std::size_t(q[0]) + m] + points[3 * std::size_t(q[1]) + m] +
+                     points[3 * std::size_t(q[2]) + m] + points[3 * std::size_t(q[3]) + m]);
+    const Point p(x[0], x[1], x[2]);
+    double d_in = no_ball, d_out = no_ball;
+    in_tree.nearest(p, opt.ball_neighbours,
+                    [&](std::size_t j, double d) { d_in = std::min(d_in, d - in_radii[j]); });
+    out_tree.nearest(p, opt.ball_neighbours,
+                     [&](std::size_t j, double d) { d_out = std::min(d_out, d - out_radii[j]); });
+    const double f = d_out - d_in;  // > 0: nearer the inside balls
+    out.labels[i] = f > 0 ? 1 : 0;
+    // confidence min_confidence exactly at the band's edge
+    const double width = opt.band * local[i];
+    const double c = width > 0 ? min_confidence * std::abs(f) / width : 1.0;
+    out.confidence[i] = float(std::min(1.0, c));
+    out.seed[i] = std::abs(f) >= width;
+  });
+  out.inside_seeds = out.outside_seeds = out.uncertain = out.island_tets_dropped = 0;
+  for (std::size_t i = 0; i < t; ++i) {
+    if (!out.seed[i]) ++out.uncertain;
+    else if (out.labels[i]) ++out.inside_seeds;
+    else ++out.outside_seeds;
+  }
+  // points with a seed on each side (the hull counts as an outside seed)
+  std::vector<std::uint8_t> sides(n, 0);
+  for (std::size_t i = 0; i < t; ++i)
+    for (int f = 0; f < 4; ++f)
+      if (nbrs[4 * i + f] < 0)
+        for (int m = 1; m <= 3; ++m) sides[tets[4 * i + ((f + m) & 3)]] |= 1;
+  for (std::size_t i = 0; i < t; ++i) {
+    if (!out.seed[i]) continue;
+    const std::uint8_t bit = out.labels[i] ? 2 : 1;
+    for (int m = 0; m < 4; ++m) sides[tets[4 * i + m]] |= bit;
+  }
+  std::int64_t two_sided = 0;
+  for (std::size_t p : vertices) two_sided += sides[p] == 3;
+  out.two_sided_share = double(two_sided) / double(vertices.size());
+  lap();
+}
+
+}  // namespace lexfilter::detail
