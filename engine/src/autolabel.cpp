@@ -493,7 +493,13 @@ std::string add_labelling_seeds(const double* points, std::size_t n,
   return "inside/outside labelling: " + std::to_string(labels.inside_seeds) + " inside / " +
          std::to_string(labels.outside_seeds) + " outside seed tetrahedra, " +
          std::to_string(labels.uncertain) + " uncertain (of " + std::to_string(t) + "), " +
-         std::to_string(labels.conflicts) + " conflicts";
+         std::to_string(labels.conflicts) + " conflicts" +
+         (labels.noise_mode
+              ? "; noise wider than the sampling: scale-aware seeds (" +
+                    std::to_string(labels.enclosed_components) +
+                    " enclosed components of big balls, " + std::to_string(labels.outliers) +
+                    " outliers)"
+              : std::string());
 }
 
 }  // namespace lexfilter

@@ -80,6 +80,11 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
                         const Index* nbrs, std::size_t t, const std::vector<double>& centre,
                         const std::vector<double>& radius, double min_confidence, int threads,
                         AutoLabels& out, const NoiseLabelOptions& opt) {
+  out.ball_two_sided_share = out.two_sided_share;
+  // a seed on each side of most points: the ball labelling sees the surface
+  // (every noise-free shape of benchmarks/shapes.py: >= 0.52; noise wider
+  // than the sampling: 0.04-0.09); nothing to check, nothing computed
+  if (out.two_sided_share >= opt.max_two_sided_share) return;
   const auto t0 = std::chrono::steady_clock::now();
   const Index inf = Index(t);
   std::vector<std::uint8_t> is_vertex(n, 0);

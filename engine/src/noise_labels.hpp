@@ -23,9 +23,14 @@
 //    where the difference exceeds band x the local spacing, uncertain in
 //    the band between, which the min cut decides.
 //
-// The labels of auto_label are replaced only when they contradict step 3:
-// when they put more than max_outside_share of the enclosed big balls
-// outside (on noise-free clouds they agree with it and nothing changes).
+// The labels of auto_label are replaced only when they fail as they do on
+// noise: they put more than max_outside_share of the enclosed big balls
+// outside AND fewer than max_two_sided_share of the points have a seed on
+// each side (a sampled closed surface: near 1). On noise-free clouds the
+// second never holds and nothing changes: there an "enclosed" component can
+// be an outside pocket (the holes of a porous block, the gap between two
+// legs: big balls that meet the outside's only through smaller ones), which
+// the ball labelling rightly puts outside.
 #pragma once
 
 #include <cstddef>
@@ -40,15 +45,17 @@ struct NoiseLabelOptions {
   double outlier_ratio = 3.0;       // inliers: k-NN distance <= this x the median
   double big_ratio = 1.5;           // big ball: radius >= this x the local spacing
   std::int64_t min_component = 10;  // enclosed components with fewer big balls: not seeds
-  double max_outside_share = 0.9;   // auto_label trusted unless it puts more outside
+  double max_outside_share = 0.5;   // auto_label trusted unless it puts more outside
+  double max_two_sided_share = 0.3; // ... and has a seed on each side of fewer points
   double band = 0.5;                // half-width of the uncertain band, x the spacing
   int ball_neighbours = 16;         // nearest ball centres searched per tetrahedron
 };
 
 // Replaces out's labels, confidence, seeds and counts with the scale-aware
-// ones (and sets out.noise_mode) when auto_label's labels contradict the
-// enclosed big balls; otherwise leaves out unchanged except for the
-// diagnostic counts (enclosed_big_balls). `centre`, `radius`: the
+// ones (and sets out.noise_mode) when auto_label's labels fail as above;
+// otherwise leaves them unchanged. The diagnostics (enclosed_components,
+// enclosed_outside_share, outliers) are computed only when two_sided_share
+// is below max_two_sided_share (else they stay 0: nothing is computed). `centre`, `radius`: the
 // circumscribed balls of auto_label (radius +inf for flat tetrahedra).
 // Deterministic. O((n + t) k log n).
 void apply_noise_labels(const double* points, std::size_t n, const Index* tets,

@@ -37,7 +37,12 @@ class TetrahedronLabels:
         ``island_tets_dropped``, ``conflicts``, ``pole_pairs``,
         ``clusters_voted``, ``vote_iterations``), ``two_sided_share`` (share
         of the vertices with a seed on each side: near 1 on a closed surface,
-        small on an open scan) and ``timings`` (seconds per step).
+        small on an open scan), ``noise_mode`` (the labels are the scale-aware
+        ones of engine/src/noise_labels.hpp: noise wider than the sampling),
+        with ``enclosed_components``, ``enclosed_outside_share``, ``outliers``
+        and ``ball_two_sided_share`` (the ball labelling's share, which
+        decides: these are computed only when it is below 0.3), and
+        ``timings`` (seconds per step).
     """
 
     labels: np.ndarray
@@ -211,6 +216,10 @@ def labelling_seeds(rec, out_tets, normals, min_persistence, persistence):
     message = (f"inside/outside labelling: {n_in} inside / {tets.size - n_in} outside seed "
                f"tetrahedra, {st['uncertain']} uncertain (of {lab.n_tetrahedra}), "
                f"{st['conflicts']} conflicts")
+    if st["noise_mode"]:
+        message += (f"; noise wider than the sampling: scale-aware seeds ("
+                    f"{st['enclosed_components']} enclosed components of big balls, "
+                    f"{st['outliers']} outliers)")
     if why is None:
         return SeedReport("labelling", tets, labels, message=message)
     if chosen:

@@ -77,14 +77,18 @@ struct AutoLabels {
   // points incident to a seed on each side: near 1 for a closed surface,
   // small for an open scan (both sides of a sheet are outside)
   double two_sided_share = 0.0;
-  // scale-aware check (engine/src/noise_labels.hpp): components of big balls
-  // (radius >= 1.5x the local spacing) enclosed by the point cloud, the share
-  // of their balls the labels above put outside, and whether the labels were
-  // replaced by the scale-aware ones (noise wider than the sampling)
+  // scale-aware check (engine/src/noise_labels.hpp), made only when fewer
+  // than 30 % of the points have a seed on each side (else these stay 0):
+  // components of big balls (radius >= 1.5x the local spacing) enclosed by
+  // the point cloud, the share of their balls the ball labelling puts
+  // outside, and whether the labels were replaced by the scale-aware ones
+  // (noise wider than the sampling; then the counts, shares and seeds above
+  // are the new labels')
   std::int64_t enclosed_components = 0;
   double enclosed_outside_share = 0.0;
   std::int64_t outliers = 0;        // points whose k-NN distance is over 2.5x their neighbours'
   bool noise_mode = false;
+  double ball_two_sided_share = 0.0;  // two_sided_share of the ball labelling (before a switch)
   std::vector<std::pair<std::string, double>> timings;  // seconds per step
 };
 

@@ -1,0 +1,101 @@
+"""Scale-aware seeds on noisy clouds (engine/src/noise_labels.hpp, issue 19): noise
+wider than the sample spacing, with and without outliers, gets the right genus
+from ``seeds="auto"`` without the persistence fallback; noise-free clouds keep
+the ball labelling."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import lexfilter
+from lexfilter.reconstruction._autolabel import label_tetrahedra
+from lexfilter.reconstruction._reconstructor import Reconstructor
+
+
+def _torus(n, rng, major=0.6, minor=0.25):
+    """n area-uniform samples of a torus (rejection on the angle around the tube)."""
+    chunks, total = [], 0
+    while total < n:
+        u, v, w = rng.random((3, 2 * n))
+        theta, phi = 2 * np.pi * u, 2 * np.pi * v
+        keep = w < (major + minor * np.cos(phi)) / (major + minor)
+        ring = major + minor * np.cos(phi[keep])
+        chunk = np.c_[ring * np.cos(theta[keep]), ring * np.sin(theta[keep]),
+                      minor * np.sin(phi[keep])]
+        chunks.append(chunk)
+        total += chunk.shape[0]
+    return np.vstack(chunks)[:n]
+
+
+def _sphere(n, rng):
+    p = rng.normal(size=(n, 3))
+    return p / np.linalg.norm(p, axis=1, keepdims=True)
+
+
+def _perturbed(points, rng, noise, outliers):
+    """Gaussian noise (sigma = noise x bounding-box diagonal) and a share of uniform
+    outliers in the box grown by 10 % (as benchmarks/shapes.py)."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    noisy = points + rng.normal(scale=noise * np.linalg.norm(hi - lo), size=points.shape)
+    k = int(round(outliers * points.shape[0] / (1 - outliers)))
+    pad = 0.1 * (hi - lo)
+    return np.vstack([noisy, rng.uniform(lo - pad, hi + pad, size=(k, 3))])
+
+
+def _stats(points):
+    rec = Reconstructor(points, backend="cgal", reuse=False)
+    tt = rec.tetrahedralization
+    return label_tetrahedra(rec.local_points, tt.tetrahedra, tt.neighbors).stats
+
+
+NOISY = [
+    # name, points, genus: sigma 1-2 % of the diagonal, about the sample spacing or more
+    ("torus, 1% noise", lambda rng: _perturbed(_torus(6000, rng), rng, 0.01, 0.0), 1),
+    ("torus, 1% noise, 5% outliers",
+     lambda rng: _perturbed(_torus(6000, rng), rng, 0.01, 0.05), 1),
+    ("sphere, 2% noise, 5% outliers",
+     lambda rng: _perturbed(_sphere(3000, rng), rng, 0.02, 0.05), 0),
+]
+
+
+@pytest.mark.parametrize("name, make, genus", NOISY, ids=[c[0] for c in NOISY])
+def test_noisy_clouds_get_the_genus_from_the_labelling(name, make, genus):
+    points = make(np.random.default_rng(19))
+    stats = _stats(points)
+    # the ball labelling fails as on noise: the enclosed big balls outside, and a seed on
+    # each side of few points
+    assert stats["noise_mode"], stats
+    assert stats["enclosed_outside_share"] > 0.5 and stats["ball_two_sided_share"] < 0.3
+    assert stats["two_sided_share"] > stats["ball_two_sided_share"]
+    assert stats["uncertain"] > 0 and stats["inside_seeds"] > 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # trusted: no unsure-labelling warning
+        r = lexfilter.reconstruct_closed(points, make_manifold=True)
+    assert r.seeds.source == "labelling", r.seeds.message  # not the persistence fallback
+    t = r.topology
+    assert (t.watertight, t.manifold, t.components, t.genus) == (True, True, 1, genus)
+
+
+def test_outliers_are_counted_and_left_off_the_surface():
+    rng = np.random.default_rng(5)
+    clean = _perturbed(_sphere(3000, rng), rng, 0.02, 0.0)
+    far = rng.uniform(-3, 3, size=(200, 3))
+    far = far[np.linalg.norm(far, axis=1) > 1.6][:100]  # well away from the surface
+    points = np.vstack([clean, far])
+    stats = _stats(points)
+    assert stats["outliers"] >= 0.9 * far.shape[0]
+    r = lexfilter.reconstruct_closed(points, make_manifold=True)
+    used = np.unique(r.faces)
+    assert not np.isin(np.arange(clean.shape[0], points.shape[0]), used).any()
+    assert r.topology.genus == 0 and r.topology.components == 1
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.001])
+def test_clean_clouds_keep_the_ball_labelling(noise):
+    rng = np.random.default_rng(7)
+    points = _perturbed(_torus(4000, rng), rng, noise, 0.0)
+    stats = _stats(points)
+    assert not stats["noise_mode"] and stats["ball_two_sided_share"] > 0.9
+    r = lexfilter.reconstruct_closed(points)
+    assert r.seeds.source == "labelling" and r.topology.genus == 1
