@@ -50,31 +50,42 @@ def _stats(points):
 
 
 NOISY = [
-    # name, points, genus: sigma 1-2 % of the diagonal, about the sample spacing or more
-    ("torus, 1% noise", lambda rng: _perturbed(_torus(6000, rng), rng, 0.01, 0.0), 1),
+    # name, points, rng seed, genus: sigma 1-2 % of the diagonal, about the sample spacing
+    ("torus, 1% noise", lambda rng: _perturbed(_torus(6000, rng), rng, 0.01, 0.0), 19, 1),
     ("torus, 1% noise, 5% outliers",
-     lambda rng: _perturbed(_torus(6000, rng), rng, 0.01, 0.05), 1),
+     lambda rng: _perturbed(_torus(6000, rng), rng, 0.01, 0.05), 19, 1),
     ("sphere, 2% noise, 5% outliers",
-     lambda rng: _perturbed(_sphere(3000, rng), rng, 0.02, 0.05), 0),
+     lambda rng: _perturbed(_sphere(3000, rng), rng, 0.02, 0.05), 19, 0),
+    # a draw where the ball labelling keeps the big balls inside and a seed on each side
+    # of 55 % of the points, but puts wrong seeds in the noise layer (genus wrong, not a
+    # 2-manifold even with make_manifold): only the thickness sees the noise
+    ("sphere, 2% noise, 5% outliers, other draw",
+     lambda rng: _perturbed(_sphere(3000, rng), rng, 0.02, 0.05), 0, 0),
 ]
 
 
-@pytest.mark.parametrize("name, make, genus", NOISY, ids=[c[0] for c in NOISY])
-def test_noisy_clouds_get_the_genus_from_the_labelling(name, make, genus):
-    points = make(np.random.default_rng(19))
+@pytest.mark.parametrize("name, make, seed, genus", NOISY, ids=[c[0] for c in NOISY])
+def test_noisy_clouds_get_the_genus_from_the_labelling(name, make, seed, genus):
+    points = make(np.random.default_rng(seed))
     stats = _stats(points)
-    # the ball labelling fails as on noise: the enclosed big balls outside, and a seed on
-    # each side of few points
     assert stats["noise_mode"], stats
-    assert stats["enclosed_outside_share"] > 0.5 and stats["ball_two_sided_share"] < 0.3
-    assert stats["two_sided_share"] > stats["ball_two_sided_share"]
+    assert stats["thickness"] >= 0.5  # the noise layer is as thick as it is wide
     assert stats["uncertain"] > 0 and stats["inside_seeds"] > 0
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # trusted: no unsure-labelling warning
         r = lexfilter.reconstruct_closed(points, make_manifold=True)
     assert r.seeds.source == "labelling", r.seeds.message  # not the persistence fallback
+    assert "scale-aware seeds" in r.seeds.message
     t = r.topology
     assert (t.watertight, t.manifold, t.components, t.genus) == (True, True, 1, genus)
+
+
+def test_the_ball_labelling_fails_on_noise_as_the_switch_expects():
+    # what the switch reads off the ball labelling where the noise is wide
+    rng = np.random.default_rng(19)
+    stats = _stats(_perturbed(_torus(6000, rng), rng, 0.01, 0.0))
+    assert stats["enclosed_outside_share"] > 0.5 and stats["ball_two_sided_share"] < 0.3
+    assert stats["two_sided_share"] > stats["ball_two_sided_share"]
 
 
 def test_outliers_are_counted_and_left_off_the_surface():
@@ -97,5 +108,18 @@ def test_clean_clouds_keep_the_ball_labelling(noise):
     points = _perturbed(_torus(4000, rng), rng, noise, 0.0)
     stats = _stats(points)
     assert not stats["noise_mode"] and stats["ball_two_sided_share"] > 0.9
+    assert stats["thickness"] == 0  # not even computed
     r = lexfilter.reconstruct_closed(points)
     assert r.seeds.source == "labelling" and r.topology.genus == 1
+
+
+def test_scale_aware_labels_do_not_depend_on_the_thread_count():
+    rng = np.random.default_rng(11)
+    points = _perturbed(_sphere(3000, rng), rng, 0.02, 0.05)
+    rec = Reconstructor(points, backend="cgal", reuse=False)
+    tt = rec.tetrahedralization
+    one, two = (label_tetrahedra(rec.local_points, tt.tetrahedra, tt.neighbors, threads=k)
+                for k in (1, 2))
+    assert one.stats["noise_mode"] and two.stats["noise_mode"]
+    assert np.array_equal(one.labels, two.labels) and np.array_equal(one.seed, two.seed)
+    assert np.array_equal(one.confidence, two.confidence)

@@ -61,6 +61,7 @@ py::dict auto_label(CArray<double> points, py::object tetrahedra, py::object nei
   d["vote_iterations"] = r.vote_iterations;
   d["two_sided_share"] = r.two_sided_share;
   d["noise_mode"] = r.noise_mode;
+  d["thickness"] = r.thickness;
   d["enclosed_components"] = r.enclosed_components;
   d["enclosed_outside_share"] = r.enclosed_outside_share;
   d["outliers"] = r.outliers;
@@ -89,7 +90,7 @@ Returns a dict: labels (t + 1,) int8 (1 inside, 0 outside; index t is the
 infinite vertex), confidence (t + 1,) float32 in [0, 1], seed (t + 1,) uint8,
 and the counts inside_seeds, outside_seeds, uncertain, island_tets_dropped,
 conflicts, pole_pairs, clusters_voted, vote_iterations, two_sided_share,
-noise_mode, enclosed_components, enclosed_outside_share, outliers,
+noise_mode, thickness, enclosed_components, enclosed_outside_share, outliers,
 ball_two_sided_share (the
 scale-aware check of engine/src/noise_labels.hpp), timings (seconds per step).)doc");
 }

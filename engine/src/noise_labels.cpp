@@ -15,6 +15,7 @@
 #include <limits>
 #include <vector>
 
+#include <Eigen/Dense>
 #include <boost/iterator/counting_iterator.hpp>
 
 #include "lexfilter/union_find.hpp"
@@ -81,10 +82,10 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
                         const std::vector<double>& radius, double min_confidence, int threads,
                         AutoLabels& out, const NoiseLabelOptions& opt) {
   out.ball_two_sided_share = out.two_sided_share;
-  // a seed on each side of most points: the ball labelling sees the surface
-  // (every noise-free shape of benchmarks/shapes.py: >= 0.52; noise wider
-  // than the sampling: 0.04-0.09); nothing to check, nothing computed
-  if (out.two_sided_share >= opt.max_two_sided_share) return;
+  // a seed on each side of nearly every point: the ball labelling sees the
+  // surface (most noise-free shapes of benchmarks/shapes.py: >= 0.96);
+  // nothing to check, nothing computed
+  if (out.two_sided_share >= opt.check_below_two_sided) return;
   const auto t0 = std::chrono::steady_clock::now();
   const Index inf = Index(t);
   std::vector<std::uint8_t> is_vertex(n, 0);
@@ -100,22 +101,41 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
   for (std::size_t p : vertices) pts.emplace_back(points[3 * p], points[3 * p + 1], points[3 * p + 2]);
   const PointTree all(pts);
   const int k = opt.neighbours;
-  std::vector<double> knn(vertices.size());
+  std::vector<double> knn(vertices.size()), thickness(vertices.size());
   for_each_index(threads, vertices.size(), [&](std::size_t i) {
     double last = 0.0;  // the query point itself comes first
-    all.nearest(pts[i], k + 1, [&](std::size_t, double d) { last = d; });
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+    int m = 0;
+    all.nearest(pts[i], k + 1, [&](std::size_t j, double d) {
+      last = d;
+      const Eigen::Vector3d x(pts[j].x(), pts[j].y(), pts[j].z());
+      sum += x;
+      outer += x * x.transpose();
+      ++m;
+    });
     knn[i] = last;
+    // thickness of the neighbourhood: sqrt(smallest / middle eigenvalue) of
+    // its covariance (centred on its mean), ~0 on a sampled surface
+    const Eigen::Vector3d mean = sum / m;
+    const Eigen::Matrix3d cov = outer / m - mean * mean.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(cov, Eigen::EigenvaluesOnly);
+    const Eigen::Vector3d ev = eig.eigenvalues();  // increasing
+    thickness[i] = ev[1] > 0 ? std::sqrt(std::max(ev[0], 0.0) / ev[1]) : 0.0;
   });
   std::vector<double> tmp(knn);
   const double median = median_of(tmp);
   std::vector<Point> inlier_pts;
-  std::vector<double> inlier_knn;
+  std::vector<double> inlier_knn, inlier_thickness;
   for (std::size_t i = 0; i < vertices.size(); ++i)
     if (knn[i] <= opt.outlier_ratio * median) {
       inlier_pts.push_back(pts[i]);
       inlier_knn.push_back(knn[i]);
+      inlier_thickness.push_back(thickness[i]);
     }
   if (inlier_pts.size() < std::size_t(k)) return;
+  out.thickness = median_of(inlier_thickness);
   const PointTree inliers(inlier_pts);
   std::vector<double> spacing(n, 0.0);
   std::vector<std::uint8_t> outlier(vertices.size(), 0);
@@ -196,8 +216,13 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
     (side[i] == 2 ? in_centres : out_centres).push_back(c);
     (side[i] == 2 ? in_radii : out_radii).push_back(radius[i]);
   }
-  if (enclosed == 0 || out.enclosed_outside_share <= opt.max_outside_share ||
-      out_centres.empty()) {
+  // noise wider than the sampling, seen in the points (a thick layer) or in
+  // the ball labelling's failure (the enclosed big balls outside, few points
+  // with a seed on each side)
+  const bool thick = out.thickness >= opt.min_thickness;
+  const bool balls_fail = out.enclosed_outside_share > opt.max_outside_share &&
+                          out.two_sided_share < opt.max_two_sided_share;
+  if (enclosed == 0 || out_centres.empty() || !(thick || balls_fail)) {
     lap();
     return;
   }

@@ -23,14 +23,21 @@
 //    where the difference exceeds band x the local spacing, uncertain in
 //    the band between, which the min cut decides.
 //
-// The labels of auto_label are replaced only when they fail as they do on
-// noise: they put more than max_outside_share of the enclosed big balls
-// outside AND fewer than max_two_sided_share of the points have a seed on
-// each side (a sampled closed surface: near 1). On noise-free clouds the
-// second never holds and nothing changes: there an "enclosed" component can
-// be an outside pocket (the holes of a porous block, the gap between two
-// legs: big balls that meet the outside's only through smaller ones), which
-// the ball labelling rightly puts outside.
+// The labels of auto_label are replaced only where the noise is wider than
+// the sampling and there are enclosed big balls: when the neighbourhoods of
+// the points are thick (median over the inliers of sqrt(smallest / middle
+// eigenvalue) of the covariance of each point's k + 1 nearest, at least
+// min_thickness: noise-free shapes of benchmarks/shapes.py at most 0.36,
+// sparse ones included; sigma 1-2 % of the diagonal with about one sample
+// per sigma 0.62-0.66; sigma 0.5 %: 0.41, left to the balls), or when the
+// ball labelling fails as it does on noise (more than max_outside_share of
+// the enclosed big balls outside and a seed on each side of fewer than
+// max_two_sided_share of the points). An "enclosed" component of a
+// noise-free cloud can be an outside pocket (the holes of a porous block,
+// the gap between two legs: big balls that meet the outside's only through
+// smaller ones), which the ball labelling rightly puts outside: that is why
+// it is not enough. Nothing is computed when the ball labelling has a seed
+// on each side of nearly every point (check_below_two_sided).
 #pragma once
 
 #include <cstddef>
@@ -45,17 +52,20 @@ struct NoiseLabelOptions {
   double outlier_ratio = 3.0;       // inliers: k-NN distance <= this x the median
   double big_ratio = 1.5;           // big ball: radius >= this x the local spacing
   std::int64_t min_component = 10;  // enclosed components with fewer big balls: not seeds
-  double max_outside_share = 0.5;   // auto_label trusted unless it puts more outside
-  double max_two_sided_share = 0.3; // ... and has a seed on each side of fewer points
+  double check_below_two_sided = 0.9;  // nothing checked when auto_label has a seed on
+                                       // each side of at least this share of the points
+  double min_thickness = 0.5;          // noise: median neighbourhood thickness at least
+  double max_outside_share = 0.5;      // or auto_label puts more of the enclosed big balls
+  double max_two_sided_share = 0.3;    // outside and has a seed on each side of fewer points
   double band = 0.5;                // half-width of the uncertain band, x the spacing
   int ball_neighbours = 16;         // nearest ball centres searched per tetrahedron
 };
 
 // Replaces out's labels, confidence, seeds and counts with the scale-aware
 // ones (and sets out.noise_mode) when auto_label's labels fail as above;
-// otherwise leaves them unchanged. The diagnostics (enclosed_components,
-// enclosed_outside_share, outliers) are computed only when two_sided_share
-// is below max_two_sided_share (else they stay 0: nothing is computed). `centre`, `radius`: the
+// otherwise leaves them unchanged. The diagnostics (thickness,
+// enclosed_components, enclosed_outside_share, outliers) are computed only
+// when two_sided_share is below check_below_two_sided (else they stay 0). `centre`, `radius`: the
 // circumscribed balls of auto_label (radius +inf for flat tetrahedra).
 // Deterministic. O((n + t) k log n).
 void apply_noise_labels(const double* points, std::size_t n, const Index* tets,

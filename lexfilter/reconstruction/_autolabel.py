@@ -39,9 +39,10 @@ class TetrahedronLabels:
         of the vertices with a seed on each side: near 1 on a closed surface,
         small on an open scan), ``noise_mode`` (the labels are the scale-aware
         ones of engine/src/noise_labels.hpp: noise wider than the sampling),
-        with ``enclosed_components``, ``enclosed_outside_share``, ``outliers``
-        and ``ball_two_sided_share`` (the ball labelling's share, which
-        decides: these are computed only when it is below 0.3), and
+        with ``thickness``, ``enclosed_components``,
+        ``enclosed_outside_share``, ``outliers`` and ``ball_two_sided_share``
+        (the ball labelling's share: the others are computed only when it is
+        below 0.9), and
         ``timings`` (seconds per step).
     """
 

@@ -78,12 +78,14 @@ struct AutoLabels {
   // small for an open scan (both sides of a sheet are outside)
   double two_sided_share = 0.0;
   // scale-aware check (engine/src/noise_labels.hpp), made only when fewer
-  // than 30 % of the points have a seed on each side (else these stay 0):
+  // than 90 % of the points have a seed on each side (else these stay 0):
+  // the median thickness of the points' neighbourhoods (noise: >= 0.5),
   // components of big balls (radius >= 1.5x the local spacing) enclosed by
   // the point cloud, the share of their balls the ball labelling puts
   // outside, and whether the labels were replaced by the scale-aware ones
   // (noise wider than the sampling; then the counts, shares and seeds above
   // are the new labels')
+  double thickness = 0.0;
   std::int64_t enclosed_components = 0;
   double enclosed_outside_share = 0.0;
   std::int64_t outliers = 0;        // points whose k-NN distance is over 2.5x their neighbours'
