@@ -27,7 +27,7 @@
 // the sampling and there are enclosed big balls: when the neighbourhoods of
 // the points are thick (median over the inliers of sqrt(smallest / middle
 // eigenvalue) of the covariance of each point's k + 1 nearest, at least
-// min_thickness: noise-free shapes of benchmarks/shapes.py at most 0.36,
+// min_thickness: noise-free shapes of benchmarks/shapes.py at most 0.37,
 // sparse ones included; sigma 1-2 % of the diagonal with about one sample
 // per sigma 0.62-0.66; sigma 0.5 %: 0.41, left to the balls), or when the
 // ball labelling fails as it does on noise (more than max_outside_share of
