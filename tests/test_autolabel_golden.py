@@ -29,7 +29,11 @@ def test_labelling_reproduces_the_frozen_labels(case, threads):
     cid = case["id"]
     points = DATA[f"clouds/{case['cloud']}"]
     normals = DATA[f"{cid}/normals"].astype(np.float64) if case["normals"] else None
-    tets, nbrs, lab = golden.run_case(_engine, points, normals, case["options"], threads)
+    # the frozen labels are the ball labelling's: the scale-aware seeds for noise wider
+    # than the sampling (engine/src/noise_labels.hpp) came later and deliberately replace
+    # them on sphere_noise2_out5 (tests/test_noise_labels.py checks that switch)
+    options = dict(case["options"], noise_labels=False)
+    tets, nbrs, lab = golden.run_case(_engine, points, normals, options, threads)
     # a changed Delaunay makes the frozen labels meaningless: say so rather than compare
     assert golden.triangulation_sha256(tets, nbrs) == case["triangulation_sha256"], (
         f"{cid}: the engine's Delaunay triangulation of this cloud changed")

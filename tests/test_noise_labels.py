@@ -123,3 +123,26 @@ def test_scale_aware_labels_do_not_depend_on_the_thread_count():
     assert one.stats["noise_mode"] and two.stats["noise_mode"]
     assert np.array_equal(one.labels, two.labels) and np.array_equal(one.seed, two.seed)
     assert np.array_equal(one.confidence, two.confidence)
+
+
+def test_the_switch_reads_the_frozen_ball_labelling():
+    # tests/golden/autolabel.npz froze the ball labelling of sphere_noise2_out5 (2 %
+    # noise, 5 % outliers) before this switch: with it on, the labels change there and
+    # the ball labelling's share it read is the frozen one
+    import json
+    import os
+    import sys
+
+    from lexfilter import _engine
+
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "golden"))
+    import make_autolabel_golden as golden
+
+    data = np.load(golden.OUT)
+    case = next(c for c in json.loads(data["cases.json"].tobytes().decode())
+                if c["cloud"] == "sphere_noise2_out5")
+    points = data[f"clouds/{case['cloud']}"]
+    _, _, lab = golden.run_case(_engine, points, None, case["options"], 1)
+    assert lab["noise_mode"]
+    assert lab["ball_two_sided_share"] == case["stats"]["two_sided_share"]
+    assert not np.array_equal(lab["labels"], data[f"{case['id']}/labels"])

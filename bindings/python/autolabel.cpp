@@ -16,7 +16,7 @@ namespace {
 py::dict auto_label(CArray<double> points, py::object tetrahedra, py::object neighbors,
                     py::object normals, double tau, double pole_weight, double min_confidence,
                     double min_island_share, std::int64_t min_island_tets, int max_iterations,
-                    double tolerance, int threads) {
+                    double tolerance, int threads, bool noise_labels) {
   require_shape(points, 3, "points");
   auto [tets, nbrs] = tets_and_neighbors(tetrahedra, neighbors);
   lexfilter::AutoLabelOptions opt;
@@ -39,6 +39,7 @@ py::dict auto_label(CArray<double> points, py::object tetrahedra, py::object nei
   opt.max_iterations = max_iterations;
   opt.tolerance = tolerance;
   opt.threads = threads;
+  opt.noise_labels = noise_labels;
   const auto n = static_cast<std::size_t>(points.shape(0));
   const auto t = static_cast<std::size_t>(tets.shape(0));
   lexfilter::AutoLabels r;
@@ -84,6 +85,7 @@ void bind_autolabel(py::module_& m) {
         py::arg("min_island_tets") = defaults.min_island_tets,
         py::arg("max_iterations") = defaults.max_iterations,
         py::arg("tolerance") = defaults.tolerance, py::arg("threads") = 0,
+        py::arg("noise_labels") = defaults.noise_labels,
         R"doc(Inside/outside labels of the Delaunay tetrahedra (engine autolabel.hpp).
 
 Returns a dict: labels (t + 1,) int8 (1 inside, 0 outside; index t is the

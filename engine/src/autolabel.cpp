@@ -694,8 +694,17 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   timer.lap("seeds");
   // noise wider than the sampling: scale-aware seeds where these contradict
   // the enclosed big balls (noise_labels.hpp)
-  detail::apply_noise_labels(points, n, tets, nbrs, t, centre, radius, opt.min_confidence,
-                             threads, out);
+  const auto ball_of = [&](std::size_t i, double* centre, double* radius) {
+    const Index* q = tets + 4 * i;
+    Ball b;
+    circumsphere(points + 3 * std::size_t(q[0]), points + 3 * std::size_t(q[1]),
+                 points + 3 * std::size_t(q[2]), points + 3 * std::size_t(q[3]), &b);
+    for (int k = 0; k < 3; ++k) centre[k] = b.centre[k];
+    *radius = b.radius;
+  };
+  if (opt.noise_labels)
+    detail::apply_noise_labels(points, n, tets, nbrs, t, ball_of, opt.min_confidence, threads,
+                               out);
   return out;
 }
 

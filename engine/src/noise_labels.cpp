@@ -78,9 +78,10 @@ double median4(double a, double b, double c, double d) {
 }  // namespace
 
 void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
-                        const Index* nbrs, std::size_t t, const std::vector<double>& centre,
-                        const std::vector<double>& radius, double min_confidence, int threads,
-                        AutoLabels& out, const NoiseLabelOptions& opt) {
+                        const Index* nbrs, std::size_t t,
+                        const std::function<void(std::size_t, double*, double*)>& ball,
+                        double min_confidence, int threads, AutoLabels& out,
+                        const NoiseLabelOptions& opt) {
   out.ball_two_sided_share = out.two_sided_share;
   // a seed on each side of nearly every point: the ball labelling sees the
   // surface (most noise-free shapes of benchmarks/shapes.py: >= 0.96);
@@ -151,6 +152,8 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
   for (auto o : outlier) n_outliers += o;
 
   // 2. big balls and their components (the outside through the hull)
+  std::vector<double> centre(3 * t), radius(t);
+  for_each_index(threads, t, [&](std::size_t i) { ball(i, centre.data() + 3 * i, &radius[i]); });
   std::vector<double> local(t);
   std::vector<std::uint8_t> big(t + 1, 0);
   big[t] = 1;

@@ -41,6 +41,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <vector>
 
 #include "lexfilter/autolabel.hpp"
@@ -65,12 +66,14 @@ struct NoiseLabelOptions {
 // ones (and sets out.noise_mode) when auto_label's labels fail as above;
 // otherwise leaves them unchanged. The diagnostics (thickness,
 // enclosed_components, enclosed_outside_share, outliers) are computed only
-// when two_sided_share is below check_below_two_sided (else they stay 0). `centre`, `radius`: the
-// circumscribed balls of auto_label (radius +inf for flat tetrahedra).
-// Deterministic. O((n + t) k log n).
+// when two_sided_share is below check_below_two_sided (else they stay 0).
+// `ball(i, centre, radius)` writes the circumscribed ball of tetrahedron i
+// (auto_label's, radius +inf for a flat one); called for every tetrahedron,
+// concurrently, only past that check. Deterministic. O((n + t) k log n).
 void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
-                        const Index* nbrs, std::size_t t, const std::vector<double>& centre,
-                        const std::vector<double>& radius, double min_confidence, int threads,
-                        AutoLabels& out, const NoiseLabelOptions& options = {});
+                        const Index* nbrs, std::size_t t,
+                        const std::function<void(std::size_t, double*, double*)>& ball,
+                        double min_confidence, int threads, AutoLabels& out,
+                        const NoiseLabelOptions& options = {});
 
 }  // namespace lexfilter::detail

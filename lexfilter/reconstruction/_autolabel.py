@@ -63,7 +63,7 @@ class TetrahedronLabels:
 
 def label_tetrahedra(points, tetrahedra, neighbors, *, normals=None, tau=0.8, pole_weight=0.7,
                      min_confidence=0.5, min_island_share=0.01, min_island_tets=10,
-                     max_iterations=300, tolerance=1e-4, threads=0):
+                     max_iterations=300, tolerance=1e-4, threads=0, noise_labels=True):
     """Inside/outside labels and confidence of the Delaunay tetrahedra of `points`.
 
     Parameters
@@ -91,6 +91,10 @@ def label_tetrahedra(points, tetrahedra, neighbors, *, normals=None, tau=0.8, po
         Conjugate gradients of the vote.
     threads : int
         0: the engine's default.
+    noise_labels : bool
+        Where the noise is wider than the sampling, the scale-aware seeds of
+        engine/src/noise_labels.hpp replace the ball labelling's (False: the
+        ball labelling alone).
 
     Returns
     -------
@@ -116,7 +120,7 @@ def label_tetrahedra(points, tetrahedra, neighbors, *, normals=None, tau=0.8, po
                            min_island_share=float(min_island_share),
                            min_island_tets=int(min_island_tets),
                            max_iterations=int(max_iterations), tolerance=float(tolerance),
-                           threads=int(threads))
+                           threads=int(threads), noise_labels=bool(noise_labels))
     labels, confidence, seed = r.pop("labels"), r.pop("confidence"), r.pop("seed")
     return TetrahedronLabels(labels, confidence, seed.astype(bool), r)
 

@@ -58,6 +58,9 @@ struct AutoLabelOptions {
   // the side of anything still comes from the balls. Zero rows: no hint.
   const double* normals = nullptr;
   int threads = 0;               // see stage_threads; 0 = default
+  // the scale-aware seeds where the noise is wider than the sampling
+  // (engine/src/noise_labels.hpp); false: the ball labelling alone
+  bool noise_labels = true;
 };
 
 struct AutoLabels {
