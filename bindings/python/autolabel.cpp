@@ -16,7 +16,7 @@ namespace {
 py::dict auto_label(CArray<double> points, py::object tetrahedra, py::object neighbors,
                     py::object normals, double tau, double pole_weight, double min_confidence,
                     double min_island_share, std::int64_t min_island_tets, int max_iterations,
-                    double tolerance, int threads) {
+                    double tolerance, int threads, bool noise_labels) {
   require_shape(points, 3, "points");
   auto [tets, nbrs] = tets_and_neighbors(tetrahedra, neighbors);
   lexfilter::AutoLabelOptions opt;
@@ -39,6 +39,7 @@ py::dict auto_label(CArray<double> points, py::object tetrahedra, py::object nei
   opt.max_iterations = max_iterations;
   opt.tolerance = tolerance;
   opt.threads = threads;
+  opt.noise_labels = noise_labels;
   const auto n = static_cast<std::size_t>(points.shape(0));
   const auto t = static_cast<std::size_t>(tets.shape(0));
   lexfilter::AutoLabels r;
@@ -60,6 +61,12 @@ py::dict auto_label(CArray<double> points, py::object tetrahedra, py::object nei
   d["clusters_voted"] = r.clusters_voted;
   d["vote_iterations"] = r.vote_iterations;
   d["two_sided_share"] = r.two_sided_share;
+  d["noise_mode"] = r.noise_mode;
+  d["thickness"] = r.thickness;
+  d["enclosed_components"] = r.enclosed_components;
+  d["enclosed_outside_share"] = r.enclosed_outside_share;
+  d["outliers"] = r.outliers;
+  d["ball_two_sided_share"] = r.ball_two_sided_share;
   py::dict timings;
   for (const auto& [name, seconds] : r.timings) timings[py::str(name)] = seconds;
   d["timings"] = timings;
@@ -78,13 +85,16 @@ void bind_autolabel(py::module_& m) {
         py::arg("min_island_tets") = defaults.min_island_tets,
         py::arg("max_iterations") = defaults.max_iterations,
         py::arg("tolerance") = defaults.tolerance, py::arg("threads") = 0,
+        py::arg("noise_labels") = defaults.noise_labels,
         R"doc(Inside/outside labels of the Delaunay tetrahedra (engine autolabel.hpp).
 
 Returns a dict: labels (t + 1,) int8 (1 inside, 0 outside; index t is the
 infinite vertex), confidence (t + 1,) float32 in [0, 1], seed (t + 1,) uint8,
 and the counts inside_seeds, outside_seeds, uncertain, island_tets_dropped,
 conflicts, pole_pairs, clusters_voted, vote_iterations, two_sided_share,
-timings (seconds per step).)doc");
+noise_mode, thickness, enclosed_components, enclosed_outside_share, outliers,
+ball_two_sided_share (the
+scale-aware check of engine/src/noise_labels.hpp), timings (seconds per step).)doc");
 }
 
 }  // namespace lexfilter_python

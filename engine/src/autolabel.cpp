@@ -27,6 +27,7 @@
 
 #include "lexfilter/errors.hpp"
 #include "lexfilter/threads.hpp"
+#include "noise_labels.hpp"
 #include "parallel.hpp"
 #include "radix_sort.hpp"
 
@@ -691,6 +692,19 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
     out.two_sided_share = vertices ? double(two_sided) / double(vertices) : 0.0;
   }
   timer.lap("seeds");
+  // noise wider than the sampling: scale-aware seeds where these contradict
+  // the enclosed big balls (noise_labels.hpp)
+  const auto ball_of = [&](std::size_t i, double* centre, double* radius) {
+    const Index* q = tets + 4 * i;
+    Ball b;
+    circumsphere(points + 3 * std::size_t(q[0]), points + 3 * std::size_t(q[1]),
+                 points + 3 * std::size_t(q[2]), points + 3 * std::size_t(q[3]), &b);
+    for (int k = 0; k < 3; ++k) centre[k] = b.centre[k];
+    *radius = b.radius;
+  };
+  if (opt.noise_labels)
+    detail::apply_noise_labels(points, n, tets, nbrs, t, ball_of, opt.min_confidence, threads,
+                               out);
   return out;
 }
 
@@ -721,7 +735,13 @@ std::string add_labelling_seeds(const double* points, std::size_t n,
   return "inside/outside labelling: " + std::to_string(labels.inside_seeds) + " inside / " +
          std::to_string(labels.outside_seeds) + " outside seed tetrahedra, " +
          std::to_string(labels.uncertain) + " uncertain (of " + std::to_string(t) + "), " +
-         std::to_string(labels.conflicts) + " conflicts";
+         std::to_string(labels.conflicts) + " conflicts" +
+         (labels.noise_mode
+              ? "; noise wider than the sampling: scale-aware seeds (" +
+                    std::to_string(labels.enclosed_components) +
+                    " enclosed components of big balls, " + std::to_string(labels.outliers) +
+                    " outliers)"
+              : std::string());
 }
 
 }  // namespace lexfilter

@@ -37,7 +37,13 @@ class TetrahedronLabels:
         ``island_tets_dropped``, ``conflicts``, ``pole_pairs``,
         ``clusters_voted``, ``vote_iterations``), ``two_sided_share`` (share
         of the vertices with a seed on each side: near 1 on a closed surface,
-        small on an open scan) and ``timings`` (seconds per step).
+        small on an open scan), ``noise_mode`` (the labels are the scale-aware
+        ones of engine/src/noise_labels.hpp: noise wider than the sampling),
+        with ``thickness``, ``enclosed_components``,
+        ``enclosed_outside_share``, ``outliers`` and ``ball_two_sided_share``
+        (the ball labelling's share: the others are computed only when it is
+        below 0.9), and
+        ``timings`` (seconds per step).
     """
 
     labels: np.ndarray
@@ -57,7 +63,7 @@ class TetrahedronLabels:
 
 def label_tetrahedra(points, tetrahedra, neighbors, *, normals=None, tau=0.8, pole_weight=0.7,
                      min_confidence=0.5, min_island_share=0.01, min_island_tets=10,
-                     max_iterations=300, tolerance=1e-4, threads=0):
+                     max_iterations=300, tolerance=1e-4, threads=0, noise_labels=True):
     """Inside/outside labels and confidence of the Delaunay tetrahedra of `points`.
 
     Parameters
@@ -85,6 +91,10 @@ def label_tetrahedra(points, tetrahedra, neighbors, *, normals=None, tau=0.8, po
         Conjugate gradients of the vote.
     threads : int
         0: the engine's default.
+    noise_labels : bool
+        Where the noise is wider than the sampling, the scale-aware seeds of
+        engine/src/noise_labels.hpp replace the ball labelling's (False: the
+        ball labelling alone).
 
     Returns
     -------
@@ -110,7 +120,7 @@ def label_tetrahedra(points, tetrahedra, neighbors, *, normals=None, tau=0.8, po
                            min_island_share=float(min_island_share),
                            min_island_tets=int(min_island_tets),
                            max_iterations=int(max_iterations), tolerance=float(tolerance),
-                           threads=int(threads))
+                           threads=int(threads), noise_labels=bool(noise_labels))
     labels, confidence, seed = r.pop("labels"), r.pop("confidence"), r.pop("seed")
     return TetrahedronLabels(labels, confidence, seed.astype(bool), r)
 
@@ -211,6 +221,10 @@ def labelling_seeds(rec, out_tets, normals, min_persistence, persistence):
     message = (f"inside/outside labelling: {n_in} inside / {tets.size - n_in} outside seed "
                f"tetrahedra, {st['uncertain']} uncertain (of {lab.n_tetrahedra}), "
                f"{st['conflicts']} conflicts")
+    if st["noise_mode"]:
+        message += (f"; noise wider than the sampling: scale-aware seeds ("
+                    f"{st['enclosed_components']} enclosed components of big balls, "
+                    f"{st['outliers']} outliers)")
     if why is None:
         return SeedReport("labelling", tets, labels, message=message)
     if chosen:

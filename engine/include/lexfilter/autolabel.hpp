@@ -58,6 +58,9 @@ struct AutoLabelOptions {
   // the side of anything still comes from the balls. Zero rows: no hint.
   const double* normals = nullptr;
   int threads = 0;               // see stage_threads; 0 = default
+  // the scale-aware seeds where the noise is wider than the sampling
+  // (engine/src/noise_labels.hpp); false: the ball labelling alone
+  bool noise_labels = true;
 };
 
 struct AutoLabels {
@@ -77,6 +80,20 @@ struct AutoLabels {
   // points incident to a seed on each side: near 1 for a closed surface,
   // small for an open scan (both sides of a sheet are outside)
   double two_sided_share = 0.0;
+  // scale-aware check (engine/src/noise_labels.hpp), made only when fewer
+  // than 90 % of the points have a seed on each side (else these stay 0):
+  // the median thickness of the points' neighbourhoods (noise: >= 0.5),
+  // components of big balls (radius >= 1.5x the local spacing) enclosed by
+  // the point cloud, the share of their balls the ball labelling puts
+  // outside, and whether the labels were replaced by the scale-aware ones
+  // (noise wider than the sampling; then the counts, shares and seeds above
+  // are the new labels')
+  double thickness = 0.0;
+  std::int64_t enclosed_components = 0;
+  double enclosed_outside_share = 0.0;
+  std::int64_t outliers = 0;        // points whose k-NN distance is over 2.5x their neighbours'
+  bool noise_mode = false;
+  double ball_two_sided_share = 0.0;  // two_sided_share of the ball labelling (before a switch)
   std::vector<std::pair<std::string, double>> timings;  // seconds per step
 };
 
