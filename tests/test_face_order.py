@@ -53,6 +53,35 @@ def test_face_order_equals_triangle_order(name, threads):
     np.testing.assert_array_equal(got, _expected(points, tets, nbrs))
 
 
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("name", ["random", "grid", "grid-jitter", "wide-range"])
+def test_face_order_with_ids_is_triangle_order_in_that_numbering(name, threads):
+    # ClosedComplex triangulates renumbered points and passes the input rows as ids:
+    # the codes must then be triangle_order's on the input numbering
+    points = _cloud(name, seed=3)
+    n = points.shape[0]
+    ids = np.random.default_rng(5).permutation(n).astype(np.int32)  # vertex -> input row
+    tets, nbrs = _engine.delaunay_3d(points, threads=1)[:2]
+    tri, _, _, _ = _engine.dual_graph(tets, nbrs)
+    input_points = np.empty_like(points)
+    input_points[ids] = points
+    i, k = np.nonzero((nbrs < 0) | (nbrs > np.arange(len(tets))[:, None]))
+    codes_by_row = 4 * i.astype(np.int64) + k
+    expected = codes_by_row[_engine.triangle_order(input_points, ids[tri], threads=1)]
+    got = _engine._face_order_for_test(points, tets, nbrs, threads=threads, ids=ids)
+    np.testing.assert_array_equal(got, expected)
+    # the renumbering matters (else this test could not tell ids from no ids)
+    if name == "grid":
+        assert not np.array_equal(got, _engine._face_order_for_test(points, tets, nbrs))
+
+
+def test_face_order_rejects_ids_that_are_not_a_permutation():
+    points = _cloud("random", seed=1)[:50]
+    tets, nbrs = _engine.delaunay_3d(points, threads=1)[:2]
+    with pytest.raises(ValueError, match="permutation"):
+        _engine._face_order_for_test(points, tets, nbrs, ids=np.zeros(50, np.int32))
+
+
 def test_face_order_rejects_out_of_range_neighbors():
     points = _cloud("random", seed=1)[:50]
     tets, nbrs = _engine.delaunay_3d(points, threads=1)[:2]

@@ -236,9 +236,9 @@ void bind_closed(py::module_& m) {
   py::class_<Complex>(m, "ClosedComplex", R"doc(The kept stages of one cloud (engine/include/lexfilter/closed.hpp).
 
 ClosedComplex(points (n, 3) float64, threads=0): numbers the points along
-the Morton curve, centres (and scales) them, triangulates on CGAL and builds
-the dual graph; the triangle order, filtration values, voids, locator and
-spanning forest follow on first use. Arrays are in the internal numbering
+the Morton curve, centres (and scales) them and triangulates on CGAL; the
+triangle order, dual graph, filtration values, voids, locator and spanning
+forest follow on first use. Arrays are in the internal numbering
 (point_ids maps internal vertex -> input row) unless said otherwise.)doc")
       .def(py::init(&make_complex), py::arg("points"), py::arg("threads") = 0)
       .def_static("adopt", &adopt, py::arg("points"), py::arg("local"), py::arg("point_ids"),
@@ -270,8 +270,13 @@ spanning forest follow on first use. Arrays are in the internal numbering
         return py::make_tuple(copy_of(t.tetrahedra, {k, 4}), copy_of(t.neighbors, {k, 4}),
                               copy_of(t.vertex_of_point, {py::ssize_t(t.vertex_of_point.size())}));
       }, "(tetrahedra (t, 4), neighbors (t, 4), vertex_of_point (n,)) int32 copies.")
-      .def("dual_graph", [](const Complex& c) {
-        const auto& g = c.dual();
+      .def("dual_graph", [](Complex& c) {
+        const lexfilter::DualGraph* d;
+        {
+          py::gil_scoped_release nogil;
+          d = &c.dual();  // built on first use
+        }
+        const auto& g = *d;
         const auto f = py::ssize_t(g.n_triangles());
         return py::make_tuple(copy_of(g.triangles, {f, 3}), copy_of(g.dual_edges, {f, 2}),
                               copy_of(g.opposite, {f, 2}), g.n_tets);

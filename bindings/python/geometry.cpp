@@ -219,7 +219,8 @@ py::tuple dual_graph(py::object tetrahedra, py::object neighbors, int threads) {
 // face_order (order.hpp) for the tests: the face codes of the closed
 // pipeline, smallest first, to compare with triangle_order on dual_graph
 py::array_t<std::int64_t> face_order_for_test(CArray<double> points, py::object tetrahedra,
-                                              py::object neighbors, int threads) {
+                                              py::object neighbors, int threads,
+                                              py::object ids) {
   require_shape(points, 3, "points");
   auto tets = checked_triangles(tetrahedra, std::size_t(points.shape(0)), 4, "tetrahedra");
   auto nbrs = CArray<std::int32_t>::ensure(neighbors);
@@ -231,10 +232,27 @@ py::array_t<std::int64_t> face_order_for_test(CArray<double> points, py::object 
   for (py::ssize_t i = 0; i < nbrs.size(); ++i)
     if (nbrs.data()[i] < -1 || nbrs.data()[i] >= std::int32_t(t))
       throw py::value_error("`neighbors` has an index out of range [-1, t)");
+  // ids: the vertex numbers the tie rule sees (a permutation of 0 .. n-1)
+  CArray<std::int32_t> id_array;
+  const lexfilter::Index* id_data = nullptr;
+  if (!ids.is_none()) {
+    id_array = CArray<std::int32_t>::ensure(ids);
+    if (!id_array) throw py::error_already_set();
+    const auto n = std::size_t(points.shape(0));
+    if (id_array.ndim() != 1 || std::size_t(id_array.shape(0)) != n)
+      throw py::value_error("`ids` must have one entry per point");
+    std::vector<char> seen(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t v = id_array.data()[i];
+      if (v < 0 || std::size_t(v) >= n || seen[std::size_t(v)]++)
+        throw py::value_error("`ids` must be a permutation of 0 .. n-1");
+    }
+    id_data = id_array.data();
+  }
   std::vector<lexfilter::FaceCode> codes;
   {
     py::gil_scoped_release nogil;
-    codes = lexfilter::face_order(points.data(), tets.data(), nbrs.data(), t, threads);
+    codes = lexfilter::face_order(points.data(), tets.data(), nbrs.data(), t, threads, id_data);
   }
   std::vector<std::int64_t> out(codes.begin(), codes.end());
   return to_numpy(std::move(out), {py::ssize_t(out.size())});
@@ -311,7 +329,9 @@ inputs on idle cores).)doc");
         "(q,) int64 tetrahedron reached by a walk from each start (-1 outside, -2 gave up).");
   m.def("_face_order_for_test", &face_order_for_test, py::arg("points"),
         py::arg("tetrahedra"), py::arg("neighbors"), py::arg("threads") = 1,
-        "face_order (engine/include/lexfilter/order.hpp): face codes 4 i + k, smallest first.");
+        py::arg("ids") = py::none(),
+        "face_order (engine/include/lexfilter/order.hpp): face codes 4 i + k, smallest first; "
+        "ids: the vertex numbers the tie rule sees (None: the vertices).");
   m.def("dual_graph", &dual_graph, py::arg("tetrahedra"), py::arg("neighbors"),
         py::arg("threads") = 1,
         "(triangles, dual_edges, opposite, n_tets) of the tetrahedralisation plus infinity.");

@@ -7,6 +7,12 @@
 // Each stage below is one function of ClosedComplex or one block of
 // reconstruct(), so that clean-ups (make_manifold, insert_skipped_points)
 // slot in between the cut and the output.
+//
+// Memory: the triangles travel as face codes (dual.hpp) from the order to
+// the output of a plain cut; the explicit dual graph ((f, 3) triangles,
+// (f, 2) dual edges and opposite vertices: 56 bytes a triangle) is built
+// only for what walks it (voids, the spanning forest, the clean-ups,
+// oriented_faces of a given labelling).
 #include <algorithm>
 #include <cstdint>
 #include <string>
@@ -53,6 +59,75 @@ void ClosedComplex::State::to_local(const double* q, std::size_t k,
   }
 }
 
+namespace {
+
+// the faces of each tetrahedron that it lists (dual.hpp): towards a larger
+// neighbour or the hull
+std::size_t count_listed_faces(const Index* nbrs, std::size_t t) {
+  std::size_t f = 0;
+  for (std::size_t i = 0; i < t; ++i)
+    for (int k = 0; k < 4; ++k) {
+      const Index j = nbrs[4 * i + k];
+      f += (j < 0 || std::size_t(j) > i);
+    }
+  return f;
+}
+
+}  // namespace
+
+const DualGraph& ClosedComplex::State::graph() {
+  if (!has_dual)
+    stage("dual_graph", [&] {
+      dual = dual_graph(tt.tetrahedra.data(), tt.neighbors.data(), tt.n_tetrahedra(),
+                        stage_threads(threads, tt.n_tetrahedra()));
+      has_dual = true;
+    });
+  return dual;
+}
+
+const std::vector<FaceCode>& ClosedComplex::State::face_codes() {
+  if (!has_codes)
+    stage("order", [&] {
+      // the tie rule compares the caller's indices: point_ids as the vertex numbers
+      codes = face_order(prep.local.data(), tt.tetrahedra.data(), tt.neighbors.data(),
+                         tt.n_tetrahedra(), stage_threads(threads, n_triangles),
+                         prep.point_ids.data());
+      has_codes = true;
+    });
+  return codes;
+}
+
+std::vector<std::int32_t> ClosedComplex::State::faces_of_cut(const FaceCut& cut) const {
+  const Index* tets = tt.tetrahedra.data();
+  const Index* nbrs = tt.neighbors.data();
+  const Index* ids = prep.point_ids.data();
+  std::vector<std::int32_t> faces(3 * cut.codes.size());
+  for (std::size_t i = 0; i < cut.codes.size(); ++i) {
+    const FaceCode c = cut.codes[i];
+    Index x = Index(c >> 2);
+    int k = int(c & 3);
+    bool flip = false;
+    if (!cut.first_larger[i]) {  // the higher label across the face
+      const Index j = nbrs[c];
+      if (j < 0) {
+        flip = true;  // the outside labelled higher (given seeds): face into x
+      } else {
+        // x's face in j: the last match, as dual_graph's opposite vertex
+        k = 3;
+        while (k > 0 && nbrs[4 * std::size_t(j) + k] != x) --k;
+        x = j;
+      }
+    }
+    Index* face = faces.data() + 3 * i;
+    outward_face(tets + 4 * std::size_t(x), k, face);
+    if (!signs.empty() && signs[std::size_t(x)] < 0) flip = !flip;
+    if (flip) std::swap(face[1], face[2]);
+    for (int a = 0; a < 3; ++a) face[a] = ids[std::size_t(face[a])];
+    smallest_first(face);
+  }
+  return faces;
+}
+
 const PointLocator& ClosedComplex::State::point_locator() {
   if (!locator)
     stage("locator", [&] {
@@ -79,10 +154,7 @@ ClosedComplex::ClosedComplex(const double* points, std::size_t n, int threads,
     for (std::size_t i = 0; i < n; ++i)
       if (s.tt.vertex_of_point[i] != Index(i)) s.dropped_rows.push_back(s.prep.point_ids[i]);
     std::sort(s.dropped_rows.begin(), s.dropped_rows.end());
-  });
-  s.stage("dual_graph", [&] {
-    s.dual = dual_graph(s.tt.tetrahedra.data(), s.tt.neighbors.data(), s.tt.n_tetrahedra(),
-                        stage_threads(threads, s.tt.n_tetrahedra()));
+    s.n_triangles = count_listed_faces(s.tt.neighbors.data(), s.tt.n_tetrahedra());
   });
   s.progress = {};
 }
@@ -112,10 +184,10 @@ ClosedComplex::ClosedComplex(const AdoptedTriangulation& a, int threads)
   for (std::size_t i = 0; i < n; ++i)
     if (s.tt.vertex_of_point[i] != Index(i)) s.dropped_rows.push_back(s.prep.point_ids[i]);
   std::sort(s.dropped_rows.begin(), s.dropped_rows.end());
-  s.stage("dual_graph", [&] {
-    s.dual = dual_graph(s.tt.tetrahedra.data(), s.tt.neighbors.data(), t,
-                        stage_threads(threads, t));
-  });
+  // built now: it checks that the neighbours are symmetric (InvalidInputError),
+  // which face_order takes for granted
+  s.graph();
+  s.n_triangles = s.dual.n_triangles();
 }
 
 ClosedComplex::~ClosedComplex() = default;
@@ -123,7 +195,10 @@ ClosedComplex::~ClosedComplex() = default;
 std::size_t ClosedComplex::n_points() const { return s_->prep.point_ids.size(); }
 const PreparedPoints& ClosedComplex::prepared() const { return s_->prep; }
 const Tetrahedralization& ClosedComplex::tetrahedralization() const { return s_->tt; }
-const DualGraph& ClosedComplex::dual() const { return s_->dual; }
+const DualGraph& ClosedComplex::dual() {
+  const std::lock_guard<std::recursive_mutex> lock(s_->mutex);
+  return s_->graph();
+}
 const std::vector<Index>& ClosedComplex::dropped_points() const { return s_->dropped_rows; }
 const std::vector<std::pair<std::string, double>>& ClosedComplex::stage_timings() const {
   return s_->timings;
@@ -132,19 +207,23 @@ const std::vector<std::pair<std::string, double>>& ClosedComplex::stage_timings(
 const std::vector<Index>& ClosedComplex::order() {
   State& s = *s_;
   const std::lock_guard<std::recursive_mutex> lock(s.mutex);
-  if (!s.has_order)
-    s.stage("order", [&] {
-      // in the input numbering: the tie rule compares the caller's indices
-      const std::vector<Index>& ids = s.prep.point_ids;
-      const std::size_t n = ids.size(), f = s.dual.n_triangles();
-      std::vector<double> local(3 * n);
-      for (std::size_t i = 0; i < n; ++i)
-        for (int k = 0; k < 3; ++k) local[3 * std::size_t(ids[i]) + k] = s.prep.local[3 * i + k];
-      std::vector<Index> tri(3 * f);
-      for (std::size_t i = 0; i < 3 * f; ++i) tri[i] = ids[std::size_t(s.dual.triangles[i])];
-      s.order = triangle_order(local.data(), tri.data(), f, stage_threads(s.threads, f));
-      s.has_order = true;
-    });
+  if (!s.has_order) {
+    const std::vector<FaceCode>& codes = s.face_codes();
+    // dual graph row of each code: the tetrahedra list their faces in row order
+    const std::size_t t = s.tt.n_tetrahedra();
+    const Index* nbrs = s.tt.neighbors.data();
+    std::vector<std::uint32_t> row(4 * t);
+    std::uint32_t next = 0;
+    for (std::size_t i = 0; i < t; ++i)
+      for (int k = 0; k < 4; ++k) {
+        const Index j = nbrs[4 * i + k];
+        row[4 * i + k] = next;
+        next += (j < 0 || std::size_t(j) > i);
+      }
+    s.order.resize(codes.size());
+    for (std::size_t r = 0; r < codes.size(); ++r) s.order[r] = Index(row[codes[r]]);
+    s.has_order = true;
+  }
   return s.order;
 }
 
@@ -154,8 +233,8 @@ const std::vector<double>& ClosedComplex::tet_values() {
   if (!s.has_values)
     s.stage("filtration_values", [&] {
       delaunay_radius_values(s.prep.local.data(), s.tt.tetrahedra.data(), s.tt.n_tetrahedra(),
-                             s.dual, s.tet_values, s.triangle_values,
-                             stage_threads(s.threads, s.dual.n_triangles()));
+                             s.graph(), s.tet_values, s.triangle_values,
+                             stage_threads(s.threads, s.n_triangles));
       s.has_values = true;
     });
   return s.tet_values;
@@ -177,7 +256,7 @@ const std::vector<Void>& ClosedComplex::voids(std::size_t top) {
   const std::string name = "voids_" + std::to_string(top);
   s.stage(name.c_str(), [&] {
     found = persistent_voids(s.tt.tetrahedra.data(), s.prep.local.data(), s.tt.n_tetrahedra(),
-                             s.dual, s.tet_values, s.triangle_values, top);
+                             s.graph(), s.tet_values, s.triangle_values, top);
   });
   return s.voids.emplace(top, std::move(found)).first->second;
 }
@@ -187,7 +266,7 @@ std::vector<Index> ClosedComplex::void_members(const Void& v) {
   const std::lock_guard<std::recursive_mutex> lock(s.mutex);
   tet_values();
   if (v.tetrahedron < 0 || std::size_t(v.tetrahedron) >= s.tt.n_tetrahedra() ||
-      v.death_triangle < 0 || std::size_t(v.death_triangle) >= s.dual.n_triangles())
+      v.death_triangle < 0 || std::size_t(v.death_triangle) >= s.n_triangles)
     throw InvalidInputError("the void does not belong to this complex");
   if (!s.members)
     s.members = std::make_unique<VoidMembers>(s.tt.neighbors.data(), s.tt.n_tetrahedra(),
@@ -209,6 +288,7 @@ std::vector<Index> ClosedComplex::locate(const double* xyz, std::size_t k) {
 std::vector<std::int32_t> ClosedComplex::oriented_faces(const std::int32_t* labels) {
   State& s = *s_;
   const std::lock_guard<std::recursive_mutex> lock(s.mutex);
+  s.graph();  // built on first use
   const std::vector<Index>& ord = order();
   const std::vector<Index>& ids = s.prep.point_ids;
   std::vector<std::int32_t> faces;
@@ -247,7 +327,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   ClosedResult result;
   const std::size_t t = s.tt.n_tetrahedra(), n = n_points();
   result.n_tetrahedra = std::int64_t(t);
-  result.n_triangles = std::int64_t(s.dual.n_triangles());
+  result.n_triangles = std::int64_t(s.n_triangles);
   result.dropped_points = s.dropped_rows;
   result.points_dropped = std::int64_t(s.dropped_rows.size());
 
@@ -257,10 +337,22 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   result.seed_message = result.seeds.message;
 
   // the lexicographic cut
-  const std::vector<Index>& ord = order();
   const LabelledSeeds seeds{{result.seeds.tetrahedra.data(), result.seeds.tetrahedra.size()},
                             {result.seeds.labels.data(), result.seeds.labels.size()}};
   std::vector<std::int32_t> labels(t + 1);
+  if (!reuse && !input.make_manifold && !input.insert_skipped_points) {
+    // on the face codes: no dual graph, no (f,) cut mask; the cut comes out
+    // in the order with its sides, the same faces as oriented_faces(labels)
+    const std::vector<FaceCode>& codes = s.face_codes();
+    FaceCut cut;
+    s.stage("cut", [&] {
+      cut = lexicographic_partition_of_faces(s.tt.neighbors.data(), t,
+                                             {codes.data(), codes.size()}, seeds, labels.data());
+    });
+    s.stage("output", [&] { result.faces = s.faces_of_cut(cut); });
+  } else {
+  s.graph();
+  const std::vector<Index>& ord = order();
   std::vector<std::uint8_t> cut(s.dual.n_triangles());
   OrderedGraph<Index, Index> graph;
   graph.n_vertices = std::int64_t(t) + 1;
@@ -306,6 +398,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   }
 
   s.stage("output", [&] { result.faces = oriented_faces(labels.data()); });
+  }
   s.stage("topology", [&] {
     const std::size_t m = result.faces.size() / 3;
     result.topology = surface_topology(result.faces.data(), m);
@@ -321,10 +414,12 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
 
 ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progress) {
   ClosedComplex complex(input.points, input.n_points, input.threads, progress);
+  const std::size_t built = complex.stage_timings().size();
   ClosedResult r = complex.reconstruct(input, false, progress);
   // the construction's stages first
   const auto& all = complex.stage_timings();
-  std::vector<std::pair<std::string, double>> timings(all.begin(), all.begin() + 2);
+  std::vector<std::pair<std::string, double>> timings(all.begin(),
+                                                      all.begin() + std::ptrdiff_t(built));
   timings.insert(timings.end(), r.timings.begin(), r.timings.end());
   r.timings = std::move(timings);
   return r;

@@ -12,6 +12,7 @@
 
 #include "lexfilter/closed.hpp"
 #include "lexfilter/errors.hpp"
+#include "lexfilter/lexmincut.hpp"
 #include "lexfilter/locate.hpp"
 
 namespace lexfilter {
@@ -20,6 +21,11 @@ struct ClosedComplex::State {
   std::vector<double> input_points;  // (n, 3) as given (normal offsets start there)
   PreparedPoints prep;
   Tetrahedralization tt;             // internal numbering, vertex_of_point kept
+  std::size_t n_triangles = 0;       // the Delaunay triangles (dual edges)
+  // built on first use (graph()): the filtration values and voids, the
+  // spanning forest, the clean-ups and oriented_faces read it; the plain
+  // cut runs on the face codes without it (624 bytes a point at 1M)
+  bool has_dual = false;
   DualGraph dual;
   std::vector<std::int8_t> signs;    // empty: every row positively oriented (CGAL)
   std::vector<Index> dropped_rows;   // input rows that are not vertices, ascending
@@ -30,8 +36,10 @@ struct ClosedComplex::State {
   std::recursive_mutex mutex;
   std::vector<std::pair<std::string, double>> timings;
 
+  bool has_codes = false;
+  std::vector<FaceCode> codes;       // the triangles as face codes, smallest first
   bool has_order = false;
-  std::vector<Index> order;
+  std::vector<Index> order;          // the same as dual graph rows (order())
   bool has_values = false;
   std::vector<double> tet_values, triangle_values;
   std::map<std::size_t, std::vector<Void>> voids;
@@ -51,7 +59,12 @@ struct ClosedComplex::State {
     if (progress && !progress(name, 1.0)) throw Error("cancelled");
   }
 
-  Index infinite() const { return dual.n_tets; }
+  Index infinite() const { return Index(tt.n_tetrahedra()); }
+  const DualGraph& graph();                   // the dual graph, built on first use
+  const std::vector<FaceCode>& face_codes();  // the order as face codes (face_order)
+  // the cut triangles oriented out of their higher-labelled side, in input
+  // rows, smallest index first (as ClosedComplex::oriented_faces)
+  std::vector<std::int32_t> faces_of_cut(const FaceCut& cut) const;
   // local coordinates of input-space query points
   void to_local(const double* q, std::size_t k, std::vector<double>& out) const;
   const PointLocator& point_locator();

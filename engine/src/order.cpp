@@ -33,9 +33,9 @@ inline double sqdist(const double* p, Index i, Index j) {
   return s;
 }
 
-// _order._triangle_radii_kernel, expression for expression
-inline void radii(const double* p, Index a, Index b, Index c, double& r_b, double& r_c) {
-  sort3(a, b, c);
+// _order._triangle_radii_kernel, expression for expression, on the
+// vertices a, b, c already in their sorted order
+inline void sorted_radii(const double* p, Index a, Index b, Index c, double& r_b, double& r_c) {
   const double eab = sqdist(p, a, b);
   const double eac = sqdist(p, a, c);
   const double ebc = sqdist(p, b, c);
@@ -51,6 +51,20 @@ inline void radii(const double* p, Index a, Index b, Index c, double& r_b, doubl
   // right or obtuse (or flat): ball on the longest edge
   r_b = (2.0 * longest >= eab + eac + ebc || !std::isfinite(rc)) ? std::sqrt(longest) * 0.5 : rc;
   r_c = rc;
+}
+
+inline void radii(const double* p, Index a, Index b, Index c, double& r_b, double& r_c) {
+  sort3(a, b, c);
+  sorted_radii(p, a, b, c, r_b, r_c);
+}
+
+// sorts the vertices a, b, c by their numbers ids[.] (the vertices
+// themselves when ids is null): the order the arithmetic and the tie rule use
+inline void sort3_by(const Index* ids, Index& a, Index& b, Index& c) {
+  if (!ids) return sort3(a, b, c);
+  if (ids[a] > ids[b]) std::swap(a, b);
+  if (ids[b] > ids[c]) std::swap(b, c);
+  if (ids[a] > ids[b]) std::swap(a, b);
 }
 
 
@@ -195,8 +209,9 @@ namespace {
 // One triangle of a run of equal radix keys, with what the §1 comparison reads.
 struct TieEntry {
   double r_b, r_c;
-  Index a, b, c;  // sorted vertex triple
+  Index a, b, c;  // sorted vertex triple (in the tie numbering)
   FaceCode code;
+  Index va, vb, vc;  // the same vertices as the points index them
 };
 
 inline bool tie_before(const TieEntry& x, const TieEntry& y) {
@@ -243,7 +258,7 @@ void radix_sort_high32(std::vector<std::uint64_t>& words) {
 }  // namespace
 
 std::vector<FaceCode> face_order(const double* points, const Index* tets, const Index* nbrs,
-                                 std::size_t t, int threads) {
+                                 std::size_t t, int threads, const Index* ids) {
   if (t >= kMaxFaceCodeTets)
     throw InvalidInputError("the triangulation has " + std::to_string(t) +
                             " tetrahedra; the closed pipeline supports at most 2**30 - 1");
@@ -275,8 +290,9 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
       if (!listed(i, k)) continue;
       Index v[3];
       face_vertices(tets, FaceCode(4 * i + k), v);
+      sort3_by(ids, v[0], v[1], v[2]);
       double rb, rc;
-      radii(points, v[0], v[1], v[2], rb, rc);
+      sorted_radii(points, v[0], v[1], v[2], rb, rc);
       std::memcpy(&words[e++], &rb, sizeof rb);
     }
   });
@@ -331,20 +347,23 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
       TieEntry& x = entries[j];
       Index v[3];
       face_vertices(tets, x.code, v);
-      sort3(v[0], v[1], v[2]);
-      x.a = v[0];
-      x.b = v[1];
-      x.c = v[2];
+      sort3_by(ids, v[0], v[1], v[2]);
+      x.va = v[0];
+      x.vb = v[1];
+      x.vc = v[2];
+      x.a = ids ? ids[v[0]] : v[0];
+      x.b = ids ? ids[v[1]] : v[1];
+      x.c = ids ? ids[v[2]] : v[2];
     }
     for (std::size_t j = 0; j < k; ++j) {
       if (j + kAheadTies < k) {
         const TieEntry& y = entries[j + kAheadTies];
-        __builtin_prefetch(points + 3 * std::size_t(y.a));
-        __builtin_prefetch(points + 3 * std::size_t(y.b));
-        __builtin_prefetch(points + 3 * std::size_t(y.c));
+        __builtin_prefetch(points + 3 * std::size_t(y.va));
+        __builtin_prefetch(points + 3 * std::size_t(y.vb));
+        __builtin_prefetch(points + 3 * std::size_t(y.vc));
       }
       TieEntry& x = entries[j];
-      radii(points, x.a, x.b, x.c, x.r_b, x.r_c);
+      sorted_radii(points, x.va, x.vb, x.vc, x.r_b, x.r_c);
     }
     TieEntry* e = entries.data();
     for (std::size_t r = r0; r < r1; ++r) {

@@ -302,8 +302,7 @@ class Reconstructor:
                 self._report("delaunay", None)
                 complex_ = _engine.ClosedComplex(self.points)
                 stages = dict(complex_.stage_timings())
-                for name in ("delaunay", "dual_graph"):  # what the engine built
-                    self.timings[name] = stages[name]
+                self.timings["delaunay"] = stages["delaunay"]  # what the engine built
                 self._report("delaunay", stages["delaunay"])
                 n_dropped = complex_.dropped_points.size
                 if n_dropped:  # as lexfilter.geometry.delaunay_3d warns
@@ -349,10 +348,11 @@ class Reconstructor:
             if _fits_engine(t.tetrahedra.shape[0], self.n_points):  # C++, same arrays
                 return engine_dual_graph(t.tetrahedra, t.neighbors)
             return delaunay_dual_graph(t.tetrahedra, t.neighbors, check=False)  # ours: symmetric
-        if ((self.backend == "cgal" or "engine" in self._cache)
-                and "dual_graph" not in self._cache):
-            self.engine  # noqa: B018 - the engine built (and timed and reported) it
-            self._cache.setdefault("dual_graph", build())
+        if self.backend == "cgal":  # the engine builds it on first use
+            self.engine  # noqa: B018 - the Delaunay stage, timed on its own
+            return self._stage("dual_graph", build)
+        if "engine" in self._cache and "dual_graph" not in self._cache:
+            self._cache.setdefault("dual_graph", build())  # built (and timed) by the adoption
         return self._stage("dual_graph", build, ("tetrahedralization",))
 
     @property

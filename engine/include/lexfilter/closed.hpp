@@ -126,9 +126,10 @@ struct AdoptedTriangulation {
   const std::int8_t* signs = nullptr;      // (t,) +1 / -1 row orientation; nullptr: all +1
 };
 
-// The stages of one cloud, computed on first use and kept: Delaunay and the
-// dual graph at construction, then the triangle order, filtration values,
-// voids, point locator and (with reuse) the maximum spanning forest.
+// The stages of one cloud, computed on first use and kept: Delaunay at
+// construction, then the triangle order, the dual graph (what walks it asks
+// for it: voids, reuse, clean-ups), filtration values, voids, point locator
+// and (with reuse) the maximum spanning forest.
 // Calls from several threads are serialised (one runs at a time).
 class ClosedComplex {
  public:
@@ -136,7 +137,8 @@ class ClosedComplex {
   // them (spatial.hpp), triangulates. threads: 0 = the engine's default.
   ClosedComplex(const double* points, std::size_t n, int threads = 0,
                 const Progress& progress = {});
-  // Adopts a triangulation (copied); the dual graph is built here.
+  // Adopts a triangulation (copied); the dual graph is built here (it
+  // checks the neighbours).
   ClosedComplex(const AdoptedTriangulation& adopted, int threads = 0);
   ~ClosedComplex();
   ClosedComplex(const ClosedComplex&) = delete;
@@ -145,7 +147,7 @@ class ClosedComplex {
   std::size_t n_points() const;
   const PreparedPoints& prepared() const;
   const Tetrahedralization& tetrahedralization() const;  // internal numbering
-  const DualGraph& dual() const;
+  const DualGraph& dual();                      // built on first use
   const std::vector<Index>& dropped_points() const;  // input rows, ascending
   const std::vector<Index>& order();            // triangles, smallest first
   const std::vector<double>& tet_values();      // filtration (voids.hpp)

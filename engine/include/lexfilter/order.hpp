@@ -51,7 +51,14 @@ std::vector<Index> triangle_order(const double* points, const Index* triangles, 
 // triangle at the peak. Any thread count gives the same codes.
 // Precondition: n_tets < kMaxFaceCodeTets (InvalidInputError otherwise),
 // neighbors as delaunay_3d returns them (symmetric, -1 on the hull).
+//
+// ids (n entries, a permutation, or null for the identity): the numbers the
+// tie rule and the radii arithmetic see for the vertices, the points staying
+// indexed by vertex. ClosedComplex triangulates in the Morton numbering and
+// passes its point_ids, so that the order is triangle_order's on the input
+// numbering (the caller's rows decide ties, as in lexfilter.Reconstructor).
 std::vector<FaceCode> face_order(const double* points, const Index* tetrahedra,
-                                 const Index* neighbors, std::size_t n_tets, int threads = 1);
+                                 const Index* neighbors, std::size_t n_tets, int threads = 1,
+                                 const Index* ids = nullptr);
 
 }  // namespace lexfilter
