@@ -75,6 +75,21 @@ def test_face_order_with_ids_is_triangle_order_in_that_numbering(name, threads):
         assert not np.array_equal(got, _engine._face_order_for_test(points, tets, nbrs))
 
 
+def test_face_order_large_cloud_any_thread_count():
+    # enough triangles (about 400k) for the parallel scatter (chunks of
+    # 2**16 words and more) and for buckets radix-sorted rather than std::sort-ed
+    rng = np.random.default_rng(11)
+    p = rng.standard_normal((30000, 3))
+    p /= np.linalg.norm(p, axis=1, keepdims=True)
+    p *= 1 + 0.01 * rng.standard_normal((30000, 1))
+    tets, nbrs = _engine.delaunay_3d(p, threads=1)[:2]
+    expected = _expected(p, tets, nbrs)
+    assert expected.shape[0] > 2**18
+    for threads in (1, 2, 3):
+        got = _engine._face_order_for_test(p, tets, nbrs, threads=threads)
+        np.testing.assert_array_equal(got, expected)
+
+
 def test_face_order_rejects_ids_that_are_not_a_permutation():
     points = _cloud("random", seed=1)[:50]
     tets, nbrs = _engine.delaunay_3d(points, threads=1)[:2]

@@ -206,6 +206,25 @@ std::vector<Index> triangle_order(const double* points, const Index* triangles, 
 
 namespace {
 
+// R_B alone of the triangle a, b, c (already in their sorted order): the
+// value sorted_radii gives, bit for bit, without R_C's square root and
+// division for a right or obtuse triangle (its ball is on the longest edge)
+inline double sorted_rb(const double* p, Index a, Index b, Index c) {
+  const double eab = sqdist(p, a, b);
+  const double eac = sqdist(p, a, c);
+  const double ebc = sqdist(p, b, c);
+  const double longest = std::max(std::max(eab, eac), ebc);
+  if (2.0 * longest >= eab + eac + ebc) return std::sqrt(longest) * 0.5;
+  double uv = 0.0;
+  for (int k = 0; k < 3; ++k)
+    uv += (p[3 * std::size_t(b) + k] - p[3 * std::size_t(a) + k]) *
+          (p[3 * std::size_t(c) + k] - p[3 * std::size_t(a) + k]);
+  const double cross2 = eab * eac - uv * uv;
+  const double rc = cross2 > 0.0 ? std::sqrt(eab * eac * ebc / cross2) * 0.5
+                                 : std::numeric_limits<double>::infinity();
+  return std::isfinite(rc) ? rc : std::sqrt(longest) * 0.5;
+}
+
 // One triangle of a run of equal radix keys, with what the §1 comparison reads.
 struct TieEntry {
   double r_b, r_c;
@@ -223,35 +242,135 @@ inline bool tie_before(const TieEntry& x, const TieEntry& y) {
   return x.code < y.code;  // codes ascend as dual_graph's rows
 }
 
-// LSD radix sort of 64-bit words by their high 32 bits, 11 bits a pass (a
-// pass whose digit is the same for every word is skipped). Stable.
-void radix_sort_high32(std::vector<std::uint64_t>& words) {
-  constexpr int kBits = 11;
-  constexpr std::size_t kBuckets = std::size_t(1) << kBits;
-  constexpr int kPasses = 3;  // bits 32-42, 43-53, 54-63
+// Words are (key << 32 | code). Sorting them as integers puts the keys in
+// order and equal keys in code order, the order of a stable sort by key.
+// The top 11 key bits split the words into buckets (one scatter pass over
+// the whole array); each bucket is then sorted on the 21 bits left while it
+// is in cache, and its runs of equal keys by the exact comparison. Buckets
+// are independent: threads take whole buckets, so any thread count gives the
+// same words.
+constexpr int kTopShift = 32 + 21;
+constexpr std::size_t kTopBuckets = std::size_t(1) << 11;
+
+// Stable scatter of `words` into `out` by the top digit; bucket b then
+// spans [first[b], first[b + 1]). Per-chunk counts: chunks scatter in
+// parallel into disjoint slots, the result is that of one chunk.
+void scatter_by_top_digit(int threads, const std::vector<std::uint64_t>& words,
+                          std::vector<std::uint64_t>& out, std::vector<std::size_t>& first) {
   const std::size_t m = words.size();
-  if (m < 2) return;
-  std::vector<std::size_t> count(kPasses * kBuckets, 0);
-  for (std::size_t i = 0; i < m; ++i) {
-    const std::uint64_t w = words[i] >> 32;
-    for (int p = 0; p < kPasses; ++p) ++count[p * kBuckets + ((w >> (p * kBits)) & (kBuckets - 1))];
-  }
-  std::vector<std::uint64_t> other;
-  for (int p = 0; p < kPasses; ++p) {
-    const int shift = 32 + p * kBits;
-    std::size_t* c = count.data() + p * kBuckets;
-    if (c[(words[0] >> shift) & (kBuckets - 1)] == m) continue;  // one digit
-    if (other.empty()) other.resize(m);
-    std::size_t sum = 0;
-    for (std::size_t b = 0; b < kBuckets; ++b) {
-      const std::size_t k = c[b];
-      c[b] = sum;
+  const std::size_t chunks = threads > 1 && m > (std::size_t(1) << 16) ? 4 * std::size_t(threads) : 1;
+  std::vector<std::size_t> count(chunks * kTopBuckets, 0);
+  auto range = [&](std::size_t c) { return std::make_pair(c * m / chunks, (c + 1) * m / chunks); };
+  detail::for_each_index(threads, chunks, [&](std::size_t c) {
+    std::size_t* h = count.data() + c * kTopBuckets;
+    const auto [lo, hi] = range(c);
+    for (std::size_t i = lo; i < hi; ++i) ++h[words[i] >> kTopShift];
+  }, 1);
+  first.assign(kTopBuckets + 1, 0);
+  std::size_t sum = 0;
+  for (std::size_t b = 0; b < kTopBuckets; ++b) {
+    first[b] = sum;
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const std::size_t k = count[c * kTopBuckets + b];
+      count[c * kTopBuckets + b] = sum;
       sum += k;
     }
-    const std::uint64_t* src = words.data();
-    std::uint64_t* dst = other.data();
-    for (std::size_t i = 0; i < m; ++i) dst[c[(src[i] >> shift) & (kBuckets - 1)]++] = src[i];
-    words.swap(other);
+  }
+  first[kTopBuckets] = sum;
+  detail::for_each_index(threads, chunks, [&](std::size_t c) {
+    std::size_t* at = count.data() + c * kTopBuckets;
+    const auto [lo, hi] = range(c);
+    for (std::size_t i = lo; i < hi; ++i) out[at[words[i] >> kTopShift]++] = words[i];
+  }, 1);
+}
+
+// Sorts w[0, k) (one bucket: equal top digits) as integers; scratch holds k.
+void sort_bucket(std::uint64_t* w, std::uint64_t* scratch, std::size_t k) {
+  if (k < 256) {
+    std::sort(w, w + k);
+    return;
+  }
+  // LSD on key bits 0-10 then 11-20 (the code bits below are already in
+  // order: the bucket came stably from code order)
+  std::size_t lo_count[2048] = {}, hi_count[1024] = {};
+  for (std::size_t i = 0; i < k; ++i) {
+    ++lo_count[(w[i] >> 32) & 2047];
+    ++hi_count[(w[i] >> 43) & 1023];
+  }
+  std::size_t sum = 0;
+  for (std::size_t& c : lo_count) {
+    const std::size_t x = c;
+    c = sum;
+    sum += x;
+  }
+  sum = 0;
+  for (std::size_t& c : hi_count) {
+    const std::size_t x = c;
+    c = sum;
+    sum += x;
+  }
+  for (std::size_t i = 0; i < k; ++i) scratch[lo_count[(w[i] >> 32) & 2047]++] = w[i];
+  for (std::size_t i = 0; i < k; ++i) w[hi_count[(scratch[i] >> 43) & 1023]++] = scratch[i];
+}
+
+// Sorts every run of equal keys of w[0, k) by the exact §1 comparison.
+// The codes of a run are scattered (sorted by radius), so the tetrahedra
+// then their points are fetched in two streams with prefetches ahead.
+void break_ties(std::uint64_t* w, std::size_t k, const double* points, const Index* tets,
+                const Index* ids, std::vector<TieEntry>& entries) {
+  constexpr std::size_t kAheadTies = 16;
+  entries.clear();
+  for (std::size_t lo = 0; lo < k;) {
+    const std::uint64_t key = w[lo] >> 32;
+    std::size_t hi = lo + 1;
+    while (hi < k && (w[hi] >> 32) == key) ++hi;
+    if (hi - lo > 1)
+      for (std::size_t i = lo; i < hi; ++i) {
+        TieEntry x;
+        x.code = FaceCode(w[i]);
+        entries.push_back(x);
+      }
+    lo = hi;
+  }
+  const std::size_t n = entries.size();
+  if (n == 0) return;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (j + kAheadTies < n)
+      __builtin_prefetch(tets + 4 * std::size_t(entries[j + kAheadTies].code >> 2));
+    TieEntry& x = entries[j];
+    Index v[3];
+    face_vertices(tets, x.code, v);
+    x.va = v[0];
+    x.vb = v[1];
+    x.vc = v[2];
+  }
+  for (std::size_t j = 0; j < n; ++j) {
+    if (j + kAheadTies < n) {
+      const TieEntry& y = entries[j + kAheadTies];
+      for (const Index v : {y.va, y.vb, y.vc}) {
+        __builtin_prefetch(points + 3 * std::size_t(v));
+        if (ids) __builtin_prefetch(ids + v);
+      }
+    }
+    TieEntry& x = entries[j];
+    sort3_by(ids, x.va, x.vb, x.vc);
+    x.a = ids ? ids[x.va] : x.va;
+    x.b = ids ? ids[x.vb] : x.vb;
+    x.c = ids ? ids[x.vc] : x.vc;
+    sorted_radii(points, x.va, x.vb, x.vc, x.r_b, x.r_c);
+  }
+  // the runs again, in the same order as collected
+  TieEntry* e = entries.data();
+  for (std::size_t lo = 0; lo < k;) {
+    const std::uint64_t key = w[lo] >> 32;
+    std::size_t hi = lo + 1;
+    while (hi < k && (w[hi] >> 32) == key) ++hi;
+    if (hi - lo > 1) {
+      std::sort(e, e + (hi - lo), tie_before);
+      for (std::size_t i = lo; i < hi; ++i, ++e)
+        w[i] = (w[i] & ~std::uint64_t(0xFFFFFFFFu)) | e->code;
+    }
+    lo = hi;
   }
 }
 
@@ -280,7 +399,7 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
   const std::size_t m = start[t];
   // R_B's bits first (R_B >= 0: its IEEE bits order as the values do)
   std::vector<std::uint64_t> words(m);
-  constexpr std::size_t kAheadTets = 8;  // vertex indices are random: prefetch their points
+  constexpr std::size_t kAheadTets = 8;  // prefetch the points of tetrahedra ahead
   detail::for_each_index(threads, t, [&](std::size_t i) {
     if (i + kAheadTets < t)
       for (int k = 0; k < 4; ++k)
@@ -291,8 +410,7 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
       Index v[3];
       face_vertices(tets, FaceCode(4 * i + k), v);
       sort3_by(ids, v[0], v[1], v[2]);
-      double rb, rc;
-      sorted_radii(points, v[0], v[1], v[2], rb, rc);
+      const double rb = sorted_rb(points, v[0], v[1], v[2]);
       std::memcpy(&words[e++], &rb, sizeof rb);
     }
   });
@@ -311,70 +429,21 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     }
   });
   std::vector<std::uint32_t>().swap(start);
-  radix_sort_high32(words);
-  // runs of equal keys (R_B equal, or too close for the key to tell apart)
-  // by the exact §1 comparison
-  std::vector<std::uint32_t> runs;  // (first, end) of every run longer than one
-  for (std::size_t lo_i = 0; lo_i < m;) {
-    const std::uint64_t key = words[lo_i] >> 32;
-    std::size_t hi_i = lo_i + 1;
-    while (hi_i < m && (words[hi_i] >> 32) == key) ++hi_i;
-    if (hi_i - lo_i > 1) {
-      runs.push_back(std::uint32_t(lo_i));
-      runs.push_back(std::uint32_t(hi_i));
-    }
-    lo_i = hi_i;
-  }
-  // In blocks of runs: the codes of a block are random (sorted by radius),
-  // so their tetrahedra then their points are fetched in two streams with
-  // prefetches ahead (independent misses overlap), then each run is sorted.
-  constexpr std::size_t kBlockRuns = 1024, kAheadTies = 16;
-  const std::size_t n_runs = runs.size() / 2;
-  const std::size_t n_blocks = (n_runs + kBlockRuns - 1) / kBlockRuns;
-  detail::for_each_index(threads, n_blocks, [&](std::size_t block) {
-    const std::size_t r0 = block * kBlockRuns, r1 = std::min(n_runs, r0 + kBlockRuns);
+  std::vector<std::uint64_t> sorted(m);
+  std::vector<std::size_t> first;
+  scatter_by_top_digit(threads, words, sorted, first);
+  // buckets: sorted in cache (words as scratch), then their runs of equal
+  // keys (R_B equal, or too close for the key) by the exact §1 comparison
+  detail::for_each_index(threads, kTopBuckets, [&](std::size_t b) {
+    const std::size_t k = first[b + 1] - first[b];
+    if (k == 0) return;
+    sort_bucket(sorted.data() + first[b], words.data() + first[b], k);
     std::vector<TieEntry> entries;
-    entries.reserve(4 * (r1 - r0));
-    for (std::size_t r = r0; r < r1; ++r)
-      for (std::size_t i = runs[2 * r]; i < runs[2 * r + 1]; ++i) {
-        TieEntry x;
-        x.code = FaceCode(words[i]);
-        entries.push_back(x);
-      }
-    const std::size_t k = entries.size();
-    for (std::size_t j = 0; j < k; ++j) {
-      if (j + kAheadTies < k) __builtin_prefetch(tets + 4 * std::size_t(entries[j + kAheadTies].code >> 2));
-      TieEntry& x = entries[j];
-      Index v[3];
-      face_vertices(tets, x.code, v);
-      sort3_by(ids, v[0], v[1], v[2]);
-      x.va = v[0];
-      x.vb = v[1];
-      x.vc = v[2];
-      x.a = ids ? ids[v[0]] : v[0];
-      x.b = ids ? ids[v[1]] : v[1];
-      x.c = ids ? ids[v[2]] : v[2];
-    }
-    for (std::size_t j = 0; j < k; ++j) {
-      if (j + kAheadTies < k) {
-        const TieEntry& y = entries[j + kAheadTies];
-        __builtin_prefetch(points + 3 * std::size_t(y.va));
-        __builtin_prefetch(points + 3 * std::size_t(y.vb));
-        __builtin_prefetch(points + 3 * std::size_t(y.vc));
-      }
-      TieEntry& x = entries[j];
-      sorted_radii(points, x.va, x.vb, x.vc, x.r_b, x.r_c);
-    }
-    TieEntry* e = entries.data();
-    for (std::size_t r = r0; r < r1; ++r) {
-      const std::size_t first = runs[2 * r], last = runs[2 * r + 1];
-      std::sort(e, e + (last - first), tie_before);
-      for (std::size_t i = first; i < last; ++i, ++e)
-        words[i] = (words[i] & ~std::uint64_t(0xFFFFFFFFu)) | e->code;
-    }
+    break_ties(sorted.data() + first[b], k, points, tets, ids, entries);
   }, 1);
+  std::vector<std::uint64_t>().swap(words);
   std::vector<FaceCode> codes(m);
-  detail::for_each_index(threads, m, [&](std::size_t i) { codes[i] = FaceCode(words[i]); });
+  detail::for_each_index(threads, m, [&](std::size_t i) { codes[i] = FaceCode(sorted[i]); });
   return codes;
 }
 

@@ -43,11 +43,13 @@ std::vector<Index> triangle_order(const double* points, const Index* triangles, 
 // the same permutation as triangle_order on dual_graph's triangles, bit for
 // bit, without the (f, 3) triangle array nor the (f,) R_C array.
 //
-// How: R_B of every triangle; a stable LSD radix sort of (key, code) in one
-// 64-bit word, the key being R_B's IEEE bits minus the smallest, shifted so
-// that the spread fits 32 bits (order-preserving, not one-to-one); every run
-// of equal keys is then sorted by the exact §1 comparison, its radii
-// recomputed (the same arithmetic as triangle_radii). Memory: 16 bytes a
+// How: R_B of every triangle; (key, code) in one 64-bit word, the key being
+// R_B's IEEE bits minus the smallest, shifted so that the spread fits 32
+// bits (order-preserving, not one-to-one); the words sorted as integers (one
+// scatter pass by the top 11 key bits, then each bucket radix-sorted in
+// cache); every run of equal keys is then sorted by the exact §1
+// comparison, its radii recomputed (the same arithmetic as triangle_radii).
+// Buckets are independent, so threads share them out. Memory: 16 bytes a
 // triangle at the peak. Any thread count gives the same codes.
 // Precondition: n_tets < kMaxFaceCodeTets (InvalidInputError otherwise),
 // neighbors as delaunay_3d returns them (symmetric, -1 on the hull).
