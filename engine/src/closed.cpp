@@ -75,6 +75,12 @@ std::size_t count_listed_faces(const Index* nbrs, std::size_t t) {
 
 }  // namespace
 
+std::size_t ClosedComplex::State::triangle_count() const {
+  if (has_codes) return codes.size();
+  if (has_dual) return dual.n_triangles();
+  return count_listed_faces(tt.neighbors.data(), tt.n_tetrahedra());
+}
+
 const DualGraph& ClosedComplex::State::graph() {
   if (!has_dual)
     stage("dual_graph", [&] {
@@ -90,7 +96,7 @@ const std::vector<FaceCode>& ClosedComplex::State::face_codes() {
     stage("order", [&] {
       // the tie rule compares the caller's indices: point_ids as the vertex numbers
       codes = face_order(prep.local.data(), tt.tetrahedra.data(), tt.neighbors.data(),
-                         tt.n_tetrahedra(), stage_threads(threads, n_triangles),
+                         tt.n_tetrahedra(), stage_threads(threads, 2 * tt.n_tetrahedra()),
                          prep.point_ids.data());
       has_codes = true;
     });
@@ -154,7 +160,6 @@ ClosedComplex::ClosedComplex(const double* points, std::size_t n, int threads,
     for (std::size_t i = 0; i < n; ++i)
       if (s.tt.vertex_of_point[i] != Index(i)) s.dropped_rows.push_back(s.prep.point_ids[i]);
     std::sort(s.dropped_rows.begin(), s.dropped_rows.end());
-    s.n_triangles = count_listed_faces(s.tt.neighbors.data(), s.tt.n_tetrahedra());
   });
   s.progress = {};
 }
@@ -187,7 +192,6 @@ ClosedComplex::ClosedComplex(const AdoptedTriangulation& a, int threads)
   // built now: it checks that the neighbours are symmetric (InvalidInputError),
   // which face_order takes for granted
   s.graph();
-  s.n_triangles = s.dual.n_triangles();
 }
 
 ClosedComplex::~ClosedComplex() = default;
@@ -234,7 +238,7 @@ const std::vector<double>& ClosedComplex::tet_values() {
     s.stage("filtration_values", [&] {
       delaunay_radius_values(s.prep.local.data(), s.tt.tetrahedra.data(), s.tt.n_tetrahedra(),
                              s.graph(), s.tet_values, s.triangle_values,
-                             stage_threads(s.threads, s.n_triangles));
+                             stage_threads(s.threads, s.triangle_count()));
       s.has_values = true;
     });
   return s.tet_values;
@@ -266,7 +270,7 @@ std::vector<Index> ClosedComplex::void_members(const Void& v) {
   const std::lock_guard<std::recursive_mutex> lock(s.mutex);
   tet_values();
   if (v.tetrahedron < 0 || std::size_t(v.tetrahedron) >= s.tt.n_tetrahedra() ||
-      v.death_triangle < 0 || std::size_t(v.death_triangle) >= s.n_triangles)
+      v.death_triangle < 0 || std::size_t(v.death_triangle) >= s.triangle_count())
     throw InvalidInputError("the void does not belong to this complex");
   if (!s.members)
     s.members = std::make_unique<VoidMembers>(s.tt.neighbors.data(), s.tt.n_tetrahedra(),
@@ -327,7 +331,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   ClosedResult result;
   const std::size_t t = s.tt.n_tetrahedra(), n = n_points();
   result.n_tetrahedra = std::int64_t(t);
-  result.n_triangles = std::int64_t(s.n_triangles);
+  result.n_triangles = std::int64_t(s.triangle_count());
   result.dropped_points = s.dropped_rows;
   result.points_dropped = std::int64_t(s.dropped_rows.size());
 

@@ -21,7 +21,6 @@ struct ClosedComplex::State {
   std::vector<double> input_points;  // (n, 3) as given (normal offsets start there)
   PreparedPoints prep;
   Tetrahedralization tt;             // internal numbering, vertex_of_point kept
-  std::size_t n_triangles = 0;       // the Delaunay triangles (dual edges)
   // built on first use (graph()): the filtration values and voids, the
   // spanning forest, the clean-ups and oriented_faces read it; the plain
   // cut runs on the face codes without it (624 bytes a point at 1M)
@@ -60,6 +59,7 @@ struct ClosedComplex::State {
   }
 
   Index infinite() const { return Index(tt.n_tetrahedra()); }
+  std::size_t triangle_count() const;         // the Delaunay triangles (dual edges)
   const DualGraph& graph();                   // the dual graph, built on first use
   const std::vector<FaceCode>& face_codes();  // the order as face codes (face_order)
   // the cut triangles oriented out of their higher-labelled side, in input
