@@ -107,8 +107,15 @@ std::vector<std::int32_t> ClosedComplex::State::faces_of_cut(const FaceCut& cut)
   const Index* tets = tt.tetrahedra.data();
   const Index* nbrs = tt.neighbors.data();
   const Index* ids = prep.point_ids.data();
-  std::vector<std::int32_t> faces(3 * cut.codes.size());
-  for (std::size_t i = 0; i < cut.codes.size(); ++i) {
+  const std::size_t m = cut.codes.size();
+  std::vector<std::int32_t> faces(3 * m);
+  constexpr std::size_t kAhead = 16;  // the codes are in the order: scattered in memory
+  for (std::size_t i = 0; i < m; ++i) {
+    if (i + kAhead < m) {
+      const FaceCode ahead = cut.codes[i + kAhead];
+      __builtin_prefetch(tets + 4 * std::size_t(ahead >> 2));
+      __builtin_prefetch(nbrs + ahead);
+    }
     const FaceCode c = cut.codes[i];
     Index x = Index(c >> 2);
     int k = int(c & 3);

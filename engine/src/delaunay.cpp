@@ -23,6 +23,7 @@
 
 #include "format.hpp"
 #include "lexfilter/errors.hpp"
+#include "lexfilter/large_array.hpp"
 #include "lexfilter/threads.hpp"
 #include "parallel.hpp"
 
@@ -124,8 +125,9 @@ void export_cells(DT& dt, Tetrahedralization& out) {
   Index c = 0;
   for (auto cell = dt.finite_cells_begin(); cell != dt.finite_cells_end(); ++cell)
     cell->info() = c++;
-  out.tetrahedra.resize(4 * t);
-  out.neighbors.resize(4 * t);
+  // read in random order by every stage after this one
+  resize_on_huge_pages(out.tetrahedra, 4 * t);
+  resize_on_huge_pages(out.neighbors, 4 * t);
   Index* tet = out.tetrahedra.data();
   Index* nb = out.neighbors.data();
   for (auto cell = dt.finite_cells_begin(); cell != dt.finite_cells_end();
@@ -207,7 +209,8 @@ void canonical_order(Tetrahedralization& out, std::size_t n, int threads) {
   }
   std::vector<Rest>().swap(rest);
 
-  std::vector<Index> sorted(4 * t);
+  std::vector<Index> sorted;
+  resize_on_huge_pages(sorted, 4 * t);
   detail::for_each_index(threads, t, [&](std::size_t r) {
     std::copy_n(T + 4 * std::size_t(order[r]), 4, sorted.data() + 4 * r);
   });

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "lexfilter/errors.hpp"
+#include "lexfilter/large_array.hpp"
 
 #include "parallel.hpp"
 #include "radix_sort.hpp"
@@ -255,8 +256,8 @@ constexpr std::size_t kTopBuckets = std::size_t(1) << 11;
 // Stable scatter of `words` into `out` by the top digit; bucket b then
 // spans [first[b], first[b + 1]). Per-chunk counts: chunks scatter in
 // parallel into disjoint slots, the result is that of one chunk.
-void scatter_by_top_digit(int threads, const std::vector<std::uint64_t>& words,
-                          std::vector<std::uint64_t>& out, std::vector<std::size_t>& first) {
+void scatter_by_top_digit(int threads, const LargeArray<std::uint64_t>& words,
+                          LargeArray<std::uint64_t>& out, std::vector<std::size_t>& first) {
   const std::size_t m = words.size();
   const std::size_t chunks = threads > 1 && m > (std::size_t(1) << 16) ? 4 * std::size_t(threads) : 1;
   std::vector<std::size_t> count(chunks * kTopBuckets, 0);
@@ -398,7 +399,8 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
   }
   const std::size_t m = start[t];
   // R_B's bits first (R_B >= 0: its IEEE bits order as the values do)
-  std::vector<std::uint64_t> words(m);
+  // huge pages: the scatter writes to 2048 places at once
+  LargeArray<std::uint64_t> words(m);
   constexpr std::size_t kAheadTets = 8;  // prefetch the points of tetrahedra ahead
   detail::for_each_index(threads, t, [&](std::size_t i) {
     if (i + kAheadTets < t)
@@ -415,7 +417,7 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     }
   });
   if (m == 0) return {};
-  const auto [lo_it, hi_it] = std::minmax_element(words.begin(), words.end());
+  const auto [lo_it, hi_it] = std::minmax_element(words.data(), words.data() + m);
   const std::uint64_t lo = *lo_it, spread = *hi_it - *lo_it;
   int shift = 0;
   while ((spread >> shift) > 0xFFFFFFFFu) ++shift;
@@ -429,7 +431,7 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     }
   });
   std::vector<std::uint32_t>().swap(start);
-  std::vector<std::uint64_t> sorted(m);
+  LargeArray<std::uint64_t> sorted(m);
   std::vector<std::size_t> first;
   scatter_by_top_digit(threads, words, sorted, first);
   // buckets: sorted in cache (words as scratch), then their runs of equal
@@ -441,7 +443,7 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     std::vector<TieEntry> entries;
     break_ties(sorted.data() + first[b], k, points, tets, ids, entries);
   }, 1);
-  std::vector<std::uint64_t>().swap(words);
+  words = LargeArray<std::uint64_t>();
   std::vector<FaceCode> codes(m);
   detail::for_each_index(threads, m, [&](std::size_t i) { codes[i] = FaceCode(sorted[i]); });
   return codes;

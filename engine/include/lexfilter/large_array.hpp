@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <new>
+#include <vector>
 
 #if defined(__linux__)
 #include <sys/mman.h>
@@ -74,5 +75,23 @@ class LargeArray {
   T* data_ = nullptr;
   std::size_t size_ = 0;
 };
+
+// Resizes an empty vector to n value-initialised elements, asking Linux for
+// transparent huge pages on its storage before the first touch (as
+// LargeArray): for the triangulation's arrays, which the order, the cut and
+// the output read in random order. Elsewhere, or when the storage was
+// already touched, it is a plain resize.
+template <class T>
+void resize_on_huge_pages(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto first = reinterpret_cast<std::uintptr_t>(v.data());
+  const std::uintptr_t lo = (first + kHuge - 1) / kHuge * kHuge;
+  const std::uintptr_t hi = (first + n * sizeof(T)) / kHuge * kHuge;
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#endif
+  v.resize(n);
+}
 
 }  // namespace lexfilter
