@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "lexfilter/large_array.hpp"
 #include "radix_sort.hpp"
 
 namespace lexfilter {
@@ -56,7 +57,7 @@ PreparedPoints prepare_points(const double* p, std::size_t n) {
   for (int k = 0; k < 3; ++k) out.centroid[k] /= double(n);
   out.point_ids = spatial_order(p, n);
   out.internal_ids.resize(n);
-  out.local.resize(3 * n);
+  resize_on_huge_pages(out.local, 3 * n);  // read in random order by the order's ties
   double extent = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const Index row = out.point_ids[i];
