@@ -398,7 +398,33 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     start[t] = std::uint32_t(sum);
   }
   const std::size_t m = start[t];
-  // R_B's bits first (R_B >= 0: its IEEE bits order as the values do)
+  if (m == 0) return {};
+  auto rb_bits = [&](std::size_t i, int k) {
+    Index v[3];
+    face_vertices(tets, FaceCode(4 * i + k), v);
+    sort3_by(ids, v[0], v[1], v[2]);
+    const double rb = sorted_rb(points, v[0], v[1], v[2]);
+    std::uint64_t bits;  // R_B >= 0: its IEEE bits order as the values do
+    std::memcpy(&bits, &rb, sizeof rb);
+    return bits;
+  };
+  // The key's range from every 64th tetrahedron (tetrahedron 0 lists all its
+  // faces): an R_B outside it is clamped to the ends, which keeps the key
+  // monotone; the few clamped triangles only make runs of equal keys longer,
+  // and runs are sorted exactly. So the words are written in one pass.
+  constexpr std::size_t kSampleStep = 64;
+  std::uint64_t lo = ~std::uint64_t(0), hi = 0;
+  for (std::size_t i = 0; i < t; i += kSampleStep)
+    for (int k = 0; k < 4; ++k)
+      if (listed(i, k)) {
+        const std::uint64_t bits = rb_bits(i, k);
+        lo = std::min(lo, bits);
+        hi = std::max(hi, bits);
+      }
+  int shift = 0;
+  while (((hi - lo) >> shift) > 0xFFFFFFFFu) ++shift;
+  const std::uint64_t top_key = (hi - lo) >> shift;
+  // (key, code) in one word: the key in the high half, monotone in R_B;
   // huge pages: the scatter writes to 2048 places at once
   LargeArray<std::uint64_t> words(m);
   constexpr std::size_t kAheadTets = 8;  // prefetch the points of tetrahedra ahead
@@ -409,25 +435,9 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     std::size_t e = start[i];
     for (int k = 0; k < 4; ++k) {
       if (!listed(i, k)) continue;
-      Index v[3];
-      face_vertices(tets, FaceCode(4 * i + k), v);
-      sort3_by(ids, v[0], v[1], v[2]);
-      const double rb = sorted_rb(points, v[0], v[1], v[2]);
-      std::memcpy(&words[e++], &rb, sizeof rb);
-    }
-  });
-  if (m == 0) return {};
-  const auto [lo_it, hi_it] = std::minmax_element(words.data(), words.data() + m);
-  const std::uint64_t lo = *lo_it, spread = *hi_it - *lo_it;
-  int shift = 0;
-  while ((spread >> shift) > 0xFFFFFFFFu) ++shift;
-  // (key, code) in one word: the key in the high half, monotone in R_B
-  detail::for_each_index(threads, t, [&](std::size_t i) {
-    std::size_t e = start[i];
-    for (int k = 0; k < 4; ++k) {
-      if (!listed(i, k)) continue;
-      words[e] = (((words[e] - lo) >> shift) << 32) | std::uint64_t(4 * i + k);
-      ++e;
+      const std::uint64_t bits = rb_bits(i, k);
+      const std::uint64_t key = bits <= lo ? 0 : std::min((bits - lo) >> shift, top_key);
+      words[e++] = key << 32 | std::uint64_t(4 * i + k);
     }
   });
   std::vector<std::uint32_t>().swap(start);

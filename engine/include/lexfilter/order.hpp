@@ -45,7 +45,8 @@ std::vector<Index> triangle_order(const double* points, const Index* triangles, 
 //
 // How: R_B of every triangle; (key, code) in one 64-bit word, the key being
 // R_B's IEEE bits minus the smallest, shifted so that the spread fits 32
-// bits (order-preserving, not one-to-one); the words sorted as integers (one
+// bits (order-preserving, not one-to-one; smallest and spread from a sample,
+// values beyond it clamped); the words sorted as integers (one
 // scatter pass by the top 11 key bits, then each bucket radix-sorted in
 // cache); every run of equal keys is then sorted by the exact §1
 // comparison, its radii recomputed (the same arithmetic as triangle_radii).
