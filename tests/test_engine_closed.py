@@ -343,3 +343,23 @@ def test_reconstructor_stages_from_the_engine_equal_the_references(name):
     in_input[rec.point_ids] = rec.local_points
     np.testing.assert_array_equal(
         rec.order, _references.triangle_order(in_input, rec.point_ids[ref_tri]))
+
+
+@pytest.mark.parametrize("name", ["sphere", "grid-shell"])
+def test_plain_cut_needs_no_dual_graph_and_agrees_with_it(name):
+    """The plain cut (no reuse, no clean-up) runs on face codes: the complex
+    builds no dual graph (56 bytes a triangle) until something walks it; the
+    dual-graph paths (the forest of reuse, oriented_faces of the labels) give
+    the same faces."""
+    p = {"sphere": lambda: sphere(2000, seed=3), "grid-shell": lambda: grid_shell(9)}[name]()
+    inside = p.mean(axis=0)[None, :]
+    c = _engine.ClosedComplex(p)
+    plain = c.reconstruct(seeds="explicit", inside=inside)
+    stages = [s for s, _ in c.stage_timings()]
+    assert "order" in stages and "dual_graph" not in stages
+    labels = np.r_[plain["tet_labels"], 0].astype(np.int32)  # the outside: label 0
+    np.testing.assert_array_equal(c.oriented_faces(labels), plain["faces"])
+    assert "dual_graph" in [s for s, _ in c.stage_timings()]
+    reused = c.reconstruct(seeds="explicit", inside=inside, reuse=True)
+    np.testing.assert_array_equal(reused["faces"], plain["faces"])
+    assert plain["n_triangles"] == c.dual_graph()[0].shape[0]

@@ -347,10 +347,25 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   for (std::int32_t l : result.seeds.labels) (l > 0 ? result.inside_seeds : result.outside_seeds)++;
   result.seed_message = result.seeds.message;
 
+  // after the output, whichever way the cut went
+  std::vector<std::int32_t> labels(t + 1);
+  auto finish = [&] {
+    s.stage("topology", [&] {
+      const std::size_t m = result.faces.size() / 3;
+      result.topology = surface_topology(result.faces.data(), m);
+      std::vector<char> on_face(n, 0);
+      for (Index v : result.faces) on_face[std::size_t(v)] = 1;
+      result.points_used = std::count(on_face.begin(), on_face.end(), 1);
+    });
+    labels.resize(t);
+    result.tet_labels = std::move(labels);
+    result.timings.assign(s.timings.begin() + std::ptrdiff_t(first_timing), s.timings.end());
+    return std::move(result);
+  };
+
   // the lexicographic cut
   const LabelledSeeds seeds{{result.seeds.tetrahedra.data(), result.seeds.tetrahedra.size()},
                             {result.seeds.labels.data(), result.seeds.labels.size()}};
-  std::vector<std::int32_t> labels(t + 1);
   if (!reuse && !input.make_manifold && !input.insert_skipped_points) {
     // on the face codes: no dual graph, no (f,) cut mask; the cut comes out
     // in the order with its sides, the same faces as oriented_faces(labels)
@@ -361,7 +376,10 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
                                              {codes.data(), codes.size()}, seeds, labels.data());
     });
     s.stage("output", [&] { result.faces = s.faces_of_cut(cut); });
-  } else {
+    return finish();
+  }
+
+  // on the dual graph: the spanning forest (reuse), the clean-ups
   s.graph();
   const std::vector<Index>& ord = order();
   std::vector<std::uint8_t> cut(s.dual.n_triangles());
@@ -409,18 +427,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   }
 
   s.stage("output", [&] { result.faces = oriented_faces(labels.data()); });
-  }
-  s.stage("topology", [&] {
-    const std::size_t m = result.faces.size() / 3;
-    result.topology = surface_topology(result.faces.data(), m);
-    std::vector<char> on_face(n, 0);
-    for (Index v : result.faces) on_face[std::size_t(v)] = 1;
-    result.points_used = std::count(on_face.begin(), on_face.end(), 1);
-  });
-  labels.resize(t);
-  result.tet_labels = std::move(labels);
-  result.timings.assign(s.timings.begin() + std::ptrdiff_t(first_timing), s.timings.end());
-  return result;
+  return finish();
 }
 
 ClosedResult reconstruct_closed(const ClosedInput& input, const Progress& progress) {
