@@ -400,3 +400,21 @@ def test_oriented_faces_of_the_cut_equal_the_reconstruction():
     r = c.reconstruct(seeds="explicit", inside=np.array([[1.0, 0.0, 0.0]]))
     labels = np.r_[r["tet_labels"], [0]].astype(np.int32)
     np.testing.assert_array_equal(c.oriented_faces(labels), r["faces"])
+@pytest.mark.parametrize("name", ["sphere", "grid-shell"])
+def test_plain_cut_needs_no_dual_graph_and_agrees_with_it(name):
+    """The plain cut (no reuse, no clean-up) runs on face codes: the complex
+    builds no dual graph (56 bytes a triangle) until something walks it; the
+    dual-graph paths (the forest of reuse, oriented_faces of the labels) give
+    the same faces."""
+    p = {"sphere": lambda: sphere(2000, seed=3), "grid-shell": lambda: grid_shell(9)}[name]()
+    inside = p.mean(axis=0)[None, :]
+    c = _engine.ClosedComplex(p)
+    plain = c.reconstruct(seeds="explicit", inside=inside)
+    stages = [s for s, _ in c.stage_timings()]
+    assert "order" in stages and "dual_graph" not in stages
+    labels = np.r_[plain["tet_labels"], 0].astype(np.int32)  # the outside: label 0
+    np.testing.assert_array_equal(c.oriented_faces(labels), plain["faces"])
+    assert "dual_graph" in [s for s, _ in c.stage_timings()]
+    reused = c.reconstruct(seeds="explicit", inside=inside, reuse=True)
+    np.testing.assert_array_equal(reused["faces"], plain["faces"])
+    assert plain["n_triangles"] == c.dual_graph()[0].shape[0]
