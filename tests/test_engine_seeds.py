@@ -205,8 +205,9 @@ def test_reseeding_on_the_kept_forest_equals_a_fresh_engine_run(seeds, kwargs):
 
 
 def test_automatic_labelling_seeds_equal_the_engines_own():
-    """seeds="auto" without inside points: the Python API's labelling (handed to the
-    engine as "given" seeds) and the engine's own "labelling" source cut the same."""
+    """seeds="auto" without inside points: the Python API (Reconstructor, the cut on
+    its kept complex) and the engine's one-shot reconstruct_closed both run the
+    engine's "labelling" source, its trust checks included, and cut the same."""
     p = sphere(1500, sigma=0.002, seed=12)
     got = Reconstructor(p, backend="cgal").closed()
     want = _engine.reconstruct_closed(p)

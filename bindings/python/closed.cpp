@@ -118,6 +118,9 @@ py::dict seeds_dict(lexfilter::SeedReport&& s) {
   d["n_used_voids"] = s.n_used_voids;
   d["n_conflicts"] = s.n_conflicts;
   d["message"] = s.message;
+  py::list warnings;
+  for (const auto& w : s.warnings) warnings.append(w);
+  d["warnings"] = warnings;
   return d;
 }
 

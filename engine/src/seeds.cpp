@@ -185,6 +185,212 @@ NormalSeeds normal_seeds(ClosedComplex& c, ClosedComplex::State& s, const double
 
 }  // namespace
 
+// ------------------------------------------------------------ the labelling
+
+namespace {
+
+// Trusting the labelling (issue 19). Share of the area of the surface
+// between its labels lying in triangles whose longest edge exceeds
+// kBigEdge x that surface's median: above kCappedShare the labelling may
+// have closed an opening with a cap (a warning, or the voids when one stands
+// out); above kOpenAreaShare it did (an open scan: SeedError). Measured:
+// range scan face000 0.61, a sampled hemisphere 0.33; closed CAD meshes of
+// CGAL's data with large flat faces 0.29 (couplingdown) and 0.26
+// (rotor_small), every other closed shape of benchmarks/shapes.py at most 0.03.
+constexpr double kBigEdge = 8.0;
+constexpr double kCappedShare = 0.25;
+constexpr double kOpenAreaShare = 0.5;
+
+double capped_share(const DualGraph& dual, const double* p, const std::vector<std::int8_t>& labels) {
+  std::vector<double> longest, area;
+  const std::size_t f = dual.n_triangles();
+  for (std::size_t e = 0; e < f; ++e) {
+    if (labels[std::size_t(dual.dual_edges[2 * e])] == labels[std::size_t(dual.dual_edges[2 * e + 1])])
+      continue;
+    const double* a = p + 3 * std::size_t(dual.triangles[3 * e]);
+    const double* b = p + 3 * std::size_t(dual.triangles[3 * e + 1]);
+    const double* c = p + 3 * std::size_t(dual.triangles[3 * e + 2]);
+    double ab = 0, bc = 0, ca = 0, u[3], v[3];
+    for (int k = 0; k < 3; ++k) {
+      ab += (a[k] - b[k]) * (a[k] - b[k]);
+      bc += (b[k] - c[k]) * (b[k] - c[k]);
+      ca += (c[k] - a[k]) * (c[k] - a[k]);
+      u[k] = b[k] - a[k];
+      v[k] = c[k] - a[k];
+    }
+    const double wx = u[1] * v[2] - u[2] * v[1], wy = u[2] * v[0] - u[0] * v[2],
+                 wz = u[0] * v[1] - u[1] * v[0];
+    longest.push_back(std::sqrt(std::max(std::max(ab, bc), ca)));
+    area.push_back(0.5 * std::sqrt(wx * wx + wy * wy + wz * wz));
+  }
+  const std::size_t m = longest.size();
+  if (m == 0) return 0.0;
+  std::vector<double> sorted = longest;  // the median as numpy takes it
+  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(m / 2), sorted.end());
+  double median = sorted[m / 2];
+  if (m % 2 == 0)
+    median = (*std::max_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(m / 2)) +
+              median) / 2.0;
+  double total = 0.0, big = 0.0;
+  for (std::size_t i = 0; i < m; ++i) {
+    total += area[i];
+    if (longest[i] > kBigEdge * median) big += area[i];
+  }
+  return total > 0 ? big / total : 0.0;
+}
+
+void check_min_persistence(double m) {
+  if (!(m >= 1.0))
+    throw InvalidInputError("`min_persistence` must be >= 1, got " + detail::python_float(m));
+}
+
+// seeds="persistence": the enclosed voids standing out are inside, the
+// outside markers outside.
+void persistence_seeds(ClosedComplex& c, ClosedComplex::State& s, const ClosedInput& in,
+                       const std::vector<Index>& out_tets, SeedReport& r) {
+  check_min_persistence(in.min_persistence);
+  const std::vector<Void>& all = c.voids(in.top_voids);
+  std::size_t chosen = 0;
+  while (chosen < all.size() && all[chosen].persistence >= in.min_persistence) ++chosen;
+  if (chosen == 0) {
+    const double best = all.empty() ? 1.0 : all[0].persistence;
+    throw SeedError("no enclosed volume found: the most persistent void has persistence " +
+                    format_g("%.3g", best) + " (< min_persistence=" +
+                    format_g("%g", in.min_persistence) +
+                    "); the cloud is probably an open surface — use the open patch "
+                    "(reconstruct_open / 'Lexicographic open patch') or give inside seeds");
+  }
+  const std::size_t t = s.tt.n_tetrahedra();
+  std::vector<char> inside(t + 1, 0);
+  const std::size_t shown = std::min(all.size(), chosen + 3);
+  for (std::size_t i = 0; i < shown; ++i) {
+    r.voids.push_back(all[i]);
+    r.void_members.push_back(c.void_members(all[i]));
+    if (i < chosen)
+      for (Index x : r.void_members.back()) inside[std::size_t(x)] = 1;
+  }
+  for (Index x : out_tets) inside[std::size_t(x)] = 0;
+  std::vector<Index> in_tets;
+  for (std::size_t x = 0; x <= t; ++x)
+    if (inside[x]) in_tets.push_back(Index(x));
+  append(r, in_tets, 1);
+  append(r, out_tets, 0);
+  r.source = "persistence";
+  r.n_used_voids = std::int64_t(chosen);
+  std::string top;
+  for (std::size_t i = 0; i < std::min(all.size(), chosen + 2); ++i)
+    top += (i ? ", " : "") + format_g("%.3g", all[i].persistence);
+  r.message = std::to_string(chosen) + " void(s) with persistence >= " +
+              format_g("%g", in.min_persistence) +
+              " used as inside seeds (top persistences: " + top + ")";
+}
+
+// seeds="labelling": the confident tetrahedra of auto_label on both sides,
+// the outside markers winning over an inside label. Where the labelling
+// cannot be trusted the persistence voids take over:
+// - it has no confident inside tetrahedron;
+// - its surface closes an opening with big triangles (capped_share), maybe
+//   an open scan;
+// - it puts most of the standing-out voids (persistence >= min_persistence)
+//   outside: noise thicker than the sampling, where the balls no longer see
+//   sides.
+// With no void standing out, nothing inside or a clear cap is the SeedError
+// pointing to the open patch; a smaller cap gets the labelling and a warning.
+// The voids are computed only for the checks that read them.
+void labelling_seeds(ClosedComplex& c, ClosedComplex::State& s, const ClosedInput& in,
+                     const std::vector<Index>& out_tets, SeedReport& r) {
+  check_min_persistence(in.min_persistence);
+  const std::size_t n = c.n_points(), t = s.tt.n_tetrahedra();
+  std::vector<double> hint;  // the normals in the internal numbering
+  AutoLabelOptions options;
+  options.threads = s.threads;
+  if (in.normals) {
+    check_points(in.normals, n, "normals", 0);
+    hint.resize(3 * n);
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k)
+        hint[3 * i + std::size_t(k)] = in.normals[3 * std::size_t(s.prep.point_ids[i]) + std::size_t(k)];
+    options.normals = hint.data();
+  }
+  const AutoLabels lab = auto_label(s.prep.local.data(), n, s.tt.tetrahedra.data(),
+                                    s.tt.neighbors.data(), t, options);
+  std::vector<char> outside_marker(t + 1, 0);
+  for (Index x : out_tets) outside_marker[std::size_t(x)] = 1;
+  std::vector<Index> in_tets, outside;
+  for (std::size_t i = 0; i <= t; ++i) {
+    if (outside_marker[i]) {
+      outside.push_back(Index(i));
+    } else if (lab.seed[i]) {
+      (lab.labels[i] ? in_tets : outside).push_back(Index(i));
+    }
+  }
+  const std::string message =
+      "inside/outside labelling: " + std::to_string(in_tets.size()) + " inside / " +
+      std::to_string(outside.size()) + " outside seed tetrahedra, " +
+      std::to_string(lab.uncertain) + " uncertain (of " + std::to_string(t) + "), " +
+      std::to_string(lab.conflicts) + " conflicts";
+
+  const double capped = capped_share(s.dual, s.prep.local.data(), lab.labels);
+  std::string why;
+  const std::vector<Void>* all = nullptr;
+  std::size_t chosen = 0;
+  auto standing_out = [&] {  // the voids, once
+    if (!all) {
+      all = &c.voids(in.top_voids);
+      while (chosen < all->size() && (*all)[chosen].persistence >= in.min_persistence) ++chosen;
+    }
+    return chosen;
+  };
+  if (in_tets.empty()) {
+    why = "no confident inside tetrahedron";
+  } else if (capped > kCappedShare) {
+    why = format_g("%.0f", 100 * capped) + "% of its surface area in triangles over " +
+          format_g("%g", kBigEdge) + "x the median edge: an opening closed by a cap?";
+  } else if (standing_out() > 0) {
+    std::size_t members = 0, out = 0;
+    for (std::size_t i = 0; i < chosen; ++i)
+      for (Index x : c.void_members((*all)[i])) {
+        ++members;
+        out += lab.labels[std::size_t(x)] == 0;
+      }
+    const double share = members ? double(out) / double(members) : 0.0;
+    if (share > 0.5)
+      why = "it puts " + format_g("%.0f", 100 * share) +
+            "% of the persistent void outside (noise thicker than the sampling?)";
+  }
+  if (why.empty()) {
+    append(r, in_tets, 1);
+    append(r, outside, 0);
+    r.source = "labelling";
+    r.message = message;
+    return;
+  }
+  if (standing_out() > 0) {
+    persistence_seeds(c, s, in, out_tets, r);
+    r.message = "labelling not trusted (" + why + "); " + r.message;
+    return;
+  }
+  if (capped > kOpenAreaShare || in_tets.empty()) {
+    const double best = all->empty() ? 1.0 : (*all)[0].persistence;
+    throw SeedError("no enclosed volume found: the inside/outside labelling found " + why +
+                    " and the most persistent void has persistence " + format_g("%.3g", best) +
+                    " (< min_persistence=" + format_g("%g", in.min_persistence) +
+                    "); the cloud is probably an open surface — use the open patch "
+                    "(reconstruct_open / 'Lexicographic open patch') or give inside seeds");
+  }
+  const std::string warning =
+      "unsure inside/outside labelling (" + why + "); no void stands out either: used as is; "
+      "if the cloud is an open scan, use the open patch (reconstruct_open)";
+  append(r, in_tets, 1);
+  append(r, outside, 0);
+  r.source = "labelling";
+  r.message = message + "; " + warning;
+  r.warnings.push_back(warning);
+}
+
+
+}  // namespace
+
 // ------------------------------------------------------------ the dispatch
 
 SeedReport ClosedComplex::resolve_seeds(const ClosedInput& in) {
@@ -241,13 +447,8 @@ SeedReport ClosedComplex::resolve_seeds(const ClosedInput& in) {
       return;
     }
 
-    if (source == "labelling") {  // autolabel.hpp; the outside markers win
-      std::vector<Index> in_tets, outside = out_tets;
-      r.message = add_labelling_seeds(s.prep.local.data(), n_points(), s.tt, s.threads, in_tets,
-                                      outside);
-      append(r, in_tets, 1);
-      append(r, outside, 0);
-      r.source = "labelling";
+    if (source == "labelling") {  // autolabel.hpp, with its trust checks
+      labelling_seeds(*this, s, in, out_tets, r);
       return;
     }
 
@@ -284,44 +485,7 @@ SeedReport ClosedComplex::resolve_seeds(const ClosedInput& in) {
       return;
     }
 
-    // persistence
-    if (!(in.min_persistence >= 1.0))
-      throw InvalidInputError("`min_persistence` must be >= 1, got " +
-                              detail::python_float(in.min_persistence));
-    const std::vector<Void>& all = voids(in.top_voids);
-    std::size_t chosen = 0;
-    while (chosen < all.size() && all[chosen].persistence >= in.min_persistence) ++chosen;
-    if (chosen == 0) {
-      const double best = all.empty() ? 1.0 : all[0].persistence;
-      throw SeedError("no enclosed volume found: the most persistent void has persistence " +
-                      format_g("%.3g", best) + " (< min_persistence=" +
-                      format_g("%g", in.min_persistence) +
-                      "); the cloud is probably an open surface — use the open patch "
-                      "(reconstruct_open / 'Lexicographic open patch') or give inside seeds");
-    }
-    const std::size_t t = s.tt.n_tetrahedra();
-    std::vector<char> inside(t + 1, 0);
-    const std::size_t shown = std::min(all.size(), chosen + 3);
-    for (std::size_t i = 0; i < shown; ++i) {
-      r.voids.push_back(all[i]);
-      r.void_members.push_back(void_members(all[i]));
-      if (i < chosen)
-        for (Index x : r.void_members.back()) inside[std::size_t(x)] = 1;
-    }
-    for (Index x : out_tets) inside[std::size_t(x)] = 0;
-    std::vector<Index> in_tets;
-    for (std::size_t x = 0; x <= t; ++x)
-      if (inside[x]) in_tets.push_back(Index(x));
-    append(r, in_tets, 1);
-    append(r, out_tets, 0);
-    r.source = "persistence";
-    r.n_used_voids = std::int64_t(chosen);
-    std::string top;
-    for (std::size_t i = 0; i < std::min(all.size(), chosen + 2); ++i)
-      top += (i ? ", " : "") + format_g("%.3g", all[i].persistence);
-    r.message = std::to_string(chosen) + " void(s) with persistence >= " +
-                format_g("%g", in.min_persistence) +
-                " used as inside seeds (top persistences: " + top + ")";
+    persistence_seeds(*this, s, in, out_tets, r);
   });
   return r;
 }

@@ -165,11 +165,19 @@ def _points_or_none(value, name):
     return as_points(arr, name, min_points=0)
 
 
+def _normals(rec, normals):
+    nrm = as_points(normals, "normals")
+    if nrm.shape[0] != rec.n_points:
+        raise InvalidInputError(
+            f"`normals` must have one row per point ({rec.n_points}), got {nrm.shape[0]}")
+    return nrm
+
+
 def _engine_arguments(rec, inside, outside, normals, regions, seeds, min_persistence):
     """The engine's seed arguments: checked here with the messages of the Python API,
     the source resolved (``"auto"``: `inside` when given, even empty, else the
-    inside/outside labelling with its persistence fallbacks, handed to the engine as
-    ``"given"`` seeds)."""
+    engine's ``"labelling"``: the inside/outside labelling with its trust checks and
+    persistence fallbacks, engine/src/seeds.cpp)."""
     inside = _points_or_none(inside, "inside")
     outside = _points_or_none(outside, "outside")
     kwargs = dict(inside=inside, outside=outside)
@@ -187,32 +195,17 @@ def _engine_arguments(rec, inside, outside, normals, regions, seeds, min_persist
             groups.append(g)
         return dict(kwargs, regions=groups, seeds="auto")
     if seeds == "auto":
-        if inside is None:  # issue 19: the inside/outside labelling with its fallbacks
-            from ._autolabel import labelling_seeds  # (_autolabel.py); normals only a hint
-
-            def persistence():
-                r = rec.engine.reconstruct(seeds="persistence", outside=outside,
-                                           min_persistence=min_persistence)
-                return _seed_report(r["seeds"])
-
-            out_tets = np.r_[rec.dual.infinite, rec.locate(outside) if outside is not None
-                             else np.zeros(0, dtype=np.int64)]
-            out_tets = np.unique(np.where(out_tets < 0, rec.dual.infinite, out_tets))
-            report = labelling_seeds(rec, out_tets, normals, min_persistence, persistence)
-            return dict(seeds="given", given=(report.tetrahedra.astype(np.int32),
-                                              report.labels.astype(np.int32), report.source,
-                                              report.message))
+        if inside is None:  # issue 19: the engine's labelling, with its persistence fallbacks
+            if normals is not None:  # only a hint to the labelling
+                kwargs["normals"] = _normals(rec, normals)
+            return dict(kwargs, inside=None, seeds="labelling")
         seeds = "explicit"
     if seeds == "explicit" and (inside is None or inside.shape[0] == 0):
         raise SeedError("`seeds='explicit'` needs at least one `inside` point")
     if seeds == "normals":
         if normals is None:
             raise SeedError("`seeds='normals'` needs `normals` (one oriented normal per point)")
-        nrm = as_points(normals, "normals")
-        if nrm.shape[0] != rec.n_points:
-            raise InvalidInputError(
-                f"`normals` must have one row per point ({rec.n_points}), got {nrm.shape[0]}")
-        kwargs["normals"] = nrm
+        kwargs["normals"] = _normals(rec, normals)
     if seeds != "explicit":
         kwargs["inside"] = None  # the engine reads inside markers for explicit seeds only
     return dict(kwargs, seeds=seeds)
@@ -283,7 +276,9 @@ def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, r
     stage.update(r["timings"])
     used = int(np.count_nonzero(np.bincount(faces.ravel(), minlength=rec.n_points)))
     share = used / rec.n_points
-    notes = []
+    notes = list(r["seeds"]["warnings"])  # the labelling used although unsure
+    for msg in notes:
+        warnings.warn(msg, LexfilterWarning, stacklevel=3)
     if share < min_point_share:
         msg = (f"only {used} of {rec.n_points} points ({100 * share:.1f}%) lie on the "
                f"reconstructed surface: the seeds probably do not match the object (an open "
