@@ -61,22 +61,9 @@ struct Call {
 
 Call make_call(std::size_t n, const std::string& seeds, py::object inside, py::object outside,
                py::object normals, py::object regions, double min_persistence,
-               std::size_t max_normal_seeds, std::size_t top_voids,
-               py::object given = py::none()) {
+               std::size_t max_normal_seeds, std::size_t top_voids) {
   Call c;
   c.input.seeds = seeds;
-  if (!given.is_none()) {  // (tetrahedra, labels, source, message) for seeds="given"
-    const py::tuple g = given.cast<py::tuple>();
-    if (g.size() != 4)
-      throw py::value_error("`given` must be (tetrahedra, labels, source, message)");
-    auto tets = CArray<std::int32_t>::ensure(g[0]);
-    auto labels = CArray<std::int32_t>::ensure(g[1]);
-    if (!tets || !labels) throw py::error_already_set();
-    c.input.given_tetrahedra.assign(tets.data(), tets.data() + tets.size());
-    c.input.given_labels.assign(labels.data(), labels.data() + labels.size());
-    c.input.given_source = g[2].cast<std::string>();
-    c.input.given_message = g[3].cast<std::string>();
-  }
   c.input.inside = marker_vector(inside, "inside");
   c.input.outside = marker_vector(outside, "outside");
   if (!regions.is_none()) {
@@ -219,9 +206,9 @@ py::dict reconstruct(Complex& c, const std::string& seeds, py::object inside,
                      py::object outside, py::object normals, py::object regions,
                      double min_persistence, std::size_t max_normal_seeds,
                      std::size_t top_voids, bool reuse, py::object progress,
-                     py::object given, bool make_manifold, bool insert_skipped_points) {
+                     bool make_manifold, bool insert_skipped_points) {
   Call call = make_call(c.n_points(), seeds, inside, outside, normals, regions, min_persistence,
-                        max_normal_seeds, top_voids, given);
+                        max_normal_seeds, top_voids);
   call.input.make_manifold = make_manifold;
   call.input.insert_skipped_points = insert_skipped_points;
   lexfilter::ClosedResult r;
@@ -338,11 +325,10 @@ spanning forest follow on first use. Arrays are in the internal numbering
            py::arg("normals") = py::none(), py::arg("regions") = py::none(),
            py::arg("min_persistence") = 2.0, py::arg("max_normal_seeds") = 4096,
            py::arg("top_voids") = 16, py::arg("reuse") = false,
-           py::arg("progress") = py::none(), py::arg("given") = py::none(),
+           py::arg("progress") = py::none(),
            py::arg("make_manifold") = false, py::arg("insert_skipped_points") = false,
            "Seeds, cut, faces, topology: a dict (see reconstruct_closed). progress(stage, "
-           "None) / progress(stage, seconds) around each stage, GIL held. given: "
-           "(tetrahedra, labels, source, message) for seeds='given'.")
+           "None) / progress(stage, seconds) around each stage, GIL held.")
       .def("oriented_faces", [](Complex& c, CArray<std::int32_t> labels) {
         if (labels.ndim() != 1 ||
             std::size_t(labels.shape(0)) != c.tetrahedralization().n_tetrahedra() + 1)

@@ -14,7 +14,7 @@ namespace lexfilter {
 
 namespace {
 
-const char* const kSources[] = {"auto", "explicit", "normals", "persistence", "labelling", "given"};
+const char* const kSources[] = {"auto", "explicit", "normals", "persistence", "labelling"};
 
 std::string format_g(const char* spec, double x) {
   char buf[64];
@@ -312,8 +312,11 @@ void labelling_seeds(ClosedComplex& c, ClosedComplex::State& s, const ClosedInpu
         hint[3 * i + std::size_t(k)] = in.normals[3 * std::size_t(s.prep.point_ids[i]) + std::size_t(k)];
     options.normals = hint.data();
   }
-  const AutoLabels lab = auto_label(s.prep.local.data(), n, s.tt.tetrahedra.data(),
-                                    s.tt.neighbors.data(), t, options);
+  AutoLabels lab;
+  s.stage("labelling", [&] {
+    lab = auto_label(s.prep.local.data(), n, s.tt.tetrahedra.data(), s.tt.neighbors.data(), t,
+                     options);
+  });
   std::vector<char> outside_marker(t + 1, 0);
   for (Index x : out_tets) outside_marker[std::size_t(x)] = 1;
   std::vector<Index> in_tets, outside;
@@ -400,8 +403,8 @@ SeedReport ClosedComplex::resolve_seeds(const ClosedInput& in) {
   std::string source = in.seeds;
   if (std::find(std::begin(kSources), std::end(kSources), source) == std::end(kSources))
     throw InvalidInputError(
-        "`seeds` must be one of ('auto', 'explicit', 'normals', 'persistence', 'labelling', "
-        "'given'), got '" +
+        "`seeds` must be one of ('auto', 'explicit', 'normals', 'persistence', 'labelling'), "
+        "got '" +
         source + "'");
   check_markers(in.inside, "inside");
   check_markers(in.outside, "outside");
@@ -430,22 +433,6 @@ SeedReport ClosedComplex::resolve_seeds(const ClosedInput& in) {
     }
     if (source == "auto")  // issue 19: without inside markers, the labelling
       source = !in.inside.empty() ? "explicit" : "labelling";
-
-    if (source == "given") {  // the front end's choice (the Python API's labelling)
-      const std::size_t k = in.given_tetrahedra.size();
-      if (in.given_labels.size() != k)
-        throw InvalidInputError("`given_labels` must have one label per given tetrahedron");
-      for (std::size_t i = 0; i < k; ++i) {
-        if (in.given_tetrahedra[i] < 0 || in.given_tetrahedra[i] > inf)
-          throw InvalidInputError("a given seed tetrahedron is out of range");
-        r.tetrahedra.push_back(in.given_tetrahedra[i]);
-        r.labels.push_back(in.given_labels[i]);
-      }
-      check_disjoint(r, inf);
-      r.source = in.given_source;
-      r.message = in.given_message;
-      return;
-    }
 
     if (source == "labelling") {  // autolabel.hpp, with its trust checks
       labelling_seeds(*this, s, in, out_tets, r);

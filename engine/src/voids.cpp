@@ -157,21 +157,61 @@ std::vector<Void> persistent_voids(const Index* tets, const double* p, std::size
       pre.push_back(Index(i));
       birth[i] = -kInf;  // never the elder against infinity
     }
-  // stable ascending order of the values (non-negative: their bits sort alike,
-  // -0.0 as 0.0), visited from the end
+  // stable ascending order of the values, visited from the end. Non-negative
+  // doubles (-0.0 as 0.0) sort as their bits; the radix sort takes only the
+  // top 32 (sign, exponent, 20 mantissa bits: two or three passes instead of
+  // five or six), then each run of equal top bits (a few triangles) is put
+  // in the order of the full values, equal values by index: the order the
+  // 64-bit sort gave
   std::vector<std::uint64_t> key(f);
   std::vector<Index> order(f);
-  for (std::size_t e = 0; e < f; ++e) {
+  auto bits = [&fv](std::size_t e) {
     const double v = fv[e] == 0.0 ? 0.0 : fv[e];
-    std::memcpy(&key[e], &v, sizeof v);
+    std::uint64_t b;
+    std::memcpy(&b, &v, sizeof v);
+    return b;
+  };
+  for (std::size_t e = 0; e < f; ++e) {
+    key[e] = bits(e) >> 32;
     order[e] = Index(e);
   }
   detail::radix_sort(key, order);
+  for (std::size_t i = 0; i < f;) {
+    std::size_t j = i + 1;
+    while (j < f && key[j] == key[i]) ++j;
+    if (j - i > 32) {  // a long run (equal values, e.g. of a lattice)
+      std::sort(order.begin() + std::ptrdiff_t(i), order.begin() + std::ptrdiff_t(j),
+                [&bits](Index a, Index b) {
+                  const std::uint64_t ba = bits(std::size_t(a)), bb = bits(std::size_t(b));
+                  return ba < bb || (ba == bb && a < b);
+                });
+    } else if (j - i > 1) {  // insertion sort, stable: the run is in index order
+      for (std::size_t a = i + 1; a < j; ++a) {
+        const Index e = order[a];
+        const std::uint64_t be = bits(std::size_t(e));
+        std::size_t b = a;
+        while (b > i && bits(std::size_t(order[b - 1])) > be) {
+          order[b] = order[b - 1];
+          --b;
+        }
+        order[b] = e;
+      }
+    }
+    i = j;
+  }
   std::vector<std::uint64_t>().swap(key);
 
   std::vector<Index> parent(n);
   for (std::size_t i = 0; i < n; ++i) parent[i] = Index(i);
+  // the `top` most persistent deaths so far, a heap whose front is the least
+  // of them (persistence descending, then tetrahedron ascending: a strict
+  // order, each tetrahedron dies once), instead of every death
+  auto better = [](const Void& a, const Void& b) {
+    if (a.persistence != b.persistence) return a.persistence > b.persistence;
+    return a.tetrahedron < b.tetrahedron;
+  };
   std::vector<Void> deaths;
+  deaths.reserve(top + 1);
   // the younger root dies and goes under the elder, so a root is its
   // component's eldest vertex
   auto link = [&](Index ru, Index rv, Index e) {
@@ -186,14 +226,21 @@ std::vector<Void> persistent_voids(const Index* tets, const double* p, std::size
     parent[young] = old;
     const double b = birth[young];
     const double d = e >= 0 ? fv[std::size_t(e)] : kInf;
-    if (std::isfinite(b) && d > 0) {
+    if (std::isfinite(b) && d > 0 && top > 0) {
       Void v;
       v.tetrahedron = young;
       v.birth = b;
       v.death = d;
       v.persistence = b / d;
       v.death_triangle = e;
-      deaths.push_back(v);
+      if (deaths.size() < top) {
+        deaths.push_back(v);
+        std::push_heap(deaths.begin(), deaths.end(), better);
+      } else if (better(v, deaths.front())) {
+        std::pop_heap(deaths.begin(), deaths.end(), better);
+        deaths.back() = v;
+        std::push_heap(deaths.begin(), deaths.end(), better);
+      }
     }
   };
   for (Index x : pre) link(find(parent, x), find(parent, infinite), -1);
@@ -203,13 +250,7 @@ std::vector<Void> persistent_voids(const Index* tets, const double* p, std::size
     const Index rv = find(parent, dual.dual_edges[2 * std::size_t(e) + 1]);
     if (ru != rv) link(ru, rv, e);
   }
-  auto better = [](const Void& a, const Void& b) {
-    if (a.persistence != b.persistence) return a.persistence > b.persistence;
-    return a.tetrahedron < b.tetrahedron;
-  };
-  const std::size_t k = std::min(top, deaths.size());
-  std::partial_sort(deaths.begin(), deaths.begin() + k, deaths.end(), better);
-  deaths.resize(k);
+  std::sort_heap(deaths.begin(), deaths.end(), better);
   return deaths;
 }
 

@@ -33,8 +33,9 @@ class SeedReport:
     source : str
         ``"explicit"`` (points given), ``"normals"`` (points offset along
         oriented normals), ``"labelling"`` (the automatic inside/outside
-        labelling), ``"persistence"`` (automatic voids) or ``"regions"``
-        (k-label partition).
+        labelling; its message says so when it fell back on the voids, which
+        the source then names: ``"persistence"``), ``"persistence"``
+        (automatic voids) or ``"regions"`` (k-label partition).
     tetrahedra : (s,) int64
         Seed dual vertices; ``n_tetrahedra`` stands for the infinite vertex.
     labels : (s,) int64
@@ -47,6 +48,9 @@ class SeedReport:
         in the same tetrahedron.
     message : str
         One line for people.
+    warnings : tuple of str
+        The labelling used although unsure (also in `message`, warned as
+        :class:`~lexfilter.LexfilterWarning`).
     """
 
     source: str
@@ -55,6 +59,7 @@ class SeedReport:
     voids: tuple = ()
     n_conflicts: int = 0
     message: str = ""
+    warnings: tuple = ()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -139,7 +144,7 @@ class ClosedReconstruction:
         d.update(points_used=self.info.points_used, point_share=self.info.point_share,
                  n_dropped_points=int(self.info.dropped_points.size), backend=self.info.backend,
                  seed_source=self.seeds.source, n_seeds=int(self.seeds.tetrahedra.size),
-                 seed_message=self.seeds.message,
+                 seed_message=self.seeds.message, seed_warnings=len(self.seeds.warnings),
                  points_inserted=int((self.info.insertion or {}).get("points_inserted", 0)),
                  total_seconds=float(self.info.seconds))
         d.update(stage_seconds(self.info.timings))
@@ -219,11 +224,12 @@ def _seed_report(seeds):
                        functools.partial(_copy_of, members)) for v, members in seeds["voids"])
     return SeedReport(seeds["source"], seeds["tetrahedra"].astype(np.int64),
                       seeds["labels"].astype(np.int64), voids, int(seeds["n_conflicts"]),
-                      seeds["message"])
+                      seeds["message"], tuple(seeds["warnings"]))
 
 
 # stages the engine runs at every call; the others it computes once and keeps
-_PER_CALL = frozenset(("seeds", "cut", "repair", "insertion", "output", "topology"))
+_PER_CALL = frozenset(("seeds", "labelling", "cut", "repair", "insertion", "output",
+                       "topology"))
 
 
 def _cut_faces(rec, partition):
@@ -276,7 +282,7 @@ def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, r
     stage.update(r["timings"])
     used = int(np.count_nonzero(np.bincount(faces.ravel(), minlength=rec.n_points)))
     share = used / rec.n_points
-    notes = list(r["seeds"]["warnings"])  # the labelling used although unsure
+    notes = list(report.warnings)  # the labelling used although unsure
     for msg in notes:
         warnings.warn(msg, LexfilterWarning, stacklevel=3)
     if share < min_point_share:

@@ -35,16 +35,10 @@ struct ClosedInput {
   const double* points = nullptr;   // (n, 3), row-major
   std::size_t n_points = 0;
   // "auto" (explicit with inside markers, else "labelling"), "explicit",
-  // "normals", "persistence", "labelling" (autolabel.hpp's confident
-  // tetrahedra on both sides) or "given" (seeds.hpp)
+  // "normals", "persistence" or "labelling" (autolabel.hpp's confident
+  // tetrahedra on both sides, with its trust checks and persistence
+  // fallbacks; seeds.hpp)
   std::string seeds = "auto";
-  // seeds = "given": seed dual vertices (internal numbering, n_tets = the
-  // infinite one) and their labels chosen by the front end (the Python API's
-  // labelling with its fallbacks); source and message name them in SeedReport
-  std::vector<Index> given_tetrahedra;
-  std::vector<std::int32_t> given_labels;
-  std::string given_source = "given";
-  std::string given_message;
   // inside / outside marker points (k, 3), row-major, not part of the cloud:
   // each selects the Delaunay tetrahedron containing it (beyond the convex
   // hull is always outside)
@@ -53,7 +47,8 @@ struct ClosedInput {
   // k-label regions: group i (k_i, 3) gets label i + 1; replaces `seeds`
   std::vector<std::vector<double>> regions;
   // (n, 3) outward normals, one per point, or nullptr; "normals" offsets at
-  // most max_normal_seeds evenly spaced points with non-zero normals
+  // most max_normal_seeds evenly spaced points with non-zero normals;
+  // "labelling" takes them as a hint only (autolabel.hpp)
   const double* normals = nullptr;
   std::size_t max_normal_seeds = 4096;
   // persistence: the voids whose ratio birth / death is >= min_persistence
