@@ -311,8 +311,9 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
   input.points = points.data();
   input.n_points = points.size() / 3;
 #ifdef LEXFILTER_ENGINE_HAS_SEEDS
-  // as the Python filter chooses: normals when asked, else the markers with
-  // automatic (persistence) inside seeds when no marker is inside
+  // as the Python filter chooses: normals when asked, the persistence voids
+  // when asked, else the markers with automatic inside seeds (the labelling
+  // with its persistence fallbacks, seeds.hpp) when no marker is inside
   std::vector<double> normals;
   if (source == "normals") {
     bool any = false;
@@ -329,8 +330,10 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
                    "for point sets) first");
     input.normals = normals.data();
     input.seeds = "normals";
-  } else if (input.inside.empty()) {
+  } else if (source == "persistence") {
     input.seeds = "persistence";
+  } else if (input.inside.empty()) {
+    input.seeds = "labelling";
   } else {
     input.seeds = "explicit";
   }
@@ -373,6 +376,7 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
           ", " + std::to_string(t.non_manifold_edges) + " non-manifold edges, " +
           std::to_string(t.non_manifold_vertices) + " non-manifold vertices, " +
           std::to_string(t.boundary_edges) + " boundary edges");
+  for (const std::string& w : result.seeds.warnings) logLine("warning: " + w);
   if (result.points_dropped > 0)
     logLine(std::to_string(result.points_dropped) + " duplicate points merged");
   const double min_share = par.getFloat("minpointshare");
@@ -391,6 +395,8 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
   m["seed_markers"] = count(std::int64_t(n_markers));
   m["inside_seeds"] = count(result.inside_seeds);
   m["outside_seeds"] = count(result.outside_seeds);
+  // the labelling used although unsure (the text is in the log)
+  m["seed_warnings"] = count(std::int64_t(result.seeds.warnings.size()));
   return m;
 }
 

@@ -13,6 +13,7 @@ import subprocess
 import sys
 import textwrap
 
+import numpy as np
 import pytest
 
 from test_meshlab_plugin import CLOSED, MARKER_CONDITION, OPEN, marked_torus
@@ -71,19 +72,22 @@ def test_import_loads_the_installed_plugin_next_to_the_python_methods(installed,
         python = cloud()
         python_measures = make_method(closed)(python, seedsource='selection')
         native.save_filter_script('recorded.mlx')
-        automatic = cloud()  # automatic: the persistence voids, as the Python filter
+        automatic = cloud()  # automatic: the engine's labelling, as the Python filter
+        automatic.apply_filter(closed)
+        persistence = cloud()  # the voids alone: none stands out on this torus
         try:
-            automatic.apply_filter(closed)
-            automatic_error = None
+            persistence.apply_filter(closed, seedsource='persistence')
+            persistence_error = None
         except pm.PyMeshLabException as e:
-            automatic_error = str(e)
+            persistence_error = str(e)
         faces = lambda ms: ms.current_mesh().face_matrix().tolist()
         out = dict(listed=sorted(n for n in pm.filter_list() if 'lexicographic' in n),
                    python_method=getattr(getattr(pm.MeshSet, closed), '_lexfilter', False),
                    same=faces(native) == faces(python) == faces(method),
                    faces=int(native.current_mesh().face_number()),
                    genus=python_measures['genus'], method_genus=method_measures['genus'],
-                   script=open('recorded.mlx').read(), automatic_error=automatic_error)
+                   script=open('recorded.mlx').read(), persistence_error=persistence_error,
+                   automatic=faces(automatic))
         """], installed, tmp_path, points=points.tolist(), condition=MARKER_CONDITION,
         closed=CLOSED)
     assert out["listed"] == sorted([CLOSED, OPEN])
@@ -93,7 +97,9 @@ def test_import_loads_the_installed_plugin_next_to_the_python_methods(installed,
     from lexfilter import SeedError, _engine  # the plugin hands every vertex to the engine
     with pytest.raises(SeedError) as want:
         _engine.reconstruct_closed(points, None, seeds="persistence")
-    assert out["automatic_error"] is not None and str(want.value) in out["automatic_error"]
+    assert out["persistence_error"] is not None and str(want.value) in out["persistence_error"]
+    np.testing.assert_array_equal(np.array(out["automatic"]),
+                                  _engine.reconstruct_closed(points, None)["faces"])
 
 
 def test_methods_are_bound_natively_once_nothing_is_missing(installed, tmp_path):
@@ -149,7 +155,7 @@ def test_a_refused_plugin_warns_and_the_filters_stay_python(tmp_path):
 
 
 @pytest.mark.parametrize("features, closed_missing, open_missing", [
-    (dict(seeds=False, cleanups=False, open=False), 5, 1),
+    (dict(seeds=False, cleanups=False, open=False), 6, 1),  # persistence: its own seedsource
     (dict(seeds=True, cleanups=False, open=True), 2, 0),
     (dict(seeds=True, cleanups=True, open=True), 0, 0),  # this engine: nothing missing
 ])

@@ -367,6 +367,87 @@ def test_pymeshlab_equals_python_api(n, threads):
     assert m["points_used"] == expected.info.points_used
 
 
+def automatic_cloud(name):
+    """A cloud without markers for the automatic seeds, float32-exact (2020.09 holds floats),
+    and the path of the labelling it takes (tests/test_labelling_fallbacks.py)."""
+    if name == "torus":
+        points = torus(2000, seed=5)
+    elif name in ("hemisphere", "sphere"):
+        points = np.random.default_rng(1).normal(size=(3000, 3))
+        points /= np.linalg.norm(points, axis=1, keepdims=True)
+        if name == "hemisphere":  # a third of the surface is a cap: the labelling and a warning
+            points[:, 2] = np.abs(points[:, 2])
+    else:  # noise thicker than the sampling: the persistence voids
+        from benchmarks import shapes
+
+        points = shapes.make_shape("sphere_noise2_out5").points
+    return points.astype(np.float32).astype(np.float64)
+
+
+# (cloud, seedsource, reconstruct_closed's seeds, the seed source it reports, message start)
+AUTOMATIC_CASES = [
+    pytest.param("torus", "automatic", "auto", "labelling", "inside/outside labelling: ",
+                 id="torus-labelling"),
+    pytest.param("noisy", "automatic", "auto", "persistence", "labelling not trusted (it puts ",
+                 id="noisy-persistence-fallback"),
+    pytest.param("hemisphere", "automatic", "auto", "labelling", "inside/outside labelling: ",
+                 id="hemisphere-cap-warning"),
+    pytest.param("sphere", "persistence", "persistence", "persistence", "1 void(s) with ",
+                 id="sphere-persistence"),
+]
+
+
+def expected_automatic(name, seeds, source, start):
+    import warnings
+
+    import lexfilter
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = lexfilter.reconstruct_closed(automatic_cloud(name), seeds=seeds)
+    assert r.seeds.source == source and r.seeds.message.startswith(start)  # the path meant
+    return r, [str(w.message) for w in caught if "unsure inside/outside" in str(w.message)]
+
+
+@pytest.mark.parametrize("name, seedsource, seeds, source, start", AUTOMATIC_CASES)
+def test_pymeshlab_automatic_seeds_equal_python_api(name, seedsource, seeds, source, start):
+    """seedsource=automatic is the engine's labelling with its fallbacks, persistence the
+    voids alone: the real plugin's faces equal lexfilter.reconstruct_closed's, and the cap
+    warning is counted in the returned dict (PyMeshLab drops its text; meshlabserver's log
+    has it, below)."""
+    plugin = require("2025.07", "real")
+    expected, warned = expected_automatic(name, seeds, source, start)
+    out = run_pymeshlab(plugin, LOAD_CLOUD, """
+        m = ms.apply_filter(closed, seedsource=seedsource)
+        out = dict(m=m, faces=ms.current_mesh().face_matrix().tolist())
+        """, points=automatic_cloud(name).tolist(), closed=CLOSED, seedsource=seedsource)
+    np.testing.assert_array_equal(np.array(out["faces"]), expected.faces)
+    assert out["m"]["points_used"] == expected.info.points_used
+    assert out["m"]["seed_warnings"] == len(warned) == len(expected.seeds.warnings)
+    assert bool(warned) == (name == "hemisphere")
+
+
+def test_pymeshlab_automatic_open_scan_points_to_the_open_patch():
+    plugin = require("2025.07", "real")
+    from _clouds import sample_vertices
+
+    from lexfilter import SeedError
+
+    points, _ = sample_vertices(os.path.join("rangemaps", "face000.ply"))
+    import lexfilter
+
+    with pytest.raises(SeedError, match="use the open patch") as want:
+        lexfilter.reconstruct_closed(points)
+    out = run_pymeshlab(plugin, LOAD_CLOUD, """
+        try:
+            ms.apply_filter(closed)
+            out = None
+        except pm.PyMeshLabException as e:
+            out = str(e)
+        """, points=points.tolist(), closed=CLOSED)
+    assert out is not None and str(want.value) in out
+
+
 # ---------------------------------------------------------------- MeshLab 2020.09
 
 def meshlab_host(tmp_path, plugin):
@@ -566,3 +647,37 @@ def test_meshlabserver_torus_equals_python_api(tmp_path, n, threads):
     keep = np.flatnonzero(~markers)
     expected = lexfilter.reconstruct_closed(points[keep], inside=points[markers])
     np.testing.assert_array_equal(faces, keep[expected.faces])
+
+
+@pytest.mark.parametrize("name, seedsource, seeds, source, start", AUTOMATIC_CASES)
+def test_meshlabserver_automatic_seeds_equal_python_api(tmp_path, name, seedsource, seeds,
+                                                        source, start):
+    """The same automatic seeds in meshlabserver (2020.09): faces equal to
+    lexfilter.reconstruct_closed, the seed message and the cap warning in the log."""
+    binary = meshlab_host(tmp_path, require("2020.09", "real"))
+    expected, warned = expected_automatic(name, seeds, source, start)
+    write_ply(tmp_path / "cloud.ply", automatic_cloud(name), binary=True)
+    (tmp_path / "s.mlx").write_text(mlx_2020([closed_step(seedsource=seedsource)]))
+    rc, log = meshlabserver(binary, "-i", "cloud.ply", "-o", "out.ply", "-s", "s.mlx",
+                            cwd=tmp_path)
+    assert rc == 0, log
+    assert f"seeds ({seedsource}): " in log and expected.seeds.message in log
+    assert all(f"warning: {w}" in log for w in warned)
+    assert bool(warned) == (name == "hemisphere")
+    vertices, faces = read_mesh(tmp_path / "out.ply")
+    np.testing.assert_array_equal(vertices, automatic_cloud(name))
+    np.testing.assert_array_equal(faces, expected.faces)
+
+
+def test_meshlabserver_automatic_open_scan_points_to_the_open_patch(tmp_path):
+    binary = meshlab_host(tmp_path, require("2020.09", "real"))
+    from _clouds import sample_vertices
+
+    points, _ = sample_vertices(os.path.join("rangemaps", "face000.ply"))
+    write_ply(tmp_path / "scan.ply", points, binary=True)
+    (tmp_path / "s.mlx").write_text(mlx_2020([closed_step()]))
+    rc, log = meshlabserver(binary, "-i", "scan.ply", "-o", "out.ply", "-s", "s.mlx",
+                            cwd=tmp_path)
+    assert rc != 0 and not (tmp_path / "out.ply").exists()
+    assert "no enclosed volume found: the inside/outside labelling found" in log
+    assert "use the open patch" in log

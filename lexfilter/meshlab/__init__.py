@@ -31,9 +31,10 @@ __all__ = ["register", "registered_filters", "load_manifest", "filter_spec",
 # which the native plugin refuses by design (it triangulates with CGAL).
 NATIVE_MISSING = {
     "generate_surface_reconstruction_lexicographic_closed": [
-        ("seedsource='automatic' (persistence seeds)", "seeds"),
+        ("seedsource='automatic' (the labelling with its fallbacks)", "seeds"),
+        ("seedsource='persistence'", "seeds"),
         ("seedsource='normals'", "seeds"),
-        ("selectionside='outside' (automatic inside seeds)", "seeds"),
+        ("selectionside='outside' (automatic seeds)", "seeds"),
         ("makemanifold", "cleanups"), ("insertskippedpoints", "cleanups")],
     "generate_surface_reconstruction_lexicographic_open": [
         ("the whole filter (the engine has no reconstruct_open)", "open")],

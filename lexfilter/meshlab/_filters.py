@@ -85,8 +85,6 @@ def apply_closed(ms, params, *, loaded_from=None, progress=None):
         cloud = points[keep]
         side = {params["selectionside"]: points[sel]}
         kwargs.update(inside=side.get("inside"), outside=side.get("outside"))
-        if kwargs["inside"] is None:
-            kwargs["seeds"] = "persistence"
     elif source == "selectedpart":
         from ..reconstruction._selection import selected_part_seed
 
@@ -98,7 +96,7 @@ def apply_closed(ms, params, *, loaded_from=None, progress=None):
         if params["selectionside"] == "inside":
             kwargs.update(inside=seed)
         else:
-            kwargs.update(outside=seed, seeds="persistence")
+            kwargs.update(outside=seed)
     elif source == "pickpoints":
         inside, outside = split_seeds(_pp_file(params, ms, loaded_from))
         if inside.shape[0] == 0:
@@ -111,8 +109,10 @@ def apply_closed(ms, params, *, loaded_from=None, progress=None):
             raise SeedError(f"seedsource='normals' but layer {label!r} has no vertex normals; "
                             f"compute them (compute_normal_for_point_clouds) first")
         kwargs.update(normals=nrm, seeds="normals")
-    else:
+    elif source == "persistence":
         kwargs.update(seeds="persistence")
+    # else automatic: seeds="auto", the labelling with its fallbacks (as with outside
+    # markers only)
     rec = Reconstructor(cloud, backend=params["backend"], reuse=False,  # one reconstruction
                         progress=progress)
     result = rec.closed(**kwargs)
