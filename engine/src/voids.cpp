@@ -4,9 +4,10 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <tuple>
+#include <utility>
 
 #include "parallel.hpp"
-#include "radix_sort.hpp"
 
 namespace lexfilter {
 
@@ -112,6 +113,40 @@ inline Index find(std::vector<Index>& parent, Index x) {
   return x;
 }
 
+// Stable LSD radix sort of (key, row) by the top 32 bits of the keys, 11
+// bits a pass; a pass whose digit is the same for every key is skipped.
+void sort_by_top_bits(std::vector<std::uint64_t>& key, std::vector<Index>& row) {
+  constexpr int kBits = 11, kPasses = 3;
+  constexpr std::size_t kBuckets = std::size_t(1) << kBits;
+  const std::size_t m = key.size();
+  if (m == 0) return;
+  std::vector<std::size_t> count(kPasses * kBuckets, 0);
+  auto digit = [](std::uint64_t k, int p) {
+    return std::size_t((k >> (32 + p * kBits)) & (kBuckets - 1));
+  };
+  for (std::size_t i = 0; i < m; ++i)
+    for (int p = 0; p < kPasses; ++p) ++count[p * kBuckets + digit(key[i], p)];
+  std::vector<std::uint64_t> key2(m);
+  std::vector<Index> row2(m);
+  for (int p = 0; p < kPasses; ++p) {
+    std::size_t* c = count.data() + p * kBuckets;
+    if (c[digit(key[0], p)] == m) continue;  // one digit
+    std::size_t sum = 0;
+    for (std::size_t b = 0; b < kBuckets; ++b) {
+      const std::size_t k = c[b];
+      c[b] = sum;
+      sum += k;
+    }
+    for (std::size_t i = 0; i < m; ++i) {
+      const std::size_t at = c[digit(key[i], p)]++;
+      key2[at] = key[i];
+      row2[at] = row[i];
+    }
+    key.swap(key2);
+    row.swap(row2);
+  }
+}
+
 }  // namespace
 
 void delaunay_radius_values(const double* p, const Index* tets, std::size_t t,
@@ -158,42 +193,37 @@ std::vector<Void> persistent_voids(const Index* tets, const double* p, std::size
       birth[i] = -kInf;  // never the elder against infinity
     }
   // stable ascending order of the values, visited from the end. Non-negative
-  // doubles (-0.0 as 0.0) sort as their bits; the radix sort takes only the
+  // doubles (-0.0 as 0.0) sort as their bits; the radix passes read only the
   // top 32 (sign, exponent, 20 mantissa bits: two or three passes instead of
   // five or six), then each run of equal top bits (a few triangles) is put
-  // in the order of the full values, equal values by index: the order the
-  // 64-bit sort gave
+  // in the order of the full bits, stably: the order of a 64-bit sort
   std::vector<std::uint64_t> key(f);
   std::vector<Index> order(f);
-  auto bits = [&fv](std::size_t e) {
-    const double v = fv[e] == 0.0 ? 0.0 : fv[e];
-    std::uint64_t b;
-    std::memcpy(&b, &v, sizeof v);
-    return b;
-  };
   for (std::size_t e = 0; e < f; ++e) {
-    key[e] = bits(e) >> 32;
+    const double v = fv[e] == 0.0 ? 0.0 : fv[e];
+    std::memcpy(&key[e], &v, sizeof v);
     order[e] = Index(e);
   }
-  detail::radix_sort(key, order);
+  sort_by_top_bits(key, order);
   for (std::size_t i = 0; i < f;) {
     std::size_t j = i + 1;
-    while (j < f && key[j] == key[i]) ++j;
+    while (j < f && (key[j] >> 32) == (key[i] >> 32)) ++j;
     if (j - i > 32) {  // a long run (equal values, e.g. of a lattice)
-      std::sort(order.begin() + std::ptrdiff_t(i), order.begin() + std::ptrdiff_t(j),
-                [&bits](Index a, Index b) {
-                  const std::uint64_t ba = bits(std::size_t(a)), bb = bits(std::size_t(b));
-                  return ba < bb || (ba == bb && a < b);
-                });
-    } else if (j - i > 1) {  // insertion sort, stable: the run is in index order
+      std::vector<std::pair<std::uint64_t, Index>> run(j - i);
+      for (std::size_t a = i; a < j; ++a) run[a - i] = {key[a], order[a]};
+      std::stable_sort(run.begin(), run.end(),
+                       [](const auto& x, const auto& y) { return x.first < y.first; });
+      for (std::size_t a = i; a < j; ++a) std::tie(key[a], order[a]) = run[a - i];
+    } else {  // insertion sort, stable
       for (std::size_t a = i + 1; a < j; ++a) {
+        const std::uint64_t k = key[a];
         const Index e = order[a];
-        const std::uint64_t be = bits(std::size_t(e));
         std::size_t b = a;
-        while (b > i && bits(std::size_t(order[b - 1])) > be) {
+        for (; b > i && key[b - 1] > k; --b) {
+          key[b] = key[b - 1];
           order[b] = order[b - 1];
-          --b;
         }
+        key[b] = k;
         order[b] = e;
       }
     }

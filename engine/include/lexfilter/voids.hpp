@@ -42,8 +42,10 @@ struct Void {
 
 // Every void of finite birth and positive death value, the `top` most
 // persistent ones, by persistence descending then tetrahedron ascending.
-// Complexity: one stable radix sort of the f triangle values and one
-// union-find pass, O(f α(t)); then O(d log top) over the d deaths.
+// Complexity: one stable radix sort of the f triangle values (on their top
+// 32 bits, then the short runs of equal top bits by the full value) and one
+// union-find pass, O(f α(t)); O(d log top) over the d deaths (a heap of the
+// top ones).
 std::vector<Void> persistent_voids(const Index* tetrahedra, const double* points,
                                    std::size_t n_tets, const DualGraph& dual,
                                    const std::vector<double>& tet_values,
