@@ -41,7 +41,7 @@ errors print one line; add --verbose or --debug for the traceback.
 
 # the filter's seedsource values; "auto" stays accepted (the CLI's name before 2026-12)
 _SEEDS = {"automatic": "automatic", "auto": "automatic", "selection": "selection",
-          "pickpoints": "pickpoints", "normals": "normals"}
+          "pickpoints": "pickpoints", "normals": "normals", "persistence": "persistence"}
 
 
 def _default(filter_kind, name):
@@ -81,10 +81,12 @@ def _closed_options(p, *, backend=True):
     g.add_argument("--seeds", choices=list(_SEEDS), default=None,
                    metavar="{" + ",".join(k for k in _SEEDS if k != "auto") + "}",
                    help="where inside/outside seeds come from (the filter's seedsource): "
-                        "automatic (most persistent voids; 'auto' is accepted too), "
+                        "automatic (an inside/outside labelling, the most persistent voids "
+                        "where it is not trusted; 'auto' is accepted too), "
                         "selection (selected vertices), pickpoints (a .pp file, default "
                         "'<scan>_picked_points.pp' next to the scan), normals (offsets along "
-                        "vertex normals) (default: automatic)")
+                        "vertex normals), persistence (the most persistent voids alone) "
+                        "(default: automatic)")
     g.add_argument("--selection-side", choices=["inside", "outside"], default=None,
                    help="with --seeds selection: the selected vertices mark this side "
                         "(default: inside)")

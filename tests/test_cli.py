@@ -35,7 +35,7 @@ def test_top_help(capsys):
 
 
 @pytest.mark.parametrize("cmd, expected", [
-    ("closed", ["--seeds {automatic,selection,pickpoints,normals}", "--pp FILE", "--min-persistence",
+    ("closed", ["--seeds {automatic,selection,pickpoints,normals,persistence}", "--pp FILE", "--min-persistence",
                 "--make-manifold", "--insert-skipped-points", "--backend", "-o OUTPUT"]),
     ("open", ["--boundary selection|pickpoints|FILE", "--snap-distance", "--complex",
               "--radius"]),
@@ -95,10 +95,12 @@ def test_closed_writes_output_and_project(scan, tmp_path, capsys):
 
 def test_closed_inserting_skipped_points(scan, tmp_path, capsys):
     plain, full = tmp_path / "plain.ply", tmp_path / "full.ply"
-    assert main(["closed", scan, "-o", str(plain), "--backend", "qhull"]) == 0
+    # the persistence voids pass points by on this noisy sphere (the labelling does not)
+    assert main(["closed", scan, "-o", str(plain), "--backend", "qhull",
+                 "--seeds", "persistence"]) == 0
     assert "inserted" not in capsys.readouterr().out
-    assert main(["closed", scan, "-o", str(full), "--backend", "qhull",
-                 "--insert-skipped-points"]) == 0
+    assert main(["closed", scan, "-o", str(full), "--backend", "qhull", "--seeds",
+                 "persistence", "--insert-skipped-points"]) == 0
     said = capsys.readouterr().out
     k = int(said.split(" skipped points inserted")[0].split()[-1])
     used = []
@@ -399,7 +401,7 @@ def test_seeds_take_the_filter_enum_names(small_scan, tmp_path, seeds):
 
 def test_help_names_the_seed_sources_like_the_filter(tmp_path):
     out = " ".join(lexfilter_cli("closed", "--help", cwd=tmp_path).stdout.split())
-    assert "--seeds {automatic,selection,pickpoints,normals}" in out
+    assert "--seeds {automatic,selection,pickpoints,normals,persistence}" in out
     assert "'auto' is accepted too" in out
 
 
