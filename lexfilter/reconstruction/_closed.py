@@ -322,7 +322,10 @@ def reconstruct_closed(points, *, inside=None, outside=None, normals=None, seeds
         ``"auto"`` (default): `inside` if given, else the inside/outside
         labelling of the Delaunay tetrahedra (confident tetrahedra on both
         sides, `normals` only a hint; the persistence voids where it is not
-        trusted; :mod:`lexfilter.reconstruction._autolabel`, issue 19).
+        trusted, a :class:`~lexfilter.LexfilterWarning` where it is unsure and
+        no void stands out, a :class:`~lexfilter.SeedError` pointing to the
+        open patch on an open scan; the engine's seed source ``"labelling"``,
+        engine/src/seeds.cpp, issue 19).
         ``"persistence"``: the enclosed voids of the Delaunay filtration
         whose persistence ratio is at least `min_persistence` (no input
         needed, DESIGN §5; the ``"auto"`` of earlier versions).
