@@ -174,6 +174,42 @@ Cech cech_complex(const double* p, std::size_t n, double radius, int threads) {
   return c;
 }
 
+// Each neighbour of larger index lists the tetrahedron back (dual_graph's
+// check, for a triangulation given by the caller).
+void check_symmetric(const Index* nbrs, std::size_t t) {
+  for (std::size_t i = 0; i < t; ++i)
+    for (int k = 0; k < 4; ++k) {
+      const Index j = nbrs[4 * i + k];
+      if (j < 0 || std::size_t(j) <= i) continue;
+      const Index* back = nbrs + 4 * std::size_t(j);
+      if (back[0] != Index(i) && back[1] != Index(i) && back[2] != Index(i) && back[3] != Index(i))
+        throw InvalidInputError("`neighbors` is not symmetric: tetrahedron " + std::to_string(i) +
+                                " lists a neighbour that does not list it back");
+    }
+}
+
+// `order` is a permutation of the codes the tetrahedra list (each face once,
+// by the tetrahedron of smaller index: dual_graph's rows).
+void check_face_order(const std::vector<FaceCode>& order, const Index* nbrs, std::size_t t) {
+  const auto bad = [] {
+    return InvalidInputError("`order` is not the triangle order of these tetrahedra (a "
+                             "permutation of their face codes)");
+  };
+  std::vector<std::uint64_t> seen((4 * t + 63) / 64, 0);
+  for (FaceCode c : order) {
+    if (c >= 4 * t) throw bad();
+    const Index j = nbrs[c];
+    if (!(j < 0 || std::size_t(j) > (c >> 2))) throw bad();
+    std::uint64_t& w = seen[c >> 6];
+    const std::uint64_t bit = std::uint64_t{1} << (c & 63);
+    if (w & bit) throw bad();
+    w |= bit;
+  }
+  std::size_t listed = 0;
+  for (std::size_t i = 0; i < 4 * t; ++i) listed += nbrs[i] < 0 || std::size_t(nbrs[i]) > i / 4;
+  if (listed != order.size()) throw bad();
+}
+
 void check_boundary_cycle(const std::vector<std::int64_t>& cycle, bool cech) {
   const detail::OddDegree odd = detail::odd_degree(cycle);
   if (odd.count == 0) return;
@@ -254,7 +290,10 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
   result.n_tetrahedra = std::int64_t(t);
   result.points_dropped = std::int64_t(result.dropped_points.size());
 
-  std::vector<std::int32_t> chosen;  // triangles of the patch, in the triangle order
+  std::vector<std::int32_t> chosen;  // Čech: triangles of the patch, in the triangle order
+  std::vector<FaceCode> chosen_codes;  // Delaunay: the same as face codes
+  FaceFilling filling;                 // Delaunay: the co-tree filling
+  std::vector<std::uint32_t> spatial;  // Delaunay: the patch's faces in a spatial order
   std::vector<std::int32_t> tri_storage;
   const std::int32_t* tri = nullptr;
   std::vector<std::int64_t> directed;
@@ -298,18 +337,17 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     tri_storage.swap(c.triangles);
     tri = tri_storage.data();
   } else {
-    stages.start("dual_graph");
-    DualGraph dual = dual_graph(tt.tetrahedra.data(), tt.neighbors.data(), t, threads);
-    std::vector<Index>().swap(tt.neighbors);
-    const std::size_t f = dual.n_triangles();
-    result.n_triangles = std::int64_t(f);
-    // the triangle order (the filling's) is computed on another thread
+    if (input.tetrahedra != nullptr) check_symmetric(tt.neighbors.data(), t);
+    const Index* tets = tt.tetrahedra.data();
+    const Index* nbrs = tt.neighbors.data();
+    // the triangle order as face codes (no triangle or dual-edge arrays: the
+    // filling reads both from the tetrahedra), computed on another thread
     // while the boundary is routed, when threads allow
-    std::vector<Index> order;
+    std::vector<FaceCode> order;
     double order_seconds = 0.0;
     auto compute_order = [&] {
       const auto t0 = Clock::now();
-      order = triangle_order(local.data(), dual.triangles.data(), f, threads);
+      order = face_order(local.data(), tets, nbrs, t, threads);
       order_seconds = seconds_since(t0);
     };
     // joined on every way out (an error while routing, a cancelling progress)
@@ -319,20 +357,41 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
         if (thread.joinable()) thread.join();
       }
     } ahead;
-    if (threads >= 2) ahead.thread = std::thread(compute_order);
+    if (input.order != nullptr) {  // an earlier call's, for these tetrahedra
+      if (input.tetrahedra == nullptr)
+        throw InvalidInputError("`order` is given without `tetrahedra`");
+      order.assign(input.order, input.order + input.n_order);
+      check_face_order(order, nbrs, t);
+    } else if (threads >= 2) {
+      ahead.thread = std::thread(compute_order);
+    }
     {
       stages.start("boundary");
-      const Incidence inc = incidence(tt.tetrahedra.data(), t, n);
-      const std::int32_t* tets = tt.tetrahedra.data();
+      // edges at the boundary's own vertices from one pass over the
+      // tetrahedra (their incident tetrahedra, ascending); the whole vertex
+      // -> tetrahedra incidence only once a segment must be routed
+      std::vector<std::uint8_t> on_boundary(n, 0);
+      for (std::int64_t v : segs) on_boundary[std::size_t(v)] = 1;
+      std::vector<std::pair<std::int32_t, std::int32_t>> at_boundary;  // (vertex, tetrahedron)
+      for (std::size_t i = 0; i < t; ++i)
+        for (int k = 0; k < 4; ++k)
+          if (on_boundary[std::size_t(tets[4 * i + k])])
+            at_boundary.emplace_back(tets[4 * i + k], std::int32_t(i));
+      std::stable_sort(at_boundary.begin(), at_boundary.end(),
+                       [](const auto& x, const auto& y) { return x.first < y.first; });
       const auto is_edge = [&](std::int64_t a, std::int64_t b) {
-        for (std::int64_t k = inc.indptr[a]; k < inc.indptr[a + 1]; ++k) {
-          const std::int32_t* q = tets + 4 * std::size_t(inc.tets[k]);
+        auto it = std::lower_bound(at_boundary.begin(), at_boundary.end(), std::int32_t(a),
+                                   [](const auto& x, std::int32_t v) { return x.first < v; });
+        for (; it != at_boundary.end() && it->first == a; ++it) {
+          const std::int32_t* q = tets + 4 * std::size_t(it->second);
           if (q[0] == b || q[1] == b || q[2] == b || q[3] == b) return true;
         }
         return false;
       };
+      Incidence inc;
       const detail::NeighbourFn neighbours =
           [&](std::int64_t v, const std::function<void(std::int64_t)>& visit) {
+            if (inc.indptr.empty()) inc = incidence(tets, t, n);
             for (std::int64_t k = inc.indptr[v]; k < inc.indptr[v + 1]; ++k) {
               const std::int32_t* q = tets + 4 * std::size_t(inc.tets[k]);
               for (int j = 0; j < 4; ++j)
@@ -342,37 +401,78 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       directed = detail::route_segments(local.data(), n, segs, is_edge, neighbours, result.routed);
     }
     const std::vector<std::int64_t> cycle = detail::cycle_mod2(directed);
+    // the co-tree's row order does not need the triangle order: while it is
+    // sorted on the other thread
+    std::vector<std::uint32_t> tet_order;
+    if (ahead.thread.joinable()) tet_order = spatial_tet_order(local.data(), n, tets, t);
     if (ahead.thread.joinable()) {
       stages.stop();
       ahead.thread.join();
       result.timings.emplace_back("order", order_seconds);
-    } else {
+    } else if (input.order == nullptr) {
       stages.start("order");
       compute_order();
     }
+    const std::size_t f = order.size();
+    result.n_triangles = std::int64_t(f);
     stages.start("filling");
     check_boundary_cycle(cycle, false);
-    OrderedGraph<Index, Index> graph;
-    graph.n_vertices = std::int64_t(t) + 1;
-    graph.edges = {dual.dual_edges.data(), dual.dual_edges.size()};
-    graph.order = {order.data(), order.size()};
-    std::vector<std::uint8_t> chain(f, 0);
-    const CotreeInfo info = cotree_filling(graph, View<Index>{dual.triangles.data(), dual.triangles.size()},
-                                           View<std::int64_t>{cycle.data(), cycle.size()}, -1,
-                                           chain.data());
-    result.filling_fallback = info.fallback;
-    for (std::size_t i = 0; i < f; ++i)
-      if (chain[order[i]]) chosen.push_back(order[i]);
-    if (input.keep_chain) result.chain.swap(chain);
-    tri_storage.swap(dual.triangles);
-    tri = tri_storage.data();
+    filling =
+        cotree_filling_of_faces(local.data(), tets, nbrs, t, n, View<FaceCode>{order.data(), f},
+                                View<std::int64_t>{cycle.data(), cycle.size()},
+                                std::move(tet_order));
+    result.filling_fallback = filling.info.fallback;
+    const auto in_chain = [&](FaceCode c) { return filling.chain[c >> 6] >> (c & 63) & 1u; };
+    chosen_codes.reserve(std::size_t(filling.n_chain));
+    for (FaceCode c : order)
+      if (in_chain(c)) chosen_codes.push_back(c);
+    if (input.keep_order) result.order = order;
+    if (input.keep_chain) {  // over dual_graph's rows: the listed codes, ascending
+      result.chain.assign(f, 0);
+      std::size_t row = 0;
+      for (std::size_t i = 0; i < t; ++i)
+        for (int k = 0; k < 4; ++k) {
+          const Index j = nbrs[4 * i + k];
+          if (j < 0 || std::size_t(j) > i) result.chain[row++] = in_chain(FaceCode(4 * i + k));
+        }
+    }
   }
 
   stages.start("output");
-  result.faces.resize(3 * chosen.size());
-  for (std::size_t i = 0; i < chosen.size(); ++i)
-    for (int k = 0; k < 3; ++k) result.faces[3 * i + k] = tri[3 * std::size_t(chosen[i]) + k];
-  orient_open_patch(result.faces.data(), chosen.size(), directed.data(), directed.size() / 2, n);
+  if (cech) {
+    result.faces.resize(3 * chosen.size());
+    for (std::size_t i = 0; i < chosen.size(); ++i)
+      for (int k = 0; k < 3; ++k) result.faces[3 * i + k] = tri[3 * std::size_t(chosen[i]) + k];
+  } else {
+    // where each face of the patch goes in the output (the triangle order),
+    // listed in the co-tree's spatial order: through each code's rank among
+    // the patch's codes (popcounts of the chain bitmap)
+    const std::vector<std::uint64_t>& bits = filling.chain;
+    std::vector<std::uint32_t> before(bits.size() + 1, 0);
+    for (std::size_t w = 0; w < bits.size(); ++w)
+      before[w + 1] = before[w] + std::uint32_t(__builtin_popcountll(bits[w]));
+    const auto rank_of = [&](FaceCode c) {
+      const std::uint64_t below = bits[c >> 6] & ((std::uint64_t{1} << (c & 63)) - 1);
+      return before[c >> 6] + std::uint32_t(__builtin_popcountll(below));
+    };
+    const std::size_t m = chosen_codes.size();
+    std::vector<std::uint32_t> out_of_rank(m);
+    for (std::size_t i = 0; i < m; ++i) out_of_rank[rank_of(chosen_codes[i])] = std::uint32_t(i);
+    spatial.resize(m);
+    for (std::size_t p = 0; p < m; ++p) spatial[p] = out_of_rank[rank_of(filling.spatial_chain[p])];
+    // rows ascending, as dual_graph lists them; read in the spatial order
+    result.faces.resize(3 * m);
+    for (std::size_t p = 0; p < m; ++p) {
+      Index* v = result.faces.data() + 3 * std::size_t(spatial[p]);
+      face_vertices(tt.tetrahedra.data(), filling.spatial_chain[p], v);
+      if (v[0] > v[1]) std::swap(v[0], v[1]);
+      if (v[1] > v[2]) std::swap(v[1], v[2]);
+      if (v[0] > v[1]) std::swap(v[0], v[1]);
+    }
+  }
+  const std::size_t n_faces = result.faces.size() / 3;
+  orient_open_patch(result.faces.data(), n_faces, directed.data(), directed.size() / 2, n,
+                    spatial.empty() ? nullptr : spatial.data());
   result.boundary_edges = std::move(directed);
 
   stages.start("topology");

@@ -36,6 +36,9 @@ struct OrderedGraph {
   std::int64_t n_vertices = 0;  // 1 <= n_vertices < 2^31 - 1
   View<Index> edges;            // 2 m entries: edge e = (edges[2e], edges[2e + 1])
   View<Rank> order;             // m entries: a permutation of 0 .. m-1, smallest first
+  // true when `order` is known to be a permutation (the engine's own order):
+  // its check, a pass over the m ranks, is skipped (edges are still checked)
+  bool order_is_permutation = false;
   // the arguments' names, for the error messages
   const char* edges_name = "edges";
   const char* order_name = "order";
@@ -137,5 +140,12 @@ struct FaceCut {
 FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_tets,
                                          View<FaceCode> order, const LabelledSeeds& seeds,
                                          std::int32_t* labels = nullptr);
+
+// maximum_spanning_forest on the same dual graph of face codes (no seeds):
+// bit c of in_forest (4 n_tets bits, all written) is set iff face code c is
+// a forest edge. Preconditions as lexicographic_partition_of_faces's.
+// Returns the number of forest edges. Complexity: O(f α(t) + t).
+std::int64_t maximum_spanning_forest_of_faces(const Index* neighbors, std::size_t n_tets,
+                                              View<FaceCode> order, std::uint64_t* in_forest);
 
 }  // namespace lexfilter

@@ -56,6 +56,13 @@ struct OpenInput {
   // Delaunay only: also return `chain` (which triangles of the complex form
   // the patch), e.g. for a clean-up run by the caller.
   bool keep_chain = false;
+  // Delaunay with `tetrahedra` given: the triangle order as face codes
+  // (dual.hpp), as an earlier call returned it in OpenResult::order for the
+  // same points and tetrahedra (checked: a permutation of the listed codes),
+  // so that many patches on one triangulation sort its triangles once.
+  const std::uint32_t* order = nullptr;
+  std::size_t n_order = 0;
+  bool keep_order = false;  // Delaunay: return the order (OpenResult::order)
 };
 
 // A polyline segment (a, b) that was not an edge of the complex, and the
@@ -88,6 +95,8 @@ struct OpenResult {
   // with keep_chain: per triangle of the dual graph (dual.hpp's listing of
   // the tetrahedralisation, tetrahedron by tetrahedron), 1 iff in the patch
   std::vector<std::uint8_t> chain;
+  // with keep_order: the triangle order, face codes smallest first
+  std::vector<std::uint32_t> order;
   std::string message;               // one line for the log: complex, faces, boundary, routing
   std::vector<std::pair<std::string, double>> timings;  // seconds per stage, in run order
 };
@@ -116,13 +125,17 @@ std::vector<std::vector<std::int64_t>> order_boundary_vertices(const double* poi
 // its faces run the directed boundary (r edges (a, b), row-major) backwards
 // than forwards; each row is then rotated to start at its smallest vertex.
 // `faces` (f rows, indices < n, any vertex order) is rewritten in place. O(f + n + r log r).
+// `spatial` (optional, f entries): the faces listed in a spatially coherent
+// order (a permutation of 0 .. f-1); the result is the same, the traversal
+// then reads nearby memory.
 void orient_open_patch(std::int32_t* faces, std::size_t f, const std::int64_t* directed,
-                       std::size_t r, std::size_t n);
+                       std::size_t r, std::size_t n, const std::uint32_t* spatial = nullptr);
 
 // The open patch. Stages (progress and timings): delaunay (or tetrahedra
-// when given: copied and checked), dual_graph,
-// boundary (routing; with the order computed meanwhile when threads allow),
-// order, filling, output, topology; Čech: delaunay (for the points used and
+// when given: copied and checked), boundary (routing; with the order, as
+// face codes, computed meanwhile when threads allow), order, filling
+// (co-tree on the face codes: no triangle or dual-edge array is built),
+// output, topology; Čech: delaunay (for the points used and
 // the dropped duplicates), cech_complex, boundary, order, filling, output,
 // topology.
 //
