@@ -94,7 +94,10 @@ def labelling_seeds(rec, out_tets, normals, min_persistence, persistence):
     n_in = int((labels == 1).sum())
     why = None
     voids = rec.voids()
-    chosen = [v for v in voids if v.persistence >= min_persistence]
+    # a void born beyond the cloud's diagonal is sliver tetrahedra, no cavity
+    diagonal = float(np.linalg.norm(np.ptp(rec.local_points, axis=0)))
+    cavities = [v for v in voids if v.birth <= diagonal]
+    chosen = [v for v in cavities if v.persistence >= min_persistence]
     capped = _capped_share(rec, lab.labels.astype(np.int64))
     if n_in == 0:
         why = "no confident inside tetrahedron"
@@ -117,7 +120,7 @@ def labelling_seeds(rec, out_tets, normals, min_persistence, persistence):
         return dataclasses.replace(report, message=f"labelling not trusted ({why}); "
                                                    + report.message)
     if capped > OPEN_AREA_SHARE or n_in == 0:
-        best = voids[0].persistence if voids else 1.0
+        best = max([1.0] + [v.persistence for v in cavities])
         raise SeedError(
             f"no enclosed volume found: the inside/outside labelling found {why} and the most "
             f"persistent void has persistence {best:.3g} (< min_persistence="

@@ -142,3 +142,18 @@ def test_trusted_labelling_has_no_warning():
 def test_bad_min_persistence_is_refused_by_the_labelling_too():
     with pytest.raises(lexfilter.InvalidInputError, match="`min_persistence` must be >= 1"):
         _engine.reconstruct_closed(_cloud("sphere"), None, min_persistence=0.5)
+
+
+@pytest.mark.parametrize("name", ["humanoid_vertices", "wire_cube_g5_vertices"])
+def test_sliver_voids_beyond_the_diagonal_do_not_overrule_the_labelling(name):
+    """Voids born at circumradii far beyond the cloud's diagonal are flat slivers in an
+    outside pocket, no cavity: the labelling is kept (it put them outside, rightly)."""
+    points = _cloud(name)
+    c = _engine.ClosedComplex(points)
+    diagonal = np.linalg.norm(np.ptp(points, axis=0))
+    births = [v[1] for v in c.voids(16) if v[3] >= 2.0]
+    assert births and min(births) > 1e6 * diagonal  # what used to make it fall back
+    r = c.reconstruct(seeds="labelling")
+    assert r["seeds"]["source"] == "labelling" and r["seeds"]["warnings"] == []
+    want, want_warnings = _reference_report(points)
+    assert (want.source, want.message, want_warnings) == ("labelling", r["seeds"]["message"], [])

@@ -201,6 +201,18 @@ constexpr double kBigEdge = 8.0;
 constexpr double kCappedShare = 0.25;
 constexpr double kOpenAreaShare = 0.5;
 
+double bounding_box_diagonal(const double* p, std::size_t n) {
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], p[3 * i + std::size_t(k)]);
+      hi[k] = std::max(hi[k], p[3 * i + std::size_t(k)]);
+    }
+  double d2 = 0.0;
+  for (int k = 0; k < 3; ++k) d2 += (hi[k] - lo[k]) * (hi[k] - lo[k]);
+  return std::sqrt(d2);
+}
+
 double capped_share(const DualGraph& dual, const double* p, const std::vector<std::int8_t>& labels) {
   std::vector<double> longest, area;
   const std::size_t f = dual.n_triangles();
@@ -291,9 +303,9 @@ void persistence_seeds(ClosedComplex& c, ClosedComplex::State& s, const ClosedIn
 // - it has no confident inside tetrahedron;
 // - its surface closes an opening with big triangles (capped_share), maybe
 //   an open scan;
-// - it puts most of the standing-out voids (persistence >= min_persistence)
-//   outside: noise thicker than the sampling, where the balls no longer see
-//   sides.
+// - it puts most of the standing-out voids (persistence >= min_persistence,
+//   born within the cloud's diagonal) outside: noise thicker than the
+//   sampling, where the balls no longer see sides.
 // With no void standing out, nothing inside or a clear cap is the SeedError
 // pointing to the open patch; a smaller cap gets the labelling and a warning.
 // The voids are computed only for the checks that read them.
@@ -336,13 +348,24 @@ void labelling_seeds(ClosedComplex& c, ClosedComplex::State& s, const ClosedInpu
   const double capped = capped_share(s.dual, s.prep.local.data(), lab.labels);
   std::string why;
   const std::vector<Void>* all = nullptr;
-  std::size_t chosen = 0;
-  auto standing_out = [&] {  // the voids, once
+  // the voids standing out, once. A void born at a circumradius beyond the
+  // cloud's diagonal is no cavity: flat sliver tetrahedra in an outside
+  // pocket (measured: births 1e10-1e14 at diagonal ~2, persistence up to 3e8
+  // on benchmarks/shapes.py's humanoid_vertices and wire_cube_g5_vertices),
+  // so it neither judges the labelling nor makes it fall back
+  std::vector<std::size_t> chosen;
+  double best = 1.0;  // the largest persistence of a cavity
+  auto standing_out = [&] {
     if (!all) {
       all = &c.voids(in.top_voids);
-      while (chosen < all->size() && (*all)[chosen].persistence >= in.min_persistence) ++chosen;
+      const double diagonal = bounding_box_diagonal(s.prep.local.data(), n);
+      for (std::size_t i = 0; i < all->size(); ++i) {
+        if ((*all)[i].birth > diagonal) continue;
+        best = std::max(best, (*all)[i].persistence);
+        if ((*all)[i].persistence >= in.min_persistence) chosen.push_back(i);
+      }
     }
-    return chosen;
+    return chosen.size();
   };
   if (in_tets.empty()) {
     why = "no confident inside tetrahedron";
@@ -351,7 +374,7 @@ void labelling_seeds(ClosedComplex& c, ClosedComplex::State& s, const ClosedInpu
           format_g("%g", kBigEdge) + "x the median edge: an opening closed by a cap?";
   } else if (standing_out() > 0) {
     std::size_t members = 0, out = 0;
-    for (std::size_t i = 0; i < chosen; ++i)
+    for (std::size_t i : chosen)
       for (Index x : c.void_members((*all)[i])) {
         ++members;
         out += lab.labels[std::size_t(x)] == 0;
@@ -374,7 +397,6 @@ void labelling_seeds(ClosedComplex& c, ClosedComplex::State& s, const ClosedInpu
     return;
   }
   if (capped > kOpenAreaShare || in_tets.empty()) {
-    const double best = all->empty() ? 1.0 : (*all)[0].persistence;
     throw SeedError("no enclosed volume found: the inside/outside labelling found " + why +
                     " and the most persistent void has persistence " + format_g("%.3g", best) +
                     " (< min_persistence=" + format_g("%g", in.min_persistence) +
