@@ -33,8 +33,9 @@ class SeedReport:
     source : str
         ``"explicit"`` (points given), ``"normals"`` (points offset along
         oriented normals), ``"labelling"`` (the automatic inside/outside
-        labelling), ``"persistence"`` (automatic voids) or ``"regions"``
-        (k-label partition).
+        labelling; its message says so when it fell back on the voids, which
+        the source then names: ``"persistence"``), ``"persistence"``
+        (automatic voids) or ``"regions"`` (k-label partition).
     tetrahedra : (s,) int64
         Seed dual vertices; ``n_tetrahedra`` stands for the infinite vertex.
     labels : (s,) int64
@@ -47,6 +48,9 @@ class SeedReport:
         in the same tetrahedron.
     message : str
         One line for people.
+    warnings : tuple of str
+        The labelling used although unsure (also in `message`, warned as
+        :class:`~lexfilter.LexfilterWarning`).
     """
 
     source: str
@@ -55,6 +59,7 @@ class SeedReport:
     voids: tuple = ()
     n_conflicts: int = 0
     message: str = ""
+    warnings: tuple = ()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -139,7 +144,7 @@ class ClosedReconstruction:
         d.update(points_used=self.info.points_used, point_share=self.info.point_share,
                  n_dropped_points=int(self.info.dropped_points.size), backend=self.info.backend,
                  seed_source=self.seeds.source, n_seeds=int(self.seeds.tetrahedra.size),
-                 seed_message=self.seeds.message,
+                 seed_message=self.seeds.message, seed_warnings=len(self.seeds.warnings),
                  points_inserted=int((self.info.insertion or {}).get("points_inserted", 0)),
                  total_seconds=float(self.info.seconds))
         d.update(stage_seconds(self.info.timings))
@@ -165,11 +170,19 @@ def _points_or_none(value, name):
     return as_points(arr, name, min_points=0)
 
 
+def _normals(rec, normals):
+    nrm = as_points(normals, "normals")
+    if nrm.shape[0] != rec.n_points:
+        raise InvalidInputError(
+            f"`normals` must have one row per point ({rec.n_points}), got {nrm.shape[0]}")
+    return nrm
+
+
 def _engine_arguments(rec, inside, outside, normals, regions, seeds, min_persistence):
     """The engine's seed arguments: checked here with the messages of the Python API,
     the source resolved (``"auto"``: `inside` when given, even empty, else the
-    inside/outside labelling with its persistence fallbacks, handed to the engine as
-    ``"given"`` seeds)."""
+    engine's ``"labelling"``: the inside/outside labelling with its trust checks and
+    persistence fallbacks, engine/src/seeds.cpp)."""
     inside = _points_or_none(inside, "inside")
     outside = _points_or_none(outside, "outside")
     kwargs = dict(inside=inside, outside=outside)
@@ -187,32 +200,17 @@ def _engine_arguments(rec, inside, outside, normals, regions, seeds, min_persist
             groups.append(g)
         return dict(kwargs, regions=groups, seeds="auto")
     if seeds == "auto":
-        if inside is None:  # issue 19: the inside/outside labelling with its fallbacks
-            from ._autolabel import labelling_seeds  # (_autolabel.py); normals only a hint
-
-            def persistence():
-                r = rec.engine.reconstruct(seeds="persistence", outside=outside,
-                                           min_persistence=min_persistence)
-                return _seed_report(r["seeds"])
-
-            out_tets = np.r_[rec.dual.infinite, rec.locate(outside) if outside is not None
-                             else np.zeros(0, dtype=np.int64)]
-            out_tets = np.unique(np.where(out_tets < 0, rec.dual.infinite, out_tets))
-            report = labelling_seeds(rec, out_tets, normals, min_persistence, persistence)
-            return dict(seeds="given", given=(report.tetrahedra.astype(np.int32),
-                                              report.labels.astype(np.int32), report.source,
-                                              report.message))
+        if inside is None:  # issue 19: the engine's labelling, with its persistence fallbacks
+            if normals is not None:  # only a hint to the labelling
+                kwargs["normals"] = _normals(rec, normals)
+            return dict(kwargs, inside=None, seeds="labelling")
         seeds = "explicit"
     if seeds == "explicit" and (inside is None or inside.shape[0] == 0):
         raise SeedError("`seeds='explicit'` needs at least one `inside` point")
     if seeds == "normals":
         if normals is None:
             raise SeedError("`seeds='normals'` needs `normals` (one oriented normal per point)")
-        nrm = as_points(normals, "normals")
-        if nrm.shape[0] != rec.n_points:
-            raise InvalidInputError(
-                f"`normals` must have one row per point ({rec.n_points}), got {nrm.shape[0]}")
-        kwargs["normals"] = nrm
+        kwargs["normals"] = _normals(rec, normals)
     if seeds != "explicit":
         kwargs["inside"] = None  # the engine reads inside markers for explicit seeds only
     return dict(kwargs, seeds=seeds)
@@ -226,11 +224,12 @@ def _seed_report(seeds):
                        functools.partial(_copy_of, members)) for v, members in seeds["voids"])
     return SeedReport(seeds["source"], seeds["tetrahedra"].astype(np.int64),
                       seeds["labels"].astype(np.int64), voids, int(seeds["n_conflicts"]),
-                      seeds["message"])
+                      seeds["message"], tuple(seeds["warnings"]))
 
 
 # stages the engine runs at every call; the others it computes once and keeps
-_PER_CALL = frozenset(("seeds", "cut", "repair", "insertion", "output", "topology"))
+_PER_CALL = frozenset(("seeds", "labelling", "cut", "repair", "insertion", "output",
+                       "topology"))
 
 
 def _cut_faces(rec, partition):
@@ -283,7 +282,9 @@ def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, r
     stage.update(r["timings"])
     used = int(np.count_nonzero(np.bincount(faces.ravel(), minlength=rec.n_points)))
     share = used / rec.n_points
-    notes = []
+    notes = list(report.warnings)  # the labelling used although unsure
+    for msg in notes:
+        warnings.warn(msg, LexfilterWarning, stacklevel=3)
     if share < min_point_share:
         msg = (f"only {used} of {rec.n_points} points ({100 * share:.1f}%) lie on the "
                f"reconstructed surface: the seeds probably do not match the object (an open "
@@ -321,7 +322,10 @@ def reconstruct_closed(points, *, inside=None, outside=None, normals=None, seeds
         ``"auto"`` (default): `inside` if given, else the inside/outside
         labelling of the Delaunay tetrahedra (confident tetrahedra on both
         sides, `normals` only a hint; the persistence voids where it is not
-        trusted; :mod:`lexfilter.reconstruction._autolabel`, issue 19).
+        trusted, a :class:`~lexfilter.LexfilterWarning` where it is unsure and
+        no void stands out, a :class:`~lexfilter.SeedError` pointing to the
+        open patch on an open scan; the engine's seed source ``"labelling"``,
+        engine/src/seeds.cpp, issue 19).
         ``"persistence"``: the enclosed voids of the Delaunay filtration
         whose persistence ratio is at least `min_persistence` (no input
         needed, DESIGN §5; the ``"auto"`` of earlier versions).
