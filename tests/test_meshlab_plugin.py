@@ -377,7 +377,7 @@ def automatic_cloud(name):
         points /= np.linalg.norm(points, axis=1, keepdims=True)
         if name == "hemisphere":  # a third of the surface is a cap: the labelling and a warning
             points[:, 2] = np.abs(points[:, 2])
-    else:  # noise thicker than the sampling: the persistence voids
+    else:  # noise thicker than the sampling: the labelling's scale-aware seeds
         from benchmarks import shapes
 
         points = shapes.make_shape("sphere_noise2_out5").points
@@ -388,8 +388,10 @@ def automatic_cloud(name):
 AUTOMATIC_CASES = [
     pytest.param("torus", "automatic", "auto", "labelling", "inside/outside labelling: ",
                  id="torus-labelling"),
-    pytest.param("noisy", "automatic", "auto", "persistence", "labelling not trusted (it puts ",
-                 id="noisy-persistence-fallback"),
+    # noise wider than the sampling: the scale-aware seeds (engine/src/noise_labels.hpp);
+    # the voids fallback behind them is tested in tests/test_labelling_fallbacks.py
+    pytest.param("noisy", "automatic", "auto", "labelling", "inside/outside labelling: ",
+                 id="noisy-scale-aware-labelling"),
     pytest.param("hemisphere", "automatic", "auto", "labelling", "inside/outside labelling: ",
                  id="hemisphere-cap-warning"),
     pytest.param("sphere", "persistence", "persistence", "persistence", "1 void(s) with ",

@@ -253,6 +253,26 @@ std::int64_t partition_on_forest(std::int64_t n_vertices, View<std::int32_t> tre
   return n_cut;
 }
 
+namespace {
+
+// pipelined_pass's view of a face-code order: code c = 4 t + i is the face of
+// tetrahedron t opposite its vertex i, between t and its neighbour i (the
+// outside dual vertex across the hull)
+struct FaceEdges {
+  const FaceCode* order;
+  const Index* neighbors;
+  std::int32_t outside;
+  std::uint64_t edge_at(std::int64_t p) const { return order[p]; }
+  void prefetch_row(std::uint64_t c) const { __builtin_prefetch(neighbors + c); }
+  void ends(std::uint64_t c, std::int32_t& u, std::int32_t& v) const {
+    u = static_cast<std::int32_t>(c >> 2);
+    const Index j = neighbors[c];
+    v = j < 0 ? outside : j;
+  }
+};
+
+}  // namespace
+
 FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_tets,
                                          View<FaceCode> order, const LabelledSeeds& seeds,
                                          std::int32_t* labels) {
@@ -260,20 +280,8 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
   detail::check_vertex_count(n);
   PackedDisjointSets sets(static_cast<std::size_t>(n));
   plant_seeds(sets, n, seeds);
-  struct Faces {
-    const FaceCode* order;
-    const Index* neighbors;
-    std::int32_t outside;
-    std::uint64_t edge_at(std::int64_t p) const { return order[p]; }
-    void prefetch_row(std::uint64_t c) const { __builtin_prefetch(neighbors + c); }
-    void ends(std::uint64_t c, std::int32_t& u, std::int32_t& v) const {
-      u = static_cast<std::int32_t>(c >> 2);
-      const Index j = neighbors[c];
-      v = j < 0 ? outside : j;
-    }
-  };
   FaceCut out;
-  pipelined_pass(Faces{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
+  pipelined_pass(FaceEdges{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
                  static_cast<std::int64_t>(order.size), sets,
                  [&](std::int64_t c, std::int32_t ru, std::int32_t rv) {
                    const std::int32_t lu = sets.tag(ru), lv = sets.tag(rv);
@@ -297,20 +305,8 @@ std::int64_t maximum_spanning_forest_of_faces(const Index* neighbors, std::size_
   detail::check_vertex_count(n);
   PackedDisjointSets sets(static_cast<std::size_t>(n));
   std::memset(in_forest, 0, sizeof(std::uint64_t) * ((4 * n_tets + 63) / 64));
-  struct Faces {
-    const FaceCode* order;
-    const Index* neighbors;
-    std::int32_t outside;
-    std::uint64_t edge_at(std::int64_t p) const { return order[p]; }
-    void prefetch_row(std::uint64_t c) const { __builtin_prefetch(neighbors + c); }
-    void ends(std::uint64_t c, std::int32_t& u, std::int32_t& v) const {
-      u = static_cast<std::int32_t>(c >> 2);
-      const Index j = neighbors[c];
-      v = j < 0 ? outside : j;
-    }
-  };
   std::int64_t k = 0;
-  pipelined_pass(Faces{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
+  pipelined_pass(FaceEdges{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
                  static_cast<std::int64_t>(order.size), sets,
                  [&](std::int64_t c, std::int32_t ru, std::int32_t rv) {
                    sets.link(ru, rv, -1);

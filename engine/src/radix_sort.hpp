@@ -10,22 +10,27 @@
 
 namespace lexfilter::detail {
 
-// LSD radix sort of (key, row) pairs by key, 11 bits a pass; a pass whose
-// digit is the same for every key is skipped. Stable: equal keys keep
-// their row order.
-inline void radix_sort(std::vector<std::uint64_t>& key, std::vector<Index>& row) {
+// LSD radix sort of (key, row) pairs by the key's bits from low_bit up (all
+// 64 by default; the voids sort on the top 32), 11 bits a pass; a pass whose
+// digit is the same for every key is skipped. Stable: equal keys (in those
+// bits) keep their row order.
+inline void radix_sort(std::vector<std::uint64_t>& key, std::vector<Index>& row, int low_bit = 0) {
   constexpr int kBits = 11;
   constexpr std::size_t kBuckets = std::size_t(1) << kBits;
-  constexpr int kPasses = (64 + kBits - 1) / kBits;
+  const int passes = (64 - low_bit + kBits - 1) / kBits;
   const std::size_t m = key.size();
-  std::vector<std::size_t> count(kPasses * kBuckets, 0);
+  if (m == 0) return;
+  auto digit = [low_bit](std::uint64_t k, int p) {
+    return std::size_t((k >> (low_bit + p * kBits)) & (kBuckets - 1));
+  };
+  std::vector<std::size_t> count(std::size_t(passes) * kBuckets, 0);
   for (std::size_t i = 0; i < m; ++i)
-    for (int p = 0; p < kPasses; ++p) ++count[p * kBuckets + ((key[i] >> (p * kBits)) & (kBuckets - 1))];
+    for (int p = 0; p < passes; ++p) ++count[std::size_t(p) * kBuckets + digit(key[i], p)];
   std::vector<std::uint64_t> key2(m);
   std::vector<Index> row2(m);
-  for (int p = 0; p < kPasses; ++p) {
-    std::size_t* c = count.data() + p * kBuckets;
-    if (m == 0 || c[(key[0] >> (p * kBits)) & (kBuckets - 1)] == m) continue;  // one digit
+  for (int p = 0; p < passes; ++p) {
+    std::size_t* c = count.data() + std::size_t(p) * kBuckets;
+    if (c[digit(key[0], p)] == m) continue;  // one digit
     std::size_t sum = 0;
     for (std::size_t b = 0; b < kBuckets; ++b) {
       const std::size_t k = c[b];
@@ -33,7 +38,7 @@ inline void radix_sort(std::vector<std::uint64_t>& key, std::vector<Index>& row)
       sum += k;
     }
     for (std::size_t i = 0; i < m; ++i) {
-      const std::size_t at = c[(key[i] >> (p * kBits)) & (kBuckets - 1)]++;
+      const std::size_t at = c[digit(key[i], p)]++;
       key2[at] = key[i];
       row2[at] = row[i];
     }

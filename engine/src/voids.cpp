@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "parallel.hpp"
+#include "radix_sort.hpp"
 
 namespace lexfilter {
 
@@ -113,39 +114,6 @@ inline Index find(std::vector<Index>& parent, Index x) {
   return x;
 }
 
-// Stable LSD radix sort of (key, row) by the top 32 bits of the keys, 11
-// bits a pass; a pass whose digit is the same for every key is skipped.
-void sort_by_top_bits(std::vector<std::uint64_t>& key, std::vector<Index>& row) {
-  constexpr int kBits = 11, kPasses = 3;
-  constexpr std::size_t kBuckets = std::size_t(1) << kBits;
-  const std::size_t m = key.size();
-  if (m == 0) return;
-  std::vector<std::size_t> count(kPasses * kBuckets, 0);
-  auto digit = [](std::uint64_t k, int p) {
-    return std::size_t((k >> (32 + p * kBits)) & (kBuckets - 1));
-  };
-  for (std::size_t i = 0; i < m; ++i)
-    for (int p = 0; p < kPasses; ++p) ++count[p * kBuckets + digit(key[i], p)];
-  std::vector<std::uint64_t> key2(m);
-  std::vector<Index> row2(m);
-  for (int p = 0; p < kPasses; ++p) {
-    std::size_t* c = count.data() + p * kBuckets;
-    if (c[digit(key[0], p)] == m) continue;  // one digit
-    std::size_t sum = 0;
-    for (std::size_t b = 0; b < kBuckets; ++b) {
-      const std::size_t k = c[b];
-      c[b] = sum;
-      sum += k;
-    }
-    for (std::size_t i = 0; i < m; ++i) {
-      const std::size_t at = c[digit(key[i], p)]++;
-      key2[at] = key[i];
-      row2[at] = row[i];
-    }
-    key.swap(key2);
-    row.swap(row2);
-  }
-}
 
 }  // namespace
 
@@ -204,7 +172,7 @@ std::vector<Void> persistent_voids(const Index* tets, const double* p, std::size
     std::memcpy(&key[e], &v, sizeof v);
     order[e] = Index(e);
   }
-  sort_by_top_bits(key, order);
+  detail::radix_sort(key, order, 32);  // top 32 bits: runs of equal ones ordered below
   for (std::size_t i = 0; i < f;) {
     std::size_t j = i + 1;
     while (j < f && (key[j] >> 32) == (key[i] >> 32)) ++j;
