@@ -103,18 +103,28 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
   const PointTree all(pts);
   const int k = opt.neighbours;
   std::vector<double> knn(vertices.size()), thickness(vertices.size());
-  for_each_index(threads, vertices.size(), [&](std::size_t i) {
+  // the k nearest of each vertex (itself first), kept for its spacing below;
+  // tied: the k-th and (k+1)-th are at the same distance
+  std::vector<std::uint32_t> nearest(vertices.size() * std::size_t(k));
+  std::vector<std::uint8_t> tied(vertices.size(), 0);
+  // k-NN distance and thickness of vertex i's neighbourhood
+  auto neighbourhood = [&](std::size_t i) {
     double last = 0.0;  // the query point itself comes first
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
     int m = 0;
+    double before = -1.0;
     all.nearest(pts[i], k + 1, [&](std::size_t j, double d) {
+      if (m < k) nearest[i * std::size_t(k) + std::size_t(m)] = std::uint32_t(j);
+      if (m == k) tied[i] = d == before;
+      before = d;
       last = d;
       const Eigen::Vector3d x(pts[j].x(), pts[j].y(), pts[j].z());
       sum += x;
       outer += x * x.transpose();
       ++m;
     });
+    if (m <= k) tied[i] = 1;  // fewer than k + 1 points: ask the inliers' tree
     knn[i] = last;
     // thickness of the neighbourhood: sqrt(smallest / middle eigenvalue) of
     // its covariance (centred on its mean), ~0 on a sampled surface
@@ -124,7 +134,29 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
     eig.computeDirect(cov, Eigen::EigenvaluesOnly);
     const Eigen::Vector3d ev = eig.eigenvalues();  // increasing
     thickness[i] = ev[1] > 0 ? std::sqrt(std::max(ev[0], 0.0) / ev[1]) : 0.0;
-  });
+  };
+  // Without the ball labelling's failure (it needs few two-sided points),
+  // only a thick layer switches: its median estimated first on every s-th
+  // vertex (~20k), all of them only when near or over min_thickness. Clean
+  // and mildly noisy clouds (thickness <= 0.41 on benchmarks/shapes.py, the
+  // noisy ones >= 0.64) then skip the 2 x n k-NN queries (12 s at 1M points)
+  if (out.two_sided_share >= opt.max_two_sided_share) {
+    const std::size_t stride = std::max<std::size_t>(1, vertices.size() / 20000);
+    std::vector<std::size_t> probe;
+    for (std::size_t i = 0; i < vertices.size(); i += stride) probe.push_back(i);
+    for_each_index(threads, probe.size(), [&](std::size_t j) { neighbourhood(probe[j]); });
+    std::vector<double> sample;
+    sample.reserve(probe.size());
+    for (std::size_t i : probe) sample.push_back(thickness[i]);
+    const double estimate = median_of(sample);
+    if (estimate < opt.min_thickness - 0.05) {
+      out.thickness = estimate;  // the estimate (every stride-th vertex, outliers included)
+      out.timings.emplace_back(
+          "noise", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      return;
+    }
+  }
+  for_each_index(threads, vertices.size(), neighbourhood);
   std::vector<double> tmp(knn);
   const double median = median_of(tmp);
   std::vector<Point> inlier_pts;
@@ -137,13 +169,21 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
     }
   if (inlier_pts.size() < std::size_t(k)) return;
   out.thickness = median_of(inlier_thickness);
-  const PointTree inliers(inlier_pts);
+  // every vertex an inlier: the inliers' tree would be `all` again, so the
+  // k nearest found above are its answers (but where the k-th is tied)
+  const bool all_inliers = inlier_pts.size() == vertices.size();
+  const PointTree inliers(all_inliers ? std::vector<Point>() : inlier_pts);
   std::vector<double> spacing(n, 0.0);
   std::vector<std::uint8_t> outlier(vertices.size(), 0);
   for_each_index(threads, vertices.size(), [&](std::size_t i) {
     double v[64];
     int m = 0;
-    inliers.nearest(pts[i], std::min(k, 64), [&](std::size_t j, double) { v[m++] = inlier_knn[j]; });
+    if (all_inliers && !tied[i]) {
+      for (int q = 0; q < std::min(k, 64); ++q) v[m++] = inlier_knn[nearest[i * std::size_t(k) + std::size_t(q)]];
+    } else {
+      (all_inliers ? all : inliers)
+          .nearest(pts[i], std::min(k, 64), [&](std::size_t j, double) { v[m++] = inlier_knn[j]; });
+    }
     std::vector<double> w(v, v + m);
     spacing[vertices[i]] = median_of(w);
     outlier[i] = knn[i] > 2.5 * spacing[vertices[i]];

@@ -88,7 +88,7 @@ struct AutoLabels {
   // outside, and whether the labels were replaced by the scale-aware ones
   // (noise wider than the sampling; then the counts, shares and seeds above
   // are the new labels')
-  double thickness = 0.0;
+  double thickness = 0.0;  // estimated on ~20k vertices where that rules a thick layer out
   std::int64_t enclosed_components = 0;
   double enclosed_outside_share = 0.0;
   std::int64_t outliers = 0;        // points whose k-NN distance is over 2.5x their neighbours'
