@@ -708,40 +708,4 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   return out;
 }
 
-std::string add_labelling_seeds(const double* points, std::size_t n,
-                                const Tetrahedralization& tt, int threads,
-                                std::vector<Index>& inside, std::vector<Index>& outside) {
-  const std::size_t t = tt.n_tetrahedra();
-  AutoLabelOptions options;
-  options.threads = threads;
-  const AutoLabels labels =
-      auto_label(points, n, tt.tetrahedra.data(), tt.neighbors.data(), t, options);
-  const std::size_t inside_before = inside.size();
-  for (std::size_t i = 0; i <= t; ++i)
-    if (labels.seed[i]) (labels.labels[i] ? inside : outside).push_back(Index(i));
-  for (auto* v : {&inside, &outside}) {
-    std::sort(v->begin(), v->end());
-    v->erase(std::unique(v->begin(), v->end()), v->end());
-  }
-  std::vector<Index> kept;  // outside markers win over an inside label
-  std::set_difference(inside.begin(), inside.end(), outside.begin(), outside.end(),
-                      std::back_inserter(kept));
-  inside.swap(kept);
-  if (inside.size() == inside_before)
-    throw SeedError(
-        "no enclosed volume found: the inside/outside labelling has no confident inside "
-        "tetrahedron; the cloud is probably an open surface — use the open patch "
-        "(reconstruct_open / 'Lexicographic open patch') or give inside seeds");
-  return "inside/outside labelling: " + std::to_string(labels.inside_seeds) + " inside / " +
-         std::to_string(labels.outside_seeds) + " outside seed tetrahedra, " +
-         std::to_string(labels.uncertain) + " uncertain (of " + std::to_string(t) + "), " +
-         std::to_string(labels.conflicts) + " conflicts" +
-         (labels.noise_mode
-              ? "; noise wider than the sampling: scale-aware seeds (" +
-                    std::to_string(labels.enclosed_components) +
-                    " enclosed components of big balls, " + std::to_string(labels.outliers) +
-                    " outliers)"
-              : std::string());
-}
-
 }  // namespace lexfilter

@@ -26,7 +26,8 @@
 //   spectral partition; conjugate gradients, Eigen). sign(x) is the label,
 //   |x| in [0, 1] the confidence: 1 where every path agrees, towards 0 where
 //   they contradict each other.
-// - The persistence voids stay the front ends' fallback (seeds="persistence").
+// - The persistence voids are the fallback where the labelling is not
+//   trusted (seeds.cpp's labelling source), and seeds="persistence" alone.
 //
 // Only tetrahedra with confidence >= min_confidence are seeds; small
 // islands of equally labelled seeds are dropped (a flat tetrahedron between
@@ -110,16 +111,5 @@ struct AutoLabels {
 AutoLabels auto_label(const double* points, std::size_t n, const Index* tetrahedra,
                       const Index* neighbors, std::size_t n_tets,
                       const AutoLabelOptions& options = {});
-
-// The closed pipeline's automatic seeds (closed.cpp, no inside marker): the
-// confident tetrahedra of auto_label on the points the triangulation was
-// built on. Appends them to `inside` / `outside` (sorted, unique; an inside
-// label on an outside marker's tetrahedron is dropped) and returns the
-// seed message. Throws SeedError when nothing is confidently inside (the
-// engine has no persistence voids to fall back on; the Python front end
-// has, see lexfilter/reconstruction/_autolabel.py).
-std::string add_labelling_seeds(const double* points, std::size_t n,
-                                const Tetrahedralization& tt, int threads,
-                                std::vector<Index>& inside, std::vector<Index>& outside);
 
 }  // namespace lexfilter
