@@ -197,13 +197,7 @@ py::array_t<std::int64_t> walk_locate(CArray<double> points, py::object tetrahed
 }
 
 py::tuple dual_graph(py::object tetrahedra, py::object neighbors, int threads) {
-  auto tets = CArray<std::int32_t>::ensure(tetrahedra);
-  auto nbrs = CArray<std::int32_t>::ensure(neighbors);
-  if (!tets || !nbrs) throw py::error_already_set();
-  require_shape(tets, 4, "tetrahedra");
-  require_shape(nbrs, 4, "neighbors");
-  if (tets.shape(0) != nbrs.shape(0))
-    throw py::value_error("`tetrahedra` and `neighbors` must have the same number of rows");
+  auto [tets, nbrs] = tets_and_neighbors(tetrahedra, neighbors);
   const auto t = static_cast<std::size_t>(tets.shape(0));
   lexfilter::DualGraph g;
   {

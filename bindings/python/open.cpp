@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "bind.hpp"
@@ -53,13 +54,7 @@ py::dict reconstruct_open(CArray<double> points, py::object boundary,
   input.keep_chain = keep_chain;
   CArray<std::int32_t> tets, nbrs;
   if (!tetrahedra.is_none()) {
-    tets = CArray<std::int32_t>::ensure(tetrahedra);
-    nbrs = CArray<std::int32_t>::ensure(neighbors);
-    if (!tets || !nbrs) throw py::error_already_set();
-    require_shape(tets, 4, "tetrahedra");
-    require_shape(nbrs, 4, "neighbors");
-    if (tets.shape(0) != nbrs.shape(0))
-      throw py::value_error("`tetrahedra` and `neighbors` must have the same number of rows");
+    std::tie(tets, nbrs) = tets_and_neighbors(tetrahedra, neighbors);
     input.tetrahedra = tets.data();
     input.neighbors = nbrs.data();
     input.n_tetrahedra = static_cast<std::size_t>(tets.shape(0));
