@@ -143,6 +143,35 @@ void liveVertices(const CMeshO& cloud, std::vector<double>& live, std::vector<bo
   }
 }
 
+// MeshLab's progress callback as the engine's Progress (MeshLab's callbacks
+// report, they do not cancel: their return value is ignored)
+lexfilter::Progress engineProgress(vcg::CallBackPos* cb) {
+  return [cb](const char* stage, double fraction) {
+    if (cb != nullptr) cb(int(100.0 * fraction), stage);
+    return true;
+  };
+}
+
+// A new layer of every live vertex and the engine's faces. A face indexes
+// the points the engine was given: point p is live vertex rows[p], or p
+// itself when rows is empty (every live vertex was given).
+void addResultLayer(MeshDocument& md, const QString& name, const std::vector<double>& live,
+                    const std::vector<std::int32_t>& faces, const std::vector<std::int32_t>& rows) {
+  const std::size_t n_live = live.size() / 3, n_faces = faces.size() / 3;
+  compat::addLayer(md, name, [&](CMeshO& out) {
+    auto vi = vcg::tri::Allocator<CMeshO>::AddVertices(out, n_live);
+    for (std::size_t i = 0; i < n_live; ++i, ++vi)
+      vi->P() = CMeshO::CoordType(Scalarm(live[3 * i]), Scalarm(live[3 * i + 1]),
+                                  Scalarm(live[3 * i + 2]));
+    auto fi = vcg::tri::Allocator<CMeshO>::AddFaces(out, n_faces);
+    for (std::size_t f = 0; f < n_faces; ++f, ++fi)
+      for (int k = 0; k < 3; ++k) {
+        const std::int32_t p = faces[3 * f + k];
+        fi->V(k) = &out.vert[rows.empty() ? std::size_t(p) : std::size_t(rows[p])];
+      }
+  });
+}
+
 }  // namespace
 
 LexfilterPlugin::LexfilterPlugin() {
@@ -339,12 +368,7 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
   }
 #endif
 
-  const lexfilter::Progress progress = [cb](const char* stage, double fraction) {
-    // MeshLab's callbacks report, they do not cancel: their return value is ignored
-    if (cb != nullptr) cb(int(100.0 * fraction), stage);
-    return true;
-  };
-  const lexfilter::ClosedResult result = lexfilter::reconstruct_closed(input, progress);
+  const lexfilter::ClosedResult result = lexfilter::reconstruct_closed(input, engineProgress(cb));
   const lexfilter::Topology& t = result.topology;
   const std::size_t n_faces = result.faces.size() / 3;
   for (std::int32_t f : result.faces)
@@ -352,18 +376,7 @@ compat::Measures LexfilterPlugin::runClosed(MeshDocument& md, const RichParamete
       throw std::logic_error("engine returned a face index outside the input points");
 
   const QString name = layer.label() + " lexicographic closed";
-  compat::addLayer(md, name, [&](CMeshO& out) {
-    auto vi = vcg::tri::Allocator<CMeshO>::AddVertices(out, n_live);
-    for (std::size_t i = 0; i < n_live; ++i, ++vi)
-      vi->P() = CMeshO::CoordType(Scalarm(live[3 * i]), Scalarm(live[3 * i + 1]),
-                                  Scalarm(live[3 * i + 2]));
-    auto fi = vcg::tri::Allocator<CMeshO>::AddFaces(out, n_faces);
-    for (std::size_t f = 0; f < n_faces; ++f, ++fi)
-      for (int k = 0; k < 3; ++k) {
-        const std::int32_t p = result.faces[3 * f + k];
-        fi->V(k) = &out.vert[keep.empty() ? std::size_t(p) : std::size_t(keep[p])];
-      }
-  });
+  addResultLayer(md, name, live, result.faces, keep);
 
   const double share = input.n_points ? double(result.points_used) / double(input.n_points) : 0.0;
   logLine("Lexicographic closed reconstruction: " + std::to_string(n_faces) + " faces on " +
@@ -523,25 +536,9 @@ compat::Measures LexfilterPlugin::runOpen(MeshDocument& md, const RichParameterL
       fail(OPEN, "complex='cech' needs a radius > 0 (there is no automatic Cech radius); "
                  "give 'radius'");
   }
-  const lexfilter::Progress progress = [cb](const char* stage, double fraction) {
-    if (cb != nullptr) cb(int(100.0 * fraction), stage);
-    return true;
-  };
-  const lexfilter::OpenResult result = lexfilter::reconstruct_open(input, progress);
-  const std::size_t n_faces = result.faces.size() / 3;
+  const lexfilter::OpenResult result = lexfilter::reconstruct_open(input, engineProgress(cb));
   const QString name = layer.label() + " lexicographic open";
-  compat::addLayer(md, name, [&](CMeshO& out) {
-    auto vi = vcg::tri::Allocator<CMeshO>::AddVertices(out, n_live);
-    for (std::size_t i = 0; i < n_live; ++i, ++vi)
-      vi->P() = CMeshO::CoordType(Scalarm(live[3 * i]), Scalarm(live[3 * i + 1]),
-                                  Scalarm(live[3 * i + 2]));
-    auto fi = vcg::tri::Allocator<CMeshO>::AddFaces(out, n_faces);
-    for (std::size_t f = 0; f < n_faces; ++f, ++fi)
-      for (int k = 0; k < 3; ++k) {
-        const std::int32_t p = result.faces[3 * f + k];
-        fi->V(k) = &out.vert[region.empty() ? std::size_t(p) : std::size_t(region[p])];
-      }
-  });
+  addResultLayer(md, name, live, result.faces, region);
   const lexfilter::Topology& t = result.topology;
   logLine("Lexicographic open patch: " + result.message + "; new layer " + quoted(name));
   logLine("topology: " + std::to_string(t.boundary_loops) + " boundary loop(s), " +
