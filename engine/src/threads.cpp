@@ -1,6 +1,9 @@
 #include "lexfilter/threads.hpp"
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <thread>
@@ -29,12 +32,43 @@ int env_threads() {
   return value < 1 ? 1 : static_cast<int>(value);  // as thread_count(): max(1, int(env))
 }
 
-// hardware threads not busy with other work, or all of them when unknown
+// Tasks runnable besides the caller, the most of 5 looks 2 ms apart (one
+// look is a single instant): the fourth field of /proc/loadavg
+// ("running/total") counts the calling thread itself. -1 when unknown (not
+// Linux, or no /proc).
+int others_running() {
+  int most = -1;
+#if defined(__linux__)
+  for (int look = 0; look < 5; ++look) {
+    if (look > 0) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    std::FILE* f = std::fopen("/proc/loadavg", "r");
+    if (f == nullptr) return -1;
+    double l1, l5, l15;
+    int running = 0, total = 0;
+    const int got = std::fscanf(f, "%lf %lf %lf %d/%d", &l1, &l5, &l15, &running, &total);
+    std::fclose(f);
+    if (got != 5 || running < 1) return -1;
+    most = std::max(most, running - 1);
+  }
+#endif
+  return most;
+}
+
+// Hardware threads not busy with other work, or all of them when unknown.
+// Busy: the 1-minute load average, or the tasks runnable right now besides
+// the caller when they are fewer. The average alone counts the caller's own
+// recent work (a script that computed on one core just before, a benchmark's
+// previous job) and so would see a busy core where there is none.
 int idle_threads(int hardware) {
 #if defined(__unix__) || defined(__APPLE__)
   double load[1];
   if (getloadavg(load, 1) == 1) {
-    const int idle = hardware - static_cast<int>(load[0] + 0.5);
+    int busy = static_cast<int>(load[0] + 0.5);
+    if (busy > 0) {  // the looks cost 8 ms: only when the average sees work
+      const int now = others_running();
+      if (now >= 0 && now < busy) busy = now;
+    }
+    const int idle = hardware - busy;
     return idle < 1 ? 1 : idle;
   }
 #endif
