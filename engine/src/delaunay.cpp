@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <numeric>
 #include <string>
@@ -118,7 +119,12 @@ std::vector<Index> resolve_duplicates(DT& dt, const double* xyz, std::size_t n) 
 // positively oriented vertex order, neighbours as iteration indices.
 template <class DT>
 void export_cells(DT& dt, Tetrahedralization& out) {
-  const std::size_t t = dt.number_of_finite_cells();
+  // hull cells get info -1, so that a neighbour's info is its index or -1
+  // without reading its vertices; counting them spares a pass over the cells
+  std::vector<typename DT::Cell_handle> hull;
+  dt.incident_cells(dt.infinite_vertex(), std::back_inserter(hull));
+  for (auto cell : hull) cell->info() = -1;
+  const std::size_t t = dt.number_of_cells() - hull.size();
   if (t > kMaxIndex)
     throw InvalidInputError("the triangulation has " + std::to_string(t) +
                             " tetrahedra; at most 2**31 - 2 are supported");
@@ -146,8 +152,7 @@ void export_cells(DT& dt, Tetrahedralization& out) {
     if (swaps & 1) std::swap(pos[2], pos[3]);
     for (int k = 0; k < 4; ++k) {
       tet[k] = w[pos[k]];
-      auto nc = cell->neighbor(pos[k]);
-      nb[k] = dt.is_infinite(nc) ? Index(-1) : nc->info();
+      nb[k] = cell->neighbor(pos[k])->info();
     }
   }
 }
