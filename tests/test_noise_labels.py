@@ -146,3 +146,37 @@ def test_the_switch_reads_the_frozen_ball_labelling():
     assert lab["noise_mode"]
     assert lab["ball_two_sided_share"] == case["stats"]["two_sided_share"]
     assert not np.array_equal(lab["labels"], data[f"{case['id']}/labels"])
+
+
+def _reference_spacing_stats(points, k=8, outlier_ratio=3.0):
+    """Thickness and outlier count of the check's k-NN pass, from SciPy's kd-tree."""
+    from scipy.spatial import cKDTree
+
+    d, idx = cKDTree(points).query(points, k + 1)
+    knn = d[:, k]
+    hood = points[idx]  # (n, k + 1, 3), the point itself first
+    mean = hood.mean(axis=1)
+    cov = np.einsum("nki,nkj->nij", hood, hood) / (k + 1) - np.einsum("ni,nj->nij", mean, mean)
+    ev = np.linalg.eigvalsh(cov)
+    thickness = np.where(ev[:, 1] > 0, np.sqrt(np.maximum(ev[:, 0], 0) / ev[:, 1]), 0.0)
+    inlier = knn <= outlier_ratio * np.median(knn)
+    _, near = cKDTree(points[inlier]).query(points, k)
+    spacing = np.median(knn[inlier][near], axis=1)
+    return np.median(thickness[inlier]), int(np.count_nonzero(knn > 2.5 * spacing))
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_the_neighbourhoods_searched_along_the_delaunay_graph_are_the_nearest(threads):
+    # the check's k-NN pass follows the Delaunay graph (the kd-tree only where
+    # distances tie): a neighbour it missed would change the thickness of its
+    # neighbourhood and the spacing, so both are compared with SciPy's kd-tree
+    from lexfilter import _engine
+
+    rng = np.random.default_rng(23)
+    points = _perturbed(_sphere(4000, rng), rng, 0.02, 0.05)
+    tets, nbrs, *_ = _engine.delaunay_3d(points, threads=1)
+    r = _engine.auto_label(points, tets, nbrs, threads=threads)
+    assert r["noise_mode"]  # the whole pass ran
+    thickness, outliers = _reference_spacing_stats(points)
+    assert r["thickness"] == pytest.approx(thickness, rel=1e-9)
+    assert r["outliers"] == outliers > 0

@@ -1,5 +1,7 @@
 // Scale-aware seeds for noisy clouds (noise_labels.hpp): k-NN spacing,
-// components of big balls, the band labelling of the noise layer.
+// components of big balls, the band labelling of the noise layer. The k-NN
+// of every vertex are searched along the Delaunay graph (exactly CGAL's
+// kd-tree answers where they have no ties; the tree answers the rest).
 #include "noise_labels.hpp"
 
 #include <CGAL/Orthogonal_k_neighbor_search.h>
@@ -13,11 +15,14 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Dense>
 #include <boost/iterator/counting_iterator.hpp>
 
+#include "lexfilter/cleanups.hpp"
+#include "lexfilter/spatial.hpp"
 #include "lexfilter/union_find.hpp"
 #include "parallel.hpp"
 
@@ -60,6 +65,115 @@ class PointTree {
   Search::Distance distance_;
 };
 
+// The Delaunay graph of the vertices point[0], ..., point[m - 1] (CSR over
+// these local numbers, local[p] the number of point p, neighbours in no
+// particular order), from the tetrahedra around each (`around`, as
+// cleanups.hpp's vertex_tetrahedra gives them). The vertices are visited in
+// their local order, which in a spatial order of the vertices keeps the
+// tetrahedra read near each other. O(n + t).
+struct DelaunayGraph {
+  std::vector<std::int64_t> indptr;
+  std::vector<Index> nbr;
+};
+
+DelaunayGraph delaunay_graph(const Index* tets, const VertexTetrahedra& around,
+                             const std::vector<std::size_t>& point, const std::vector<Index>& local,
+                             int threads) {
+  const std::size_t m = point.size();
+  const int ranges = std::max(1, threads);
+  // per range of vertices: their neighbour lists one after the other (a
+  // stamp per vertex marks the neighbours already listed), then concatenated
+  std::vector<std::vector<Index>> lists(static_cast<std::size_t>(ranges));
+  std::vector<std::int64_t> count(m + 1, 0);
+  for_each_index(ranges, std::size_t(ranges), [&](std::size_t r) {
+    std::vector<std::uint32_t> stamp(m, 0);
+    const std::size_t first = m * r / std::size_t(ranges), last = m * (r + 1) / std::size_t(ranges);
+    std::vector<Index>& list = lists[r];
+    list.reserve(16 * (last - first));
+    for (std::size_t v = first; v < last; ++v) {
+      const std::uint32_t mark = std::uint32_t(v) + 1;
+      stamp[v] = mark;
+      const std::size_t before = list.size();
+      for (std::int64_t a = around.indptr[point[v]]; a < around.indptr[point[v] + 1]; ++a) {
+        const Index* q = tets + 4 * std::size_t(around.tets[std::size_t(a)]);
+        for (int c = 0; c < 4; ++c) {
+          const Index w = local[q[c]];
+          if (stamp[w] != mark) {
+            stamp[w] = mark;
+            list.push_back(w);
+          }
+        }
+      }
+      count[v + 1] = std::int64_t(list.size() - before);
+    }
+  }, 1);
+  DelaunayGraph g;
+  g.indptr = std::move(count);
+  for (std::size_t v = 0; v < m; ++v) g.indptr[v + 1] += g.indptr[v];
+  g.nbr.reserve(std::size_t(g.indptr[m]));
+  for (auto& list : lists) {
+    g.nbr.insert(g.nbr.end(), list.begin(), list.end());
+    std::vector<Index>().swap(list);
+  }
+  return g;
+}
+
+// A point found near a query: squared distance (as CGAL's kd-tree computes
+// it), point number, whether its neighbours were searched.
+struct Near {
+  double d2;
+  Index p;
+  bool expanded;
+};
+
+// The `count` (<= 16) nearest vertices of vertex q, q first, by increasing
+// distance, searched along the Delaunay graph: the j-th nearest is a
+// Delaunay neighbour of q or of one of the j - 1 nearer ones (shrink the
+// ball about q through it, keeping it tangent there, until it is empty: the
+// points left on its sphere span a Delaunay cell whose other vertices are
+// all nearer to q, and the triangulation joins it to one of them). So the
+// nearest candidates are expanded first until the `count` best are all
+// expanded. False when two of these distances are equal (a kd-tree orders
+// ties its own way) or there are fewer than `count` vertices in reach.
+// `stamp` (one per point) marks the points already seen, with `*generation`.
+// neighbours(v, f) calls f(w) on the neighbours w of v (repeats allowed);
+// `size` vertices are numbered.
+template <class Neighbours>
+bool graph_nearest(const Neighbours& neighbours, std::size_t size, const double* points, Index q,
+                   int count, std::uint32_t* stamp, std::uint32_t* generation, Near* out) {
+  if (++*generation == 0) {  // wrapped around: start the stamps afresh
+    std::fill(stamp, stamp + size, 0u);
+    *generation = 1;
+  }
+  const std::uint32_t gen = *generation;
+  const double* x = points + 3 * std::size_t(q);
+  int m = 1;
+  out[0] = {0.0, q, false};
+  stamp[q] = gen;
+  for (;;) {
+    int s = 0;
+    while (s < m && out[s].expanded) ++s;
+    if (s == m) break;
+    out[s].expanded = true;
+    neighbours(out[s].p, [&](Index w) {
+      if (stamp[w] == gen) return;
+      stamp[w] = gen;
+      const double* y = points + 3 * std::size_t(w);
+      double d2 = (x[0] - y[0]) * (x[0] - y[0]);
+      d2 += (x[1] - y[1]) * (x[1] - y[1]);
+      d2 += (x[2] - y[2]) * (x[2] - y[2]);
+      if (m == count && !(d2 < out[m - 1].d2)) return;
+      int at = m < count ? m++ : m - 1;
+      for (; at > 0 && d2 < out[at - 1].d2; --at) out[at] = out[at - 1];
+      out[at] = {d2, w, false};
+    });
+  }
+  if (m < count) return false;
+  for (int a = 1; a < count; ++a)
+    if (out[a].d2 == out[a - 1].d2) return false;
+  return true;
+}
+
 double median_of(std::vector<double>& v) {  // numpy's median (mean of the middle two)
   if (v.empty()) return 0.0;
   const std::size_t h = v.size() / 2;
@@ -88,6 +202,12 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
   // nothing to check, nothing computed
   if (out.two_sided_share >= opt.check_below_two_sided) return;
   const auto t0 = std::chrono::steady_clock::now();
+  auto t_step = t0;
+  const auto step = [&](const char* name) {  // the time of a part of the check
+    const auto now = std::chrono::steady_clock::now();
+    out.timings.emplace_back(name, std::chrono::duration<double>(now - t_step).count());
+    t_step = now;
+  };
   const Index inf = Index(t);
   std::vector<std::uint8_t> is_vertex(n, 0);
   for (std::size_t i = 0; i < 4 * t; ++i) is_vertex[tets[i]] = 1;
@@ -100,21 +220,22 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
   std::vector<Point> pts;
   pts.reserve(vertices.size());
   for (std::size_t p : vertices) pts.emplace_back(points[3 * p], points[3 * p + 1], points[3 * p + 2]);
-  const PointTree all(pts);
   const int k = opt.neighbours;
   std::vector<double> knn(vertices.size()), thickness(vertices.size());
   // the k nearest of each vertex (itself first), kept for its spacing below;
   // tied: the k-th and (k+1)-th are at the same distance
   std::vector<std::uint32_t> nearest(vertices.size() * std::size_t(k));
   std::vector<std::uint8_t> tied(vertices.size(), 0);
-  // k-NN distance and thickness of vertex i's neighbourhood
-  auto neighbourhood = [&](std::size_t i) {
+  // k-NN distance and thickness of vertex i's neighbourhood, its k + 1
+  // nearest (itself first, by increasing distance) given by search(visit):
+  // visit(j, distance) for each
+  auto neighbourhood = [&](std::size_t i, const auto& search) {
     double last = 0.0;  // the query point itself comes first
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
     int m = 0;
     double before = -1.0;
-    all.nearest(pts[i], k + 1, [&](std::size_t j, double d) {
+    search([&](std::size_t j, double d) {
       if (m < k) nearest[i * std::size_t(k) + std::size_t(m)] = std::uint32_t(j);
       if (m == k) tied[i] = d == before;
       before = d;
@@ -135,6 +256,77 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
     const Eigen::Vector3d ev = eig.eigenvalues();  // increasing
     thickness[i] = ev[1] > 0 ? std::sqrt(std::max(ev[0], 0.0) / ev[1]) : 0.0;
   };
+  // The neighbourhoods are searched along the Delaunay graph (the k + 2
+  // nearest, the last to see a tie at the end), which finds what CGAL's
+  // kd-tree over the vertices finds, in its order, where no two of these
+  // distances are equal (the tree's own order of ties is not reproduced):
+  // those vertices, if any, ask the tree (built then). Same results, faster.
+  // The graph is built for the pass over every vertex (the thickness
+  // estimate below asks ~20k of the tree, cheaper than the graph there), its
+  // lists in the vertices' Morton order (coordinates copied so), which keeps
+  // each search near the last one in memory.
+  const int count = k + 2;
+  const bool by_graph = count <= 16;
+  std::vector<Index> morton, rank;  // local number -> place in `vertices`, and back
+  std::vector<double> local_xyz;
+  DelaunayGraph graph;
+  auto build_graph = [&] {
+    std::vector<double> xyz(3 * vertices.size());
+    for (std::size_t i = 0; i < vertices.size(); ++i)
+      for (int m = 0; m < 3; ++m) xyz[3 * i + std::size_t(m)] = points[3 * vertices[i] + std::size_t(m)];
+    morton = spatial_order(xyz.data(), vertices.size());
+    std::vector<Index> local_of(n, -1);  // point -> local number
+    std::vector<std::size_t> point(morton.size());
+    local_xyz.resize(xyz.size());
+    rank.resize(morton.size());
+    for (std::size_t l = 0; l < morton.size(); ++l) {
+      point[l] = vertices[std::size_t(morton[l])];
+      local_of[point[l]] = Index(l);
+      rank[std::size_t(morton[l])] = Index(l);
+      for (int m = 0; m < 3; ++m) local_xyz[3 * l + std::size_t(m)] = xyz[3 * std::size_t(morton[l]) + std::size_t(m)];
+    }
+    graph = delaunay_graph(tets, vertex_tetrahedra(tets, t, n), point, local_of, threads);
+  };
+  const auto in_graph = [&](Index v, const auto& f) {
+    for (std::int64_t a = graph.indptr[std::size_t(v)]; a < graph.indptr[std::size_t(v) + 1]; ++a)
+      f(graph.nbr[std::size_t(a)]);
+  };
+  std::unique_ptr<PointTree> all;  // CGAL's kd-tree over the vertices, when asked
+  // the neighbourhoods of vertices which(0), ..., which(m - 1), through the
+  // graph when it is built
+  auto neighbourhoods = [&](std::size_t m, const auto& which) {
+    std::vector<std::size_t> left;  // the vertices the graph leaves to the tree
+    if (!morton.empty()) {
+      const int ranges = std::max(1, threads);
+      std::vector<std::vector<std::size_t>> left_in(static_cast<std::size_t>(ranges));
+      for_each_index(ranges, std::size_t(ranges), [&](std::size_t r) {
+        std::vector<std::uint32_t> stamp(vertices.size(), 0);
+        std::uint32_t generation = 0;
+        Near hits[16];
+        for (std::size_t e = m * r / std::size_t(ranges); e < m * (r + 1) / std::size_t(ranges); ++e) {
+          const std::size_t i = which(e);
+          if (!graph_nearest(in_graph, vertices.size(), local_xyz.data(), rank[i], count,
+                             stamp.data(), &generation, hits)) {
+            left_in[r].push_back(i);
+            continue;
+          }
+          neighbourhood(i, [&](const auto& visit) {
+            for (int a = 0; a <= k; ++a)
+              visit(std::size_t(morton[std::size_t(hits[a].p)]), std::sqrt(hits[a].d2));
+          });
+        }
+      }, 1);
+      for (const auto& l : left_in) left.insert(left.end(), l.begin(), l.end());
+    } else {
+      for (std::size_t e = 0; e < m; ++e) left.push_back(which(e));
+    }
+    if (left.empty()) return;
+    if (!all) all = std::make_unique<PointTree>(pts);
+    for_each_index(threads, left.size(), [&](std::size_t e) {
+      const std::size_t i = left[e];
+      neighbourhood(i, [&](const auto& visit) { all->nearest(pts[i], k + 1, visit); });
+    });
+  };
   // Without the ball labelling's failure (it needs few two-sided points),
   // only a thick layer switches: its median estimated first on every s-th
   // vertex (~20k), all of them only when near or over min_thickness. Clean
@@ -144,7 +336,7 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
     const std::size_t stride = std::max<std::size_t>(1, vertices.size() / 20000);
     std::vector<std::size_t> probe;
     for (std::size_t i = 0; i < vertices.size(); i += stride) probe.push_back(i);
-    for_each_index(threads, probe.size(), [&](std::size_t j) { neighbourhood(probe[j]); });
+    neighbourhoods(probe.size(), [&](std::size_t e) { return probe[e]; });
     std::vector<double> sample;
     sample.reserve(probe.size());
     for (std::size_t i : probe) sample.push_back(thickness[i]);
@@ -156,7 +348,12 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
       return;
     }
   }
-  for_each_index(threads, vertices.size(), neighbourhood);
+  step("noise_estimate");
+  if (by_graph) build_graph();
+  step("noise_graph");
+  neighbourhoods(vertices.size(), [&](std::size_t e) {  // in Morton order
+    return by_graph ? std::size_t(morton[e]) : e;
+  });
   std::vector<double> tmp(knn);
   const double median = median_of(tmp);
   std::vector<Point> inlier_pts;
@@ -173,6 +370,7 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
   // k nearest found above are its answers (but where the k-th is tied)
   const bool all_inliers = inlier_pts.size() == vertices.size();
   const PointTree inliers(all_inliers ? std::vector<Point>() : inlier_pts);
+  // (a tied vertex was asked of the tree above: `all` exists)
   std::vector<double> spacing(n, 0.0);
   std::vector<std::uint8_t> outlier(vertices.size(), 0);
   for_each_index(threads, vertices.size(), [&](std::size_t i) {
@@ -181,13 +379,14 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
     if (all_inliers && !tied[i]) {
       for (int q = 0; q < std::min(k, 64); ++q) v[m++] = inlier_knn[nearest[i * std::size_t(k) + std::size_t(q)]];
     } else {
-      (all_inliers ? all : inliers)
+      (all_inliers ? *all : inliers)
           .nearest(pts[i], std::min(k, 64), [&](std::size_t j, double) { v[m++] = inlier_knn[j]; });
     }
     std::vector<double> w(v, v + m);
     spacing[vertices[i]] = median_of(w);
     outlier[i] = knn[i] > 2.5 * spacing[vertices[i]];
   });
+  step("noise_knn");
   std::int64_t n_outliers = 0;
   for (auto o : outlier) n_outliers += o;
 
@@ -226,6 +425,7 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
     comp[i] = sets.find(Index(i));
     if (big[i]) ++size[comp[i]];
   }
+  step("noise_balls");
   const std::int32_t outside_comp = comp[t];
   // seeds of the components: 0 none, 1 outside, 2 inside
   std::vector<std::uint8_t> side(t + 1, 0), counted(t + 1, 0);

@@ -10,7 +10,8 @@
 //
 // 1. local spacing: each point's distance to its k-th nearest neighbour;
 //    outliers (k-NN distance over 3x the median) do not define it, every
-//    point takes the median spacing of its k nearest inliers (CGAL kd-tree);
+//    point takes the median spacing of its k nearest inliers (CGAL kd-tree;
+//    for every vertex, the same answers searched along the Delaunay graph);
 // 2. big ball: circumradius >= big_ratio x the spacing at its tetrahedron
 //    (median over its vertices); big balls sharing a triangle and meeting
 //    at a positive angle (Power Crust's "same side"), and big balls on the
