@@ -172,7 +172,9 @@ S, L = np.array([0, 3], np.int32), np.array([0, 1], np.int32)
     (E, [2, 2, 2], r"`order` is not a permutation of range\(3\): index 0 is missing"),
     (E, [0, 1], r"`order` must rank all 3 simplices, got length 2"),
 ])
-def test_engine_rejects_bad_graphs(itype, edges, order, match):
+@pytest.mark.parametrize("threads", ["1", "2"])
+def test_engine_rejects_bad_graphs(itype, edges, order, match, threads, monkeypatch):
+    monkeypatch.setenv("LEXFILTER_THREADS", threads)  # one pass or gather + union-find
     e, o = np.array(edges, dtype=itype), np.array(order, dtype=itype)
     with pytest.raises(InvalidInputError, match=match):
         _engine.lexicographic_partition(4, e, o, S, L, np.dtype(np.int64))
@@ -180,6 +182,63 @@ def test_engine_rejects_bad_graphs(itype, edges, order, match):
         _engine.maximum_spanning_forest(4, e, o)
     with pytest.raises(InvalidInputError, match=match):
         _engine.maximum_spanning_forest_mask(4, e, o)
+
+
+def big_random_graph(seed, m=45000):
+    """A graph of m edges: more than the two-thread pass's ring of 4 x 8192 edges."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 30000))
+    edges = rng.integers(0, n, (m, 2)).astype(np.int32)
+    edges[rng.integers(0, m, 50)] = edges[0]  # parallel edges
+    loops = rng.integers(0, m, 50)
+    edges[loops, 1] = edges[loops, 0]  # self-loops
+    return n, edges, rng.permutation(m).astype(np.int64), rng
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_two_thread_pass_is_bit_identical(seed, monkeypatch):
+    n, edges, order, rng = big_random_graph(seed)
+    seeds = rng.choice(n, size=min(n, 12), replace=False).astype(np.int32)
+    labels = rng.integers(0, 4, seeds.size).astype(np.int32)
+    out = {}
+    for threads in ("1", "2"):
+        monkeypatch.setenv("LEXFILTER_THREADS", threads)
+        out[threads] = (
+            _engine.lexicographic_partition(n, edges, order, seeds, labels, np.dtype(np.int64)),
+            _engine.maximum_spanning_forest(n, edges, order),
+            _engine.maximum_spanning_forest_mask(n, edges, order))
+    (lab1, cut1, k1), tree1, mask1 = out["1"]
+    (lab2, cut2, k2), tree2, mask2 = out["2"]
+    assert k1 == k2 and cut1.sum() == k1
+    np.testing.assert_array_equal(lab1, lab2)
+    np.testing.assert_array_equal(cut1, cut2)
+    np.testing.assert_array_equal(tree1, tree2)
+    np.testing.assert_array_equal(mask1, mask2)
+    ref = spanning_forest_labelling(n, edges, order, seeds, labels)
+    np.testing.assert_array_equal(cut2, ref.cut)
+
+
+@pytest.mark.parametrize("threads", ["1", "2"])
+@pytest.mark.parametrize("bad,match", [
+    ("edge", r"`edges` has index 99999, out of range"),
+    ("rank", r"`order` has index 45000, out of range for size 45000"),
+    ("repeat", r"`order` is not a permutation of range\(45000\): index 7 is missing"),
+])
+def test_engine_rejects_bad_big_graphs(bad, match, threads, monkeypatch):
+    # the bad entry is met late in the pass, after the ring of blocks wrapped
+    monkeypatch.setenv("LEXFILTER_THREADS", threads)
+    n, edges, order, _ = big_random_graph(7)
+    n = 30000
+    if bad == "edge":
+        edges[order[5], 1] = 99999
+    elif bad == "rank":
+        order[5] = 45000
+    else:
+        order[order == 7] = order[3 if order[3] != 7 else 4]
+    with pytest.raises(InvalidInputError, match=match):
+        _engine.lexicographic_partition(n, edges, order, S, L, np.dtype(np.int64))
+    with pytest.raises(InvalidInputError, match=match):
+        _engine.maximum_spanning_forest_mask(n, edges, order)
 
 
 def test_public_api_reports_the_engine_checks():

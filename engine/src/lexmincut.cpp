@@ -2,12 +2,16 @@
 #include "lexfilter/lexmincut.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
+#include <exception>
 #include <limits>
 #include <string>
+#include <thread>
 
 #include "lexfilter/errors.hpp"
 #include "lexfilter/large_array.hpp"
+#include "lexfilter/threads.hpp"
 #include "lexfilter/union_find.hpp"
 #include "graph_checks.hpp"
 
@@ -60,6 +64,107 @@ void pipelined_pass(const Source& src, std::int64_t m, PackedDisjointSets& sets,
   }
 }
 
+// The same pass on two threads, for graphs whose edge rows are read in
+// random order (an arbitrary `edges` array): a helper thread gathers the
+// edges of rank m-1 down to 0 into blocks of slots (the random reads of the
+// rows, their index checks, and mark(e) for each edge), while this thread
+// runs the union-find over the filled blocks, in the same order, with the
+// same calls to visit: results are those of pipelined_pass, bit for bit.
+// Each core keeps its own misses in flight (rows on one, union-find cells on
+// the other). An exception of the helper (a bad index) stops both and is
+// rethrown here after the join.
+constexpr std::int64_t kBlock = 8192;   // slots per block (128 KiB)
+constexpr std::int64_t kBlocks = 4;     // blocks in the ring
+constexpr std::int64_t kRowAhead = 64;  // ranks between a row's prefetch and its read
+
+// Waits until ready() holds or stop is set; spins briefly, then yields (the
+// other thread may share this core on a busy machine).
+template <class Ready>
+void wait_for(const std::atomic<bool>& stop, Ready&& ready) {
+  for (int spins = 0; !ready() && !stop.load(std::memory_order_acquire); ++spins) {
+#if defined(__x86_64__) || defined(__i386__)
+    if (spins < 64) {
+      __builtin_ia32_pause();
+      continue;
+    }
+#endif
+    std::this_thread::yield();
+  }
+}
+
+template <class Source, class Mark, class Visit>
+void two_thread_pass(const Source& src, std::int64_t m, PackedDisjointSets& sets, Mark&& mark,
+                     Visit&& visit) {
+  LargeArray<Slot> ring(static_cast<std::size_t>(kBlock * kBlocks));
+  const std::int64_t n_blocks = (m + kBlock - 1) / kBlock;
+  std::atomic<std::int64_t> filled{0}, done{0};  // blocks gathered, blocks united
+  std::atomic<bool> stop{false};
+  std::exception_ptr error;
+  std::thread gatherer([&] {
+    try {
+      for (std::int64_t p = m - 1; p >= std::max<std::int64_t>(m - kRowAhead, 0); --p)
+        src.prefetch_row(src.edge_at(p));
+      for (std::int64_t b = 0; b < n_blocks; ++b) {
+        wait_for(stop, [&] { return b - done.load(std::memory_order_acquire) < kBlocks; });
+        if (stop.load(std::memory_order_acquire)) return;
+        Slot* slots = ring.data() + (b % kBlocks) * kBlock;
+        const std::int64_t hi = m - b * kBlock, cnt = std::min(kBlock, hi);
+        for (std::int64_t i = 0; i < cnt; ++i) {
+          const std::int64_t p = hi - 1 - i;
+          if (p >= kRowAhead) src.prefetch_row(src.edge_at(p - kRowAhead));
+          const std::uint64_t e = src.edge_at(p);
+          Slot& s = slots[i];
+          s.e = static_cast<std::int64_t>(e);
+          src.ends(e, s.u, s.v);  // checks e and its ends
+          mark(e);
+        }
+        filled.store(b + 1, std::memory_order_release);
+      }
+    } catch (...) {
+      error = std::current_exception();
+      stop.store(true, std::memory_order_release);
+    }
+  });
+  struct Join {  // the helper is stopped and joined on every way out
+    std::atomic<bool>& stop;
+    std::thread& t;
+    ~Join() {
+      stop.store(true, std::memory_order_release);
+      t.join();
+    }
+  };
+  {
+  Join join{stop, gatherer};
+  constexpr std::int64_t kCellAhead = kAhead, kParentAhead = kAhead / 2;
+  for (std::int64_t b = 0; b < n_blocks; ++b) {
+    wait_for(stop, [&] { return filled.load(std::memory_order_acquire) > b; });
+    if (stop.load(std::memory_order_acquire)) break;
+    const Slot* slots = ring.data() + (b % kBlocks) * kBlock;
+    const std::int64_t cnt = std::min(kBlock, m - b * kBlock);
+    for (std::int64_t i = 0; i < std::min(kCellAhead, cnt); ++i) {
+      sets.prefetch(slots[i].u);
+      sets.prefetch(slots[i].v);
+    }
+    for (std::int64_t i = 0; i < cnt; ++i) {
+      if (i + kCellAhead < cnt) {
+        sets.prefetch(slots[i + kCellAhead].u);
+        sets.prefetch(slots[i + kCellAhead].v);
+      }
+      if (i + kParentAhead < cnt) {
+        sets.prefetch_parent(slots[i + kParentAhead].u);
+        sets.prefetch_parent(slots[i + kParentAhead].v);
+      }
+      const Slot& s = slots[i];
+      const std::int32_t ru = sets.find(s.u);
+      const std::int32_t rv = sets.find(s.v);
+      if (ru != rv) visit(s.e, ru, rv);
+    }
+    done.store(b + 1, std::memory_order_release);
+  }
+  }
+  if (error) std::rethrow_exception(error);
+}
+
 // Calls visit(e, ru, rv) for every edge, largest first, whose two ends lie
 // in different components at its turn (ru != rv, their roots); visit may
 // unite them. Checks every index and that `order` is a permutation; throws
@@ -72,29 +177,38 @@ void greedy_pass(const OrderedGraph<Index, Rank>& g, PackedDisjointSets& sets, V
   const std::uint64_t un = static_cast<std::uint64_t>(g.n_vertices);
   const Rank* order = g.order.data;
   const Index* edges = g.edges.data;
-  // `order` a permutation: every rank in range, and m distinct ones (one bit
-  // per edge, 1.7 MB at 13.5M edges). A pass of its own: fused into the
-  // pass below, the bitmap's read-modify-writes slowed it by about 15 %.
-  if (!g.order_is_permutation) {
-    LargeArray<std::uint64_t> seen((um + 63) / 64, 0);
-    std::uint64_t* bits = seen.data();
+  // `order` a permutation: every rank in range (checked as the rows are
+  // read), and m distinct ones (one bit per edge, 1.7 MB at 13.5M edges).
+  // On one thread a pass of its own: fused into the pass below, the
+  // bitmap's read-modify-writes slowed it by about 15 %; on two, the
+  // gathering thread marks the bits (the union-find thread is the slower).
+  const bool check = !g.order_is_permutation;
+  LargeArray<std::uint64_t> seen(check ? (um + 63) / 64 : 0, 0);
+  std::uint64_t* bits = seen.data();
+  auto all_distinct = [&] {
+    std::uint64_t distinct = 0;
+    for (std::size_t w = 0; w < seen.size(); ++w) distinct += __builtin_popcountll(bits[w]);
+    return distinct == um;
+  };
+  const int threads = g.threads > 0 ? g.threads : stage_threads(0, um);
+  if (check && threads < 2) {
     for (std::int64_t p = 0; p < m; ++p) {
       const std::uint64_t e = static_cast<std::uint64_t>(order[p]);
       if (__builtin_expect(e >= um, 0)) detail::throw_graph_error(g);
       bits[e >> 6] |= std::uint64_t{1} << (e & 63);
     }
-    std::uint64_t distinct = 0;
-    for (std::size_t w = 0; w < seen.size(); ++w) distinct += __builtin_popcountll(bits[w]);
-    if (distinct != um) detail::throw_graph_error(g);
+    if (!all_distinct()) detail::throw_graph_error(g);
   }
   struct Rows {
     const Rank* order;
     const Index* edges;
     std::uint64_t un;
     const OrderedGraph<Index, Rank>* g;
+    std::uint64_t um;
     std::uint64_t edge_at(std::int64_t p) const { return static_cast<std::uint64_t>(order[p]); }
     void prefetch_row(std::uint64_t e) const { __builtin_prefetch(edges + 2 * e); }
     void ends(std::uint64_t e, std::int32_t& u, std::int32_t& v) const {
+      if (__builtin_expect(e >= um, 0)) detail::throw_graph_error(*g);
       const std::uint64_t a = static_cast<std::uint64_t>(edges[2 * e]);
       const std::uint64_t b = static_cast<std::uint64_t>(edges[2 * e + 1]);
       if (__builtin_expect(a >= un || b >= un, 0)) detail::throw_graph_error(*g);
@@ -102,7 +216,17 @@ void greedy_pass(const OrderedGraph<Index, Rank>& g, PackedDisjointSets& sets, V
       v = static_cast<std::int32_t>(b);
     }
   };
-  pipelined_pass(Rows{order, edges, un, &g}, m, sets, visit);
+  const Rows rows{order, edges, un, &g, um};
+  if (threads < 2) return pipelined_pass(rows, m, sets, visit);
+  // a bad rank throws from ends() before any row is read; a repeated one
+  // leaves every index in range, and is reported once the pass is over
+  two_thread_pass(
+      rows, m, sets,
+      [&](std::uint64_t e) {
+        if (check) bits[e >> 6] |= std::uint64_t{1} << (e & 63);
+      },
+      visit);
+  if (check && !all_distinct()) detail::throw_graph_error(g);
 }
 
 // Tags the seed vertices and pre-merges the seeds of each label.

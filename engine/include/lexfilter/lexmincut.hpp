@@ -39,6 +39,9 @@ struct OrderedGraph {
   // true when `order` is known to be a permutation (the engine's own order):
   // its check, a pass over the m ranks, is skipped (edges are still checked)
   bool order_is_permutation = false;
+  // threads for the pass over arbitrary edges: 0 = stage_threads(0, m) (two
+  // when the graph is large and a core is idle); results never depend on it
+  int threads = 0;
   // the arguments' names, for the error messages
   const char* edges_name = "edges";
   const char* order_name = "order";
