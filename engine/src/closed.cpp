@@ -449,6 +449,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   graph.edges = {s.dual.dual_edges.data(), s.dual.dual_edges.size()};
   graph.order = {ord.data(), ord.size()};
   graph.order_is_permutation = true;  // the complex's own order
+  graph.threads = s.threads;
   if (reuse && !s.has_forest)
     s.stage("forest", [&] {
       s.forest.resize(2 * std::min(s.dual.n_triangles(), t));
