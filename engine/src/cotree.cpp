@@ -360,85 +360,221 @@ template CotreeInfo cotree_filling(const OrderedGraph<std::int64_t, std::int64_t
                                    View<std::int64_t>, View<std::int64_t>, std::int64_t,
                                    std::uint8_t*);
 
-// Two counting sorts of the vertices by their Morton code (15 bits a pass),
-// then one of the tetrahedra by their smallest vertex's rank.
-std::vector<std::uint32_t> spatial_tet_order(const double* p, std::size_t n, const Index* tets,
-                                             std::size_t t) {
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = std::min(lo[k], p[3 * i + k]);
-      hi[k] = std::max(hi[k], p[3 * i + k]);
+namespace {
+
+// Disjoint sets that also keep, per element, its parity x ⊕ x_root of a
+// labelling x of the elements (x_u ⊕ x_v fixed along every union). One int32
+// cell per element: a non-root holds 2 parent + parity to the parent, a root
+// -1 - rank. Path halving keeps the parities (a skipped step adds its bit).
+class ParitySets {
+ public:
+  // Precondition: n < 2^30.
+  explicit ParitySets(std::size_t n) : cells_(n, -1) {}
+
+  // The root of x; par = x's parity relative to it.
+  std::int32_t find(std::int32_t x, std::uint32_t& par) {
+    std::int32_t* c = cells_.data();
+    std::uint32_t q = 0;
+    for (;;) {
+      const std::int32_t cx = c[x];
+      if (cx < 0) break;
+      const std::int32_t p = cx >> 1;
+      const std::int32_t cp = c[p];
+      if (cp < 0) {
+        q ^= std::uint32_t(cx) & 1u;
+        x = p;
+        break;
+      }
+      const std::int32_t g = cp >> 1;
+      const std::int32_t bit = (cx ^ cp) & 1;
+      c[x] = (g << 1) | bit;
+      q ^= std::uint32_t(bit);
+      x = g;
     }
-  double scale[3];
-  for (int k = 0; k < 3; ++k) scale[k] = hi[k] > lo[k] ? 1023.999 / (hi[k] - lo[k]) : 0.0;
-  auto spread = [](std::uint32_t x) {  // 10 bits -> every third of 30
-    x &= 0x3FF;
-    x = (x | (x << 16)) & 0x030000FF;
-    x = (x | (x << 8)) & 0x0300F00F;
-    x = (x | (x << 4)) & 0x030C30C3;
-    x = (x | (x << 2)) & 0x09249249;
+    par = q;
     return x;
-  };
-  std::vector<std::uint32_t> code(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t c = 0;
-    for (int k = 0; k < 3; ++k)
-      c |= spread(std::uint32_t((p[3 * i + k] - lo[k]) * scale[k])) << k;
-    code[i] = c;
   }
-  // LSD: vertices by code (stable), two passes of 15 bits
-  std::vector<std::uint32_t> a(n), b(n);
-  for (std::size_t i = 0; i < n; ++i) a[i] = std::uint32_t(i);
-  std::vector<std::uint32_t> count(std::size_t(1) << 15);
-  for (int pass = 0; pass < 2; ++pass) {
-    const int shift = 15 * pass;
-    std::fill(count.begin(), count.end(), 0);
-    for (std::size_t i = 0; i < n; ++i) ++count[(code[i] >> shift) & 0x7FFF];
-    std::uint32_t sum = 0;
-    for (auto& c : count) {
-      const std::uint32_t k = c;
-      c = sum;
-      sum += k;
+
+  // Unite two distinct roots whose labels differ by d (x_ra ⊕ x_rb = d), by rank.
+  void link(std::int32_t ra, std::int32_t rb, std::uint32_t d) {
+    std::int32_t* c = cells_.data();
+    const std::int32_t ka = -1 - c[ra], kb = -1 - c[rb];
+    if (ka < kb) {
+      c[ra] = (rb << 1) | std::int32_t(d);
+    } else {
+      c[rb] = (ra << 1) | std::int32_t(d);
+      if (ka == kb) c[ra] = -2 - ka;
     }
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t v = a[i];
-      b[count[(code[v] >> shift) & 0x7FFF]++] = v;
-    }
-    a.swap(b);
   }
-  std::vector<std::uint32_t>& rank = code;  // reused: the vertex's place in the order
-  for (std::size_t r = 0; r < n; ++r) rank[a[r]] = std::uint32_t(r);
-  std::vector<std::uint32_t>().swap(b);
-  // tetrahedra by the rank of their smallest vertex (counting sort, stable)
-  std::vector<std::uint32_t>& start = a;  // reused: n + 1 bucket starts
-  start.assign(n + 1, 0);
-  std::vector<std::uint32_t> key(t);
-  for (std::size_t i = 0; i < t; ++i) {
-    const Index* q = tets + 4 * i;
-    key[i] = rank[std::size_t(std::min(std::min(q[0], q[1]), std::min(q[2], q[3])))];
-    ++start[key[i] + 1];
+
+  void prefetch(std::int32_t x) const { __builtin_prefetch(cells_.data() + x, 1); }
+  void prefetch_parent(std::int32_t x) const {
+    const std::int32_t p = cells_[x];
+    if (p >= 0) __builtin_prefetch(cells_.data() + (p >> 1), 1);
   }
-  for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
-  std::vector<std::uint32_t> out(t);
-  for (std::size_t i = 0; i < t; ++i) out[start[key[i]]++] = std::uint32_t(i);
-  return out;
+
+ private:
+  LargeArray<std::int32_t> cells_;
+};
+
+// The listed code of the face of tetrahedron i opposite its vertex k: 4 i + k
+// unless the neighbour across it has the smaller index.
+inline FaceCode listed_code(const Index* neighbors, std::size_t i, unsigned k) {
+  const Index j = neighbors[4 * i + k];
+  if (j < 0 || std::size_t(j) > i) return FaceCode(4 * i + k);
+  const Index* back = neighbors + 4 * std::size_t(j);
+  unsigned l = 0;
+  while (l < 3 && std::size_t(back[l]) != i) ++l;
+  return FaceCode(4 * std::size_t(j) + l);
 }
 
-FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
-                                    const Index* neighbors, std::size_t n_tets,
-                                    std::size_t n_points, View<FaceCode> order,
-                                    View<std::int64_t> cycle_edges,
-                                    std::vector<std::uint32_t> tet_order,
-                                    std::int64_t max_peel_steps) {
-  if (order.size == 0) throw InvalidInputError("`triangles` is empty");
-  if (order.size >= (std::size_t{1} << 31) / 3)
-    throw InvalidInputError(std::to_string(order.size) + " triangles exceed the int32 index range");
-  if (cycle_edges.size % 2) throw InvalidInputError("`cycle_edges` must be vertex pairs");
-  const std::size_t words = (4 * n_tets + 63) / 64;
-  FaceFilling out;
-  CotreeInfo& info = out.info;
-  // a row's vertices ascending, as dual_graph lists them
+// Whether tetrahedron q may meet the triangle (c, a, b): false only when
+// one of the triangle's plane, or one of the three planes through an edge
+// perpendicular to it, has all four vertices strictly (beyond a relative
+// margin) on the side away from the triangle. A superset of the tetrahedra
+// that meet it, which is all the caller needs.
+bool may_meet(const double* points, const Index* q, const double* c, const double* a,
+              const double* b) {
+  double u[3], v[3], n[3];
+  for (int k = 0; k < 3; ++k) {
+    u[k] = a[k] - c[k];
+    v[k] = b[k] - c[k];
+  }
+  n[0] = u[1] * v[2] - u[2] * v[1];
+  n[1] = u[2] * v[0] - u[0] * v[2];
+  n[2] = u[0] * v[1] - u[1] * v[0];
+  const double* corner[3] = {c, a, b};
+  double scale = 0.0;
+  for (int k = 0; k < 3; ++k) scale = std::max({scale, std::fabs(u[k]), std::fabs(v[k])});
+  const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  const double margin = 1e-9 * scale;
+  const auto separates = [&](const double* m, const double* at, double mlen) {
+    bool above = true, below = true;
+    for (int i = 0; i < 4; ++i) {
+      const double* p = points + 3 * std::size_t(q[i]);
+      const double d = m[0] * (p[0] - at[0]) + m[1] * (p[1] - at[1]) + m[2] * (p[2] - at[2]);
+      above &= d > margin * mlen;
+      below &= d < -margin * mlen;
+    }
+    return above || below;
+  };
+  if (nn == 0.0) return true;  // a flat cone triangle: keep the tetrahedron
+  if (separates(n, c, nn)) return false;
+  for (int e = 0; e < 3; ++e) {
+    const double* p0 = corner[e];
+    const double* p1 = corner[(e + 1) % 3];
+    const double* r = corner[(e + 2) % 3];
+    double w[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]}, m[3];
+    m[0] = n[1] * w[2] - n[2] * w[1];
+    m[1] = n[2] * w[0] - n[0] * w[2];
+    m[2] = n[0] * w[1] - n[1] * w[0];
+    const double side = m[0] * (r[0] - p0[0]) + m[1] * (r[1] - p0[1]) + m[2] * (r[2] - p0[2]);
+    if (side > 0)
+      for (double& x : m) x = -x;  // m points away from the triangle
+    const double mlen = std::sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+    bool out = true;
+    for (int i = 0; i < 4; ++i) {
+      const double* pt = points + 3 * std::size_t(q[i]);
+      const double d = m[0] * (pt[0] - p0[0]) + m[1] * (pt[1] - p0[1]) + m[2] * (pt[2] - p0[2]);
+      out &= d > margin * mlen;
+    }
+    if (out) return false;
+  }
+  return true;
+}
+
+// Adds to the region (local, region) the tetrahedra that may meet the cone
+// over the cycle from the centroid of its vertices (a 2-chain of space with
+// boundary A: the triangles (centroid, a, b) over its edges), found per
+// cone triangle breadth first across faces from the tetrahedra at a
+// (at_vertex[slot[a]]). The tetrahedra at the cycle's vertices are already
+// in the region.
+void add_cone(const double* points, const Index* tetrahedra, const Index* neighbors,
+              std::size_t n_tets, View<std::int64_t> cycle_edges, std::size_t n_points,
+              const std::vector<std::int32_t>& slot,
+              const std::vector<std::vector<std::int32_t>>& at_vertex,
+              LargeArray<std::int32_t>& local, std::vector<std::int32_t>& region) {
+  const std::size_t r = cycle_edges.size / 2;
+  double c[3] = {0.0, 0.0, 0.0};
+  std::size_t nv = 0;
+  for (std::size_t i = 0; i < cycle_edges.size; ++i) {
+    const std::int64_t v = cycle_edges[i];
+    if (v < 0 || std::uint64_t(v) >= n_points) return;
+    for (int k = 0; k < 3; ++k) c[k] += points[3 * std::size_t(v) + k];
+    ++nv;
+  }
+  for (int k = 0; k < 3; ++k) c[k] /= double(nv);
+  LargeArray<std::int32_t> stamp(n_tets, -1);  // the cone triangle that visited it last
+  std::vector<std::int32_t> queue;
+  for (std::size_t e = 0; e < r; ++e) {
+    const std::size_t ia = std::size_t(cycle_edges[2 * e]);
+    const double* a = points + 3 * ia;
+    const double* b = points + 3 * std::size_t(cycle_edges[2 * e + 1]);
+    queue.clear();
+    for (std::int32_t i : at_vertex[std::size_t(slot[ia])]) {
+      stamp[std::size_t(i)] = std::int32_t(e);
+      queue.push_back(i);
+    }
+    for (std::size_t h = 0; h < queue.size(); ++h) {
+      const std::size_t i = std::size_t(queue[h]);
+      for (unsigned k = 0; k < 4; ++k) {
+        const Index j = neighbors[4 * i + k];
+        if (j < 0 || stamp[std::size_t(j)] == std::int32_t(e)) continue;
+        stamp[std::size_t(j)] = std::int32_t(e);
+        if (!may_meet(points, tetrahedra + 4 * std::size_t(j), c, a, b)) continue;
+        queue.push_back(j);
+        if (local[std::size_t(j)] < 0) {
+          local[std::size_t(j)] = std::int32_t(region.size());
+          region.push_back(j);
+        }
+      }
+    }
+  }
+}
+
+// Some 2-chain Γ0 with ∂Γ0 = A (bit per face code into g0, zeroed by the
+// caller): the co-tree filling (fill_cotree) of A on a region K of
+// tetrahedra and an arbitrary spanning tree of K's dual graph (K's
+// tetrahedra plus one vertex for everything outside K). K starts as the
+// tetrahedra at the cycle's vertices and grows breadth first across faces;
+// the filling is tried each time K has doubled, and a try in which A does
+// not bound in K is dropped. At worst K ends as all tetrahedra, where A
+// bounds (a 3-ball) and fill_cotree's errors are the answer's. Returns the
+// CotreeInfo of the successful try.
+CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const Index* neighbors,
+                          std::size_t n_tets, std::size_t n_points, View<FaceCode> order,
+                          View<std::int64_t> cycle_edges, std::uint64_t* g0) {
+  LargeArray<std::int32_t> local(n_tets, -1);  // tetrahedron -> its place in K, or -1
+  std::vector<std::int32_t> region;
+  {
+    // the tetrahedra at the cycle's vertices, then those near the cone
+    std::vector<std::int32_t> slot(n_points, -1);
+    std::vector<std::vector<std::int32_t>> at_vertex;
+    for (std::size_t i = 0; i < cycle_edges.size; ++i) {
+      const std::int64_t v = cycle_edges[i];
+      if (v >= 0 && std::uint64_t(v) < n_points && slot[std::size_t(v)] < 0) {
+        slot[std::size_t(v)] = std::int32_t(at_vertex.size());
+        at_vertex.emplace_back();
+      }
+    }
+    for (std::size_t i = 0; i < n_tets; ++i) {
+      const Index* q = tetrahedra + 4 * i;
+      bool on = false;
+      for (int k = 0; k < 4; ++k) {
+        const std::int32_t x = slot[std::size_t(q[k])];
+        if (x >= 0) {
+          at_vertex[std::size_t(x)].push_back(std::int32_t(i));
+          on = true;
+        }
+      }
+      if (on) {
+        local[i] = std::int32_t(region.size());
+        region.push_back(std::int32_t(i));
+      }
+    }
+    add_cone(points, tetrahedra, neighbors, n_tets, cycle_edges, n_points, slot, at_vertex, local,
+             region);
+  }
   const auto sorted_face = [tetrahedra](FaceCode c, std::int32_t* q) {
     Index v[3];
     face_vertices(tetrahedra, c, v);
@@ -447,59 +583,183 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
     q[1] = v[1];
     q[2] = v[2];
   };
-  // the co-tree N: the listed codes off the forest, tetrahedron by
-  // tetrahedron in a spatial order (the chain is unique on N: any row order
-  // gives it; this one keeps vertex ranks, edge ids and rows coherent in
-  // space, so that peeling's front walks through nearby memory: about 2x
-  // faster peeling at 200k points than the tetrahedra's own order)
+  std::size_t frontier = 0;
+  std::size_t next_try = region.size();  // first try: the cone's region
+  std::vector<std::int32_t> parent;
   std::vector<FaceCode> rows;
-  std::vector<std::int32_t> tri;  // the rows' vertices, read by the edge ids
-  {
-    if (tet_order.size() != n_tets)
-      tet_order = spatial_tet_order(points, n_points, tetrahedra, n_tets);
-    const std::vector<std::uint32_t>& tets_in_order = tet_order;
-    LargeArray<std::uint64_t> in_tree(words);
-    info.n_tree = maximum_spanning_forest_of_faces(neighbors, n_tets, order, in_tree.data());
-    rows.reserve(order.size - static_cast<std::size_t>(info.n_tree));
-    tri.reserve(3 * rows.capacity());
-    constexpr std::size_t kAhead = 16;  // the tetrahedra are visited out of place: prefetch
-    for (std::size_t r = 0; r < n_tets; ++r) {
-      if (r + kAhead < n_tets) {
-        const std::uint32_t ahead = tets_in_order[r + kAhead];
-        __builtin_prefetch(neighbors + 4 * std::size_t(ahead));
-        __builtin_prefetch(tetrahedra + 4 * std::size_t(ahead));
-        __builtin_prefetch(in_tree.data() + (ahead >> 4));
-      }
-      const std::uint32_t i = tets_in_order[r];
-      const unsigned bits = unsigned(in_tree[i >> 4] >> (4 * (i & 15))) & 15u;
-      for (unsigned k = 0; k < 4; ++k) {
-        const Index j = neighbors[4 * std::size_t(i) + k];
-        if ((j < 0 || std::uint32_t(j) > i) && !(bits >> k & 1u)) {
-          rows.push_back(FaceCode(4 * i + k));
+  std::vector<std::int32_t> tri;
+  for (;;) {
+    const bool last = region.size() == n_tets;
+    if (last || region.size() >= next_try) {
+      // an arbitrary spanning tree of K's dual graph by union-find in K's
+      // order; the other faces of K are the co-tree rows
+      const std::int32_t m = std::int32_t(region.size());
+      parent.resize(std::size_t(m) + 1);
+      for (std::int32_t x = 0; x <= m; ++x) parent[std::size_t(x)] = x;
+      const auto root = [&](std::int32_t x) {
+        while (parent[std::size_t(x)] != x) {
+          const std::int32_t g = parent[std::size_t(parent[std::size_t(x)])];
+          parent[std::size_t(x)] = g;
+          x = g;
+        }
+        return x;
+      };
+      rows.clear();
+      tri.clear();
+      for (std::int32_t r = 0; r < m; ++r) {
+        const std::size_t i = std::size_t(region[std::size_t(r)]);
+        for (unsigned k = 0; k < 4; ++k) {
+          const Index j = neighbors[4 * i + k];
+          std::int32_t other = m;  // the outside of K
+          if (j >= 0 && local[std::size_t(j)] >= 0) {
+            if (std::size_t(j) < i) continue;  // listed from j
+            other = local[std::size_t(j)];
+          }
+          const std::int32_t ra = root(r), rb = root(other);
+          if (ra != rb) {
+            parent[std::size_t(ra)] = rb;
+            continue;
+          }
+          const FaceCode c = listed_code(neighbors, i, k);
+          rows.push_back(c);
           std::int32_t q[3];
-          sorted_face(FaceCode(4 * i + k), q);
+          sorted_face(c, q);
           tri.insert(tri.end(), q, q + 3);
         }
       }
+      const auto row_vertices = [&](std::size_t t, std::int32_t* q) {
+        q[0] = tri[3 * t];
+        q[1] = tri[3 * t + 1];
+        q[2] = tri[3 * t + 2];
+      };
+      const auto all_vertices = [&](std::size_t t, std::int32_t* q) { sorted_face(order[t], q); };
+      CotreeInfo info;
+      LargeArray<std::uint8_t> chain(rows.size(), 0);
+      try {
+        if (last)
+          fill_cotree(row_vertices, rows.size(), all_vertices, order.size,
+                      std::int64_t(n_points), cycle_edges, -1, info, chain.data());
+        else
+          fill_cotree(row_vertices, rows.size(), row_vertices, rows.size(),
+                      std::int64_t(n_points), cycle_edges, -1, info, chain.data());
+      } catch (const NotACycleError&) {
+        if (last) throw;
+        next_try = 2 * region.size();
+        continue;
+      } catch (const NotABoundaryError&) {
+        if (last) throw;
+        next_try = 2 * region.size();
+        continue;
+      }
+      for (std::size_t t = 0; t < rows.size(); ++t)
+        if (chain[t]) g0[rows[t] >> 6] ^= std::uint64_t{1} << (rows[t] & 63);
+      return info;
+    }
+    // one more layer: the neighbours of the last one
+    const std::size_t end = region.size();
+    for (std::size_t r = frontier; r < end; ++r) {
+      const std::size_t i = std::size_t(region[r]);
+      for (unsigned k = 0; k < 4; ++k) {
+        const Index j = neighbors[4 * i + k];
+        if (j >= 0 && local[std::size_t(j)] < 0) {
+          local[std::size_t(j)] = std::int32_t(region.size());
+          region.push_back(j);
+        }
+      }
+    }
+    frontier = end;
+    if (region.size() == end && !last) {
+      // nothing reached: the rest of the tetrahedra (a disconnected dual
+      // graph, not a 3-ball) joins at once, for the final try's errors
+      for (std::size_t i = 0; i < n_tets; ++i)
+        if (local[i] < 0) {
+          local[i] = std::int32_t(region.size());
+          region.push_back(std::int32_t(i));
+        }
     }
   }
-  const auto row_vertices = [&](std::size_t t, std::int32_t* q) {
-    q[0] = tri[3 * t];
-    q[1] = tri[3 * t + 1];
-    q[2] = tri[3 * t + 2];
-  };
-  const auto all_vertices = [&](std::size_t t, std::int32_t* q) { sorted_face(order[t], q); };
-  LargeArray<std::uint8_t> chain_n(rows.size(), 0);
-  fill_cotree(row_vertices, rows.size(), all_vertices, order.size,
-              static_cast<std::int64_t>(n_points), cycle_edges, max_peel_steps, info,
-              chain_n.data());
+}
+
+}  // namespace
+
+FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
+                                    const Index* neighbors, std::size_t n_tets,
+                                    std::size_t n_points,
+                                    View<FaceCode> order, View<std::int64_t> cycle_edges) {
+  if (order.size == 0) throw InvalidInputError("`triangles` is empty");
+  if (order.size >= (std::size_t{1} << 31) / 3)
+    throw InvalidInputError(std::to_string(order.size) + " triangles exceed the int32 index range");
+  if (cycle_edges.size % 2) throw InvalidInputError("`cycle_edges` must be vertex pairs");
+  const std::size_t words = (4 * n_tets + 63) / 64;
+  FaceFilling out;
   out.chain.assign(words, 0);
-  for (std::size_t t = 0; t < rows.size(); ++t)
-    if (chain_n[t]) {
-      out.chain[rows[t] >> 6] |= std::uint64_t{1} << (rows[t] & 63);
-      out.spatial_chain.push_back(rows[t]);
+  // Γ0, then Γ = Γ0 + ∂B for the labelling of the dual vertices that keeps
+  // the faces' constraints x_u ⊕ x_v = Γ0(face) greedily, largest face
+  // first: a face is in Γ iff its constraint contradicts the larger ones
+  // (its two ends already joined with the other parity). Its unions are
+  // exactly Kruskal's (the tree T*), and on the co-tree this is the unique
+  // chain with boundary A (DESIGN §4 Fact 2), the lex-minimal one.
+  std::vector<std::uint64_t>& g0 = out.chain;  // Γ0, then reused for Γ
+  if (cycle_edges.size > 0)
+    out.info = boundary_chain(points, tetrahedra, neighbors, n_tets, n_points, order,
+                              cycle_edges, g0.data());
+  const std::int64_t m = static_cast<std::int64_t>(order.size);
+  const std::int32_t outside = static_cast<std::int32_t>(n_tets);
+  ParitySets sets(n_tets + 1);
+  std::vector<FaceCode>& gamma = out.codes;  // found largest first
+  std::int64_t n_tree = 0;
+  // a software pipeline as lexmincut's passes: the neighbour row and Γ0
+  // word 2 kAhead faces ahead, the ends' cells kAhead ahead, their parents
+  // kAhead / 2 ahead
+  constexpr std::int64_t kAhead = 32;
+  constexpr std::int64_t kRing = 2 * kAhead;
+  struct Slot {
+    FaceCode c;
+    std::int32_t u, v;
+  } ring[kRing];
+  const FaceCode* codes = order.data;
+  const std::uint64_t* g0w = g0.data();
+  auto load = [&](std::int64_t p) {
+    const FaceCode c = codes[p];
+    Slot& s = ring[p & (kRing - 1)];
+    s.c = c;
+    s.u = static_cast<std::int32_t>(c >> 2);
+    const Index j = neighbors[c];
+    s.v = j < 0 ? outside : j;
+    sets.prefetch(s.u);
+    sets.prefetch(s.v);
+  };
+  for (std::int64_t p = m - 1; p >= std::max<std::int64_t>(m - kAhead, 0); --p) load(p);
+  for (std::int64_t p = m - 1; p >= 0; --p) {
+    const std::int64_t far = p - 2 * kAhead;
+    if (far >= 0) {
+      __builtin_prefetch(neighbors + codes[far]);
+      __builtin_prefetch(g0w + (codes[far] >> 6));
     }
-  out.n_chain = static_cast<std::int64_t>(out.spatial_chain.size());
+    if (p - kAhead >= 0) load(p - kAhead);
+    const std::int64_t mid = p - kAhead / 2;
+    if (mid >= 0) {
+      const Slot& s = ring[mid & (kRing - 1)];
+      sets.prefetch_parent(s.u);
+      sets.prefetch_parent(s.v);
+    }
+    const Slot& s = ring[p & (kRing - 1)];
+    const std::uint32_t want = std::uint32_t(g0w[s.c >> 6] >> (s.c & 63)) & 1u;
+    std::uint32_t pu, pv;
+    const std::int32_t ru = sets.find(s.u, pu);
+    const std::int32_t rv = sets.find(s.v, pv);
+    if (ru != rv) {
+      sets.link(ru, rv, pu ^ pv ^ want);
+      ++n_tree;
+    } else if ((pu ^ pv) != want) {
+      gamma.push_back(s.c);
+    }
+  }
+  std::reverse(gamma.begin(), gamma.end());
+  std::fill(out.chain.begin(), out.chain.end(), 0);
+  for (FaceCode c : gamma) out.chain[c >> 6] |= std::uint64_t{1} << (c & 63);
+  out.info.n_tree = n_tree;
+  out.info.n_cotree = m - n_tree;
   return out;
 }
 

@@ -17,6 +17,7 @@
 #include "lexfilter/dual.hpp"
 #include "lexfilter/errors.hpp"
 #include "lexfilter/order.hpp"
+#include "lexfilter/spatial.hpp"
 #include "lexfilter/threads.hpp"
 #include "open_boundary.hpp"
 
@@ -401,10 +402,6 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       directed = detail::route_segments(local.data(), n, segs, is_edge, neighbours, result.routed);
     }
     const std::vector<std::int64_t> cycle = detail::cycle_mod2(directed);
-    // the co-tree's row order does not need the triangle order: while it is
-    // sorted on the other thread
-    std::vector<std::uint32_t> tet_order;
-    if (ahead.thread.joinable()) tet_order = spatial_tet_order(local.data(), n, tets, t);
     if (ahead.thread.joinable()) {
       stages.stop();
       ahead.thread.join();
@@ -417,15 +414,11 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     result.n_triangles = std::int64_t(f);
     stages.start("filling");
     check_boundary_cycle(cycle, false);
-    filling =
-        cotree_filling_of_faces(local.data(), tets, nbrs, t, n, View<FaceCode>{order.data(), f},
-                                View<std::int64_t>{cycle.data(), cycle.size()},
-                                std::move(tet_order));
+    filling = cotree_filling_of_faces(local.data(), tets, nbrs, t, n, View<FaceCode>{order.data(), f},
+                                      View<std::int64_t>{cycle.data(), cycle.size()});
     result.filling_fallback = filling.info.fallback;
     const auto in_chain = [&](FaceCode c) { return filling.chain[c >> 6] >> (c & 63) & 1u; };
-    chosen_codes.reserve(std::size_t(filling.n_chain));
-    for (FaceCode c : order)
-      if (in_chain(c)) chosen_codes.push_back(c);
+    chosen_codes.swap(filling.codes);
     if (input.keep_order) result.order = order;
     if (input.keep_chain) {  // over dual_graph's rows: the listed codes, ascending
       result.chain.assign(f, 0);
@@ -444,9 +437,10 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     for (std::size_t i = 0; i < chosen.size(); ++i)
       for (int k = 0; k < 3; ++k) result.faces[3 * i + k] = tri[3 * std::size_t(chosen[i]) + k];
   } else {
-    // where each face of the patch goes in the output (the triangle order),
-    // listed in the co-tree's spatial order: through each code's rank among
-    // the patch's codes (popcounts of the chain bitmap)
+    // the patch's faces listed along the Morton curve of a vertex of each
+    // (for the orientation's locality), and where each goes in the output
+    // (the triangle order): through each code's rank among the patch's
+    // codes (popcounts of the chain bitmap)
     const std::vector<std::uint64_t>& bits = filling.chain;
     std::vector<std::uint32_t> before(bits.size() + 1, 0);
     for (std::size_t w = 0; w < bits.size(); ++w)
@@ -458,13 +452,28 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     const std::size_t m = chosen_codes.size();
     std::vector<std::uint32_t> out_of_rank(m);
     for (std::size_t i = 0; i < m; ++i) out_of_rank[rank_of(chosen_codes[i])] = std::uint32_t(i);
+    std::vector<FaceCode> by_code;
+    by_code.reserve(m);
+    for (std::size_t w = 0; w < bits.size(); ++w)
+      for (std::uint64_t x = bits[w]; x; x &= x - 1)
+        by_code.push_back(FaceCode(64 * w + std::size_t(__builtin_ctzll(x))));
+    std::vector<Index> along;
+    {
+      std::vector<double> first(3 * m);
+      for (std::size_t p = 0; p < m; ++p) {
+        Index v[3];
+        face_vertices(tt.tetrahedra.data(), by_code[p], v);
+        std::copy_n(local.data() + 3 * std::size_t(v[0]), 3, first.data() + 3 * p);
+      }
+      along = spatial_order(first.data(), m);
+    }
     spatial.resize(m);
-    for (std::size_t p = 0; p < m; ++p) spatial[p] = out_of_rank[rank_of(filling.spatial_chain[p])];
-    // rows ascending, as dual_graph lists them; read in the spatial order
+    for (std::size_t p = 0; p < m; ++p) spatial[p] = out_of_rank[std::size_t(along[p])];
+    // rows ascending, as dual_graph lists them; read along the curve
     result.faces.resize(3 * m);
     for (std::size_t p = 0; p < m; ++p) {
       Index* v = result.faces.data() + 3 * std::size_t(spatial[p]);
-      face_vertices(tt.tetrahedra.data(), filling.spatial_chain[p], v);
+      face_vertices(tt.tetrahedra.data(), by_code[std::size_t(along[p])], v);
       if (v[0] > v[1]) std::swap(v[0], v[1]);
       if (v[1] > v[2]) std::swap(v[1], v[2]);
       if (v[0] > v[1]) std::swap(v[0], v[1]);

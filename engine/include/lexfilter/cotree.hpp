@@ -67,37 +67,40 @@ CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> tri
 // codes (dual.hpp: code 4 i + k is the face of tetrahedron i opposite its
 // k-th vertex, listed by the tetrahedron of smaller index, dual edge from i
 // to neighbors[4 i + k] or the outside), without a triangle or dual-edge
-// array: `order` = the listed codes smallest first (face_order). The forest
-// is the same as cotree_filling's on dual_graph's arrays, hence N and the
-// chain (unique on N), triangle for triangle; N's rows are numbered in a
-// spatial order (a Morton code of `points`, (n_points, 3)) for locality, so
-// whether peeling stalls (`fallback`) may differ on a complex where it can.
+// array: `order` = the listed codes smallest first (face_order). The same
+// chain as cotree_filling's on dual_graph's arrays (Γ is unique), computed
+// without peeling the whole co-tree:
 //
-// Output: chain bit c (4 n_tets bits) set iff face code c is in Γ.
+// 1. some Γ0 with ∂Γ0 = A: the co-tree filling (peeling, exact finish) of A
+//    on a region of tetrahedra grown breadth first from the cycle's vertices
+//    until A bounds there (tried each time the region doubles; all the
+//    tetrahedra at worst), with an arbitrary spanning tree of its dual graph;
+// 2. one union-find pass with parities over the faces, largest first: the
+//    labelling x of the dual vertices keeps x_u ⊕ x_v = Γ0(face) on every
+//    face it can; Γ = the faces whose constraint contradicts the larger
+//    ones. The unions are Kruskal's (T*), so Γ lies on the co-tree N and has
+//    boundary ∂Γ0 = A: the unique such chain (Fact 2), the lex-minimal one.
+//
+// Output: chain bit c (4 n_tets bits) set iff face code c is in Γ; codes =
+// Γ's codes in `order`'s order (smallest first); info: n_tree and n_cotree
+// of the whole complex, n_edges, n_peeled, n_core and fallback of step 1's
+// filling.
 // Preconditions (engine-internal, not checked): tetrahedra and neighbors as
 // delaunay_3d returns them (vertices < n_points), order a permutation of
 // the listed codes. Throws as cotree_filling does for a cycle that does not
-// bound or has an edge on no triangle.
+// bound or has an edge on no triangle (from step 1 on all the tetrahedra).
+// Complexity: O(f α(f)) for step 2 (one pass in `order`, with prefetching);
+// step 1 costs the co-tree filling of the region, at most twice that of the
+// smallest tried region where A bounds (all the tetrahedra at worst).
 struct FaceFilling {
   CotreeInfo info;
   std::vector<std::uint64_t> chain;  // bit per face code
-  std::int64_t n_chain = 0;          // triangles in Γ
-  std::vector<FaceCode> spatial_chain;  // Γ's codes in the rows' spatial order
+  std::vector<FaceCode> codes;       // Γ's codes, smallest first
 };
 
-// `tet_order`: spatial_tet_order(points, ...) when computed ahead (e.g. while
-// the order is sorted on another thread), else empty (computed here).
 FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
                                     const Index* neighbors, std::size_t n_tets,
-                                    std::size_t n_points, View<FaceCode> order,
-                                    View<std::int64_t> cycle_edges,
-                                    std::vector<std::uint32_t> tet_order = {},
-                                    std::int64_t max_peel_steps = -1);
-
-// The tetrahedra (t rows of `tetrahedra`, vertices < n) ordered by a Morton
-// code (10 bits an axis, over the bounding box of `points`) of their
-// smallest vertex, ties by index: the co-tree's row order. O(n + t).
-std::vector<std::uint32_t> spatial_tet_order(const double* points, std::size_t n,
-                                             const Index* tetrahedra, std::size_t t);
+                                    std::size_t n_points,
+                                    View<FaceCode> order, View<std::int64_t> cycle_edges);
 
 }  // namespace lexfilter
