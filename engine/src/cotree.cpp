@@ -557,20 +557,19 @@ CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const I
         at_vertex.emplace_back();
       }
     }
+    std::vector<std::uint8_t> on(n_points, 0);  // a byte a point: stays in cache
+    for (std::size_t v = 0; v < n_points; ++v) on[v] = slot[v] >= 0;
     for (std::size_t i = 0; i < n_tets; ++i) {
       const Index* q = tetrahedra + 4 * i;
-      bool on = false;
+      if (!(on[std::size_t(q[0])] | on[std::size_t(q[1])] | on[std::size_t(q[2])] |
+            on[std::size_t(q[3])]))
+        continue;
       for (int k = 0; k < 4; ++k) {
         const std::int32_t x = slot[std::size_t(q[k])];
-        if (x >= 0) {
-          at_vertex[std::size_t(x)].push_back(std::int32_t(i));
-          on = true;
-        }
+        if (x >= 0) at_vertex[std::size_t(x)].push_back(std::int32_t(i));
       }
-      if (on) {
-        local[i] = std::int32_t(region.size());
-        region.push_back(std::int32_t(i));
-      }
+      local[i] = std::int32_t(region.size());
+      region.push_back(std::int32_t(i));
     }
     add_cone(points, tetrahedra, neighbors, n_tets, cycle_edges, n_points, slot, at_vertex, local,
              region);
