@@ -704,54 +704,49 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
                               cycle_edges, g0.data());
   const std::int64_t m = static_cast<std::int64_t>(order.size);
   const std::int32_t outside = static_cast<std::int32_t>(n_tets);
-  ParitySets sets(n_tets + 1);
+  ParitySets sets(n_tets + 1);  // < 2^30: 4 t <= 2 f (two tetrahedra a face), f < 2^31 / 3
   std::vector<FaceCode>& gamma = out.codes;  // found largest first
   std::int64_t n_tree = 0;
-  // a software pipeline as lexmincut's passes: the neighbour row and Γ0
-  // word 2 kAhead faces ahead, the ends' cells kAhead ahead, their parents
-  // kAhead / 2 ahead
-  constexpr std::int64_t kAhead = 32;
-  constexpr std::int64_t kRing = 2 * kAhead;
-  struct Slot {
-    FaceCode c;
-    std::int32_t u, v;
-  } ring[kRing];
+  // in blocks of kBlock faces, largest first: a block's ends are read and
+  // their cells and parents asked for before any of its faces is decided,
+  // and the next block's neighbour rows are asked for meanwhile, so that the
+  // random loads of many faces are in flight at once
+  constexpr std::int64_t kBlock = 64;
+  FaceCode bc[kBlock];
+  std::int32_t bu[kBlock], bv[kBlock];
   const FaceCode* codes = order.data;
   const std::uint64_t* g0w = g0.data();
-  auto load = [&](std::int64_t p) {
-    const FaceCode c = codes[p];
-    Slot& s = ring[p & (kRing - 1)];
-    s.c = c;
-    s.u = static_cast<std::int32_t>(c >> 2);
-    const Index j = neighbors[c];
-    s.v = j < 0 ? outside : j;
-    sets.prefetch(s.u);
-    sets.prefetch(s.v);
-  };
-  for (std::int64_t p = m - 1; p >= std::max<std::int64_t>(m - kAhead, 0); --p) load(p);
-  for (std::int64_t p = m - 1; p >= 0; --p) {
-    const std::int64_t far = p - 2 * kAhead;
-    if (far >= 0) {
-      __builtin_prefetch(neighbors + codes[far]);
-      __builtin_prefetch(g0w + (codes[far] >> 6));
+  for (std::int64_t hi = m; hi > 0; hi -= kBlock) {
+    const std::int64_t lo = std::max<std::int64_t>(hi - kBlock, 0);
+    const std::int64_t cnt = hi - lo;
+    for (std::int64_t i = 0; i < cnt; ++i) {
+      const FaceCode c = codes[hi - 1 - i];
+      const Index j = neighbors[c];
+      bc[i] = c;
+      bu[i] = static_cast<std::int32_t>(c >> 2);
+      bv[i] = j < 0 ? outside : j;
+      sets.prefetch(bu[i]);
+      sets.prefetch(bv[i]);
+      __builtin_prefetch(g0w + (c >> 6));
     }
-    if (p - kAhead >= 0) load(p - kAhead);
-    const std::int64_t mid = p - kAhead / 2;
-    if (mid >= 0) {
-      const Slot& s = ring[mid & (kRing - 1)];
-      sets.prefetch_parent(s.u);
-      sets.prefetch_parent(s.v);
+    for (std::int64_t p = lo - 1; p >= std::max<std::int64_t>(lo - kBlock, 0); --p)
+      __builtin_prefetch(neighbors + codes[p]);
+    for (std::int64_t i = 0; i < cnt; ++i) {
+      sets.prefetch_parent(bu[i]);
+      sets.prefetch_parent(bv[i]);
     }
-    const Slot& s = ring[p & (kRing - 1)];
-    const std::uint32_t want = std::uint32_t(g0w[s.c >> 6] >> (s.c & 63)) & 1u;
-    std::uint32_t pu, pv;
-    const std::int32_t ru = sets.find(s.u, pu);
-    const std::int32_t rv = sets.find(s.v, pv);
-    if (ru != rv) {
-      sets.link(ru, rv, pu ^ pv ^ want);
-      ++n_tree;
-    } else if ((pu ^ pv) != want) {
-      gamma.push_back(s.c);
+    for (std::int64_t i = 0; i < cnt; ++i) {
+      const FaceCode c = bc[i];
+      const std::uint32_t want = std::uint32_t(g0w[c >> 6] >> (c & 63)) & 1u;
+      std::uint32_t pu, pv;
+      const std::int32_t ru = sets.find(bu[i], pu);
+      const std::int32_t rv = sets.find(bv[i], pv);
+      if (ru != rv) {
+        sets.link(ru, rv, pu ^ pv ^ want);
+        ++n_tree;
+      } else if ((pu ^ pv) != want) {
+        gamma.push_back(c);
+      }
     }
   }
   std::reverse(gamma.begin(), gamma.end());

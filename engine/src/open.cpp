@@ -414,7 +414,8 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     result.n_triangles = std::int64_t(f);
     stages.start("filling");
     check_boundary_cycle(cycle, false);
-    filling = cotree_filling_of_faces(local.data(), tets, nbrs, t, n, View<FaceCode>{order.data(), f},
+    filling = cotree_filling_of_faces(local.data(), tets, nbrs, t, n,
+                                      View<FaceCode>{order.data(), f},
                                       View<std::int64_t>{cycle.data(), cycle.size()});
     result.filling_fallback = filling.info.fallback;
     const auto in_chain = [&](FaceCode c) { return filling.chain[c >> 6] >> (c & 63) & 1u; };
