@@ -1,11 +1,17 @@
 #include "lexfilter/order.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <limits>
 #include <string>
+#include <utility>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "lexfilter/errors.hpp"
 #include "lexfilter/large_array.hpp"
@@ -24,27 +30,32 @@ inline void sort3(Index& a, Index& b, Index& c) {
   if (a > b) std::swap(a, b);
 }
 
-// |p_i - p_j|^2 for i < j, summed in coordinate order as _order._sqdist
-inline double sqdist(const double* p, Index i, Index j) {
-  double s = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    const double d = p[3 * std::size_t(i) + k] - p[3 * std::size_t(j) + k];
-    s += d * d;
-  }
+// |x - y|^2, summed in coordinate order as _order._sqdist (started from the
+// first term rather than 0.0: the same bits, as 0.0 + s == s for s >= +0).
+// Symmetric bit for bit: x - y is exactly -(y - x).
+inline double sqdist(const double* x, const double* y) {
+  const double d0 = x[0] - y[0], d1 = x[1] - y[1], d2 = x[2] - y[2];
+  double s = d0 * d0;
+  s += d1 * d1;
+  s += d2 * d2;
   return s;
 }
 
-// _order._triangle_radii_kernel, expression for expression, on the
-// vertices a, b, c already in their sorted order
-inline void sorted_radii(const double* p, Index a, Index b, Index c, double& r_b, double& r_c) {
-  const double eab = sqdist(p, a, b);
-  const double eac = sqdist(p, a, c);
-  const double ebc = sqdist(p, b, c);
+// (b - a).(c - a), summed in coordinate order from the first term (its sign
+// may differ from a sum started at 0.0 only when it is zero; only its square
+// is used)
+inline double dot_from(const double* a, const double* b, const double* c) {
+  double uv = (b[0] - a[0]) * (c[0] - a[0]);
+  uv += (b[1] - a[1]) * (c[1] - a[1]);
+  uv += (b[2] - a[2]) * (c[2] - a[2]);
+  return uv;
+}
+
+// _order._triangle_radii_kernel, expression for expression: R_B and R_C of
+// the triangle a, b, c (in their sorted order) from its squared edges and
+// uv = (b - a).(c - a)
+inline void radii_of(double eab, double eac, double ebc, double uv, double& r_b, double& r_c) {
   // |u x v|^2 = |u|^2 |v|^2 - (u.v)^2, with u = b - a, v = c - a
-  double uv = 0.0;
-  for (int k = 0; k < 3; ++k)
-    uv += (p[3 * std::size_t(b) + k] - p[3 * std::size_t(a) + k]) *
-          (p[3 * std::size_t(c) + k] - p[3 * std::size_t(a) + k]);
   const double cross2 = eab * eac - uv * uv;
   const double longest = std::max(std::max(eab, eac), ebc);
   const double rc = cross2 > 0.0 ? std::sqrt(eab * eac * ebc / cross2) * 0.5
@@ -52,6 +63,14 @@ inline void sorted_radii(const double* p, Index a, Index b, Index c, double& r_b
   // right or obtuse (or flat): ball on the longest edge
   r_b = (2.0 * longest >= eab + eac + ebc || !std::isfinite(rc)) ? std::sqrt(longest) * 0.5 : rc;
   r_c = rc;
+}
+
+// the same on the vertices a, b, c of the points p, already in their sorted order
+inline void sorted_radii(const double* p, Index a, Index b, Index c, double& r_b, double& r_c) {
+  const double* pa = p + 3 * std::size_t(a);
+  const double* pb = p + 3 * std::size_t(b);
+  const double* pc = p + 3 * std::size_t(c);
+  radii_of(sqdist(pa, pb), sqdist(pa, pc), sqdist(pb, pc), dot_from(pa, pb, pc), r_b, r_c);
 }
 
 inline void radii(const double* p, Index a, Index b, Index c, double& r_b, double& r_c) {
@@ -63,9 +82,19 @@ inline void radii(const double* p, Index a, Index b, Index c, double& r_b, doubl
 // themselves when ids is null): the order the arithmetic and the tie rule use
 inline void sort3_by(const Index* ids, Index& a, Index& b, Index& c) {
   if (!ids) return sort3(a, b, c);
-  if (ids[a] > ids[b]) std::swap(a, b);
-  if (ids[b] > ids[c]) std::swap(b, c);
-  if (ids[a] > ids[b]) std::swap(a, b);
+  // without branches: the comparisons are unpredictable (selects, not jumps)
+  Index ia = ids[a], ib = ids[b], ic = ids[c];
+  auto order = [](Index& x, Index& y, Index& ix, Index& iy) {
+    const bool swap = ix > iy;
+    const Index x2 = swap ? y : x, y2 = swap ? x : y, ix2 = swap ? iy : ix, iy2 = swap ? ix : iy;
+    x = x2;
+    y = y2;
+    ix = ix2;
+    iy = iy2;
+  };
+  order(a, b, ia, ib);
+  order(b, c, ib, ic);
+  order(a, b, ia, ib);
 }
 
 
@@ -207,35 +236,94 @@ std::vector<Index> triangle_order(const double* points, const Index* triangles, 
 
 namespace {
 
-// R_B alone of the triangle a, b, c (already in their sorted order): the
-// value sorted_radii gives, bit for bit, without R_C's square root and
-// division for a right or obtuse triangle (its ball is on the longest edge)
-inline double sorted_rb(const double* p, Index a, Index b, Index c) {
-  const double eab = sqdist(p, a, b);
-  const double eac = sqdist(p, a, c);
-  const double ebc = sqdist(p, b, c);
-  const double longest = std::max(std::max(eab, eac), ebc);
-  if (2.0 * longest >= eab + eac + ebc) return std::sqrt(longest) * 0.5;
-  double uv = 0.0;
-  for (int k = 0; k < 3; ++k)
-    uv += (p[3 * std::size_t(b) + k] - p[3 * std::size_t(a) + k]) *
-          (p[3 * std::size_t(c) + k] - p[3 * std::size_t(a) + k]);
-  const double cross2 = eab * eac - uv * uv;
-  const double rc = cross2 > 0.0 ? std::sqrt(eab * eac * ebc / cross2) * 0.5
-                                 : std::numeric_limits<double>::infinity();
-  return std::isfinite(rc) ? rc : std::sqrt(longest) * 0.5;
+// One triangle while the order is built, 16 bytes: R_B's IEEE bits (R_B >= 0:
+// they order as the values do) and, in `rest`, the top 32 bits of R_C's
+// complemented (they order as R_C descending) above the face code.
+struct OrderEntry {
+  std::uint64_t rb;
+  std::uint64_t rest;
+};
+
+inline OrderEntry make_entry(double rb, double rc, FaceCode code) {
+  OrderEntry e;
+  std::memcpy(&e.rb, &rb, sizeof rb);
+  std::uint64_t rc_bits;  // R_C >= 0 (+inf when flat): its bits order as the values do
+  std::memcpy(&rc_bits, &rc, sizeof rc);
+  e.rest = (~rc_bits & 0xFFFFFFFF00000000u) | code;
+  return e;
 }
 
-// One triangle of a run of equal radix keys, with what the §1 comparison reads.
+inline OrderEntry order_entry(const double* p, const Index* tets, const Index* ids, FaceCode code) {
+  Index v[3];
+  face_vertices(tets, code, v);
+  sort3_by(ids, v[0], v[1], v[2]);
+  double rb, rc;
+  sorted_radii(p, v[0], v[1], v[2], rb, rc);
+  return make_entry(rb, rc, code);
+}
+
+// order_entry of the faces of tetrahedron i listed in `listed` (bit k: the
+// face opposite vertex k), into out; returns how many. The same values bit
+// for bit, the shared work done once: the four vertices sorted by their
+// numbers (a face's sorted triple is that order without its opposite
+// vertex), the six squared edges.
+inline int tet_entries(const double* points, const Index* tet, const Index* ids, unsigned listed,
+                       FaceCode code0, OrderEntry* out) {
+  Index id[4];
+  double P[4][3];
+  for (int j = 0; j < 4; ++j) {
+    id[j] = ids ? ids[tet[j]] : tet[j];
+    std::copy_n(points + 3 * std::size_t(tet[j]), 3, P[j]);
+  }
+  // s: the positions by increasing number (a sorting network, with selects)
+  int s[4] = {0, 1, 2, 3};
+  auto order = [&](int x, int y) {
+    const bool swap = id[s[x]] > id[s[y]];
+    const int sx = swap ? s[y] : s[x], sy = swap ? s[x] : s[y];
+    s[x] = sx;
+    s[y] = sy;
+  };
+  order(0, 1);
+  order(2, 3);
+  order(0, 2);
+  order(1, 3);
+  order(1, 2);
+  double E[4][4];
+  for (int x = 0; x < 4; ++x)
+    for (int y = x + 1; y < 4; ++y) E[x][y] = E[y][x] = sqdist(P[x], P[y]);
+  int n = 0;
+  for (int k = 0; k < 4; ++k) {
+    if (!(listed >> k & 1)) continue;
+    // s without k
+    const int at = s[0] == k ? 0 : s[1] == k ? 1 : s[2] == k ? 2 : 3;
+    const int a = s[at == 0 ? 1 : 0], b = s[at <= 1 ? 2 : 1], c = s[at <= 2 ? 3 : 2];
+    double rb, rc;
+    radii_of(E[a][b], E[a][c], E[b][c], dot_from(P[a], P[b], P[c]), rb, rc);
+    out[n++] = make_entry(rb, rc, code0 + FaceCode(k));
+  }
+  return n;
+}
+
+// R_B ascending, then R_C descending as far as its top 32 bits tell, then the
+// code: the §1 order except inside a run of equal R_B and equal top bits of
+// R_C, which refine_ties puts in the exact order.
+inline bool entry_before(const OrderEntry& x, const OrderEntry& y) {
+  return x.rb != y.rb ? x.rb < y.rb : x.rest < y.rest;
+}
+
+inline bool coarse_tie(const OrderEntry& x, const OrderEntry& y) {
+  return x.rb == y.rb && (x.rest >> 32) == (y.rest >> 32);
+}
+
+// What the exact §1 comparison reads of a triangle, recomputed from its points.
 struct TieEntry {
-  double r_b, r_c;
+  double r_c;
   Index a, b, c;  // sorted vertex triple (in the tie numbering)
   FaceCode code;
-  Index va, vb, vc;  // the same vertices as the points index them
+  std::uint64_t word;  // its place in the bucket's order (sort_bucket)
 };
 
 inline bool tie_before(const TieEntry& x, const TieEntry& y) {
-  if (x.r_b != y.r_b) return x.r_b < y.r_b;
   if (x.r_c != y.r_c) return x.r_c > y.r_c;
   if (x.a != y.a) return x.a < y.a;
   if (x.b != y.b) return x.b < y.b;
@@ -243,133 +331,194 @@ inline bool tie_before(const TieEntry& x, const TieEntry& y) {
   return x.code < y.code;  // codes ascend as dual_graph's rows
 }
 
-// Words are (key << 32 | code). Sorting them as integers puts the keys in
-// order and equal keys in code order, the order of a stable sort by key.
-// The top 11 key bits split the words into buckets (one scatter pass over
-// the whole array); each bucket is then sorted on the 21 bits left while it
-// is in cache, and its runs of equal keys by the exact comparison. Buckets
-// are independent: threads take whole buckets, so any thread count gives the
-// same words.
-constexpr int kTopShift = 32 + 21;
-constexpr std::size_t kTopBuckets = std::size_t(1) << 11;
-
-// Stable scatter of `words` into `out` by the top digit; bucket b then
-// spans [first[b], first[b + 1]). Per-chunk counts: chunks scatter in
-// parallel into disjoint slots, the result is that of one chunk.
-void scatter_by_top_digit(int threads, const LargeArray<std::uint64_t>& words,
-                          LargeArray<std::uint64_t>& out, std::vector<std::size_t>& first) {
-  const std::size_t m = words.size();
-  const std::size_t chunks = threads > 1 && m > (std::size_t(1) << 16) ? 4 * std::size_t(threads) : 1;
-  std::vector<std::size_t> count(chunks * kTopBuckets, 0);
-  auto range = [&](std::size_t c) { return std::make_pair(c * m / chunks, (c + 1) * m / chunks); };
-  detail::for_each_index(threads, chunks, [&](std::size_t c) {
-    std::size_t* h = count.data() + c * kTopBuckets;
-    const auto [lo, hi] = range(c);
-    for (std::size_t i = lo; i < hi; ++i) ++h[words[i] >> kTopShift];
-  }, 1);
-  first.assign(kTopBuckets + 1, 0);
-  std::size_t sum = 0;
-  for (std::size_t b = 0; b < kTopBuckets; ++b) {
-    first[b] = sum;
-    for (std::size_t c = 0; c < chunks; ++c) {
-      const std::size_t k = count[c * kTopBuckets + b];
-      count[c * kTopBuckets + b] = sum;
-      sum += k;
-    }
-  }
-  first[kTopBuckets] = sum;
-  detail::for_each_index(threads, chunks, [&](std::size_t c) {
-    std::size_t* at = count.data() + c * kTopBuckets;
-    const auto [lo, hi] = range(c);
-    for (std::size_t i = lo; i < hi; ++i) out[at[words[i] >> kTopShift]++] = words[i];
-  }, 1);
-}
-
-// Sorts w[0, k) (one bucket: equal top digits) as integers; scratch holds k.
-void sort_bucket(std::uint64_t* w, std::uint64_t* scratch, std::size_t k) {
-  if (k < 256) {
-    std::sort(w, w + k);
-    return;
-  }
-  // LSD on key bits 0-10 then 11-20 (the code bits below are already in
-  // order: the bucket came stably from code order)
-  std::size_t lo_count[2048] = {}, hi_count[1024] = {};
-  for (std::size_t i = 0; i < k; ++i) {
-    ++lo_count[(w[i] >> 32) & 2047];
-    ++hi_count[(w[i] >> 43) & 1023];
-  }
-  std::size_t sum = 0;
-  for (std::size_t& c : lo_count) {
-    const std::size_t x = c;
-    c = sum;
-    sum += x;
-  }
-  sum = 0;
-  for (std::size_t& c : hi_count) {
-    const std::size_t x = c;
-    c = sum;
-    sum += x;
-  }
-  for (std::size_t i = 0; i < k; ++i) scratch[lo_count[(w[i] >> 32) & 2047]++] = w[i];
-  for (std::size_t i = 0; i < k; ++i) w[hi_count[(scratch[i] >> 43) & 1023]++] = scratch[i];
-}
-
-// Sorts every run of equal keys of w[0, k) by the exact §1 comparison.
-// The codes of a run are scattered (sorted by radius), so the tetrahedra
-// then their points are fetched in two streams with prefetches ahead.
-void break_ties(std::uint64_t* w, std::size_t k, const double* points, const Index* tets,
-                const Index* ids, std::vector<TieEntry>& entries) {
-  constexpr std::size_t kAheadTies = 16;
-  entries.clear();
+// Puts the order w[0, k) of the entries e (sorted by entry_before) in the
+// exact §1 order: each run of equal R_B whose R_C share their top 32 bits
+// (exact ties of both radii, as on a grid, or R_C closer than about 1e-6
+// relative) is sorted again on R_C recomputed in full and the sorted
+// triple. Rare on scanned clouds.
+void refine_ties(const OrderEntry* e, std::uint64_t* w, std::size_t k, const double* points,
+                 const Index* tets, const Index* ids, std::vector<TieEntry>& tie) {
+  auto at = [&](std::size_t j) -> const OrderEntry& { return e[std::uint32_t(w[j])]; };
   for (std::size_t lo = 0; lo < k;) {
-    const std::uint64_t key = w[lo] >> 32;
     std::size_t hi = lo + 1;
-    while (hi < k && (w[hi] >> 32) == key) ++hi;
-    if (hi - lo > 1)
+    while (hi < k && coarse_tie(at(lo), at(hi))) ++hi;
+    if (hi - lo > 1) {
+      tie.resize(hi - lo);
       for (std::size_t i = lo; i < hi; ++i) {
-        TieEntry x;
-        x.code = FaceCode(w[i]);
-        entries.push_back(x);
+        TieEntry& x = tie[i - lo];
+        x.code = FaceCode(at(i).rest);
+        x.word = w[i];
+        Index v[3];
+        face_vertices(tets, x.code, v);
+        sort3_by(ids, v[0], v[1], v[2]);
+        double rb;
+        sorted_radii(points, v[0], v[1], v[2], rb, x.r_c);
+        x.a = ids ? ids[v[0]] : v[0];
+        x.b = ids ? ids[v[1]] : v[1];
+        x.c = ids ? ids[v[2]] : v[2];
       }
+      std::sort(tie.begin(), tie.end(), tie_before);
+      for (std::size_t i = lo; i < hi; ++i) w[i] = tie[i - lo].word;
+    }
     lo = hi;
   }
-  const std::size_t n = entries.size();
-  if (n == 0) return;
-  for (std::size_t j = 0; j < n; ++j) {
-    if (j + kAheadTies < n)
-      __builtin_prefetch(tets + 4 * std::size_t(entries[j + kAheadTies].code >> 2));
-    TieEntry& x = entries[j];
-    Index v[3];
-    face_vertices(tets, x.code, v);
-    x.va = v[0];
-    x.vb = v[1];
-    x.vc = v[2];
-  }
-  for (std::size_t j = 0; j < n; ++j) {
-    if (j + kAheadTies < n) {
-      const TieEntry& y = entries[j + kAheadTies];
-      for (const Index v : {y.va, y.vb, y.vc}) {
-        __builtin_prefetch(points + 3 * std::size_t(v));
-        if (ids) __builtin_prefetch(ids + v);
-      }
+}
+
+// The entries are spread over buckets as they are computed, by a 32-bit key
+// monotone in R_B (not one-to-one) and a table from its top 16 bits to the
+// bucket, made from a sample so that buckets hold about kBucketSize entries
+// each. A bucket is a list of blocks of kBlock entries, one list per chunk
+// of tetrahedra (chunks run in parallel and take blocks from one pool).
+// Each bucket is then gathered into a buffer that stays in cache,
+// radix-sorted on the key, and its runs of equal keys sorted by
+// entry_before. The result is a total order on the entries: it does not
+// depend on which chunk or thread wrote what where.
+constexpr std::size_t kBucketSize = 4096;
+constexpr std::size_t kMaxBuckets = 8192;
+constexpr std::uint32_t kBlock = 128;  // entries a block (2 KiB)
+constexpr std::uint32_t kNoBlock = ~std::uint32_t(0);
+
+struct Bucketing {
+  // the key: R_B's bits minus the smallest of the sample, shifted so that the
+  // sample's spread fits 32 bits, values beyond the sample clamped to the ends
+  std::uint64_t lo = 0, top = 0;
+  int shift = 0;
+  std::vector<std::uint16_t> of_top;  // the bucket of each value of the key's top 16 bits
+  std::size_t n_buckets = 1;
+
+  // from the R_B bits of a sample, for m entries in all
+  Bucketing(const std::vector<std::uint64_t>& sample, std::size_t m) : of_top(65536, 0) {
+    if (sample.empty()) return;
+    const auto [smallest, largest] = std::minmax_element(sample.begin(), sample.end());
+    lo = *smallest;
+    while (((*largest - lo) >> shift) > 0xFFFFFFFFu) ++shift;
+    top = (*largest - lo) >> shift;
+    n_buckets = std::min(kMaxBuckets, std::max<std::size_t>(1, m / kBucketSize));
+    // bucket = the share of the sample below, so every bucket gets about
+    // m / n_buckets entries (monotone in the key)
+    std::vector<std::size_t> below(65537, 0);
+    for (const std::uint64_t bits : sample) ++below[(key(bits) >> 16) + 1];
+    for (std::size_t v = 0; v < 65536; ++v) {
+      below[v + 1] += below[v];
+      of_top[v] = std::uint16_t(std::min(n_buckets - 1, below[v] * n_buckets / sample.size()));
     }
-    TieEntry& x = entries[j];
-    sort3_by(ids, x.va, x.vb, x.vc);
-    x.a = ids ? ids[x.va] : x.va;
-    x.b = ids ? ids[x.vb] : x.vb;
-    x.c = ids ? ids[x.vc] : x.vc;
-    sorted_radii(points, x.va, x.vb, x.vc, x.r_b, x.r_c);
   }
-  // the runs again, in the same order as collected
-  TieEntry* e = entries.data();
+  std::uint32_t key(std::uint64_t bits) const {
+    return std::uint32_t(bits <= lo ? 0 : std::min((bits - lo) >> shift, top));
+  }
+  std::size_t bucket(std::uint64_t bits) const { return of_top[key(bits) >> 16]; }
+};
+
+struct BlockPool {
+  LargeArray<OrderEntry> entries;  // block j: [j kBlock, (j + 1) kBlock)
+  LargeArray<std::uint32_t> next;  // the block of the same list filled before j
+  std::atomic<std::uint32_t> used{0};
+  explicit BlockPool(std::size_t blocks) : entries(blocks * kBlock), next(blocks) {}
+};
+
+// One chunk's lists: per bucket the block being filled (the head) and the
+// count. Entries are staged by cache lines of 4 (64 bytes a bucket, in
+// cache) and a full line goes to its block by non-temporal stores: the
+// thousands of places written at once would otherwise each cost a read of
+// the line first.
+struct ChunkLists {
+  struct alignas(64) Line {
+    OrderEntry e[4];
+  };
+  std::vector<std::uint32_t> head, count;
+  std::vector<Line> staged;
+  explicit ChunkLists(std::size_t n_buckets)
+      : head(n_buckets, kNoBlock), count(n_buckets, 0), staged(n_buckets) {}
+
+  void push(BlockPool& pool, std::size_t b, const OrderEntry& e) {
+    const std::uint32_t n = count[b]++;
+    if (n % kBlock == 0) {
+      const std::uint32_t j = pool.used.fetch_add(1, std::memory_order_relaxed);
+      pool.next[j] = head[b];
+      head[b] = j;
+    }
+    Line& line = staged[b];
+    line.e[n & 3] = e;
+    if ((n & 3) != 3) return;
+    OrderEntry* to = pool.entries.data() + std::size_t(head[b]) * kBlock + (n % kBlock - 3);
+#if defined(__SSE2__)
+    const __m128i* from = reinterpret_cast<const __m128i*>(line.e);
+    for (int q = 0; q < 4; ++q)
+      _mm_stream_si128(reinterpret_cast<__m128i*>(to) + q, _mm_load_si128(from + q));
+#else
+    std::copy(line.e, line.e + 4, to);
+#endif
+  }
+  // the partly filled lines to their blocks; then the lists are complete
+  // for any thread
+  void finish(BlockPool& pool) {
+    for (std::size_t b = 0; b < count.size(); ++b) {
+      const std::uint32_t r = count[b] & 3;
+      if (r)
+        std::copy(staged[b].e, staged[b].e + r,
+                  pool.entries.data() + std::size_t(head[b]) * kBlock + (count[b] - r) % kBlock);
+    }
+#if defined(__SSE2__)
+    _mm_sfence();
+#endif
+    std::vector<Line>().swap(staged);
+  }
+};
+
+// Bucket b (k entries over the chunks' lists) into e[0, k) and its order
+// into w[0, k): words (key << 32 | position in e), sorted so that e[w[j] &
+// 0xFFFFFFFF] is the j-th smallest in the exact §1 order; scratch: k words.
+void sort_bucket(const BlockPool& pool, const std::vector<ChunkLists>& lists, std::size_t b,
+                 std::size_t k, const Bucketing& bk, OrderEntry* e, std::uint64_t*& w,
+                 std::uint64_t*& scratch) {
+  std::uint32_t kmin = ~std::uint32_t(0), kmax = 0;
+  std::size_t at = 0;
+  for (const ChunkLists& c : lists) {
+    std::uint32_t left = c.count[b];
+    for (std::uint32_t j = c.head[b]; left > 0; j = pool.next[j]) {
+      const std::uint32_t in_block = left % kBlock ? left % kBlock : kBlock;
+      const OrderEntry* src = pool.entries.data() + std::size_t(j) * kBlock;
+      for (std::uint32_t i = 0; i < in_block; ++i, ++at) {
+        e[at] = src[i];
+        const std::uint32_t v = bk.key(src[i].rb);
+        kmin = std::min(kmin, v);
+        kmax = std::max(kmax, v);
+        w[at] = std::uint64_t(v) << 32 | at;
+      }
+      left -= in_block;
+    }
+  }
+  auto before = [e](std::uint64_t x, std::uint64_t y) {
+    return entry_before(e[std::uint32_t(x)], e[std::uint32_t(y)]);
+  };
+  if (k < 256 || kmin == kmax) {
+    std::sort(w, w + k, before);
+    return;
+  }
+  // LSD on key - kmin, in passes of at most 11 bits
+  int width = 0;
+  while (width < 32 && ((kmax - kmin) >> width) != 0) ++width;
+  const int passes = (width + 10) / 11, bits = (width + passes - 1) / passes;
+  const std::uint64_t mask = (std::uint64_t(1) << bits) - 1, base = std::uint64_t(kmin) << 32;
+  std::size_t count[2048];
+  for (int p = 0; p < passes; ++p) {
+    const int s = 32 + p * bits;
+    std::fill(count, count + mask + 1, 0);
+    for (std::size_t i = 0; i < k; ++i) ++count[((w[i] - base) >> s) & mask];
+    std::size_t sum = 0;
+    for (std::size_t d = 0; d <= mask; ++d) sum += std::exchange(count[d], sum);
+    for (std::size_t i = 0; i < k; ++i) scratch[count[((w[i] - base) >> s) & mask]++] = w[i];
+    std::swap(w, scratch);
+  }
+  // runs of equal keys: R_B equal, or too close for the key
   for (std::size_t lo = 0; lo < k;) {
-    const std::uint64_t key = w[lo] >> 32;
+    const std::uint64_t v = w[lo] >> 32;
     std::size_t hi = lo + 1;
-    while (hi < k && (w[hi] >> 32) == key) ++hi;
-    if (hi - lo > 1) {
-      std::sort(e, e + (hi - lo), tie_before);
-      for (std::size_t i = lo; i < hi; ++i, ++e)
-        w[i] = (w[i] & ~std::uint64_t(0xFFFFFFFFu)) | e->code;
+    while (hi < k && (w[hi] >> 32) == v) ++hi;
+    if (hi - lo == 2) {
+      if (before(w[lo + 1], w[lo])) std::swap(w[lo], w[lo + 1]);
+    } else if (hi - lo > 2) {
+      std::sort(w + lo, w + hi, before);
     }
     lo = hi;
   }
@@ -386,76 +535,86 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     const Index j = nbrs[4 * i + k];
     return j < 0 || std::size_t(j) > i;
   };
-  // first triangle of each tetrahedron (dual_graph's rows)
-  std::vector<std::uint32_t> start(t + 1);
-  {
-    std::uint64_t sum = 0;
-    for (std::size_t i = 0; i < t; ++i) {
-      start[i] = std::uint32_t(sum);
-      for (int k = 0; k < 4; ++k) sum += listed(i, k);
-    }
-    if (sum > 0xFFFFFFFFu) throw InvalidInputError("too many triangles for 32-bit face codes");
-    start[t] = std::uint32_t(sum);
-  }
-  const std::size_t m = start[t];
+  std::size_t m = 0;  // < 4 t < 2**32: the codes fit 32 bits
+  for (std::size_t i = 0; i < t; ++i)
+    for (int k = 0; k < 4; ++k) m += listed(i, k);
   if (m == 0) return {};
-  auto rb_bits = [&](std::size_t i, int k) {
-    Index v[3];
-    face_vertices(tets, FaceCode(4 * i + k), v);
-    sort3_by(ids, v[0], v[1], v[2]);
-    const double rb = sorted_rb(points, v[0], v[1], v[2]);
-    std::uint64_t bits;  // R_B >= 0: its IEEE bits order as the values do
-    std::memcpy(&bits, &rb, sizeof rb);
-    return bits;
-  };
-  // The key's range from every 64th tetrahedron (tetrahedron 0 lists all its
-  // faces): an R_B outside it is clamped to the ends, which keeps the key
-  // monotone; the few clamped triangles only make runs of equal keys longer,
-  // and runs are sorted exactly. So the words are written in one pass.
+  // The buckets from the R_B of every 64th tetrahedron's faces (tetrahedron
+  // 0 lists all its faces): an R_B beyond their range gets the key of its
+  // end, which keeps the key monotone; the few such triangles only make
+  // runs of equal keys longer, and runs are sorted exactly. So the entries
+  // are bucketed in the one pass that computes them.
   constexpr std::size_t kSampleStep = 64;
-  std::uint64_t lo = ~std::uint64_t(0), hi = 0;
+  std::vector<std::uint64_t> sample;
   for (std::size_t i = 0; i < t; i += kSampleStep)
     for (int k = 0; k < 4; ++k)
-      if (listed(i, k)) {
-        const std::uint64_t bits = rb_bits(i, k);
-        lo = std::min(lo, bits);
-        hi = std::max(hi, bits);
+      if (listed(i, k)) sample.push_back(order_entry(points, tets, ids, FaceCode(4 * i + k)).rb);
+  const Bucketing bk(sample, m);
+  std::vector<std::uint64_t>().swap(sample);
+  const std::size_t nb = bk.n_buckets;
+
+  // the radii pass, tetrahedra in chunks
+  const std::size_t chunks = threads > 1 && t > (std::size_t(1) << 16) ? 2 * std::size_t(threads) : 1;
+  BlockPool pool((m + kBlock - 1) / kBlock + chunks * nb);
+  std::vector<ChunkLists> lists(chunks, ChunkLists(nb));
+  // (computed a batch of tetrahedra at a time, then pushed: the arithmetic
+  // and the pushes' memory accesses overlap better apart)
+  constexpr std::size_t kAheadTets = 16;  // prefetch the points of tetrahedra ahead
+  constexpr std::size_t kBatch = 32;      // tetrahedra
+  detail::for_each_index(threads, chunks, [&](std::size_t c) {
+    ChunkLists& mine = lists[c];
+    OrderEntry batch[4 * kBatch];
+    const std::size_t end = (c + 1) * t / chunks;
+    for (std::size_t i0 = c * t / chunks; i0 < end; i0 += kBatch) {
+      std::size_t n = 0;
+      for (std::size_t i = i0; i < std::min(end, i0 + kBatch); ++i) {
+        if (i + kAheadTets < t)
+          for (int k = 0; k < 4; ++k) {
+            const Index v = tets[4 * (i + kAheadTets) + k];
+            __builtin_prefetch(points + 3 * std::size_t(v));
+            if (ids) __builtin_prefetch(ids + v);
+          }
+        unsigned mask = 0;
+        for (int k = 0; k < 4; ++k) mask |= unsigned(listed(i, k)) << k;
+        n += tet_entries(points, tets + 4 * i, ids, mask, FaceCode(4 * i), batch + n);
       }
-  int shift = 0;
-  while (((hi - lo) >> shift) > 0xFFFFFFFFu) ++shift;
-  const std::uint64_t top_key = (hi - lo) >> shift;
-  // (key, code) in one word: the key in the high half, monotone in R_B;
-  // huge pages: the scatter writes to 2048 places at once
-  LargeArray<std::uint64_t> words(m);
-  constexpr std::size_t kAheadTets = 8;  // prefetch the points of tetrahedra ahead
-  detail::for_each_index(threads, t, [&](std::size_t i) {
-    if (i + kAheadTets < t)
-      for (int k = 0; k < 4; ++k)
-        __builtin_prefetch(points + 3 * std::size_t(tets[4 * (i + kAheadTets) + k]));
-    std::size_t e = start[i];
-    for (int k = 0; k < 4; ++k) {
-      if (!listed(i, k)) continue;
-      const std::uint64_t bits = rb_bits(i, k);
-      const std::uint64_t key = bits <= lo ? 0 : std::min((bits - lo) >> shift, top_key);
-      words[e++] = key << 32 | std::uint64_t(4 * i + k);
+      for (std::size_t j = 0; j < n; ++j) mine.push(pool, bk.bucket(batch[j].rb), batch[j]);
     }
-  });
-  std::vector<std::uint32_t>().swap(start);
-  LargeArray<std::uint64_t> sorted(m);
-  std::vector<std::size_t> first;
-  scatter_by_top_digit(threads, words, sorted, first);
-  // buckets: sorted in cache (words as scratch), then their runs of equal
-  // keys (R_B equal, or too close for the key) by the exact §1 comparison
-  detail::for_each_index(threads, kTopBuckets, [&](std::size_t b) {
-    const std::size_t k = first[b + 1] - first[b];
-    if (k == 0) return;
-    sort_bucket(sorted.data() + first[b], words.data() + first[b], k);
-    std::vector<TieEntry> entries;
-    break_ties(sorted.data() + first[b], k, points, tets, ids, entries);
+    mine.finish(pool);
   }, 1);
-  words = LargeArray<std::uint64_t>();
+
+  // buckets in groups of about equal size (scratch for each), each bucket
+  // sorted, its codes written in their place
+  std::vector<std::size_t> first(nb + 1, 0);
+  for (std::size_t b = 0; b < nb; ++b) {
+    std::size_t k = 0;
+    for (const ChunkLists& c : lists) k += c.count[b];
+    first[b + 1] = first[b] + k;
+  }
   std::vector<FaceCode> codes(m);
-  detail::for_each_index(threads, m, [&](std::size_t i) { codes[i] = FaceCode(sorted[i]); });
+  const std::size_t groups = threads > 1 ? 8 * std::size_t(threads) : 1;
+  std::vector<std::size_t> group_start(groups + 1, nb);
+  for (std::size_t g = 0, b = 0; g < groups; ++g) {
+    while (b < nb && first[b] < g * m / groups) ++b;
+    group_start[g] = b;
+  }
+  detail::for_each_index(threads, groups, [&](std::size_t g) {
+    std::size_t most = 0;
+    for (std::size_t b = group_start[g]; b < group_start[g + 1]; ++b)
+      most = std::max(most, first[b + 1] - first[b]);
+    LargeArray<OrderEntry> e(most);
+    LargeArray<std::uint64_t> w0(most), w1(most);
+    std::vector<TieEntry> tie;
+    for (std::size_t b = group_start[g]; b < group_start[g + 1]; ++b) {
+      const std::size_t k = first[b + 1] - first[b];
+      if (k == 0) continue;
+      std::uint64_t *w = w0.data(), *scratch = w1.data();
+      sort_bucket(pool, lists, b, k, bk, e.data(), w, scratch);
+      refine_ties(e.data(), w, k, points, tets, ids, tie);
+      FaceCode* out = codes.data() + first[b];
+      for (std::size_t i = 0; i < k; ++i) out[i] = FaceCode(e[std::uint32_t(w[i])].rest);
+    }
+  }, 1);
   return codes;
 }
 

@@ -43,15 +43,21 @@ std::vector<Index> triangle_order(const double* points, const Index* triangles, 
 // the same permutation as triangle_order on dual_graph's triangles, bit for
 // bit, without the (f, 3) triangle array nor the (f,) R_C array.
 //
-// How: R_B of every triangle; (key, code) in one 64-bit word, the key being
-// R_B's IEEE bits minus the smallest, shifted so that the spread fits 32
-// bits (order-preserving, not one-to-one; smallest and spread from a sample,
-// values beyond it clamped); the words sorted as integers (one
-// scatter pass by the top 11 key bits, then each bucket radix-sorted in
-// cache); every run of equal keys is then sorted by the exact §1
-// comparison, its radii recomputed (the same arithmetic as triangle_radii).
-// Buckets are independent, so threads share them out. Memory: 16 bytes a
-// triangle at the peak. Any thread count gives the same codes.
+// How: one pass over the tetrahedra computes R_B and R_C of every listed
+// face (its four vertices sorted and six edges computed once) into a
+// 16-byte entry (R_B's IEEE bits; the top 32 bits of R_C's, complemented;
+// the code) and files it at once into a bucket by a 32-bit key monotone in
+// R_B (R_B's bits minus the smallest, shifted so that the spread fits;
+// smallest, spread and bucket bounds from a sample of every 64th
+// tetrahedron, so that buckets hold about 4096 entries; values beyond the
+// sample clamped). Each bucket is then radix-sorted on the key in cache and
+// its runs of equal keys sorted by (R_B, R_C's top bits descending); only
+// runs that still tie there (exactly equal R_B and R_C within ~1e-6, as on
+// grids) recompute R_C in full and the sorted triple. No pass reads the
+// points in the order's random order. Chunks of tetrahedra and groups of
+// buckets are independent, so threads share them out; the result is a
+// total order, so any thread count gives the same codes. Memory: about 16
+// bytes a triangle plus the 4-byte codes.
 // Precondition: n_tets < kMaxFaceCodeTets (InvalidInputError otherwise),
 // neighbors as delaunay_3d returns them (symmetric, -1 on the hull).
 //
