@@ -103,12 +103,14 @@ const std::vector<FaceCode>& ClosedComplex::State::face_codes() {
   return codes;
 }
 
-std::vector<std::int32_t> ClosedComplex::State::faces_of_cut(const FaceCut& cut) const {
+std::vector<std::int32_t> ClosedComplex::State::faces_of_cut(const FaceCut& cut,
+                                                          std::vector<std::int32_t>* local) const {
   const Index* tets = tt.tetrahedra.data();
   const Index* nbrs = tt.neighbors.data();
   const Index* ids = prep.point_ids.data();
   const std::size_t m = cut.codes.size();
   std::vector<std::int32_t> faces(3 * m);
+  if (local) local->resize(3 * m);
   constexpr std::size_t kAhead = 16;  // the codes are in the order: scattered in memory
   for (std::size_t i = 0; i < m; ++i) {
     if (i + kAhead < m) {
@@ -135,6 +137,7 @@ std::vector<std::int32_t> ClosedComplex::State::faces_of_cut(const FaceCut& cut)
     outward_face(tets + 4 * std::size_t(x), k, face);
     if (!signs.empty() && signs[std::size_t(x)] < 0) flip = !flip;
     if (flip) std::swap(face[1], face[2]);
+    if (local) std::copy(face, face + 3, local->data() + 3 * i);
     for (int a = 0; a < 3; ++a) face[a] = ids[std::size_t(face[a])];
     smallest_first(face);
   }
@@ -410,13 +413,19 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
 
   // after the output, whichever way the cut went
   std::vector<std::int32_t> labels(t + 1);
+  // the output faces in the internal numbering, when the output stage kept
+  // them: the same counts (they do not depend on the vertex numbers), and
+  // the Morton numbering keeps the topology's passes over the vertices local
+  std::vector<std::int32_t> local_faces;
   auto finish = [&] {
     s.stage("topology", [&] {
-      const std::size_t m = result.faces.size() / 3;
-      result.topology = surface_topology(result.faces.data(), m);
+      const std::vector<std::int32_t>& faces = local_faces.empty() ? result.faces : local_faces;
+      const std::size_t m = faces.size() / 3;
+      result.topology = surface_topology(faces.data(), m);
       std::vector<char> on_face(n, 0);
-      for (Index v : result.faces) on_face[std::size_t(v)] = 1;
+      for (Index v : faces) on_face[std::size_t(v)] = 1;
       result.points_used = std::count(on_face.begin(), on_face.end(), 1);
+      std::vector<std::int32_t>().swap(local_faces);
     });
     labels.resize(t);
     result.tet_labels = std::move(labels);
@@ -436,7 +445,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
       cut = lexicographic_partition_of_faces(s.tt.neighbors.data(), t,
                                              {codes.data(), codes.size()}, seeds, labels.data());
     });
-    s.stage("output", [&] { result.faces = s.faces_of_cut(cut); });
+    s.stage("output", [&] { result.faces = s.faces_of_cut(cut, &local_faces); });
     return finish();
   }
 

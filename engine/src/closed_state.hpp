@@ -63,8 +63,10 @@ struct ClosedComplex::State {
   const DualGraph& graph();                   // the dual graph, built on first use
   const std::vector<FaceCode>& face_codes();  // the order as face codes (face_order)
   // the cut triangles oriented out of their higher-labelled side, in input
-  // rows, smallest index first (as ClosedComplex::oriented_faces)
-  std::vector<std::int32_t> faces_of_cut(const FaceCut& cut) const;
+  // rows, smallest index first (as ClosedComplex::oriented_faces); with
+  // `local`, also the same faces in the internal numbering (not rotated)
+  std::vector<std::int32_t> faces_of_cut(const FaceCut& cut,
+                                         std::vector<std::int32_t>* local = nullptr) const;
   // local coordinates of input-space query points
   void to_local(const double* q, std::size_t k, std::vector<double>& out) const;
   const PointLocator& point_locator();
