@@ -4,6 +4,7 @@ implementation for the Python API and the MeshLab filters. Each path against
 the Python reference the API ran before (tests/_autolabel_reference.py)."""
 
 import os
+import re
 import warnings
 
 import numpy as np
@@ -78,9 +79,17 @@ def test_engine_report_equals_the_python_reference(name, kwargs):
     want, want_warnings = _reference_report(points, **kwargs)
     got = _engine.ClosedComplex(points).reconstruct(seeds="labelling", **kwargs)["seeds"]
     assert got["source"] == want.source
-    assert got["message"] == want.message
     assert got["warnings"] == want_warnings
-    assert _pairs(got["tetrahedra"], got["labels"]) == _pairs(want.tetrahedra, want.labels)
+    # the labelling's seeds, less those dropped around pinches of its cut
+    # (test_labelling_pinches.py), which the message counts before the warnings
+    pinch = re.search(r"; (\d+) seed tetrahedra around pinches of the cut left to it "
+                      r"\(\d+ rounds?\)(, \d+ non-manifold edges and \d+ vertices remain "
+                      r"\(make_manifold repairs them\))?", got["message"])
+    dropped = int(pinch.group(1)) if pinch else 0
+    message = got["message"].replace(pinch.group(0), "") if pinch else got["message"]
+    assert message == want.message
+    kept, labelled = _pairs(got["tetrahedra"], got["labels"]), _pairs(want.tetrahedra, want.labels)
+    assert set(kept) <= set(labelled) and len(kept) == len(labelled) - dropped
 
 
 def test_open_scan_is_a_seed_error_naming_the_open_patch():

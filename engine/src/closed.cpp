@@ -23,6 +23,7 @@
 #include "lexfilter/lexmincut.hpp"
 #include "lexfilter/order.hpp"
 #include "lexfilter/threads.hpp"
+#include "lexfilter/topology.hpp"
 
 namespace lexfilter {
 
@@ -45,6 +46,53 @@ inline void smallest_first(Index f[3]) {
     std::rotate(f, f + 2, f + 3);
   }
 }
+
+// The labelling's seeds are guesses. Where its cut pinches (an edge in four
+// or more faces, a vertex whose faces form two fans), seeds on both sides of
+// the pinch force it: the seeds in the tetrahedra around the pinch (holding
+// both ends of the edge; the pinched vertex's star) are removed, the
+// infinite vertex kept, and the cut is rerun on the rest. The result stays
+// the lexicographic optimum of the seeds that remain (make_manifold instead
+// relabels tetrahedra after the cut). Returns how many seeds were removed.
+std::size_t drop_seeds_at_pinches(const Pinches& p, const Index* tets,
+                                  const VertexTetrahedra& around,
+                                  const std::vector<Index>& internal_of_row, Index infinite,
+                                  SeedReport& seeds) {
+  std::vector<Index> near;
+  auto star = [&](Index v) {
+    return std::make_pair(around.tets.begin() + around.indptr[std::size_t(v)],
+                          around.tets.begin() + around.indptr[std::size_t(v) + 1]);
+  };
+  for (std::size_t e = 0; 2 * e < p.edges.size(); ++e) {
+    const Index a = internal_of_row[std::size_t(p.edges[2 * e])];
+    const Index b = internal_of_row[std::size_t(p.edges[2 * e + 1])];
+    const auto [first, last] = star(a);
+    for (auto it = first; it != last; ++it) {
+      const Index* q = tets + 4 * std::size_t(*it);
+      if (q[0] == b || q[1] == b || q[2] == b || q[3] == b) near.push_back(*it);
+    }
+  }
+  for (const std::int64_t row : p.vertices) {
+    const auto [first, last] = star(internal_of_row[std::size_t(row)]);
+    near.insert(near.end(), first, last);
+  }
+  std::sort(near.begin(), near.end());
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < seeds.tetrahedra.size(); ++i) {
+    const Index x = seeds.tetrahedra[i];
+    if (x != infinite && std::binary_search(near.begin(), near.end(), x)) continue;
+    seeds.tetrahedra[kept] = x;
+    seeds.labels[kept++] = seeds.labels[i];
+  }
+  const std::size_t removed = seeds.tetrahedra.size() - kept;
+  seeds.tetrahedra.resize(kept);
+  seeds.labels.resize(kept);
+  return removed;
+}
+
+// Rounds of drop_seeds_at_pinches before the cut is left as it is (pinches
+// near the labelling's seeds are few: porous_g64 needs one round for 3 edges)
+constexpr int kMaxPinchRounds = 8;
 
 }  // namespace
 
@@ -408,16 +456,23 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   for (std::int32_t l : result.seeds.labels) (l > 0 ? result.inside_seeds : result.outside_seeds)++;
   result.seed_message = result.seeds.message;
 
-  // after the output, whichever way the cut went
+  // after the output, whichever way the cut went (the topology of the plain
+  // cut's faces may be known already: has_topology)
   std::vector<std::int32_t> labels(t + 1);
-  auto finish = [&] {
+  bool has_topology = false;
+  auto topology_of_faces = [&] {
     s.stage("topology", [&] {
-      const std::size_t m = result.faces.size() / 3;
-      result.topology = surface_topology(result.faces.data(), m);
+      result.topology = surface_topology(result.faces.data(), result.faces.size() / 3);
+    });
+    has_topology = true;
+  };
+  auto finish = [&] {
+    if (!has_topology) topology_of_faces();
+    {
       std::vector<char> on_face(n, 0);
       for (Index v : result.faces) on_face[std::size_t(v)] = 1;
       result.points_used = std::count(on_face.begin(), on_face.end(), 1);
-    });
+    }
     labels.resize(t);
     result.tet_labels = std::move(labels);
     result.timings.assign(s.timings.begin() + std::ptrdiff_t(first_timing), s.timings.end());
@@ -425,22 +480,80 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   };
 
   // the lexicographic cut
-  const LabelledSeeds seeds{{result.seeds.tetrahedra.data(), result.seeds.tetrahedra.size()},
-                            {result.seeds.labels.data(), result.seeds.labels.size()}};
-  if (!reuse && !input.make_manifold && !input.insert_skipped_points) {
-    // on the face codes: no dual graph, no (f,) cut mask; the cut comes out
-    // in the order with its sides, the same faces as oriented_faces(labels)
-    const std::vector<FaceCode>& codes = s.face_codes();
+  auto seed_view = [&] {
+    return LabelledSeeds{{result.seeds.tetrahedra.data(), result.seeds.tetrahedra.size()},
+                         {result.seeds.labels.data(), result.seeds.labels.size()}};
+  };
+  const bool plain = !reuse && !input.make_manifold && !input.insert_skipped_points;
+  const bool guessed = result.seeds.source == "labelling";
+  const std::vector<FaceCode>* codes = plain || guessed ? &s.face_codes() : nullptr;
+  // on the face codes: no dual graph, no (f,) cut mask; the cut comes out
+  // in the order with its sides, the same faces as oriented_faces(labels)
+  auto cut_on_codes = [&] {
+    return lexicographic_partition_of_faces(s.tt.neighbors.data(), t,
+                                            {codes->data(), codes->size()}, seed_view(),
+                                            labels.data());
+  };
+  auto pinched = [&] {
+    return result.topology.non_manifold_edges + result.topology.non_manifold_vertices > 0;
+  };
+  // drop_seeds_at_pinches until the cut of result.faces (its topology known)
+  // no longer pinches near a seed
+  auto unpinch = [&] {
+    const VertexTetrahedra around = vertex_tetrahedra(s.tt.tetrahedra.data(), t, n);
+    std::vector<Index> internal_of_row(s.prep.point_ids.size());
+    for (std::size_t v = 0; v < internal_of_row.size(); ++v)
+      internal_of_row[std::size_t(s.prep.point_ids[v])] = Index(v);
+    std::size_t removed = 0;
+    int rounds = 0;
+    while (pinched() && rounds < kMaxPinchRounds) {
+      const Pinches p = pinches(result.faces.data(), result.faces.size() / 3);
+      const std::size_t k = drop_seeds_at_pinches(p, s.tt.tetrahedra.data(), around,
+                                                  internal_of_row, s.infinite(), result.seeds);
+      if (k == 0) break;  // the cut pinches away from every seed
+      removed += k;
+      ++rounds;
+      result.faces = s.faces_of_cut(cut_on_codes());
+      result.topology = surface_topology(result.faces.data(), result.faces.size() / 3);
+    }
+    if (removed == 0) return;
+    result.inside_seeds = result.outside_seeds = 0;
+    for (std::int32_t l : result.seeds.labels)
+      (l > 0 ? result.inside_seeds : result.outside_seeds)++;
+    std::string line = "; " + std::to_string(removed) +
+                       " seed tetrahedra around pinches of the cut left to it (" +
+                       std::to_string(rounds) + (rounds == 1 ? " round" : " rounds") + ")";
+    if (pinched())
+      line += ", " + std::to_string(result.topology.non_manifold_edges) +
+              " non-manifold edges and " + std::to_string(result.topology.non_manifold_vertices) +
+              " vertices remain (make_manifold repairs them)";
+    // before the warnings, which end the message
+    std::string& message = result.seeds.message;
+    const std::size_t at = result.seeds.warnings.empty()
+                               ? std::string::npos
+                               : message.rfind("; " + result.seeds.warnings.front());
+    message.insert(at == std::string::npos ? message.size() : at, line);
+    result.seed_message = message;
+  };
+  if (plain) {
     FaceCut cut;
-    s.stage("cut", [&] {
-      cut = lexicographic_partition_of_faces(s.tt.neighbors.data(), t,
-                                             {codes.data(), codes.size()}, seeds, labels.data());
-    });
+    s.stage("cut", [&] { cut = cut_on_codes(); });
     s.stage("output", [&] { result.faces = s.faces_of_cut(cut); });
+    if (guessed) {
+      topology_of_faces();
+      if (pinched()) s.stage("pinches", unpinch);
+    }
     return finish();
   }
+  if (guessed)  // the seeds first, then the cut below with the clean-ups
+    s.stage("pinches", [&] {
+      result.faces = s.faces_of_cut(cut_on_codes());
+      result.topology = surface_topology(result.faces.data(), result.faces.size() / 3);
+      unpinch();
+    });
 
   // on the dual graph: the spanning forest (reuse), the clean-ups
+  const LabelledSeeds seeds = seed_view();
   s.graph();
   const std::vector<Index>& ord = order();
   std::vector<std::uint8_t> cut(s.dual.n_triangles());
