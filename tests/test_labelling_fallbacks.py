@@ -83,7 +83,7 @@ def test_engine_report_equals_the_python_reference(name, kwargs):
     # the labelling's seeds, less those dropped around pinches of its cut
     # (test_labelling_pinches.py), which the message counts before the warnings
     pinch = re.search(r"; (\d+) seed tetrahedra around pinches of the cut left to it "
-                      r"\(\d+ rounds?\)(, \d+ non-manifold edges and \d+ vertices remain "
+                      r"\(pinches \d+(?: -> \d+)+\)(, \d+ non-manifold edges and \d+ vertices remain "
                       r"\(make_manifold repairs them\))?", got["message"])
     dropped = int(pinch.group(1)) if pinch else 0
     message = got["message"].replace(pinch.group(0), "") if pinch else got["message"]

@@ -1,10 +1,11 @@
 """The labelling's seeds around pinches of its cut (engine/src/closed.cpp,
 drop_seeds_at_pinches; issue 19). Where the cut of ``seeds="auto"`` has an
 edge in four or more faces or a pinched vertex, the seeds in the tetrahedra
-around the pinch are dropped and the cut rerun, at most 8 rounds. Checked
-here: the result is the lexicographic optimum of the seeds it reports, and it
-stops only when no pinch is left, when no seed is left around a pinch, or
-after the 8 rounds."""
+around the pinch are dropped and the cut rerun, at most 8 rounds, while each
+round at least halves the pinches. Checked here: the result is the
+lexicographic optimum of the seeds it reports, and it stops only when no pinch
+is left, when no seed is left around a pinch, after a round that did not
+halve them, or after the 8 rounds."""
 
 import re
 import warnings
@@ -81,9 +82,11 @@ def test_stops_only_without_seeds_at_its_pinches(name):
     seeded = np.zeros(len(tets) + 1, dtype=bool)
     seeded[r.seeds.tetrahedra] = True
     around = _tets_around(tets, edges, vertices)
-    rounds = re.search(r"left to it \((\d+) rounds?\)", r.seeds.message)
-    if rounds and int(rounds.group(1)) == 8:  # the cap
-        return
+    rounds = re.search(r"left to it \(pinches (\d+(?: -> \d+)+)\)", r.seeds.message)
+    counts = [int(c) for c in rounds.group(1).split(" -> ")] if rounds else []
+    assert not counts or counts[-1] == len(edges) + len(vertices)
+    if len(counts) == 9 or (len(counts) > 1 and 2 * counts[-1] > counts[-2]):
+        return  # the cap, or a round that did not halve the pinches
     # no pinch left, or none of them has a seed around it
     assert not (around & seeded[:-1]).any(), r.seeds.message
     if rounds:  # seeds were dropped: the message says whether pinches remain

@@ -91,7 +91,8 @@ std::size_t drop_seeds_at_pinches(const Pinches& p, const Index* tets,
 }
 
 // Rounds of drop_seeds_at_pinches before the cut is left as it is (pinches
-// near the labelling's seeds are few: porous_g64 needs one round for 3 edges)
+// near the labelling's seeds are few: porous_g64 needs one round for 3 edges);
+// the rounds also stop once one does not halve the pinches
 constexpr int kMaxPinchRounds = 8;
 
 }  // namespace
@@ -518,6 +519,10 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
     std::size_t removed = 0;
     int rounds = 0;
     std::vector<std::int32_t>().swap(local_faces);  // result.faces changes below
+    auto count = [&] {
+      return result.topology.non_manifold_edges + result.topology.non_manifold_vertices;
+    };
+    std::string counts = std::to_string(count());  // the pinches after each round
     while (pinched() && rounds < kMaxPinchRounds) {
       const Pinches p = pinches(result.faces.data(), result.faces.size() / 3);
       const std::size_t k = drop_seeds_at_pinches(p, s.tt.tetrahedra.data(), around,
@@ -525,16 +530,21 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
       if (k == 0) break;  // the cut pinches away from every seed
       removed += k;
       ++rounds;
+      const std::int64_t before = count();
       result.faces = s.faces_of_cut(cut_on_codes());
       result.topology = surface_topology(result.faces.data(), result.faces.size() / 3);
+      counts += " -> " + std::to_string(count());
+      // pinches that do not at least halve are the noise's, not the seeds'
+      // (a noisy 1M sphere: thousands of them, each round a full cut)
+      if (2 * count() > before) break;
     }
     if (removed == 0) return;
     result.inside_seeds = result.outside_seeds = 0;
     for (std::int32_t l : result.seeds.labels)
       (l > 0 ? result.inside_seeds : result.outside_seeds)++;
     std::string line = "; " + std::to_string(removed) +
-                       " seed tetrahedra around pinches of the cut left to it (" +
-                       std::to_string(rounds) + (rounds == 1 ? " round" : " rounds") + ")";
+                       " seed tetrahedra around pinches of the cut left to it (pinches " +
+                       counts + ")";
     if (pinched())
       line += ", " + std::to_string(result.topology.non_manifold_edges) +
               " non-manifold edges and " + std::to_string(result.topology.non_manifold_vertices) +
