@@ -506,9 +506,10 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
                                             {codes->data(), codes->size()}, seed_view(),
                                             labels.data());
   };
-  auto pinched = [&] {
-    return result.topology.non_manifold_edges + result.topology.non_manifold_vertices > 0;
+  auto count = [&] {  // the pinches of the cut
+    return result.topology.non_manifold_edges + result.topology.non_manifold_vertices;
   };
+  auto pinched = [&] { return count() > 0; };
   // drop_seeds_at_pinches until the cut of result.faces (its topology known)
   // no longer pinches near a seed
   auto unpinch = [&] {
@@ -519,9 +520,6 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
     std::size_t removed = 0;
     int rounds = 0;
     std::vector<std::int32_t>().swap(local_faces);  // result.faces changes below
-    auto count = [&] {
-      return result.topology.non_manifold_edges + result.topology.non_manifold_vertices;
-    };
     std::string counts = std::to_string(count());  // the pinches after each round
     while (pinched() && rounds < kMaxPinchRounds) {
       const Pinches p = pinches(result.faces.data(), result.faces.size() / 3);
