@@ -56,7 +56,7 @@ inline void smallest_first(Index f[3]) {
 // relabels tetrahedra after the cut). Returns how many seeds were removed.
 std::size_t drop_seeds_at_pinches(const Pinches& p, const Index* tets,
                                   const VertexTetrahedra& around,
-                                  const std::vector<Index>& internal_of_row, Index infinite,
+                                  const std::vector<Index>& internal_ids, Index infinite,
                                   SeedReport& seeds) {
   std::vector<Index> near;
   auto star = [&](Index v) {
@@ -64,8 +64,8 @@ std::size_t drop_seeds_at_pinches(const Pinches& p, const Index* tets,
                           around.tets.begin() + around.indptr[std::size_t(v) + 1]);
   };
   for (std::size_t e = 0; 2 * e < p.edges.size(); ++e) {
-    const Index a = internal_of_row[std::size_t(p.edges[2 * e])];
-    const Index b = internal_of_row[std::size_t(p.edges[2 * e + 1])];
+    const Index a = internal_ids[std::size_t(p.edges[2 * e])];
+    const Index b = internal_ids[std::size_t(p.edges[2 * e + 1])];
     const auto [first, last] = star(a);
     for (auto it = first; it != last; ++it) {
       const Index* q = tets + 4 * std::size_t(*it);
@@ -73,7 +73,7 @@ std::size_t drop_seeds_at_pinches(const Pinches& p, const Index* tets,
     }
   }
   for (const std::int64_t row : p.vertices) {
-    const auto [first, last] = star(internal_of_row[std::size_t(row)]);
+    const auto [first, last] = star(internal_ids[std::size_t(row)]);
     near.insert(near.end(), first, last);
   }
   std::sort(near.begin(), near.end());
@@ -514,9 +514,6 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   // no longer pinches near a seed
   auto unpinch = [&] {
     const VertexTetrahedra around = vertex_tetrahedra(s.tt.tetrahedra.data(), t, n);
-    std::vector<Index> internal_of_row(s.prep.point_ids.size());
-    for (std::size_t v = 0; v < internal_of_row.size(); ++v)
-      internal_of_row[std::size_t(s.prep.point_ids[v])] = Index(v);
     std::size_t removed = 0;
     int rounds = 0;
     std::vector<std::int32_t>().swap(local_faces);  // result.faces changes below
@@ -524,7 +521,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
     while (pinched() && rounds < kMaxPinchRounds) {
       const Pinches p = pinches(result.faces.data(), result.faces.size() / 3);
       const std::size_t k = drop_seeds_at_pinches(p, s.tt.tetrahedra.data(), around,
-                                                  internal_of_row, s.infinite(), result.seeds);
+                                                  s.prep.internal_ids, s.infinite(), result.seeds);
       if (k == 0) break;  // the cut pinches away from every seed
       removed += k;
       ++rounds;
