@@ -139,3 +139,19 @@ def test_engine_checks_polylines_itself(lines, err, match):
     p, _, _ = hemisphere_with_clutter(300, rim_n=16, seed=0)
     with pytest.raises(err, match=match):
         _engine.reconstruct_open(p, [np.asarray(x, dtype=np.int64) for x in lines])
+
+
+def test_thread_counts_give_the_same_patch():
+    """1, 2 and 3 threads: the same faces (order and orientation), boundary and chain. The
+    sizes take the threaded paths: more faces in the order than the filling's two-thread
+    ring holds (4 x 8192, so it wraps) and more patch faces than a task's grain (4096)."""
+    p, rim_n, _ = hemisphere_with_clutter(20000, rim_n=128, seed=7, sigma=0.005)
+    loop = np.r_[np.arange(0, rim_n, 2), 0]
+    runs = [_engine.reconstruct_open(p, [loop], threads=k, keep_chain=True, keep_order=True)
+            for k in (1, 2, 3)]
+    assert runs[0]["order"].shape[0] > 4 * 4 * 8192
+    assert runs[0]["faces"].shape[0] > 2 * 4096
+    assert runs[0]["chain"].sum() == runs[0]["faces"].shape[0]
+    for r in runs[1:]:
+        for key in ("faces", "boundary_edges", "chain", "order"):
+            np.testing.assert_array_equal(r[key], runs[0][key], err_msg=key)

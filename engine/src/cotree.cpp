@@ -10,6 +10,7 @@
 #include "lexfilter/errors.hpp"
 #include "lexfilter/large_array.hpp"
 #include "graph_checks.hpp"
+#include "pipelined_pass.hpp"
 
 namespace lexfilter {
 namespace {
@@ -684,7 +685,8 @@ CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const I
 FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
                                     const Index* neighbors, std::size_t n_tets,
                                     std::size_t n_points,
-                                    View<FaceCode> order, View<std::int64_t> cycle_edges) {
+                                    View<FaceCode> order, View<std::int64_t> cycle_edges,
+                                    int threads) {
   if (order.size == 0) throw InvalidInputError("`triangles` is empty");
   if (order.size >= (std::size_t{1} << 31) / 3)
     throw InvalidInputError(std::to_string(order.size) + " triangles exceed the int32 index range");
@@ -707,48 +709,35 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
   ParitySets sets(n_tets + 1);  // < 2^30: 4 t <= 2 f (two tetrahedra a face), f < 2^31 / 3
   std::vector<FaceCode>& gamma = out.codes;  // found largest first
   std::int64_t n_tree = 0;
-  // in blocks of kBlock faces, largest first: a block's ends are read and
-  // their cells and parents asked for before any of its faces is decided,
-  // and the next block's neighbour rows are asked for meanwhile, so that the
-  // random loads of many faces are in flight at once
-  constexpr std::int64_t kBlock = 64;
-  FaceCode bc[kBlock];
-  std::int32_t bu[kBlock], bv[kBlock];
-  const FaceCode* codes = order.data;
+  // largest first, with the loads of many faces in flight (the codes'
+  // neighbour rows and Γ0 bits are read at random); on two threads one
+  // gathers the faces' ends while this one unites: the same steps either way
   const std::uint64_t* g0w = g0.data();
-  for (std::int64_t hi = m; hi > 0; hi -= kBlock) {
-    const std::int64_t lo = std::max<std::int64_t>(hi - kBlock, 0);
-    const std::int64_t cnt = hi - lo;
-    for (std::int64_t i = 0; i < cnt; ++i) {
-      const FaceCode c = codes[hi - 1 - i];
-      const Index j = neighbors[c];
-      bc[i] = c;
-      bu[i] = static_cast<std::int32_t>(c >> 2);
-      bv[i] = j < 0 ? outside : j;
-      sets.prefetch(bu[i]);
-      sets.prefetch(bv[i]);
+  const auto step = [&](const detail::Slot& s) {
+    const FaceCode c = static_cast<FaceCode>(s.e);
+    const std::uint32_t want = std::uint32_t(g0w[c >> 6] >> (c & 63)) & 1u;
+    std::uint32_t pu, pv;
+    const std::int32_t ru = sets.find(s.u, pu);
+    const std::int32_t rv = sets.find(s.v, pv);
+    if (ru != rv) {
+      sets.link(ru, rv, pu ^ pv ^ want);
+      ++n_tree;
+    } else if ((pu ^ pv) != want) {
+      gamma.push_back(c);
+    }
+  };
+  struct Faces : detail::FaceEdges {
+    const std::uint64_t* g0w;
+    void prefetch_row(std::uint64_t c) const {
+      detail::FaceEdges::prefetch_row(c);
       __builtin_prefetch(g0w + (c >> 6));
     }
-    for (std::int64_t p = lo - 1; p >= std::max<std::int64_t>(lo - kBlock, 0); --p)
-      __builtin_prefetch(neighbors + codes[p]);
-    for (std::int64_t i = 0; i < cnt; ++i) {
-      sets.prefetch_parent(bu[i]);
-      sets.prefetch_parent(bv[i]);
-    }
-    for (std::int64_t i = 0; i < cnt; ++i) {
-      const FaceCode c = bc[i];
-      const std::uint32_t want = std::uint32_t(g0w[c >> 6] >> (c & 63)) & 1u;
-      std::uint32_t pu, pv;
-      const std::int32_t ru = sets.find(bu[i], pu);
-      const std::int32_t rv = sets.find(bv[i], pv);
-      if (ru != rv) {
-        sets.link(ru, rv, pu ^ pv ^ want);
-        ++n_tree;
-      } else if ((pu ^ pv) != want) {
-        gamma.push_back(c);
-      }
-    }
-  }
+  };
+  const Faces faces{{order.data, neighbors, outside}, g0w};
+  if (threads >= 2)
+    detail::two_thread_pass(faces, m, sets, [](std::uint64_t) {}, step);
+  else
+    detail::pipelined_pass(faces, m, sets, step);
   std::reverse(gamma.begin(), gamma.end());
   std::fill(out.chain.begin(), out.chain.end(), 0);
   for (FaceCode c : gamma) out.chain[c >> 6] |= std::uint64_t{1} << (c & 63);

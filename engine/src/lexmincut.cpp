@@ -1,168 +1,33 @@
-// The greedy union-find pass behind lexmincut.hpp (and the co-tree of cotree.hpp).
+// The greedy union-find passes behind lexmincut.hpp (and the co-tree of cotree.hpp),
+// on the pipelined walks of pipelined_pass.hpp.
 #include "lexfilter/lexmincut.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cstring>
-#include <exception>
 #include <limits>
 #include <string>
-#include <thread>
 
 #include "lexfilter/errors.hpp"
 #include "lexfilter/large_array.hpp"
 #include "lexfilter/threads.hpp"
 #include "lexfilter/union_find.hpp"
 #include "graph_checks.hpp"
+#include "pipelined_pass.hpp"
 
 namespace lexfilter {
 namespace {
 
 static_assert(kMaxLabel == PackedDisjointSets::kMaxTag, "labels are union-find tags");
 
-// Edges are visited in a software pipeline, `kAhead` ranks deep: the edge
-// row of rank p - 2 kAhead is prefetched, the row of rank p - kAhead is read
-// (its ends' cells prefetched), the parents of rank p - kAhead / 2 are
-// prefetched, and rank p is processed on warm lines. The loads of different
-// edges are independent, so many cache misses are in flight at once.
-constexpr std::int64_t kAhead = 32;
-constexpr std::int64_t kRing = 2 * kAhead;  // slots of ranks p - kAhead .. p; a power of two
-
-struct Slot {
-  std::int64_t e;
-  std::int32_t u, v;
-};
-
-// The pass itself over any edge source: src.edge_at(p) is the edge of rank
-// p, src.prefetch_row(e) hints its row, src.ends(e, u, v) reads its ends.
-template <class Source, class Visit>
-void pipelined_pass(const Source& src, std::int64_t m, PackedDisjointSets& sets, Visit&& visit) {
-  Slot ring[kRing];
-  auto load = [&](std::int64_t p) {
-    const std::uint64_t e = src.edge_at(p);
-    Slot& s = ring[p & (kRing - 1)];
-    s.e = static_cast<std::int64_t>(e);
-    src.ends(e, s.u, s.v);
-    sets.prefetch(s.u);
-    sets.prefetch(s.v);
-  };
-  for (std::int64_t p = m - 1; p >= std::max<std::int64_t>(m - kAhead, 0); --p) load(p);
-  for (std::int64_t p = m - 1; p >= 0; --p) {
-    const std::int64_t far = p - 2 * kAhead;
-    if (far >= 0) src.prefetch_row(src.edge_at(far));
-    if (p - kAhead >= 0) load(p - kAhead);
-    const std::int64_t mid = p - kAhead / 2;
-    if (mid >= 0) {
-      const Slot& s = ring[mid & (kRing - 1)];
-      sets.prefetch_parent(s.u);
-      sets.prefetch_parent(s.v);
-    }
-    const Slot& s = ring[p & (kRing - 1)];
+// The passes' step (pipelined_pass.hpp) for the cuts and forests:
+// visit(e, ru, rv) for an edge whose ends have different roots ru, rv.
+template <class Visit>
+auto uniting(PackedDisjointSets& sets, Visit visit) {
+  return [&sets, visit](const detail::Slot& s) mutable {
     const std::int32_t ru = sets.find(s.u);
     const std::int32_t rv = sets.find(s.v);
     if (ru != rv) visit(s.e, ru, rv);
-  }
-}
-
-// The same pass on two threads, for graphs whose edge rows are read in
-// random order (an arbitrary `edges` array): a helper thread gathers the
-// edges of rank m-1 down to 0 into blocks of slots (the random reads of the
-// rows, their index checks, and mark(e) for each edge), while this thread
-// runs the union-find over the filled blocks, in the same order, with the
-// same calls to visit: results are those of pipelined_pass, bit for bit.
-// Each core keeps its own misses in flight (rows on one, union-find cells on
-// the other). An exception of the helper (a bad index) stops both and is
-// rethrown here after the join.
-constexpr std::int64_t kBlock = 8192;   // slots per block (128 KiB)
-constexpr std::int64_t kBlocks = 4;     // blocks in the ring
-constexpr std::int64_t kRowAhead = 64;  // ranks between a row's prefetch and its read
-
-// Waits until ready() holds or stop is set; spins briefly, then yields (the
-// other thread may share this core on a busy machine).
-template <class Ready>
-void wait_for(const std::atomic<bool>& stop, Ready&& ready) {
-  for (int spins = 0; !ready() && !stop.load(std::memory_order_acquire); ++spins) {
-#if defined(__x86_64__) || defined(__i386__)
-    if (spins < 64) {
-      __builtin_ia32_pause();
-      continue;
-    }
-#endif
-    std::this_thread::yield();
-  }
-}
-
-template <class Source, class Mark, class Visit>
-void two_thread_pass(const Source& src, std::int64_t m, PackedDisjointSets& sets, Mark&& mark,
-                     Visit&& visit) {
-  LargeArray<Slot> ring(static_cast<std::size_t>(kBlock * kBlocks));
-  const std::int64_t n_blocks = (m + kBlock - 1) / kBlock;
-  std::atomic<std::int64_t> filled{0}, done{0};  // blocks gathered, blocks united
-  std::atomic<bool> stop{false};
-  std::exception_ptr error;
-  std::thread gatherer([&] {
-    try {
-      for (std::int64_t p = m - 1; p >= std::max<std::int64_t>(m - kRowAhead, 0); --p)
-        src.prefetch_row(src.edge_at(p));
-      for (std::int64_t b = 0; b < n_blocks; ++b) {
-        wait_for(stop, [&] { return b - done.load(std::memory_order_acquire) < kBlocks; });
-        if (stop.load(std::memory_order_acquire)) return;
-        Slot* slots = ring.data() + (b % kBlocks) * kBlock;
-        const std::int64_t hi = m - b * kBlock, cnt = std::min(kBlock, hi);
-        for (std::int64_t i = 0; i < cnt; ++i) {
-          const std::int64_t p = hi - 1 - i;
-          if (p >= kRowAhead) src.prefetch_row(src.edge_at(p - kRowAhead));
-          const std::uint64_t e = src.edge_at(p);
-          Slot& s = slots[i];
-          s.e = static_cast<std::int64_t>(e);
-          src.ends(e, s.u, s.v);  // checks e and its ends
-          mark(e);
-        }
-        filled.store(b + 1, std::memory_order_release);
-      }
-    } catch (...) {
-      error = std::current_exception();
-      stop.store(true, std::memory_order_release);
-    }
-  });
-  struct Join {  // the helper is stopped and joined on every way out
-    std::atomic<bool>& stop;
-    std::thread& t;
-    ~Join() {
-      stop.store(true, std::memory_order_release);
-      t.join();
-    }
   };
-  {
-  Join join{stop, gatherer};
-  constexpr std::int64_t kCellAhead = kAhead, kParentAhead = kAhead / 2;
-  for (std::int64_t b = 0; b < n_blocks; ++b) {
-    wait_for(stop, [&] { return filled.load(std::memory_order_acquire) > b; });
-    if (stop.load(std::memory_order_acquire)) break;
-    const Slot* slots = ring.data() + (b % kBlocks) * kBlock;
-    const std::int64_t cnt = std::min(kBlock, m - b * kBlock);
-    for (std::int64_t i = 0; i < std::min(kCellAhead, cnt); ++i) {
-      sets.prefetch(slots[i].u);
-      sets.prefetch(slots[i].v);
-    }
-    for (std::int64_t i = 0; i < cnt; ++i) {
-      if (i + kCellAhead < cnt) {
-        sets.prefetch(slots[i + kCellAhead].u);
-        sets.prefetch(slots[i + kCellAhead].v);
-      }
-      if (i + kParentAhead < cnt) {
-        sets.prefetch_parent(slots[i + kParentAhead].u);
-        sets.prefetch_parent(slots[i + kParentAhead].v);
-      }
-      const Slot& s = slots[i];
-      const std::int32_t ru = sets.find(s.u);
-      const std::int32_t rv = sets.find(s.v);
-      if (ru != rv) visit(s.e, ru, rv);
-    }
-    done.store(b + 1, std::memory_order_release);
-  }
-  }
-  if (error) std::rethrow_exception(error);
 }
 
 // Calls visit(e, ru, rv) for every edge, largest first, whose two ends lie
@@ -217,15 +82,15 @@ void greedy_pass(const OrderedGraph<Index, Rank>& g, PackedDisjointSets& sets, V
     }
   };
   const Rows rows{order, edges, un, &g, um};
-  if (threads < 2) return pipelined_pass(rows, m, sets, visit);
+  if (threads < 2) return detail::pipelined_pass(rows, m, sets, uniting(sets, visit));
   // a bad rank throws from ends() before any row is read; a repeated one
   // leaves every index in range, and is reported once the pass is over
-  two_thread_pass(
+  detail::two_thread_pass(
       rows, m, sets,
       [&](std::uint64_t e) {
         if (check) bits[e >> 6] |= std::uint64_t{1} << (e & 63);
       },
-      visit);
+      uniting(sets, visit));
   if (check && !all_distinct()) detail::throw_graph_error(g);
 }
 
@@ -377,26 +242,6 @@ std::int64_t partition_on_forest(std::int64_t n_vertices, View<std::int32_t> tre
   return n_cut;
 }
 
-namespace {
-
-// pipelined_pass's view of a face-code order: code c = 4 t + i is the face of
-// tetrahedron t opposite its vertex i, between t and its neighbour i (the
-// outside dual vertex across the hull)
-struct FaceEdges {
-  const FaceCode* order;
-  const Index* neighbors;
-  std::int32_t outside;
-  std::uint64_t edge_at(std::int64_t p) const { return order[p]; }
-  void prefetch_row(std::uint64_t c) const { __builtin_prefetch(neighbors + c); }
-  void ends(std::uint64_t c, std::int32_t& u, std::int32_t& v) const {
-    u = static_cast<std::int32_t>(c >> 2);
-    const Index j = neighbors[c];
-    v = j < 0 ? outside : j;
-  }
-};
-
-}  // namespace
-
 FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_tets,
                                          View<FaceCode> order, const LabelledSeeds& seeds,
                                          std::int32_t* labels) {
@@ -405,17 +250,18 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
   PackedDisjointSets sets(static_cast<std::size_t>(n));
   plant_seeds(sets, n, seeds);
   FaceCut out;
-  pipelined_pass(FaceEdges{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
-                 static_cast<std::int64_t>(order.size), sets,
-                 [&](std::int64_t c, std::int32_t ru, std::int32_t rv) {
-                   const std::int32_t lu = sets.tag(ru), lv = sets.tag(rv);
-                   if (lu >= 0 && lv >= 0) {  // pre-merged seeds: lu != lv
-                     out.codes.push_back(static_cast<FaceCode>(c));
-                     out.first_larger.push_back(lu > lv);
-                   } else {
-                     sets.link(ru, rv, lu >= 0 ? lu : lv);
-                   }
-                 });
+  detail::pipelined_pass(
+      detail::FaceEdges{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
+      static_cast<std::int64_t>(order.size), sets,
+      uniting(sets, [&](std::int64_t c, std::int32_t ru, std::int32_t rv) {
+        const std::int32_t lu = sets.tag(ru), lv = sets.tag(rv);
+        if (lu >= 0 && lv >= 0) {  // pre-merged seeds: lu != lv
+          out.codes.push_back(static_cast<FaceCode>(c));
+          out.first_larger.push_back(lu > lv);
+        } else {
+          sets.link(ru, rv, lu >= 0 ? lu : lv);
+        }
+      }));
   // found largest first
   std::reverse(out.codes.begin(), out.codes.end());
   std::reverse(out.first_larger.begin(), out.first_larger.end());
@@ -430,13 +276,14 @@ std::int64_t maximum_spanning_forest_of_faces(const Index* neighbors, std::size_
   PackedDisjointSets sets(static_cast<std::size_t>(n));
   std::memset(in_forest, 0, sizeof(std::uint64_t) * ((4 * n_tets + 63) / 64));
   std::int64_t k = 0;
-  pipelined_pass(FaceEdges{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
-                 static_cast<std::int64_t>(order.size), sets,
-                 [&](std::int64_t c, std::int32_t ru, std::int32_t rv) {
-                   sets.link(ru, rv, -1);
-                   in_forest[c >> 6] |= std::uint64_t{1} << (c & 63);
-                   ++k;
-                 });
+  detail::pipelined_pass(
+      detail::FaceEdges{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
+      static_cast<std::int64_t>(order.size), sets,
+      uniting(sets, [&](std::int64_t c, std::int32_t ru, std::int32_t rv) {
+        sets.link(ru, rv, -1);
+        in_forest[c >> 6] |= std::uint64_t{1} << (c & 63);
+        ++k;
+      }));
   return k;
 }
 

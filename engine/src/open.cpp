@@ -20,6 +20,7 @@
 #include "lexfilter/spatial.hpp"
 #include "lexfilter/threads.hpp"
 #include "open_boundary.hpp"
+#include "parallel.hpp"
 
 namespace lexfilter {
 
@@ -416,7 +417,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     check_boundary_cycle(cycle, false);
     filling = cotree_filling_of_faces(local.data(), tets, nbrs, t, n,
                                       View<FaceCode>{order.data(), f},
-                                      View<std::int64_t>{cycle.data(), cycle.size()});
+                                      View<std::int64_t>{cycle.data(), cycle.size()}, threads);
     result.filling_fallback = filling.info.fallback;
     const auto in_chain = [&](FaceCode c) { return filling.chain[c >> 6] >> (c & 63) & 1u; };
     chosen_codes.swap(filling.codes);
@@ -439,46 +440,37 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       for (int k = 0; k < 3; ++k) result.faces[3 * i + k] = tri[3 * std::size_t(chosen[i]) + k];
   } else {
     // the patch's faces listed along the Morton curve of a vertex of each
-    // (for the orientation's locality), and where each goes in the output
-    // (the triangle order): through each code's rank among the patch's
-    // codes (popcounts of the chain bitmap)
+    // (for the orientation's locality; 10 bits per axis suffice), and where
+    // each goes in the output (the triangle order): through each code's rank
+    // among the patch's codes (popcounts of the chain bitmap)
     const std::vector<std::uint64_t>& bits = filling.chain;
     std::vector<std::uint32_t> before(bits.size() + 1, 0);
     for (std::size_t w = 0; w < bits.size(); ++w)
       before[w + 1] = before[w] + std::uint32_t(__builtin_popcountll(bits[w]));
-    const auto rank_of = [&](FaceCode c) {
-      const std::uint64_t below = bits[c >> 6] & ((std::uint64_t{1} << (c & 63)) - 1);
-      return before[c >> 6] + std::uint32_t(__builtin_popcountll(below));
-    };
     const std::size_t m = chosen_codes.size();
-    std::vector<std::uint32_t> out_of_rank(m);
-    for (std::size_t i = 0; i < m; ++i) out_of_rank[rank_of(chosen_codes[i])] = std::uint32_t(i);
-    std::vector<FaceCode> by_code;
-    by_code.reserve(m);
-    for (std::size_t w = 0; w < bits.size(); ++w)
-      for (std::uint64_t x = bits[w]; x; x &= x - 1)
-        by_code.push_back(FaceCode(64 * w + std::size_t(__builtin_ctzll(x))));
-    std::vector<Index> along;
-    {
-      std::vector<double> first(3 * m);
-      for (std::size_t p = 0; p < m; ++p) {
-        Index v[3];
-        face_vertices(tt.tetrahedra.data(), by_code[p], v);
-        std::copy_n(local.data() + 3 * std::size_t(v[0]), 3, first.data() + 3 * p);
-      }
-      along = spatial_order(first.data(), m);
-    }
-    spatial.resize(m);
-    for (std::size_t p = 0; p < m; ++p) spatial[p] = out_of_rank[std::size_t(along[p])];
-    // rows ascending, as dual_graph lists them; read along the curve
+    std::vector<std::uint32_t> at_rank(m);  // the face (output row) of each rank
+    detail::for_each_index(threads, m, [&](std::size_t i) {
+      const FaceCode c = chosen_codes[i];
+      const std::uint64_t below = bits[c >> 6] & ((std::uint64_t{1} << (c & 63)) - 1);
+      at_rank[before[c >> 6] + std::size_t(__builtin_popcountll(below))] = std::uint32_t(i);
+    });
+    // by rank (the tetrahedra in order): a vertex of each face, and the
+    // face's row, ascending as dual_graph lists them
+    std::vector<double> first(3 * m);
     result.faces.resize(3 * m);
-    for (std::size_t p = 0; p < m; ++p) {
-      Index* v = result.faces.data() + 3 * std::size_t(spatial[p]);
-      face_vertices(tt.tetrahedra.data(), by_code[std::size_t(along[p])], v);
+    const Index* tets = tt.tetrahedra.data();
+    detail::for_each_index(threads, m, [&](std::size_t p) {
+      Index* v = result.faces.data() + 3 * std::size_t(at_rank[p]);
+      face_vertices(tets, chosen_codes[at_rank[p]], v);
+      std::copy_n(local.data() + 3 * std::size_t(v[0]), 3, first.data() + 3 * p);
       if (v[0] > v[1]) std::swap(v[0], v[1]);
       if (v[1] > v[2]) std::swap(v[1], v[2]);
       if (v[0] > v[1]) std::swap(v[0], v[1]);
-    }
+    });
+    const std::vector<Index> along = spatial_order(first.data(), m, 10);
+    std::vector<double>().swap(first);
+    spatial.resize(m);
+    for (std::size_t p = 0; p < m; ++p) spatial[p] = at_rank[std::size_t(along[p])];
   }
   const std::size_t n_faces = result.faces.size() / 3;
   orient_open_patch(result.faces.data(), n_faces, directed.data(), directed.size() / 2, n,

@@ -11,7 +11,7 @@ namespace lexfilter {
 
 namespace {
 
-constexpr int kBits = 21;  // per axis: 63-bit codes
+constexpr int kMaxBits = 21;  // per axis: 63-bit codes
 
 // the 21 low bits of x moved to every third bit (bit i -> bit 3i)
 inline std::uint64_t spread(std::uint64_t x) {
@@ -25,7 +25,8 @@ inline std::uint64_t spread(std::uint64_t x) {
 
 }  // namespace
 
-std::vector<Index> spatial_order(const double* p, std::size_t n) {
+std::vector<Index> spatial_order(const double* p, std::size_t n, int bits) {
+  bits = std::min(std::max(bits, 1), kMaxBits);
   std::vector<Index> order(n);
   for (std::size_t i = 0; i < n; ++i) order[i] = Index(i);
   if (n == 0) return order;
@@ -38,7 +39,7 @@ std::vector<Index> spatial_order(const double* p, std::size_t n) {
     }
   double extent = hi[0] - lo[0];
   for (int k = 1; k < 3; ++k) extent = std::max(extent, hi[k] - lo[k]);
-  const double top = double((1u << kBits) - 1);
+  const double top = double((1u << bits) - 1);
   const double scale = extent > 0 ? top / extent : 0.0;
   std::vector<std::uint64_t> code(n, 0);
   for (std::size_t i = 0; i < n; ++i)

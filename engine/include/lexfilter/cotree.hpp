@@ -89,6 +89,8 @@ CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> tri
 // delaunay_3d returns them (vertices < n_points), order a permutation of
 // the listed codes. Throws as cotree_filling does for a cycle that does not
 // bound or has an edge on no triangle (from step 1 on all the tetrahedra).
+// `threads` >= 2: step 2's faces are gathered on a helper thread (the same
+// result for any count).
 // Complexity: O(f α(f)) for step 2 (one pass in `order`, with prefetching);
 // step 1 costs the co-tree filling of the region, at most twice that of the
 // smallest tried region where A bounds (all the tetrahedra at worst).
@@ -101,6 +103,7 @@ struct FaceFilling {
 FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
                                     const Index* neighbors, std::size_t n_tets,
                                     std::size_t n_points,
-                                    View<FaceCode> order, View<std::int64_t> cycle_edges);
+                                    View<FaceCode> order, View<std::int64_t> cycle_edges,
+                                    int threads = 1);
 
 }  // namespace lexfilter

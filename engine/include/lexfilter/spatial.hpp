@@ -17,9 +17,9 @@
 namespace lexfilter {
 
 // Indices of the n points (row-major (n, 3), finite) along the Morton curve
-// of their bounding box, 21 bits per axis; stable (equal codes keep their
-// input order). O(n).
-std::vector<Index> spatial_order(const double* xyz, std::size_t n);
+// of their bounding box, `bits` (1..21) per axis; stable (equal codes keep
+// their input order). O(n); fewer bits, fewer radix passes (3 for 10 bits).
+std::vector<Index> spatial_order(const double* xyz, std::size_t n, int bits = 21);
 
 struct PreparedPoints {
   double centroid[3] = {0.0, 0.0, 0.0};  // mean of the rows, summed in row order
