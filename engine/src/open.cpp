@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <string>
 #include <thread>
 #include <unordered_map>
@@ -448,33 +449,65 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     for (std::size_t w = 0; w < bits.size(); ++w)
       before[w + 1] = before[w] + std::uint32_t(__builtin_popcountll(bits[w]));
     const std::size_t m = chosen_codes.size();
-    std::vector<std::uint32_t> at_rank(m);  // the face (output row) of each rank
-    detail::for_each_index(threads, m, [&](std::size_t i) {
-      const FaceCode c = chosen_codes[i];
-      const std::uint64_t below = bits[c >> 6] & ((std::uint64_t{1} << (c & 63)) - 1);
-      at_rank[before[c >> 6] + std::size_t(__builtin_popcountll(below))] = std::uint32_t(i);
-    });
-    // by rank (the tetrahedra in order): a vertex of each face, and the
-    // face's row, ascending as dual_graph lists them
-    std::vector<double> first(3 * m);
-    result.faces.resize(3 * m);
     const Index* tets = tt.tetrahedra.data();
-    detail::for_each_index(threads, m, [&](std::size_t p) {
-      Index* v = result.faces.data() + 3 * std::size_t(at_rank[p]);
-      face_vertices(tets, chosen_codes[at_rank[p]], v);
-      std::copy_n(local.data() + 3 * std::size_t(v[0]), 3, first.data() + 3 * p);
-      if (v[0] > v[1]) std::swap(v[0], v[1]);
-      if (v[1] > v[2]) std::swap(v[1], v[2]);
-      if (v[0] > v[1]) std::swap(v[0], v[1]);
-    });
-    const std::vector<Index> along = spatial_order(first.data(), m, 10);
-    std::vector<double>().swap(first);
-    spatial.resize(m);
-    for (std::size_t p = 0; p < m; ++p) spatial[p] = at_rank[std::size_t(along[p])];
+    // the curve, on another thread when threads allow, while the rows are
+    // written: a vertex of each face by rank (the codes ascending, read off
+    // the bitmap: the tetrahedra in order), their Morton order, and the rank
+    // of each output row
+    const auto curve = [&] {
+      std::vector<double> first(3 * m);
+      std::size_t p = 0;
+      for (std::size_t w = 0; w < bits.size(); ++w)
+        for (std::uint64_t x = bits[w]; x; x &= x - 1, ++p) {
+          const FaceCode c = FaceCode(64 * w + std::size_t(__builtin_ctzll(x)));
+          const Index v0 = tets[4 * std::size_t(c >> 2) + ((c + 1) & 3)];
+          std::copy_n(local.data() + 3 * std::size_t(v0), 3, first.data() + 3 * p);
+        }
+      const std::vector<Index> along = spatial_order(first.data(), m, 10);
+      std::vector<double>().swap(first);
+      std::vector<std::uint32_t> at_rank(m);  // the output row of each rank
+      for (std::size_t i = 0; i < m; ++i) {
+        const FaceCode c = chosen_codes[i];
+        const std::uint64_t below = bits[c >> 6] & ((std::uint64_t{1} << (c & 63)) - 1);
+        at_rank[before[c >> 6] + std::size_t(__builtin_popcountll(below))] = std::uint32_t(i);
+      }
+      spatial.resize(m);
+      for (std::size_t q = 0; q < m; ++q) spatial[q] = at_rank[std::size_t(along[q])];
+    };
+    std::exception_ptr curve_error;
+    std::thread curve_thread;
+    if (threads >= 2)
+      curve_thread = std::thread([&] {
+        try {
+          curve();
+        } catch (...) {
+          curve_error = std::current_exception();
+        }
+      });
+    // the rows, ascending as dual_graph lists them, in the output order
+    try {
+      result.faces.resize(3 * m);
+      detail::for_each_index(std::max(threads - 1, 1), m, [&](std::size_t i) {
+        Index* v = result.faces.data() + 3 * i;
+        face_vertices(tets, chosen_codes[i], v);
+        if (v[0] > v[1]) std::swap(v[0], v[1]);
+        if (v[1] > v[2]) std::swap(v[1], v[2]);
+        if (v[0] > v[1]) std::swap(v[0], v[1]);
+      });
+    } catch (...) {
+      if (curve_thread.joinable()) curve_thread.join();
+      throw;
+    }
+    if (curve_thread.joinable()) {
+      curve_thread.join();
+      if (curve_error) std::rethrow_exception(curve_error);
+    } else {
+      curve();
+    }
   }
   const std::size_t n_faces = result.faces.size() / 3;
   orient_open_patch(result.faces.data(), n_faces, directed.data(), directed.size() / 2, n,
-                    spatial.empty() ? nullptr : spatial.data());
+                    spatial.empty() ? nullptr : spatial.data(), threads);
   result.boundary_edges = std::move(directed);
 
   stages.start("topology");

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "lexfilter/errors.hpp"
+#include "parallel.hpp"
 
 namespace lexfilter {
 
@@ -426,7 +427,7 @@ std::vector<std::vector<std::int64_t>> order_boundary_vertices(const double* poi
 }
 
 void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_t* directed,
-                       std::size_t r, std::size_t n, const std::uint32_t* spatial) {
+                       std::size_t r, std::size_t n, const std::uint32_t* spatial, int threads) {
   if (f == 0) return;
   // The work arrays list the faces at positions p in `spatial`'s order (the
   // faces' own without it): face perm[p] at position p. The result does not
@@ -435,8 +436,9 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
   for (std::size_t p = 0; p < f; ++p) perm[p] = spatial ? spatial[p] : std::uint32_t(p);
   for (std::size_t p = 0; p < f; ++p) pos[perm[p]] = std::uint32_t(p);
   std::vector<std::int32_t> faces(3 * f);
-  for (std::size_t p = 0; p < f; ++p)
+  detail::for_each_index(threads, f, [&](std::size_t p) {
     std::copy_n(face_data + 3 * std::size_t(perm[p]), 3, faces.data() + 3 * p);
+  });
   const std::size_t m = 3 * f;  // directed edges d = 3 p + k: faces[d] -> faces[3 p + (k + 1) % 3]
   auto head = [](std::size_t d) { return d % 3 == 2 ? d - 2 : d + 1; };
   // _face_pairs: the directed edges grouped by undirected edge. The vertices
@@ -465,18 +467,17 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
           (std::uint64_t(std::max(a, b)) << 33) | (std::uint64_t(d) << 1) | std::uint64_t(a < b);
     }
   }
-  std::vector<std::int32_t>().swap(lf);
   // per face its (at most 3) neighbours across edges shared with exactly one
-  // other face; weight 2 = the two faces run the edge the same way
-  std::vector<std::int32_t> nbr(m, -1);
+  // other face; weight 2 = the two faces run the edge the same way. First
+  // per directed edge d (the buckets apart: on any number of threads), then
+  // per face by increasing face index (_adjacency; a stable sort: a face
+  // meets another across at most one edge, or across all three with one
+  // weight when the two are copies, so ties do not change the traversal).
+  // nbr reuses lf's memory.
+  std::vector<std::int32_t> nbr = std::move(lf);
+  std::fill(nbr.begin(), nbr.end(), -1);
   std::vector<std::int8_t> w(m, 0);
-  std::vector<std::uint8_t> deg(f, 0);
-  auto add = [&](std::size_t x, std::size_t y, std::int8_t weight) {
-    const std::size_t k = 3 * x + deg[x]++;
-    nbr[k] = std::int32_t(y);
-    w[k] = weight;
-  };
-  for (std::size_t v = 0; v < std::size_t(u); ++v) {
+  detail::for_each_index(threads, std::size_t(u), [&](std::size_t v) {
     std::uint64_t* lo = item.data() + start[v];
     std::uint64_t* hi = item.data() + start[v + 1];
     for (std::uint64_t* p = lo + 1; p < hi; ++p)  // insertion sort: buckets are small
@@ -488,24 +489,30 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
         const std::size_t d0 = std::size_t(p[0] >> 1 & 0xFFFFFFFFu);
         const std::size_t d1 = std::size_t(p[1] >> 1 & 0xFFFFFFFFu);
         const std::int8_t weight = (p[0] & 1) == (p[1] & 1) ? 2 : 1;  // run the same way
-        add(d0 / 3, d1 / 3, weight);
-        add(d1 / 3, d0 / 3, weight);
+        nbr[d0] = std::int32_t(d1 / 3);
+        nbr[d1] = std::int32_t(d0 / 3);
+        w[d0] = w[d1] = weight;
       }
       p = e;
     }
-  }
+  }, 1024);
   std::vector<std::uint64_t>().swap(item);
   std::vector<std::uint32_t>().swap(start);
-  // _adjacency: each face's neighbours by increasing face index
-  for (std::size_t x = 0; x < f; ++x) {
+  // (the unused slots, -1, last)
+  detail::for_each_index(threads, f, [&](std::size_t x) {
     std::int32_t* y = nbr.data() + 3 * x;
     std::int8_t* wx = w.data() + 3 * x;
-    for (int i = 1; i < deg[x]; ++i)
-      for (int j = i; j > 0 && perm[y[j - 1]] > perm[y[j]]; --j) {
-        std::swap(y[j - 1], y[j]);
-        std::swap(wx[j - 1], wx[j]);
+    const auto key = [&](int i) { return y[i] < 0 ? ~std::uint32_t{0} : perm[y[i]]; };
+    const auto order = [&](int i, int j) {
+      if (key(i) > key(j)) {
+        std::swap(y[i], y[j]);
+        std::swap(wx[i], wx[j]);
       }
-  }
+    };
+    order(0, 1);
+    order(1, 2);
+    order(0, 1);
+  });
   // _coherent_components: one depth-first traversal with a stack, seeded
   // at the faces in their own order
   std::vector<std::int32_t> comp(f, -1);
@@ -520,8 +527,9 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
     stack[0] = std::int32_t(seed);
     while (top >= 0) {
       const std::size_t x = std::size_t(stack[top--]);
-      for (int i = 0; i < deg[x]; ++i) {
+      for (int i = 0; i < 3; ++i) {
         const std::int32_t y = nbr[3 * x + i];
+        if (y < 0) break;
         if (comp[y] < 0) {
           comp[y] = n_comp;
           flip[y] = std::int8_t(flip[x] ^ (w[3 * x + i] == 2 ? 1 : 0));

@@ -127,9 +127,11 @@ std::vector<std::vector<std::int64_t>> order_boundary_vertices(const double* poi
 // `faces` (f rows, indices < n, any vertex order) is rewritten in place. O(f + n + r log r).
 // `spatial` (optional, f entries): the faces listed in a spatially coherent
 // order (a permutation of 0 .. f-1); the result is the same, the traversal
-// then reads nearby memory.
+// then reads nearby memory. `threads`: for the loops that allow them (the
+// same result for any count).
 void orient_open_patch(std::int32_t* faces, std::size_t f, const std::int64_t* directed,
-                       std::size_t r, std::size_t n, const std::uint32_t* spatial = nullptr);
+                       std::size_t r, std::size_t n, const std::uint32_t* spatial = nullptr,
+                       int threads = 1);
 
 // The open patch. Stages (progress and timings): delaunay (or tetrahedra
 // when given: copied and checked), boundary (routing; with the order, as
