@@ -450,10 +450,10 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       before[w + 1] = before[w] + std::uint32_t(__builtin_popcountll(bits[w]));
     const std::size_t m = chosen_codes.size();
     const Index* tets = tt.tetrahedra.data();
-    // the curve, on another thread when threads allow, while the rows are
-    // written: a vertex of each face by rank (the codes ascending, read off
-    // the bitmap: the tetrahedra in order), their Morton order, and the rank
-    // of each output row
+    // the curve, on another thread when threads allow, while the rows and
+    // ranks are written: a vertex of each face by rank (the codes ascending,
+    // read off the bitmap: the tetrahedra in order) and their Morton order
+    std::vector<Index> along;
     const auto curve = [&] {
       std::vector<double> first(3 * m);
       std::size_t p = 0;
@@ -463,16 +463,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
           const Index v0 = tets[4 * std::size_t(c >> 2) + ((c + 1) & 3)];
           std::copy_n(local.data() + 3 * std::size_t(v0), 3, first.data() + 3 * p);
         }
-      const std::vector<Index> along = spatial_order(first.data(), m, 10);
-      std::vector<double>().swap(first);
-      std::vector<std::uint32_t> at_rank(m);  // the output row of each rank
-      for (std::size_t i = 0; i < m; ++i) {
-        const FaceCode c = chosen_codes[i];
-        const std::uint64_t below = bits[c >> 6] & ((std::uint64_t{1} << (c & 63)) - 1);
-        at_rank[before[c >> 6] + std::size_t(__builtin_popcountll(below))] = std::uint32_t(i);
-      }
-      spatial.resize(m);
-      for (std::size_t q = 0; q < m; ++q) spatial[q] = at_rank[std::size_t(along[q])];
+      along = spatial_order(first.data(), m, 10);
     };
     std::exception_ptr curve_error;
     std::thread curve_thread;
@@ -484,12 +475,17 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
           curve_error = std::current_exception();
         }
       });
-    // the rows, ascending as dual_graph lists them, in the output order
+    // the rows, ascending as dual_graph lists them, in the output order, and
+    // the output row of each rank
+    std::vector<std::uint32_t> at_rank(m);
     try {
       result.faces.resize(3 * m);
       detail::for_each_index(std::max(threads - 1, 1), m, [&](std::size_t i) {
+        const FaceCode c = chosen_codes[i];
+        const std::uint64_t below = bits[c >> 6] & ((std::uint64_t{1} << (c & 63)) - 1);
+        at_rank[before[c >> 6] + std::size_t(__builtin_popcountll(below))] = std::uint32_t(i);
         Index* v = result.faces.data() + 3 * i;
-        face_vertices(tets, chosen_codes[i], v);
+        face_vertices(tets, c, v);
         if (v[0] > v[1]) std::swap(v[0], v[1]);
         if (v[1] > v[2]) std::swap(v[1], v[2]);
         if (v[0] > v[1]) std::swap(v[0], v[1]);
@@ -504,6 +500,8 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     } else {
       curve();
     }
+    spatial.resize(m);
+    for (std::size_t q = 0; q < m; ++q) spatial[q] = at_rank[std::size_t(along[q])];
   }
   const std::size_t n_faces = result.faces.size() / 3;
   orient_open_patch(result.faces.data(), n_faces, directed.data(), directed.size() / 2, n,
