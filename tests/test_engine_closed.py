@@ -132,6 +132,71 @@ def test_closed_same_for_any_thread_count(threads):
     np.testing.assert_array_equal(got["faces"], base["faces"])
 
 
+def _pinching_torus(n=10000):
+    """A noisy torus whose labelling's cut pinches (tests/test_labelling_pinches.py's
+    torus_noise1, larger): ``seeds="auto"`` reruns the cut around its pinches."""
+    rng = np.random.default_rng(1)
+    u, v = rng.uniform(0, 2 * np.pi, size=(2, n))
+    p = np.c_[(1 + 0.35 * np.cos(v)) * np.cos(u), (1 + 0.35 * np.cos(v)) * np.sin(u),
+              0.35 * np.sin(v)]
+    return p + rng.normal(scale=0.01, size=p.shape)
+
+
+# the plain cut builds its faces on a second thread from this many triangles
+# on (closed.cpp, kAlongsideTriangles), handed over in runs of kFaceCutRun
+_ALONGSIDE_TRIANGLES, _CUT_RUN = 16 * 4096, 4096
+
+
+@pytest.mark.parametrize("seeds", ["explicit", "auto"])
+def test_cut_faces_built_alongside_same_for_any_thread_count(seeds, monkeypatch):
+    """On two threads or more the cut's faces are built on the second one while the
+    union-find runs (closed.cpp, FacesAlongside): the faces, their order, rotation
+    and orientation, the local faces' topology, the labels and the seed report are
+    those of one thread. ``auto`` also takes the labelling's pinch rounds, each a
+    cut with its faces built alongside."""
+    p = _pinching_torus()
+    kw = {"inside": [[1.0, 0.0, 0.0]]} if seeds == "explicit" else {}
+    runs = {}
+    for threads in ("1", "2", "3"):
+        monkeypatch.setenv("LEXFILTER_THREADS", threads)
+        runs[threads] = _engine.ClosedComplex(p).reconstruct(seeds=seeds, **kw)
+    one = runs["1"]
+    assert one["n_triangles"] >= _ALONGSIDE_TRIANGLES  # the threaded path is taken
+    assert len(one["faces"]) > 4 * _CUT_RUN  # in several runs
+    if seeds == "auto":
+        assert "around pinches of the cut" in one["seed_message"]
+    for threads in ("2", "3"):
+        got = runs[threads]
+        for key in ("faces", "tet_labels"):
+            np.testing.assert_array_equal(got[key], one[key])
+        for key in ("topology", "points_used", "seed_message", "inside_seeds",
+                    "outside_seeds"):
+            assert got[key] == one[key], key
+        assert list(got["timings"]) == list(one["timings"])
+
+
+def test_an_error_after_the_cut_stops_the_face_thread():
+    """A progress callback that raises when the cut stage ends (the face thread
+    still holds the last run and the ordering) ends the call with its error: the
+    thread is stopped and joined (else the process would abort), and the complex
+    gives the same faces on the next call."""
+    p = _pinching_torus()
+    inside = [[1.0, 0.0, 0.0]]
+    complex_ = _engine.ClosedComplex(p, threads=2)
+
+    def progress(stage, seconds):
+        if stage == "cut" and seconds is not None:
+            raise RuntimeError("stopped after the cut")
+
+    with pytest.raises(RuntimeError, match="stopped after the cut"):
+        complex_.reconstruct(seeds="explicit", inside=inside, progress=progress)
+    got = complex_.reconstruct(seeds="explicit", inside=inside)
+    want = _engine.ClosedComplex(p, threads=1).reconstruct(seeds="explicit", inside=inside)
+    assert want["n_triangles"] >= _ALONGSIDE_TRIANGLES
+    np.testing.assert_array_equal(got["faces"], want["faces"])
+    np.testing.assert_array_equal(got["tet_labels"], want["tet_labels"])
+
+
 # ---------------------------------------------------------------- Delaunay
 
 

@@ -14,8 +14,14 @@
 // only for what walks it (voids, the spanning forest, the clean-ups,
 // oriented_faces of a given labelling).
 #include <algorithm>
+#include <condition_variable>
 #include <cstdint>
+#include <deque>
+#include <exception>
+#include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "closed_state.hpp"
@@ -154,24 +160,32 @@ const std::vector<FaceCode>& ClosedComplex::State::face_codes() {
 
 std::vector<std::int32_t> ClosedComplex::State::faces_of_cut(const FaceCut& cut,
                                                           std::vector<std::int32_t>* local) const {
-  const Index* tets = tt.tetrahedra.data();
-  const Index* nbrs = tt.neighbors.data();
-  const Index* ids = prep.point_ids.data();
   const std::size_t m = cut.codes.size();
   std::vector<std::int32_t> faces(3 * m);
   if (local) local->resize(3 * m);
+  faces_of_codes(cut.codes.data(), cut.first_larger.data(), m, faces.data(),
+                 local ? local->data() : nullptr);
+  return faces;
+}
+
+void ClosedComplex::State::faces_of_codes(const FaceCode* codes, const std::uint8_t* first_larger,
+                                          std::size_t m, std::int32_t* faces,
+                                          std::int32_t* local) const {
+  const Index* tets = tt.tetrahedra.data();
+  const Index* nbrs = tt.neighbors.data();
+  const Index* ids = prep.point_ids.data();
   constexpr std::size_t kAhead = 16;  // the codes are in the order: scattered in memory
   for (std::size_t i = 0; i < m; ++i) {
     if (i + kAhead < m) {
-      const FaceCode ahead = cut.codes[i + kAhead];
+      const FaceCode ahead = codes[i + kAhead];
       __builtin_prefetch(tets + 4 * std::size_t(ahead >> 2));
       __builtin_prefetch(nbrs + ahead);
     }
-    const FaceCode c = cut.codes[i];
+    const FaceCode c = codes[i];
     Index x = Index(c >> 2);
     int k = int(c & 3);
     bool flip = false;
-    if (!cut.first_larger[i]) {  // the higher label across the face
+    if (!first_larger[i]) {  // the higher label across the face
       const Index j = nbrs[c];
       if (j < 0) {
         flip = true;  // the outside labelled higher (given seeds): face into x
@@ -182,15 +196,14 @@ std::vector<std::int32_t> ClosedComplex::State::faces_of_cut(const FaceCut& cut,
         x = j;
       }
     }
-    Index* face = faces.data() + 3 * i;
+    Index* face = faces + 3 * i;
     outward_face(tets + 4 * std::size_t(x), k, face);
     if (!signs.empty() && signs[std::size_t(x)] < 0) flip = !flip;
     if (flip) std::swap(face[1], face[2]);
-    if (local) std::copy(face, face + 3, local->data() + 3 * i);
+    if (local) std::copy(face, face + 3, local + 3 * i);
     for (int a = 0; a < 3; ++a) face[a] = ids[std::size_t(face[a])];
     smallest_first(face);
   }
-  return faces;
 }
 
 const PointLocator& ClosedComplex::State::point_locator() {
@@ -427,6 +440,131 @@ std::vector<std::int32_t> cut_faces(const ClosedComplex::State& s, const std::ve
   return faces;
 }
 
+// The faces of a cut on the codes built on a second thread while the
+// union-find runs: each run of the cut (FaceCutObserver, largest first)
+// goes through faces_of_codes on the worker as soon as it is found; once
+// the cut is over, finish() puts the faces of all runs in the triangle
+// order (the reverse of the runs'), this thread the faces and the worker
+// the local faces. faces_of_cut's output, bit for bit. The worker is
+// stopped and joined on every way out (the destructor: an error of the
+// cut, a cancelled stage); its own error is rethrown by finish().
+class FacesAlongside {
+ public:
+  // with_local: also the local faces (faces_of_cut's `local`)
+  FacesAlongside(const ClosedComplex::State& s, bool with_local)
+      : s_(s), with_local_(with_local), worker_([this] { work(); }) {}
+  ~FacesAlongside() {
+    if (!worker_.joinable()) return;
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      closed_ = cancelled_ = true;
+    }
+    wake_.notify_all();
+    worker_.join();
+  }
+  FacesAlongside(const FacesAlongside&) = delete;
+  FacesAlongside& operator=(const FacesAlongside&) = delete;
+
+  // the cut's observer: hands each run to the worker (on the cutting thread)
+  FaceCutObserver observer() {
+    return [this](View<FaceCode> codes, View<std::uint8_t> first_larger) {
+      Run run;
+      run.codes.assign(codes.begin(), codes.end());
+      run.first_larger.assign(first_larger.begin(), first_larger.end());
+      {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        runs_.push_back(std::move(run));
+      }
+      wake_.notify_all();
+    };
+  }
+
+  // after the cut: its faces (faces_of_cut(cut, local)) once the worker has
+  // built the runs left
+  std::vector<std::int32_t> finish(std::vector<std::int32_t>* local) {
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      closed_ = true;
+      wake_.notify_all();
+      wake_.wait(lock, [&] { return built_; });
+    }
+    std::vector<std::int32_t> faces;
+    if (!error_) in_order(&Run::faces, faces);
+    worker_.join();
+    if (error_) std::rethrow_exception(error_);
+    if (local) *local = std::move(local_);
+    return faces;
+  }
+
+ private:
+  struct Run {
+    std::vector<FaceCode> codes;
+    std::vector<std::uint8_t> first_larger;
+    std::vector<std::int32_t> faces, local;  // built by the worker
+  };
+
+  // the runs' faces (or local faces) as one array in the triangle order;
+  // each run's own array is freed once copied
+  void in_order(std::vector<std::int32_t> Run::*part, std::vector<std::int32_t>& out) {
+    std::size_t m = 0;
+    for (const Run& r : runs_) m += r.codes.size();
+    out.resize(3 * m);
+    std::int32_t* to = out.data() + 3 * m;
+    for (Run& r : runs_) {
+      const std::int32_t* from = (r.*part).data();
+      for (std::size_t i = 0; i < r.codes.size(); ++i) {
+        to -= 3;
+        std::copy(from + 3 * i, from + 3 * i + 3, to);
+      }
+      std::vector<std::int32_t>().swap(r.*part);
+    }
+  }
+
+  void work() {
+    try {
+      for (;;) {
+        Run* run = nullptr;
+        {
+          std::unique_lock<std::mutex> lock(mutex_);
+          wake_.wait(lock, [&] { return taken_ < runs_.size() || closed_; });
+          if (cancelled_) return;
+          if (taken_ == runs_.size()) break;  // closed, and every run built
+          run = &runs_[taken_++];  // a deque's elements stay where they are
+        }
+        const std::size_t m = run->codes.size();
+        run->faces.resize(3 * m);
+        if (with_local_) run->local.resize(3 * m);
+        s_.faces_of_codes(run->codes.data(), run->first_larger.data(), m, run->faces.data(),
+                          with_local_ ? run->local.data() : nullptr);
+      }
+    } catch (...) {
+      error_ = std::current_exception();
+    }
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      built_ = true;
+    }
+    wake_.notify_all();
+    // no run comes any more: the queue is read without the lock
+    if (!error_ && with_local_) in_order(&Run::local, local_);
+  }
+
+  const ClosedComplex::State& s_;
+  const bool with_local_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<Run> runs_;   // mutex_ guards the queue; a taken run is the worker's
+  std::size_t taken_ = 0;  // runs taken by the worker
+  bool closed_ = false, cancelled_ = false, built_ = false;
+  std::exception_ptr error_;
+  std::vector<std::int32_t> local_;  // the worker's until it is joined
+  std::thread worker_;               // last: starts once the members above exist
+};
+
+// triangles from which a cut on the codes builds its faces alongside (on
+// two threads; below, the worker's start would cost more than it saves)
+constexpr std::size_t kAlongsideTriangles = 16 * kFaceCutRun;
+
 }  // namespace
 
 std::vector<std::int32_t> ClosedComplex::oriented_faces(const std::int32_t* labels) {
@@ -501,11 +639,28 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   const std::vector<FaceCode>* codes = plain || guessed ? &s.face_codes() : nullptr;
   // on the face codes: no dual graph, no (f,) cut mask; the cut comes out
   // in the order with its sides, the same faces as oriented_faces(labels)
-  auto cut_on_codes = [&] {
+  auto cut_on_codes = [&](const FaceCutObserver& found = nullptr) {
     return lexicographic_partition_of_faces(s.tt.neighbors.data(), t,
                                             {codes->data(), codes->size()}, seed_view(),
-                                            labels.data());
+                                            labels.data(), found);
   };
+  // the same with its faces (faces_of_cut) built alongside on a second
+  // thread when there is one: cut_for_faces() starts the worker (kept in
+  // `alongside`) and runs the cut, faces_of() returns the faces
+  std::unique_ptr<FacesAlongside> alongside;
+  auto cut_for_faces = [&](bool with_local) {
+    alongside.reset();
+    if (s.threads < 2 || codes->size() < kAlongsideTriangles) return cut_on_codes();
+    alongside = std::make_unique<FacesAlongside>(s, with_local);
+    return cut_on_codes(alongside->observer());
+  };
+  auto faces_of = [&](const FaceCut& cut, std::vector<std::int32_t>* local) {
+    if (!alongside) return s.faces_of_cut(cut, local);
+    std::vector<std::int32_t> faces = alongside->finish(local);
+    alongside.reset();
+    return faces;
+  };
+  auto faces_of_a_cut = [&] { return faces_of(cut_for_faces(false), nullptr); };
   auto count = [&] {  // the pinches of the cut
     return result.topology.non_manifold_edges + result.topology.non_manifold_vertices;
   };
@@ -526,7 +681,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
       removed += k;
       ++rounds;
       const std::int64_t before = count();
-      result.faces = s.faces_of_cut(cut_on_codes());
+      result.faces = faces_of_a_cut();
       result.topology = surface_topology(result.faces.data(), result.faces.size() / 3);
       counts += " -> " + std::to_string(count());
       // pinches that do not at least halve are the noise's, not the seeds'
@@ -554,8 +709,10 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   };
   if (plain) {
     FaceCut cut;
-    s.stage("cut", [&] { cut = cut_on_codes(); });
-    s.stage("output", [&] { result.faces = s.faces_of_cut(cut, &local_faces); });
+    // on two threads "cut" is the pass with the faces of all but its last
+    // run, "output" the rest (that run, the faces in the order)
+    s.stage("cut", [&] { cut = cut_for_faces(true); });
+    s.stage("output", [&] { result.faces = faces_of(cut, &local_faces); });
     if (guessed) {
       topology_of_faces();
       if (pinched()) s.stage("pinches", unpinch);
@@ -564,7 +721,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   }
   if (guessed)  // the seeds first, then the cut below with the clean-ups
     s.stage("pinches", [&] {
-      result.faces = s.faces_of_cut(cut_on_codes());
+      result.faces = faces_of_a_cut();
       result.topology = surface_topology(result.faces.data(), result.faces.size() / 3);
       unpinch();
     });

@@ -67,6 +67,10 @@ struct ClosedComplex::State {
   // `local`, also the same faces in the internal numbering (not rotated)
   std::vector<std::int32_t> faces_of_cut(const FaceCut& cut,
                                          std::vector<std::int32_t>* local = nullptr) const;
+  // the same for m cut triangles (codes and sides) in any order, written to
+  // faces (3 m entries) and, when not null, local (3 m)
+  void faces_of_codes(const FaceCode* codes, const std::uint8_t* first_larger, std::size_t m,
+                      std::int32_t* faces, std::int32_t* local) const;
   // local coordinates of input-space query points
   void to_local(const double* q, std::size_t k, std::vector<double>& out) const;
   const PointLocator& point_locator();

@@ -399,12 +399,19 @@ struct FaceEdges {
 
 FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_tets,
                                          View<FaceCode> order, const LabelledSeeds& seeds,
-                                         std::int32_t* labels) {
+                                         std::int32_t* labels, const FaceCutObserver& found) {
   const std::int64_t n = static_cast<std::int64_t>(n_tets) + 1;
   detail::check_vertex_count(n);
   PackedDisjointSets sets(static_cast<std::size_t>(n));
   plant_seeds(sets, n, seeds);
   FaceCut out;
+  std::size_t seen = 0;  // cut triangles shown to `found`
+  auto show = [&] {
+    const std::size_t k = out.codes.size() - seen;
+    if (k > 0) found(View<FaceCode>{out.codes.data() + seen, k},
+                     View<std::uint8_t>{out.first_larger.data() + seen, k});
+    seen += k;
+  };
   pipelined_pass(FaceEdges{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
                  static_cast<std::int64_t>(order.size), sets,
                  [&](std::int64_t c, std::int32_t ru, std::int32_t rv) {
@@ -412,10 +419,12 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
                    if (lu >= 0 && lv >= 0) {  // pre-merged seeds: lu != lv
                      out.codes.push_back(static_cast<FaceCode>(c));
                      out.first_larger.push_back(lu > lv);
+                     if (found && out.codes.size() - seen == kFaceCutRun) show();
                    } else {
                      sets.link(ru, rv, lu >= 0 ? lu : lv);
                    }
                  });
+  if (found) show();
   // found largest first
   std::reverse(out.codes.begin(), out.codes.end());
   std::reverse(out.first_larger.begin(), out.first_larger.end());

@@ -82,7 +82,9 @@ class ReconstructionInfo:
         Seconds per stage (``delaunay``, ``dual_graph``, ``order``, ...)
         computed for this call; ``seeds`` includes the stages it needed
         first (``locator``, ``filtration_values``, ``voids_16``), so the sum
-        may exceed `seconds`.
+        may exceed `seconds`. On two threads the cut builds its faces on the
+        second one as it goes: ``cut`` then holds most of the faces' work and
+        ``output`` what is left after it.
     translation : (3,) float64
         The centroid subtracted before triangulating.
     repair : dict or None

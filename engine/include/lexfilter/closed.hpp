@@ -95,7 +95,10 @@ struct ClosedResult {
   std::int64_t n_tetrahedra = 0;     // finite Delaunay tetrahedra
   std::int64_t n_triangles = 0;      // Delaunay triangles (dual edges)
   std::vector<std::int32_t> dropped_points;  // input rows that are not vertices, ascending
-  std::vector<std::pair<std::string, double>> timings;  // seconds per stage, in run order
+  // seconds per stage, in run order. On two threads the plain cut builds its
+  // faces on the second one as it goes: "cut" then holds most of the faces'
+  // work and "output" only what is left after the union-find
+  std::vector<std::pair<std::string, double>> timings;
   // what the clean-ups changed (all zero unless asked for)
   ManifoldReport manifold;
   InsertionReport insertion;

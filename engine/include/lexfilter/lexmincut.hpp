@@ -23,6 +23,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "lexfilter/dual.hpp"
@@ -135,14 +136,24 @@ struct FaceCut {
   // (the final labels of the two sides are known when the edge is cut)
   std::vector<std::uint8_t> first_larger;
 };
+// Sees the cut while the pass runs: called on the calling thread with each
+// next run of cut triangles in the order they are found, largest first (the
+// reverse of FaceCut's), kFaceCutRun at a time and the rest at the end; the
+// views are valid during the call only. A side is final when its triangle
+// is cut, so a consumer may build the output from the runs while the pass
+// goes on (closed.cpp does, on a second thread).
+using FaceCutObserver = std::function<void(View<FaceCode> codes, View<std::uint8_t> first_larger)>;
+constexpr std::size_t kFaceCutRun = 4096;
 // labels (n_tets + 1 entries, as lexicographic_partition's) is written when
-// not null. Preconditions: neighbors (4 n_tets entries) as delaunay_3d
-// returns them, order a permutation of the listed codes (not checked:
-// engine-internal), seeds checked as lexicographic_partition's.
+// not null; `found`, when set, sees every cut triangle once, as above.
+// Preconditions: neighbors (4 n_tets entries) as delaunay_3d returns them,
+// order a permutation of the listed codes (not checked: engine-internal),
+// seeds checked as lexicographic_partition's (before any call of `found`).
 // Complexity: O(f α(t) + t).
 FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_tets,
                                          View<FaceCode> order, const LabelledSeeds& seeds,
-                                         std::int32_t* labels = nullptr);
+                                         std::int32_t* labels = nullptr,
+                                         const FaceCutObserver& found = nullptr);
 
 // maximum_spanning_forest on the same dual graph of face codes (no seeds):
 // bit c of in_forest (4 n_tets bits, all written) is set iff face code c is
