@@ -442,12 +442,12 @@ std::vector<std::int32_t> cut_faces(const ClosedComplex::State& s, const std::ve
 
 // The faces of a cut on the codes built on a second thread while the
 // union-find runs: each run of the cut (FaceCutObserver, largest first)
-// goes through faces_of_codes on the worker as soon as it is found; once
-// the cut is over, finish() puts the faces of all runs in the triangle
-// order (the reverse of the runs'), this thread the faces and the worker
-// the local faces. faces_of_cut's output, bit for bit. The worker is
-// stopped and joined on every way out (the destructor: an error of the
-// cut, a cancelled stage); its own error is rethrown by finish().
+// goes through faces_of_codes on the worker as soon as it is found; after
+// the last run the worker puts the faces of all runs in the triangle order
+// (the reverse of the runs'), while the cut writes its labels.
+// faces_of_cut's output, bit for bit. The worker is stopped and joined on
+// every way out (the destructor: an error of the cut, a cancelled stage);
+// its own error is rethrown by finish().
 class FacesAlongside {
  public:
   // with_local: also the local faces (faces_of_cut's `local`)
@@ -467,33 +467,31 @@ class FacesAlongside {
 
   // the cut's observer: hands each run to the worker (on the cutting thread)
   FaceCutObserver observer() {
-    return [this](View<FaceCode> codes, View<std::uint8_t> first_larger) {
+    return [this](FaceCut& cut, bool last) {
       Run run;
-      run.codes.assign(codes.begin(), codes.end());
-      run.first_larger.assign(first_larger.begin(), first_larger.end());
+      run.codes.swap(cut.codes);
+      run.first_larger.swap(cut.first_larger);
       {
         const std::lock_guard<std::mutex> lock(mutex_);
         runs_.push_back(std::move(run));
+        if (last) closed_ = true;
       }
       wake_.notify_all();
     };
   }
 
-  // after the cut: its faces (faces_of_cut(cut, local)) once the worker has
-  // built the runs left
+  // after the cut: its faces (faces_of_cut(cut, local)), once the worker is done
   std::vector<std::int32_t> finish(std::vector<std::int32_t>* local) {
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      closed_ = true;
+      closed_ = true;  // (the cut's last run did so already)
       wake_.notify_all();
-      wake_.wait(lock, [&] { return built_; });
+      wake_.wait(lock, [&] { return done_; });
     }
-    std::vector<std::int32_t> faces;
-    if (!error_) in_order(&Run::faces, faces);
     worker_.join();
     if (error_) std::rethrow_exception(error_);
     if (local) *local = std::move(local_);
-    return faces;
+    return std::move(faces_);
   }
 
  private:
@@ -537,16 +535,17 @@ class FacesAlongside {
         s_.faces_of_codes(run->codes.data(), run->first_larger.data(), m, run->faces.data(),
                           with_local_ ? run->local.data() : nullptr);
       }
+      // no run comes any more: the queue is read without the lock
+      in_order(&Run::faces, faces_);
+      if (with_local_) in_order(&Run::local, local_);
     } catch (...) {
       error_ = std::current_exception();
     }
     {
       const std::lock_guard<std::mutex> lock(mutex_);
-      built_ = true;
+      done_ = true;
     }
     wake_.notify_all();
-    // no run comes any more: the queue is read without the lock
-    if (!error_ && with_local_) in_order(&Run::local, local_);
   }
 
   const ClosedComplex::State& s_;
@@ -555,10 +554,11 @@ class FacesAlongside {
   std::condition_variable wake_;
   std::deque<Run> runs_;   // mutex_ guards the queue; a taken run is the worker's
   std::size_t taken_ = 0;  // runs taken by the worker
-  bool closed_ = false, cancelled_ = false, built_ = false;
+  bool closed_ = false, cancelled_ = false, done_ = false;
+  // the worker's until it is done
+  std::vector<std::int32_t> faces_, local_;
   std::exception_ptr error_;
-  std::vector<std::int32_t> local_;  // the worker's until it is joined
-  std::thread worker_;               // last: starts once the members above exist
+  std::thread worker_;  // last: starts once the members above exist
 };
 
 // triangles from which a cut on the codes builds its faces alongside (on
@@ -709,8 +709,8 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   };
   if (plain) {
     FaceCut cut;
-    // on two threads "cut" is the pass with the faces of all but its last
-    // run, "output" the rest (that run, the faces in the order)
+    // on two threads "cut" is the pass with the faces built alongside,
+    // "output" the wait for what is left (the last run, the faces in order)
     s.stage("cut", [&] { cut = cut_for_faces(true); });
     s.stage("output", [&] { result.faces = faces_of(cut, &local_faces); });
     if (guessed) {

@@ -405,12 +405,18 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
   PackedDisjointSets sets(static_cast<std::size_t>(n));
   plant_seeds(sets, n, seeds);
   FaceCut out;
-  std::size_t seen = 0;  // cut triangles shown to `found`
-  auto show = [&] {
-    const std::size_t k = out.codes.size() - seen;
-    if (k > 0) found(View<FaceCode>{out.codes.data() + seen, k},
-                     View<std::uint8_t>{out.first_larger.data() + seen, k});
-    seen += k;
+  if (found) {
+    out.codes.reserve(kFaceCutRun);
+    out.first_larger.reserve(kFaceCutRun);
+  }
+  auto hand_over = [&](bool last) {  // the run so far to `found`, a new one begun
+    found(out, last);
+    out.codes.clear();
+    out.first_larger.clear();
+    if (!last) {
+      out.codes.reserve(kFaceCutRun);
+      out.first_larger.reserve(kFaceCutRun);
+    }
   };
   pipelined_pass(FaceEdges{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
                  static_cast<std::int64_t>(order.size), sets,
@@ -419,15 +425,17 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
                    if (lu >= 0 && lv >= 0) {  // pre-merged seeds: lu != lv
                      out.codes.push_back(static_cast<FaceCode>(c));
                      out.first_larger.push_back(lu > lv);
-                     if (found && out.codes.size() - seen == kFaceCutRun) show();
+                     if (found && out.codes.size() == kFaceCutRun) hand_over(false);
                    } else {
                      sets.link(ru, rv, lu >= 0 ? lu : lv);
                    }
                  });
-  if (found) show();
-  // found largest first
-  std::reverse(out.codes.begin(), out.codes.end());
-  std::reverse(out.first_larger.begin(), out.first_larger.end());
+  if (found) {
+    hand_over(true);
+  } else {  // found largest first
+    std::reverse(out.codes.begin(), out.codes.end());
+    std::reverse(out.first_larger.begin(), out.first_larger.end());
+  }
   if (labels) sets.tags_of_all(labels);
   return out;
 }

@@ -136,19 +136,22 @@ struct FaceCut {
   // (the final labels of the two sides are known when the edge is cut)
   std::vector<std::uint8_t> first_larger;
 };
-// Sees the cut while the pass runs: called on the calling thread with each
-// next run of cut triangles in the order they are found, largest first (the
-// reverse of FaceCut's), kFaceCutRun at a time and the rest at the end; the
-// views are valid during the call only. A side is final when its triangle
-// is cut, so a consumer may build the output from the runs while the pass
-// goes on (closed.cpp does, on a second thread).
-using FaceCutObserver = std::function<void(View<FaceCode> codes, View<std::uint8_t> first_larger)>;
+// Takes the cut while the pass runs, instead of the returned FaceCut:
+// called on the calling thread with each next run of cut triangles in the
+// order they are found, largest first (the reverse of FaceCut's order),
+// kFaceCutRun at a time; the observer may move the run's arrays away. The
+// last call (last = true, the run possibly empty) comes once the pass is
+// over, before the labels are written. A side is final when its triangle is
+// cut, so a consumer may build the output from the runs while the pass goes
+// on (closed.cpp does, on a second thread).
+using FaceCutObserver = std::function<void(FaceCut& run, bool last)>;
 constexpr std::size_t kFaceCutRun = 4096;
 // labels (n_tets + 1 entries, as lexicographic_partition's) is written when
-// not null; `found`, when set, sees every cut triangle once, as above.
-// Preconditions: neighbors (4 n_tets entries) as delaunay_3d returns them,
-// order a permutation of the listed codes (not checked: engine-internal),
-// seeds checked as lexicographic_partition's (before any call of `found`).
+// not null. With `found`, the cut goes to it (as above) and the FaceCut
+// returned is empty. Preconditions: neighbors (4 n_tets entries) as
+// delaunay_3d returns them, order a permutation of the listed codes (not
+// checked: engine-internal), seeds checked as lexicographic_partition's
+// (before any call of `found`).
 // Complexity: O(f α(t) + t).
 FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_tets,
                                          View<FaceCode> order, const LabelledSeeds& seeds,
