@@ -132,7 +132,7 @@ def test_closed_same_for_any_thread_count(threads):
     np.testing.assert_array_equal(got["faces"], base["faces"])
 
 
-def _pinching_torus(n=10000):
+def _pinching_torus(n=40000):
     """A noisy torus whose labelling's cut pinches (tests/test_labelling_pinches.py's
     torus_noise1, larger): ``seeds="auto"`` reruns the cut around its pinches."""
     rng = np.random.default_rng(1)
@@ -143,8 +143,9 @@ def _pinching_torus(n=10000):
 
 
 # the plain cut builds its faces on a second thread from this many triangles
-# on (closed.cpp, kAlongsideTriangles), handed over in runs of kFaceCutRun
-_ALONGSIDE_TRIANGLES, _CUT_RUN = 16 * 4096, 4096
+# on (closed.cpp, kAlongsideTriangles), handed over in runs of kFaceCutRun,
+# the worker woken every kWakeRuns runs
+_ALONGSIDE_TRIANGLES, _CUT_RUN, _WAKE_RUNS = 16 * 4096, 4096, 8
 
 
 @pytest.mark.parametrize("seeds", ["explicit", "auto"])
@@ -162,7 +163,7 @@ def test_cut_faces_built_alongside_same_for_any_thread_count(seeds, monkeypatch)
         runs[threads] = _engine.ClosedComplex(p).reconstruct(seeds=seeds, **kw)
     one = runs["1"]
     assert one["n_triangles"] >= _ALONGSIDE_TRIANGLES  # the threaded path is taken
-    assert len(one["faces"]) > 4 * _CUT_RUN  # in several runs
+    assert len(one["faces"]) > 2 * _WAKE_RUNS * _CUT_RUN  # woken while the cut runs
     if seeds == "auto":
         assert "around pinches of the cut" in one["seed_message"]
     for threads in ("2", "3"):
@@ -180,7 +181,7 @@ def test_an_error_after_the_cut_stops_the_face_thread():
     still holds the last run and the ordering) ends the call with its error: the
     thread is stopped and joined (else the process would abort), and the complex
     gives the same faces on the next call."""
-    p = _pinching_torus()
+    p = _pinching_torus(10000)
     inside = [[1.0, 0.0, 0.0]]
     complex_ = _engine.ClosedComplex(p, threads=2)
 

@@ -471,12 +471,14 @@ class FacesAlongside {
       Run run;
       run.codes.swap(cut.codes);
       run.first_larger.swap(cut.first_larger);
+      bool wake = false;
       {
         const std::lock_guard<std::mutex> lock(mutex_);
         runs_.push_back(std::move(run));
         if (last) closed_ = true;
+        wake = last || runs_.size() - taken_ >= kWakeRuns;
       }
-      wake_.notify_all();
+      if (wake) wake_.notify_all();
     };
   }
 
@@ -524,7 +526,8 @@ class FacesAlongside {
         Run* run = nullptr;
         {
           std::unique_lock<std::mutex> lock(mutex_);
-          wake_.wait(lock, [&] { return taken_ < runs_.size() || closed_; });
+          if (taken_ == runs_.size())  // else one more run of those it was woken for
+            wake_.wait(lock, [&] { return runs_.size() - taken_ >= kWakeRuns || closed_; });
           if (cancelled_) return;
           if (taken_ == runs_.size()) break;  // closed, and every run built
           run = &runs_[taken_++];  // a deque's elements stay where they are
@@ -547,6 +550,11 @@ class FacesAlongside {
     }
     wake_.notify_all();
   }
+
+  // runs queued before the worker is woken: a wake-up per run switches
+  // threads 440 times at 1M points, which costs the cut on a busy core;
+  // the worker's lag (at most this many runs) is hidden by the labels' pass
+  static constexpr std::size_t kWakeRuns = 8;
 
   const ClosedComplex::State& s_;
   const bool with_local_;
