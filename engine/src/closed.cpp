@@ -174,12 +174,22 @@ void ClosedComplex::State::faces_of_codes(const FaceCode* codes, const std::uint
   const Index* tets = tt.tetrahedra.data();
   const Index* nbrs = tt.neighbors.data();
   const Index* ids = prep.point_ids.data();
-  constexpr std::size_t kAhead = 16;  // the codes are in the order: scattered in memory
+  // the codes are in the order, scattered in memory: a code's tetrahedron
+  // and neighbour are prefetched kAhead faces ahead, the neighbour's own
+  // rows (read when it carries the higher label) kAhead / 2 ahead
+  constexpr std::size_t kAhead = 16;
   for (std::size_t i = 0; i < m; ++i) {
     if (i + kAhead < m) {
       const FaceCode ahead = codes[i + kAhead];
       __builtin_prefetch(tets + 4 * std::size_t(ahead >> 2));
       __builtin_prefetch(nbrs + ahead);
+    }
+    if (i + kAhead / 2 < m && !first_larger[i + kAhead / 2]) {
+      const Index j = nbrs[codes[i + kAhead / 2]];
+      if (j >= 0) {
+        __builtin_prefetch(tets + 4 * std::size_t(j));
+        __builtin_prefetch(nbrs + 4 * std::size_t(j));
+      }
     }
     const FaceCode c = codes[i];
     Index x = Index(c >> 2);
