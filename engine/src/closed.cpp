@@ -453,11 +453,11 @@ std::vector<std::int32_t> cut_faces(const ClosedComplex::State& s, const std::ve
 // The faces of a cut on the codes built on a second thread while the
 // union-find runs: each run of the cut (FaceCutObserver, largest first)
 // goes through faces_of_codes on the worker as soon as it is found; after
-// the last run the worker puts the faces of all runs in the triangle order
-// (the reverse of the runs'), while the cut writes its labels.
-// faces_of_cut's output, bit for bit. The worker is stopped and joined on
-// every way out (the destructor: an error of the cut, a cancelled stage);
-// its own error is rethrown by finish().
+// the cut both threads build the runs left, then put the faces of all runs
+// in the triangle order (the reverse of the runs'), this thread the faces
+// and the worker the local faces. faces_of_cut's output, bit for bit. The
+// worker is stopped and joined on every way out (the destructor: an error
+// of the cut, a cancelled stage); its own error is rethrown by finish().
 class FacesAlongside {
  public:
   // with_local: also the local faces (faces_of_cut's `local`)
@@ -492,26 +492,64 @@ class FacesAlongside {
     };
   }
 
-  // after the cut: its faces (faces_of_cut(cut, local)), once the worker is done
+  // after the cut: its faces (faces_of_cut(cut, local))
   std::vector<std::int32_t> finish(std::vector<std::int32_t>* local) {
     {
-      std::unique_lock<std::mutex> lock(mutex_);
+      const std::lock_guard<std::mutex> lock(mutex_);
       closed_ = true;  // (the cut's last run did so already)
-      wake_.notify_all();
+    }
+    wake_.notify_all();
+    while (Run* run = take(false)) build(*run);
+    std::vector<std::int32_t> faces;
+    if (all_built()) in_order(&Run::faces, faces);  // the worker orders the local faces
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
       wake_.wait(lock, [&] { return done_; });
     }
     worker_.join();
     if (error_) std::rethrow_exception(error_);
     if (local) *local = std::move(local_);
-    return std::move(faces_);
+    return faces;
   }
 
  private:
   struct Run {
     std::vector<FaceCode> codes;
     std::vector<std::uint8_t> first_larger;
-    std::vector<std::int32_t> faces, local;  // built by the worker
+    std::vector<std::int32_t> faces, local;  // built from the codes
   };
+
+  // the next run to build, or null when none is left (or when cancelled);
+  // the worker waits for kWakeRuns of them while the cut runs
+  Run* take(bool wait) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (wait && taken_ == runs_.size())
+      wake_.wait(lock, [&] { return runs_.size() - taken_ >= kWakeRuns || closed_; });
+    if (cancelled_ || taken_ == runs_.size()) return nullptr;
+    return &runs_[taken_++];  // a deque's elements stay where they are
+  }
+
+  void build(Run& run) {
+    const std::size_t m = run.codes.size();
+    run.faces.resize(3 * m);
+    if (with_local_) run.local.resize(3 * m);
+    s_.faces_of_codes(run.codes.data(), run.first_larger.data(), m, run.faces.data(),
+                      with_local_ ? run.local.data() : nullptr);
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      ++built_;
+    }
+    wake_.notify_all();
+  }
+
+  // waits until the other thread has built its last run; false when the
+  // worker failed or is cancelled. After it, no run comes or changes any
+  // more: the queue is read without the lock
+  bool all_built() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    wake_.wait(lock, [&] { return built_ == runs_.size() || failed_ || cancelled_; });
+    return !failed_ && !cancelled_;
+  }
 
   // the runs' faces (or local faces) as one array in the triangle order;
   // each run's own array is freed once copied
@@ -532,51 +570,34 @@ class FacesAlongside {
 
   void work() {
     try {
-      for (;;) {
-        Run* run = nullptr;
-        {
-          std::unique_lock<std::mutex> lock(mutex_);
-          if (taken_ == runs_.size())  // else one more run of those it was woken for
-            wake_.wait(lock, [&] { return runs_.size() - taken_ >= kWakeRuns || closed_; });
-          if (cancelled_) return;
-          if (taken_ == runs_.size()) break;  // closed, and every run built
-          run = &runs_[taken_++];  // a deque's elements stay where they are
-        }
-        const std::size_t m = run->codes.size();
-        run->faces.resize(3 * m);
-        if (with_local_) run->local.resize(3 * m);
-        s_.faces_of_codes(run->codes.data(), run->first_larger.data(), m, run->faces.data(),
-                          with_local_ ? run->local.data() : nullptr);
-      }
-      // no run comes any more: the queue is read without the lock
-      in_order(&Run::faces, faces_);
-      if (with_local_) in_order(&Run::local, local_);
+      while (Run* run = take(true)) build(*run);
+      if (all_built() && with_local_) in_order(&Run::local, local_);
     } catch (...) {
       error_ = std::current_exception();
     }
     {
       const std::lock_guard<std::mutex> lock(mutex_);
+      failed_ = error_ != nullptr;
       done_ = true;
     }
     wake_.notify_all();
   }
 
   // runs queued before the worker is woken: a wake-up per run switches
-  // threads 440 times at 1M points, which costs the cut on a busy core;
-  // the worker's lag (at most this many runs) is hidden by the labels' pass
+  // threads 440 times at 1M points, which costs the cut on a busy core
   static constexpr std::size_t kWakeRuns = 8;
 
   const ClosedComplex::State& s_;
   const bool with_local_;
   std::mutex mutex_;
   std::condition_variable wake_;
-  std::deque<Run> runs_;   // mutex_ guards the queue; a taken run is the worker's
-  std::size_t taken_ = 0;  // runs taken by the worker
-  bool closed_ = false, cancelled_ = false, done_ = false;
-  // the worker's until it is done
-  std::vector<std::int32_t> faces_, local_;
-  std::exception_ptr error_;
-  std::thread worker_;  // last: starts once the members above exist
+  // mutex_ guards the queue and the counts; a taken run is its taker's
+  std::deque<Run> runs_;
+  std::size_t taken_ = 0, built_ = 0;
+  bool closed_ = false, cancelled_ = false, failed_ = false, done_ = false;
+  std::exception_ptr error_;         // the worker's, read once it is done
+  std::vector<std::int32_t> local_;  // the worker's until it is done
+  std::thread worker_;               // last: starts once the members above exist
 };
 
 // triangles from which a cut on the codes builds its faces alongside (on
