@@ -244,12 +244,25 @@ std::int64_t partition_on_forest(std::int64_t n_vertices, View<std::int32_t> tre
 
 FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_tets,
                                          View<FaceCode> order, const LabelledSeeds& seeds,
-                                         std::int32_t* labels) {
+                                         std::int32_t* labels, const FaceCutObserver& found) {
   const std::int64_t n = static_cast<std::int64_t>(n_tets) + 1;
   detail::check_vertex_count(n);
   PackedDisjointSets sets(static_cast<std::size_t>(n));
   plant_seeds(sets, n, seeds);
   FaceCut out;
+  if (found) {
+    out.codes.reserve(kFaceCutRun);
+    out.first_larger.reserve(kFaceCutRun);
+  }
+  auto hand_over = [&](bool last) {  // the run so far to `found`, a new one begun
+    found(out, last);
+    out.codes.clear();
+    out.first_larger.clear();
+    if (!last) {
+      out.codes.reserve(kFaceCutRun);
+      out.first_larger.reserve(kFaceCutRun);
+    }
+  };
   detail::pipelined_pass(
       detail::FaceEdges{order.data, neighbors, static_cast<std::int32_t>(n_tets)},
       static_cast<std::int64_t>(order.size), sets,
@@ -258,13 +271,17 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
         if (lu >= 0 && lv >= 0) {  // pre-merged seeds: lu != lv
           out.codes.push_back(static_cast<FaceCode>(c));
           out.first_larger.push_back(lu > lv);
+          if (found && out.codes.size() == kFaceCutRun) hand_over(false);
         } else {
           sets.link(ru, rv, lu >= 0 ? lu : lv);
         }
       }));
-  // found largest first
-  std::reverse(out.codes.begin(), out.codes.end());
-  std::reverse(out.first_larger.begin(), out.first_larger.end());
+  if (found) {
+    hand_over(true);
+  } else {  // found largest first
+    std::reverse(out.codes.begin(), out.codes.end());
+    std::reverse(out.first_larger.begin(), out.first_larger.end());
+  }
   if (labels) sets.tags_of_all(labels);
   return out;
 }
