@@ -386,3 +386,52 @@ def test_matches_reference_with_vertices_of_high_degree():
         rng = np.random.default_rng(0)
         _assert_same(faces)
         _assert_same(faces[rng.permutation(faces.shape[0])])
+
+
+def _big_damaged_mesh(seed):
+    """Tens of thousands of vertices (many buckets of the engine's sort):
+    closed tori and the damaged pieces of _random_mesh side by side."""
+    rng = np.random.default_rng(seed)
+    parts, off = [], 0
+    for k in range(120):
+        p = _torus_grid(int(rng.integers(20, 60)), int(rng.integers(20, 40))) if k % 20 == 0 \
+            else _random_mesh(rng, 0.0 if seed == 0 else 0.6)
+        parts.append(p + off)
+        off += p.max() + 1
+    faces = np.concatenate(parts)
+    if seed % 2:  # vertex numbers in random order: every bucket sees every piece
+        faces = rng.permutation(off)[faces]
+    return faces[rng.permutation(faces.shape[0])]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_thread_counts_give_the_same_result(seed):
+    from lexfilter import _engine
+
+    faces = _big_damaged_mesh(seed)
+    if seed == 5:  # a face that repeats a vertex: the pass over sorted edges
+        faces = np.concatenate([faces, [[faces[0, 0], faces[0, 0], faces[0, 1]]]])
+    assert faces.max() > 8 * 1024
+    f64 = np.ascontiguousarray(faces, dtype=np.int64)
+    f32 = f64.astype(np.int32)
+    runs = {t: (_engine.surface_counts(f64, threads=t), _engine.surface_topology(f32, threads=t),
+                _engine.pinches(f64, threads=t),
+                _engine.surface_analysis(f64, True, threads=t),
+                _engine.surface_analysis(f64, False, threads=t)) for t in (1, 2, 3)}
+    counts, topo, (e, v), full, lean = runs[1]
+    if seed == 0:  # every piece closed: the genus summed over components
+        assert counts[-1] is not None and counts[6] > 1
+    for t in (2, 3):
+        assert runs[t][0] == counts and runs[t][1] == topo
+        np.testing.assert_array_equal(runs[t][2][0], e)
+        np.testing.assert_array_equal(runs[t][2][1], v)
+        for a, b in ((runs[t][3], full), (runs[t][4], lean)):
+            assert a.keys() == b.keys()
+            for k in a:
+                if isinstance(b[k], np.ndarray):
+                    assert a[k].dtype == b[k].dtype
+                    np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+                else:
+                    assert a[k] == b[k], k
+    if seed < 2:
+        _assert_same(faces)

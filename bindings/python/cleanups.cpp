@@ -38,13 +38,13 @@ py::array_t<T> vector_to_numpy(std::vector<T>&& v) {
   return to_numpy(std::move(v), {k});
 }
 
-py::dict surface_analysis(py::object faces, bool components) {
+py::dict surface_analysis(py::object faces, bool components, int threads) {
   auto f = faces_array(faces);
   const auto m = static_cast<std::size_t>(f.shape(0));
   lexfilter::SurfaceAnalysis a;
   {
     py::gil_scoped_release nogil;
-    a = lexfilter::analyse_surface(f.data(), m, components);
+    a = lexfilter::analyse_surface(f.data(), m, components, threads);
   }
   // fans and on_nm over every vertex number 0 .. n - 1
   std::vector<std::int64_t> fans;
@@ -77,12 +77,12 @@ py::dict surface_analysis(py::object faces, bool components) {
   return d;
 }
 
-py::tuple surface_counts(py::object faces) {
+py::tuple surface_counts(py::object faces, int threads) {
   auto f = faces_array(faces);
   lexfilter::Topology t;
   {
     py::gil_scoped_release nogil;
-    t = lexfilter::surface_topology(f.data(), std::size_t(f.shape(0)));
+    t = lexfilter::surface_topology(f.data(), std::size_t(f.shape(0)), threads);
   }
   return py::make_tuple(t.n_faces, t.n_edges, t.n_vertices, t.boundary_edges,
                         t.non_manifold_edges, t.non_manifold_vertices, t.connected_components,
@@ -90,12 +90,12 @@ py::tuple surface_counts(py::object faces) {
                         t.oriented, t.genus < 0 ? py::object(py::none()) : py::int_(t.genus));
 }
 
-py::tuple pinches(py::object faces) {
+py::tuple pinches(py::object faces, int threads) {
   auto f = faces_array(faces);
   lexfilter::Pinches p;
   {
     py::gil_scoped_release nogil;
-    p = lexfilter::pinches(f.data(), std::size_t(f.shape(0)));
+    p = lexfilter::pinches(f.data(), std::size_t(f.shape(0)), threads);
   }
   const auto k = static_cast<py::ssize_t>(p.edges.size() / 2);
   return py::make_tuple(to_numpy(std::move(p.edges), {k, 2}),
@@ -224,10 +224,12 @@ py::tuple insert_skipped_points(py::object tetrahedra, py::object neighbors, py:
 
 void bind_cleanups(py::module_& m) {
   m.def("surface_analysis", &surface_analysis, py::arg("faces"), py::arg("components") = true,
-        "The edge table pass behind surface_topology and pinches (a dict of counts and arrays).");
-  m.def("surface_counts", &surface_counts, py::arg("faces"),
+        py::arg("threads") = 0,
+        "The edge table pass behind surface_topology and pinches (a dict of counts and arrays); "
+        "the same for every thread count (0 = default).");
+  m.def("surface_counts", &surface_counts, py::arg("faces"), py::arg("threads") = 0,
         "The fields of SurfaceTopology, in order, of (m, 3) integer faces.");
-  m.def("pinches", &pinches, py::arg("faces"),
+  m.def("pinches", &pinches, py::arg("faces"), py::arg("threads") = 0,
         "(non-manifold edges (k, 2) int64, pinched vertices not on them (int64)).");
   m.def("make_manifold_labels", &make_manifold_labels, py::arg("tetrahedra"),
         py::arg("triangles"), py::arg("dual_edges"), py::arg("n_vertices"), py::arg("labels"),

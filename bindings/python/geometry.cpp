@@ -273,7 +273,7 @@ py::dict topology_dict(const lexfilter::Topology& t) {
 
 namespace {
 
-py::dict surface_topology(py::object faces) {
+py::dict surface_topology(py::object faces, int threads) {
   auto f = CArray<std::int32_t>::ensure(faces);
   if (!f) throw py::error_already_set();
   require_shape(f, 3, "faces");
@@ -282,7 +282,7 @@ py::dict surface_topology(py::object faces) {
   lexfilter::Topology t;
   {
     py::gil_scoped_release nogil;
-    t = lexfilter::surface_topology(f.data(), std::size_t(f.shape(0)));
+    t = lexfilter::surface_topology(f.data(), std::size_t(f.shape(0)), threads);
   }
   return topology_dict(t);
 }
@@ -329,8 +329,9 @@ inputs on idle cores).)doc");
   m.def("dual_graph", &dual_graph, py::arg("tetrahedra"), py::arg("neighbors"),
         py::arg("threads") = 1,
         "(triangles, dual_edges, opposite, n_tets) of the tetrahedralisation plus infinity.");
-  m.def("surface_topology", &surface_topology, py::arg("faces"),
-        "Topology measures of a triangle mesh (the fields of SurfaceTopology).");
+  m.def("surface_topology", &surface_topology, py::arg("faces"), py::arg("threads") = 0,
+        "Topology measures of a triangle mesh (the fields of SurfaceTopology); the same for "
+        "every thread count (0 = default).");
   m.def("stage_threads", &lexfilter::stage_threads, py::arg("requested"), py::arg("work"),
         "Threads the engine uses for `work` items when `requested` (0 = default).");
   m.attr("HAS_TBB") = lexfilter::has_tbb();

@@ -473,18 +473,16 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   bool has_topology = false;
   auto topology_of_faces = [&] {
     s.stage("topology", [&] {
-      result.topology = surface_topology(final_faces().data(), final_faces().size() / 3);
+      result.topology =
+          surface_topology(final_faces().data(), final_faces().size() / 3, s.threads);
     });
     has_topology = true;
   };
   auto finish = [&] {
     if (!has_topology) topology_of_faces();
-    {
-      std::vector<char> on_face(n, 0);
-      for (Index v : final_faces()) on_face[std::size_t(v)] = 1;
-      result.points_used = std::count(on_face.begin(), on_face.end(), 1);
-      std::vector<std::int32_t>().swap(local_faces);
-    }
+    // the vertices on a face are input points one to one
+    result.points_used = result.topology.n_vertices;
+    std::vector<std::int32_t>().swap(local_faces);
     labels.resize(t);
     result.tet_labels = std::move(labels);
     result.timings.assign(s.timings.begin() + std::ptrdiff_t(first_timing), s.timings.end());
@@ -519,7 +517,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
     std::vector<std::int32_t>().swap(local_faces);  // result.faces changes below
     std::string counts = std::to_string(count());  // the pinches after each round
     while (pinched() && rounds < kMaxPinchRounds) {
-      const Pinches p = pinches(result.faces.data(), result.faces.size() / 3);
+      const Pinches p = pinches(result.faces.data(), result.faces.size() / 3, s.threads);
       const std::size_t k = drop_seeds_at_pinches(p, s.tt.tetrahedra.data(), around,
                                                   s.prep.internal_ids, s.infinite(), result.seeds);
       if (k == 0) break;  // the cut pinches away from every seed
@@ -527,7 +525,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
       ++rounds;
       const std::int64_t before = count();
       result.faces = s.faces_of_cut(cut_on_codes());
-      result.topology = surface_topology(result.faces.data(), result.faces.size() / 3);
+      result.topology = surface_topology(result.faces.data(), result.faces.size() / 3, s.threads);
       counts += " -> " + std::to_string(count());
       // pinches that do not at least halve are the noise's, not the seeds'
       // (a noisy 1M sphere: thousands of them, each round a full cut)
@@ -565,7 +563,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   if (guessed)  // the seeds first, then the cut below with the clean-ups
     s.stage("pinches", [&] {
       result.faces = s.faces_of_cut(cut_on_codes());
-      result.topology = surface_topology(result.faces.data(), result.faces.size() / 3);
+      result.topology = surface_topology(result.faces.data(), result.faces.size() / 3, s.threads);
       unpinch();
     });
 

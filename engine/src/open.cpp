@@ -487,10 +487,8 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
 
   stages.start("topology");
   const std::size_t m = result.faces.size() / 3;
-  result.topology = surface_topology(result.faces.data(), m);
-  std::vector<char> on_face(n, 0);
-  for (std::int32_t v : result.faces) on_face[std::size_t(v)] = 1;
-  result.points_used = std::count(on_face.begin(), on_face.end(), 1);
+  result.topology = surface_topology(result.faces.data(), m, threads);
+  result.points_used = result.topology.n_vertices;  // the vertices on a face
   stages.stop();
   result.message = std::string("open patch (") + (cech ? "cech" : "delaunay") + "): " +
                    std::to_string(m) + " faces through " + std::to_string(result.points_used) +

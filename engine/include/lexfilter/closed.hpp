@@ -105,8 +105,10 @@ struct ClosedResult {
 };
 
 // The topology measures of a triangle mesh (m faces, rows of 3 vertex
-// indices), as lexfilter.reconstruction.surface_topology computes them.
-Topology surface_topology(const std::int32_t* faces, std::size_t m);
+// indices), as lexfilter.reconstruction.surface_topology computes them;
+// n_vertices counts the vertices on a face. threads: as stage_threads(threads,
+// m), the same result for every count (topology.hpp).
+Topology surface_topology(const std::int32_t* faces, std::size_t m, int threads = 0);
 
 // A triangulation computed elsewhere (the Python API's qhull backend), in
 // the internal numbering of prepare_points, viewed during construction only.

@@ -18,7 +18,8 @@
 
 namespace lexfilter {
 
-// An owning, non-copyable array of n trivially copyable T, NOT initialised.
+// An owning, non-copyable array of n trivially copyable T (or std::atomic
+// of one, which has a trivial default constructor), NOT initialised.
 //
 // Guarantees: size() == n; data() is valid for n elements (nullptr when
 // n == 0); std::bad_alloc when the memory is not available.

@@ -20,6 +20,7 @@ struct SurfaceAnalysis {
   std::int64_t n_edges = 0;
   std::int64_t boundary = 0;   // edges in exactly one face
   std::int64_t n_used = 0;     // vertices in a face
+  std::int64_t nm_vertices = 0;  // vertices in two or more fans not on an edge in three or more
   std::int64_t components = -1;  // face-connected components (-1 unless asked for)
   std::int64_t loops = -1;       // boundary components (-1 unless asked for)
   bool oriented = true;
@@ -44,12 +45,18 @@ struct SurfaceAnalysis {
 // through a pass over the directed edges sorted by key instead (today's
 // rules for them). A few faces spread over far wider vertex numbers are
 // renumbered first (monotone, so every order is kept): O(m log m) then.
+// `threads` as stage_threads(threads, m): the sort's chunks of faces, the
+// ranges of buckets of the vertex pass and the face unions run on them;
+// the result is the same for every count.
 // Throws InvalidInputError for a negative vertex index. O(m + n) otherwise.
-SurfaceAnalysis analyse_surface(const std::int64_t* faces, std::size_t m, bool components);
-SurfaceAnalysis analyse_surface(const std::int32_t* faces, std::size_t m, bool components);
+SurfaceAnalysis analyse_surface(const std::int64_t* faces, std::size_t m, bool components,
+                                int threads = 0);
+SurfaceAnalysis analyse_surface(const std::int32_t* faces, std::size_t m, bool components,
+                                int threads = 0);
 
-// The counts of SurfaceTopology (the int32 overload is in closed.hpp).
-Topology surface_topology(const std::int64_t* faces, std::size_t m);
+// The counts of SurfaceTopology (the int32 overload is in closed.hpp): the
+// pass of analyse_surface without its per-vertex and per-edge arrays.
+Topology surface_topology(const std::int64_t* faces, std::size_t m, int threads = 0);
 
 // Non-manifold edges (k, 2) (a < b, increasing) and the pinched vertices not
 // on them (ascending): pinches() of _topology.py.
@@ -57,8 +64,8 @@ struct Pinches {
   std::vector<std::int64_t> edges;     // row-major (k, 2)
   std::vector<std::int64_t> vertices;
 };
-Pinches pinches(const std::int64_t* faces, std::size_t m);
-Pinches pinches(const std::int32_t* faces, std::size_t m);
+Pinches pinches(const std::int64_t* faces, std::size_t m, int threads = 0);
+Pinches pinches(const std::int32_t* faces, std::size_t m, int threads = 0);
 Pinches pinches_of(const SurfaceAnalysis& a);
 
 }  // namespace lexfilter
