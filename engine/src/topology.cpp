@@ -285,6 +285,12 @@ struct Wants {
   bool edge_face = false;
 };
 
+// Chunks of faces for the passes over them: several per thread, so that a
+// thread the machine stalls holds up no more than a small share.
+inline std::size_t chunk_count(int threads) {
+  return threads > 1 ? 4 * std::size_t(threads) : 1;
+}
+
 // The faces of chunk c of `chunks` (contiguous, nearly equal): [lo, hi).
 inline std::size_t chunk_begin(std::size_t f, std::size_t chunks, std::size_t c) {
   return f / chunks * c + std::min(c, f % chunks);
@@ -642,7 +648,7 @@ template <class I>
 SurfaceAnalysis analyse_numbered(const I* faces, std::size_t f, std::int64_t n, const Wants& wants,
                                  int threads) {
   const std::size_t nb = std::size_t((n - 1) >> kBucketBits) + 1;
-  const std::size_t chunks = threads > 1 ? std::size_t(threads) : 1;
+  const std::size_t chunks = chunk_count(threads);
   std::vector<std::int64_t> count(chunks * nb, 0);
   std::vector<std::uint8_t> plain(chunks, 1);
   detail::for_each_index(
@@ -671,7 +677,7 @@ SurfaceAnalysis analyse(const I* faces, std::size_t f, Wants wants, Topology* to
     return {};
   }
   threads = stage_threads(threads, f);
-  const std::size_t chunks = threads > 1 ? std::size_t(threads) : 1;
+  const std::size_t chunks = chunk_count(threads);
   std::vector<std::int64_t> most(chunks, 0);  // largest vertex + 1 per chunk, -1 if negative
   detail::for_each_index(
       threads, chunks,
