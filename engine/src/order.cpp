@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <string>
 #include <utility>
 
@@ -535,9 +536,20 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     const Index j = nbrs[4 * i + k];
     return j < 0 || std::size_t(j) > i;
   };
-  std::size_t m = 0;  // < 4 t < 2**32: the codes fit 32 bits
-  for (std::size_t i = 0; i < t; ++i)
-    for (int k = 0; k < 4; ++k) m += listed(i, k);
+  // the radii pass's chunks of tetrahedra: 8 a thread, so that a thread
+  // slowed by other work holds up an eighth of the pass, not half (measured
+  // at 1M on 2 cores: 0.25-0.28 s against 0.28-0.38 s with 2 a thread)
+  const std::size_t chunks = threads > 1 && t > (std::size_t(1) << 16) ? 8 * std::size_t(threads) : 1;
+  auto chunk_begin = [&](std::size_t c) { return c * t / chunks; };
+  std::vector<std::size_t> listed_in(chunks, 0);  // counted on the threads too
+  detail::for_each_index(threads, chunks, [&](std::size_t c) {
+    std::size_t k = 0;
+    for (std::size_t i = chunk_begin(c); i < chunk_begin(c + 1); ++i)
+      for (int j = 0; j < 4; ++j) k += listed(i, j);
+    listed_in[c] = k;
+  }, 1);
+  // < 4 t < 2**32: the codes fit 32 bits
+  const std::size_t m = std::accumulate(listed_in.begin(), listed_in.end(), std::size_t{0});
   if (m == 0) return {};
   // The buckets from the R_B of every 64th tetrahedron's faces (tetrahedron
   // 0 lists all its faces): an R_B beyond their range gets the key of its
@@ -554,7 +566,6 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
   const std::size_t nb = bk.n_buckets;
 
   // the radii pass, tetrahedra in chunks
-  const std::size_t chunks = threads > 1 && t > (std::size_t(1) << 16) ? 2 * std::size_t(threads) : 1;
   BlockPool pool((m + kBlock - 1) / kBlock + chunks * nb);
   std::vector<ChunkLists> lists(chunks, ChunkLists(nb));
   // (computed a batch of tetrahedra at a time, then pushed: the arithmetic
@@ -564,8 +575,8 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
   detail::for_each_index(threads, chunks, [&](std::size_t c) {
     ChunkLists& mine = lists[c];
     OrderEntry batch[4 * kBatch];
-    const std::size_t end = (c + 1) * t / chunks;
-    for (std::size_t i0 = c * t / chunks; i0 < end; i0 += kBatch) {
+    const std::size_t end = chunk_begin(c + 1);
+    for (std::size_t i0 = chunk_begin(c); i0 < end; i0 += kBatch) {
       std::size_t n = 0;
       for (std::size_t i = i0; i < std::min(end, i0 + kBatch); ++i) {
         if (i + kAheadTets < t)
