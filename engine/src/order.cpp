@@ -536,10 +536,11 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     const Index j = nbrs[4 * i + k];
     return j < 0 || std::size_t(j) > i;
   };
-  // the radii pass's chunks of tetrahedra: 8 a thread, so that a thread
-  // slowed by other work holds up an eighth of the pass, not half (measured
-  // at 1M on 2 cores: 0.25-0.28 s against 0.28-0.38 s with 2 a thread)
-  const std::size_t chunks = threads > 1 && t > (std::size_t(1) << 16) ? 8 * std::size_t(threads) : 1;
+  // the radii pass's chunks of tetrahedra, 2 a thread. More balance better
+  // on a busy machine, but every chunk leaves a partly filled block per
+  // bucket, memory touched for the first time: at 1M on 2 cores 8 a thread
+  // gained standalone (warm memory) and not in the pipeline
+  const std::size_t chunks = threads > 1 && t > (std::size_t(1) << 16) ? 2 * std::size_t(threads) : 1;
   auto chunk_begin = [&](std::size_t c) { return c * t / chunks; };
   std::vector<std::size_t> listed_in(chunks, 0);  // counted on the threads too
   detail::for_each_index(threads, chunks, [&](std::size_t c) {
