@@ -634,7 +634,12 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
 
   // seeds (the one dispatch over the seed sources, seeds.cpp)
   result.seeds = resolve_seeds(input);
-  for (std::int32_t l : result.seeds.labels) (l > 0 ? result.inside_seeds : result.outside_seeds)++;
+  auto count_seeds = [&] {  // again after drop_seeds_at_pinches
+    result.inside_seeds = result.outside_seeds = 0;
+    for (std::int32_t l : result.seeds.labels)
+      (l > 0 ? result.inside_seeds : result.outside_seeds)++;
+  };
+  count_seeds();
   result.seed_message = result.seeds.message;
 
   // after the output, whichever way the cut went (the topology of the plain
@@ -697,7 +702,11 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
     alongside.reset();
     return faces;
   };
-  auto faces_of_a_cut = [&] { return faces_of(cut_for_faces(false), nullptr); };
+  // the faces of a new cut on the codes, and their topology
+  auto recut = [&] {
+    result.faces = faces_of(cut_for_faces(false), nullptr);
+    result.topology = surface_topology(result.faces.data(), result.faces.size() / 3, s.threads);
+  };
   auto count = [&] {  // the pinches of the cut
     return result.topology.non_manifold_edges + result.topology.non_manifold_vertices;
   };
@@ -718,17 +727,14 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
       removed += k;
       ++rounds;
       const std::int64_t before = count();
-      result.faces = faces_of_a_cut();
-      result.topology = surface_topology(result.faces.data(), result.faces.size() / 3, s.threads);
+      recut();
       counts += " -> " + std::to_string(count());
       // pinches that do not at least halve are the noise's, not the seeds'
       // (a noisy 1M sphere: thousands of them, each round a full cut)
       if (2 * count() > before) break;
     }
     if (removed == 0) return;
-    result.inside_seeds = result.outside_seeds = 0;
-    for (std::int32_t l : result.seeds.labels)
-      (l > 0 ? result.inside_seeds : result.outside_seeds)++;
+    count_seeds();
     std::string line = "; " + std::to_string(removed) +
                        " seed tetrahedra around pinches of the cut left to it (pinches " +
                        counts + ")";
@@ -758,8 +764,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   }
   if (guessed)  // the seeds first, then the cut below with the clean-ups
     s.stage("pinches", [&] {
-      result.faces = faces_of_a_cut();
-      result.topology = surface_topology(result.faces.data(), result.faces.size() / 3, s.threads);
+      recut();
       unpinch();
     });
 
