@@ -254,11 +254,21 @@ def test_unavailable_backend_has_install_hint(monkeypatch):
 # ----------------------------------------------------- canonical output
 
 
-@pytest.mark.parametrize("name", ["random", "grid12", "cospherical_integer", "duplicates"])
+def star_points(rng, n=3000):
+    # a centre in every tetrahedron: its bucket of the canonical sort (rows
+    # by smallest label, the centre is label 0) holds thousands of rows
+    v = rng.standard_normal((n, 3))
+    v *= (1 + 0.01 * rng.random((n, 1))) / np.linalg.norm(v, axis=1, keepdims=True)
+    return np.vstack([np.zeros((1, 3)), v])
+
+
+@pytest.mark.parametrize("name", ["random", "grid12", "cospherical_integer", "duplicates",
+                                  "star"])
 def test_sequential_parallel_identical(ext, name):
     rng = np.random.default_rng(5)
     points = {
         "random": lambda: rng.random((20000, 3)),
+        "star": lambda: star_points(rng),
         "grid12": lambda: grid_points(12),
         "cospherical_integer": cospherical_integer_points,
         "duplicates": lambda: np.repeat(rng.random((3000, 3)), 2, axis=0)[
@@ -275,6 +285,9 @@ def test_sequential_parallel_identical(ext, name):
     assert (np.diff(key[:, 0]) >= 0).all()
     assert np.all(np.lexsort(key.T[::-1]) == np.arange(len(key)))  # rows sorted
     assert (tets[:, 0] < tets[:, 1]).all() and (tets[:, 1] < tets[:, 2:].min(1)).all()
+    if name == "star":
+        assert (tets[:, 0] == 0).sum() > 1000
+        check_triangulation(points, seq[0], seq[1])
 
 
 def test_accepts_non_contiguous_and_integer_input(ext):

@@ -15,7 +15,9 @@
 #include <boost/iterator/transform_iterator.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <iterator>
 #include <limits>
 #include <numeric>
@@ -115,12 +117,62 @@ std::vector<Index> resolve_duplicates(DT& dt, const double* xyz, std::size_t n) 
   return rep;
 }
 
-// Export the finite cells in CGAL's iteration order, each row in canonical
-// positively oriented vertex order, neighbours as iteration indices.
+// The row of a cell: its vertex labels in ascending order, the last two
+// swapped back when the sort was an odd permutation (so the row keeps
+// CGAL's positive orientation); pos[k] is the cell's index of row[k].
+template <class Cell>
+inline void cell_row(const Cell& cell, Index row[4], int pos[4]) {
+  Index w[4];
+  for (int k = 0; k < 4; ++k) {
+    w[k] = cell->vertex(k)->info();
+    pos[k] = k;
+  }
+  // insertion sort of the 4 positions by label, counting swaps (parity)
+  int swaps = 0;
+  for (int i = 1; i < 4; ++i)
+    for (int j = i; j > 0 && w[pos[j - 1]] > w[pos[j]]; --j) {
+      std::swap(pos[j - 1], pos[j]);
+      ++swaps;
+    }
+  if (swaps & 1) std::swap(pos[2], pos[3]);
+  for (int k = 0; k < 4; ++k) row[k] = w[pos[k]];
+}
+
+// The canonical order of the rows: sorted by their sorted vertex tuple. A
+// counting sort on the first (smallest) label, then a small sort inside
+// each bucket (about t/n rows) on the other three; the tuples are distinct,
+// so the result does not depend on which thread filled a bucket in which
+// order. The export (rows_by_first_label, while the triangulation exists)
+// writes each row into its bucket; canonical_order (after the
+// triangulation is freed) sorts the buckets and renumbers the neighbours.
+//
+// Between the two, bucket v is rows [first_row[v], first_row[v + 1]) of
+// out.tetrahedra and out.neighbors, a row of out.tetrahedra reads (b, lo,
+// hi, cell | kSwapped if the row has c > d): its other three labels, c and
+// d as a sorted pair, and the cell's place in CGAL's order; out.neighbors
+// and out.located hold places in CGAL's order.
+constexpr std::uint32_t kSwapped = std::uint32_t(1) << 31;
+constexpr std::size_t kCellChunk = 4096;  // cells a task, read in CGAL's order
+
+// f(i, cell) for the finite cells in CGAL's order on the threads, from
+// every kCellChunk-th iterator (so no n-sized array of handles)
+template <class Iterator, class F>
+void for_each_cell(const std::vector<Iterator>& chunk_begin, std::size_t t, int threads,
+                   const F& f) {
+  detail::for_each_index(threads, chunk_begin.size(), [&](std::size_t c) {
+    Iterator cell = chunk_begin[c];
+    const std::size_t end = std::min(t, (c + 1) * kCellChunk);
+    for (std::size_t i = c * kCellChunk; i < end; ++i, ++cell) f(i, cell);
+  }, 1);
+}
+
 template <class DT>
-void export_cells(DT& dt, Tetrahedralization& out) {
-  // hull cells get info -1, so that a neighbour's info is its index or -1
-  // without reading its vertices; counting them spares a pass over the cells
+std::vector<std::uint32_t> rows_by_first_label(DT& dt, std::size_t n, int threads,
+                                               Tetrahedralization& out) {
+  using U = std::uint32_t;
+  using Iterator = typename DT::Finite_cells_iterator;
+  // hull cells get info -1, the others their place in CGAL's order, so that
+  // a neighbour's info is its place or -1
   std::vector<typename DT::Cell_handle> hull;
   dt.incident_cells(dt.infinite_vertex(), std::back_inserter(hull));
   for (auto cell : hull) cell->info() = -1;
@@ -128,36 +180,106 @@ void export_cells(DT& dt, Tetrahedralization& out) {
   if (t > kMaxIndex)
     throw InvalidInputError("the triangulation has " + std::to_string(t) +
                             " tetrahedra; at most 2**31 - 2 are supported");
-  Index c = 0;
-  for (auto cell = dt.finite_cells_begin(); cell != dt.finite_cells_end(); ++cell)
-    cell->info() = c++;
-  // read in random order by every stage after this one
+  std::vector<typename DT::Cell_handle>().swap(hull);
+  std::vector<Iterator> chunk_begin;
+  {
+    Index i = 0;
+    for (Iterator cell = dt.finite_cells_begin(); cell != dt.finite_cells_end(); ++cell, ++i) {
+      if (std::size_t(i) % kCellChunk == 0) chunk_begin.push_back(cell);
+      cell->info() = i;
+    }
+  }
+  // bucket sizes, and each cell's positions of its row (2 bits each)
+  LargeArray<std::uint8_t> positions(t);
+  std::vector<std::atomic<U>> fill(n + 1);
+  for_each_cell(chunk_begin, t, threads, [&](std::size_t i, const Iterator& cell) {
+    Index row[4];
+    int pos[4];
+    cell_row(cell, row, pos);
+    positions[i] = std::uint8_t(pos[0] | pos[1] << 2 | pos[2] << 4 | pos[3] << 6);
+    fill[std::size_t(row[0]) + 1].fetch_add(1, std::memory_order_relaxed);
+  });
+  std::vector<U> first_row(n + 1, 0);
+  for (std::size_t v = 0; v < n; ++v) {
+    first_row[v + 1] = first_row[v] + fill[v + 1].load(std::memory_order_relaxed);
+    fill[v].store(first_row[v], std::memory_order_relaxed);
+  }
+  // read in random order by every later stage
   resize_on_huge_pages(out.tetrahedra, 4 * t);
   resize_on_huge_pages(out.neighbors, 4 * t);
   Index* tet = out.tetrahedra.data();
   Index* nb = out.neighbors.data();
-  for (auto cell = dt.finite_cells_begin(); cell != dt.finite_cells_end();
-       ++cell, tet += 4, nb += 4) {
-    Index w[4];
-    int pos[4] = {0, 1, 2, 3};
-    for (int k = 0; k < 4; ++k) w[k] = cell->vertex(k)->info();
-    // insertion sort of the 4 positions by label, counting swaps (parity)
-    int swaps = 0;
-    for (int i = 1; i < 4; ++i)
-      for (int j = i; j > 0 && w[pos[j - 1]] > w[pos[j]]; --j) {
-        std::swap(pos[j - 1], pos[j]);
-        ++swaps;
-      }
-    // an odd permutation would flip the orientation: swap the last two back
-    if (swaps & 1) std::swap(pos[2], pos[3]);
+  for_each_cell(chunk_begin, t, threads, [&](std::size_t i, const Iterator& cell) {
+    const std::uint8_t p = positions[i];
+    Index row[4], across[4];
     for (int k = 0; k < 4; ++k) {
-      tet[k] = w[pos[k]];
-      nb[k] = cell->neighbor(pos[k])->info();
+      const int at = (p >> (2 * k)) & 3;
+      row[k] = cell->vertex(at)->info();
+      across[k] = cell->neighbor(at)->info();
     }
-  }
+    const std::size_t r = fill[std::size_t(row[0])].fetch_add(1, std::memory_order_relaxed);
+    const bool swapped = row[2] > row[3];
+    tet[4 * r] = row[1];
+    tet[4 * r + 1] = std::min(row[2], row[3]);
+    tet[4 * r + 2] = std::max(row[2], row[3]);
+    tet[4 * r + 3] = Index(U(i) | (swapped ? kSwapped : 0));
+    std::copy(across, across + 4, nb + 4 * r);
+  });
+  return first_row;
 }
 
-// The cell containing each query, as export indices (-1 beyond the hull).
+void canonical_order(Tetrahedralization& out, const std::vector<std::uint32_t>& first_row,
+                     int threads) {
+  using U = std::uint32_t;
+  const std::size_t n = first_row.size() - 1, t = out.n_tetrahedra();
+  Index* tet = out.tetrahedra.data();
+  Index* nb = out.neighbors.data();
+  LargeArray<Index> row_of(t);  // by place in CGAL's order
+  struct Entry {
+    U b, lo, hi, cell;
+    Index across[4];
+  };
+  auto less = [](const Entry& x, const Entry& y) {
+    if (x.b != y.b) return x.b < y.b;
+    if (x.lo != y.lo) return x.lo < y.lo;
+    return x.hi < y.hi;
+  };
+  detail::for_each_index(threads, n, [&](std::size_t v) {
+    const std::size_t lo = first_row[v], k = first_row[v + 1] - lo;
+    constexpr std::size_t kOnStack = 64;
+    Entry on_stack[kOnStack];
+    std::vector<Entry> on_heap;
+    Entry* e = on_stack;
+    if (k > kOnStack) {
+      on_heap.resize(k);
+      e = on_heap.data();
+    }
+    for (std::size_t j = 0; j < k; ++j) {
+      const Index* q = tet + 4 * (lo + j);
+      e[j] = {U(q[0]), U(q[1]), U(q[2]), U(q[3]), {}};
+      std::copy_n(nb + 4 * (lo + j), 4, e[j].across);
+    }
+    std::sort(e, e + k, less);
+    for (std::size_t j = 0; j < k; ++j) {
+      Index* row = tet + 4 * (lo + j);
+      const bool swapped = e[j].cell & kSwapped;
+      row[0] = Index(v);
+      row[1] = Index(e[j].b);
+      row[2] = Index(swapped ? e[j].hi : e[j].lo);
+      row[3] = Index(swapped ? e[j].lo : e[j].hi);
+      std::copy_n(e[j].across, 4, nb + 4 * (lo + j));
+      row_of[e[j].cell & ~kSwapped] = Index(lo + j);
+    }
+  }, 256);
+  detail::for_each_index(threads, 4 * t, [&](std::size_t x) {
+    if (nb[x] >= 0) nb[x] = row_of[std::size_t(nb[x])];
+  }, 1 << 16);
+  for (Index& c : out.located)
+    if (c >= 0) c = row_of[std::size_t(c)];
+}
+
+// The cell containing each query, as its info: its place in CGAL's order
+// until canonical_order renumbers it (-1 beyond the hull).
 template <class DT>
 std::vector<Index> locate_queries(const DT& dt, const DelaunayOptions& options) {
   std::vector<Index> out(options.n_queries, -1);
@@ -174,62 +296,6 @@ std::vector<Index> locate_queries(const DT& dt, const DelaunayOptions& options) 
   return out;
 }
 
-// Sort rows by their sorted vertex tuple and renumber the neighbours (and
-// the located cells). Rows are (a, b, c, d) or (a, b, d, c) with
-// a < b < c < d, so the first column is the smallest label: a counting sort
-// on it, then a small comparison sort inside each bucket (about t/n rows),
-// then the rows are gathered into new arrays one array at a time.
-void canonical_order(Tetrahedralization& out, std::size_t n, int threads) {
-  using U = std::uint32_t;
-  const std::size_t t = out.n_tetrahedra();
-  const Index* T = out.tetrahedra.data();
-  std::vector<U> start(n + 1, 0);
-  for (std::size_t r = 0; r < t; ++r) ++start[T[4 * r] + 1];
-  for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
-  struct Rest {
-    U b, c, d, row;
-  };
-  std::vector<Rest> rest(t);
-  {
-    std::vector<U> fill(start.begin(), start.end() - 1);
-    for (std::size_t r = 0; r < t; ++r) {
-      const Index* p = T + 4 * r;
-      rest[fill[p[0]]++] = {U(p[1]), U(std::min(p[2], p[3])), U(std::max(p[2], p[3])), U(r)};
-    }
-  }
-  auto less = [](const Rest& x, const Rest& y) {
-    if (x.b != y.b) return x.b < y.b;
-    if (x.c != y.c) return x.c < y.c;
-    return x.d < y.d;
-  };
-  detail::for_each_index(threads, n, [&](std::size_t v) {
-    if (start[v + 1] - start[v] > 1)
-      std::sort(rest.begin() + start[v], rest.begin() + start[v + 1], less);
-  });
-  std::vector<U>().swap(start);
-  std::vector<U> order(t), rank(t);
-  for (std::size_t r = 0; r < t; ++r) {
-    order[r] = rest[r].row;
-    rank[rest[r].row] = U(r);
-  }
-  std::vector<Rest>().swap(rest);
-
-  std::vector<Index> sorted;
-  resize_on_huge_pages(sorted, 4 * t);
-  detail::for_each_index(threads, t, [&](std::size_t r) {
-    std::copy_n(T + 4 * std::size_t(order[r]), 4, sorted.data() + 4 * r);
-  });
-  out.tetrahedra.swap(sorted);
-  const Index* N = out.neighbors.data();
-  detail::for_each_index(threads, t, [&](std::size_t r) {
-    const Index* q = N + 4 * std::size_t(order[r]);
-    for (int k = 0; k < 4; ++k) sorted[4 * r + k] = q[k] < 0 ? Index(-1) : Index(rank[q[k]]);
-  });
-  out.neighbors.swap(sorted);
-  for (Index& c : out.located)
-    if (c >= 0) c = Index(rank[c]);
-}
-
 std::string dimension_message(int dim) {
   return "points span only a " + std::to_string(dim) + "-dimensional affine subspace (" +
          (dim == 2 ? std::string("all coplanar")
@@ -242,6 +308,7 @@ Tetrahedralization build(const double* xyz, std::size_t n, const DelaunayOptions
                          int threads, LockArgs... lock) {
   Tetrahedralization out;
   out.threads_used = threads;
+  std::vector<std::uint32_t> first_row;
   {
     auto make = MakePair{xyz};
     auto first = boost::make_transform_iterator(boost::counting_iterator<Index>(0), make);
@@ -250,10 +317,10 @@ Tetrahedralization build(const double* xyz, std::size_t n, const DelaunayOptions
     dt.insert(first, last);
     if (dt.dimension() < 3) throw DegenerateInputError("`points`: " + dimension_message(dt.dimension()));
     out.vertex_of_point = resolve_duplicates(dt, xyz, n);
-    export_cells(dt, out);
+    first_row = rows_by_first_label(dt, n, threads, out);
     out.located = locate_queries(dt, options);
   }  // the triangulation is freed here, before the sort
-  canonical_order(out, n, threads);
+  canonical_order(out, first_row, threads);
   return out;
 }
 
