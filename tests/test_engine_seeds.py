@@ -78,6 +78,30 @@ def test_voids_and_members_equal_the_reference(name, backend):
     assert ratios == sorted(ratios, reverse=True)
 
 
+def _lattice(k):
+    g = np.stack(np.meshgrid(*[np.arange(k)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    return g.astype(float)
+
+
+@pytest.mark.parametrize("name", ["noisy-sphere-25k", "lattice-30"])
+def test_voids_equal_for_any_thread_count(name):
+    # big enough (300k+ triangles) for the radix sort's chunks and the
+    # union-find pass on two threads; the lattice's equal values make long
+    # runs of equal keys across the chunks
+    p = sphere(25000, sigma=0.01, seed=2) if name == "noisy-sphere-25k" else _lattice(30)
+    runs = [_engine.ClosedComplex(p, threads=k).voids(16) for k in (1, 2, 3)]
+    assert len(runs[0]) > 0
+    assert runs[0] == runs[1] == runs[2]
+    if name == "noisy-sphere-25k":
+        rec = Reconstructor(p, backend="cgal")  # the same numbering and triangulation
+        t = rec.tetrahedralization
+        ref = persistent_voids(rec.local_points, t.tetrahedra, t.neighbors, rec.dual,
+                               values=delaunay_radius_values(rec.local_points, t.tetrahedra,
+                                                             rec.dual), top=16)
+        assert [v[:4] for v in runs[1]] == \
+            [(r.tetrahedron, r.birth, r.death, r.persistence) for r in ref]
+
+
 def _brute_locate(rec, queries):
     """Tetrahedron of each query by barycentric coordinates over every tetrahedron
     (generic queries: the largest smallest coordinate); -1 beyond the hull."""

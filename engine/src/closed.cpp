@@ -342,7 +342,8 @@ const std::vector<Void>& ClosedComplex::voids(std::size_t top) {
   const std::string name = "voids_" + std::to_string(top);
   s.stage(name.c_str(), [&] {
     found = persistent_voids(s.tt.tetrahedra.data(), s.prep.local.data(), s.tt.n_tetrahedra(),
-                             s.graph(), s.tet_values, s.triangle_values, top);
+                             s.graph(), s.tet_values, s.triangle_values, top,
+                             stage_threads(s.threads, s.triangle_count()));
   });
   return s.voids.emplace(top, std::move(found)).first->second;
 }

@@ -2,24 +2,26 @@
 // triangle order, the filtration of the voids, the Morton numbering).
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
 #include "lexfilter/delaunay.hpp"
+#include "parallel.hpp"
 
 namespace lexfilter::detail {
 
-// LSD radix sort of (key, row) pairs by the key's bits from low_bit up (all
-// 64 by default; the voids sort on the top 32), 11 bits a pass; a pass whose
-// digit is the same for every key is skipped. Stable: equal keys (in those
-// bits) keep their row order.
-inline void radix_sort(std::vector<std::uint64_t>& key, std::vector<Index>& row, int low_bit = 0) {
-  constexpr int kBits = 11;
-  constexpr std::size_t kBuckets = std::size_t(1) << kBits;
+namespace radix_detail {
+
+constexpr int kBits = 11;
+constexpr std::size_t kBuckets = std::size_t(1) << kBits;
+
+// one thread: every pass's counts from one scan of the keys
+inline void sort_sequential(std::vector<std::uint64_t>& key, std::vector<Index>& row,
+                            int low_bit) {
   const int passes = (64 - low_bit + kBits - 1) / kBits;
   const std::size_t m = key.size();
-  if (m == 0) return;
   auto digit = [low_bit](std::uint64_t k, int p) {
     return std::size_t((k >> (low_bit + p * kBits)) & (kBuckets - 1));
   };
@@ -42,6 +44,66 @@ inline void radix_sort(std::vector<std::uint64_t>& key, std::vector<Index>& row,
       key2[at] = key[i];
       row2[at] = row[i];
     }
+    key.swap(key2);
+    row.swap(row2);
+  }
+}
+
+}  // namespace radix_detail
+
+// LSD radix sort of (key, row) pairs by the key's bits from low_bit up (all
+// 64 by default; the voids sort on the top 32), 11 bits a pass; a pass whose
+// digit is the same for every key is skipped. Stable: equal keys (in those
+// bits) keep their row order. threads > 1: each pass counts and scatters
+// contiguous chunks on the threads, each chunk's keys going after those of
+// the chunks before it in every bucket: the order of the sequential sort.
+inline void radix_sort(std::vector<std::uint64_t>& key, std::vector<Index>& row, int low_bit = 0,
+                       int threads = 1) {
+  using radix_detail::kBits;
+  using radix_detail::kBuckets;
+  const int passes = (64 - low_bit + kBits - 1) / kBits;
+  const std::size_t m = key.size();
+  if (m == 0) return;
+  auto digit = [low_bit](std::uint64_t k, int p) {
+    return std::size_t((k >> (low_bit + p * kBits)) & (kBuckets - 1));
+  };
+  // chunks of at least 1 << 16 keys, so small sorts stay on one thread
+  const std::size_t chunks =
+      threads > 1 ? std::max<std::size_t>(1, std::min<std::size_t>(4 * std::size_t(threads), m >> 16))
+                  : 1;
+  if (chunks == 1) return radix_detail::sort_sequential(key, row, low_bit);
+  auto chunk_begin = [&](std::size_t c) { return c * m / chunks; };
+  std::vector<std::size_t> count(chunks * kBuckets);
+  std::vector<std::uint64_t> key2(m);
+  std::vector<Index> row2(m);
+  for (int p = 0; p < passes; ++p) {
+    std::fill(count.begin(), count.end(), 0);
+    for_each_index(threads, chunks, [&](std::size_t c) {
+      std::size_t* h = count.data() + c * kBuckets;
+      for (std::size_t i = chunk_begin(c); i < chunk_begin(c + 1); ++i) ++h[digit(key[i], p)];
+    }, 1);
+    // bucket-major, chunk-minor offsets
+    std::size_t sum = 0;
+    bool one_digit = false;
+    for (std::size_t b = 0; b < kBuckets; ++b) {
+      std::size_t in_bucket = 0;
+      for (std::size_t c = 0; c < chunks; ++c) {
+        const std::size_t k = count[c * kBuckets + b];
+        count[c * kBuckets + b] = sum;
+        sum += k;
+        in_bucket += k;
+      }
+      one_digit = one_digit || in_bucket == m;
+    }
+    if (one_digit) continue;
+    for_each_index(threads, chunks, [&](std::size_t c) {
+      std::size_t* at = count.data() + c * kBuckets;
+      for (std::size_t i = chunk_begin(c); i < chunk_begin(c + 1); ++i) {
+        const std::size_t to = at[digit(key[i], p)]++;
+        key2[to] = key[i];
+        row2[to] = row[i];
+      }
+    }, 1);
     key.swap(key2);
     row.swap(row2);
   }

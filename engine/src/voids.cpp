@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "parallel.hpp"
+#include "pipelined_pass.hpp"
 #include "radix_sort.hpp"
 
 namespace lexfilter {
@@ -114,6 +115,36 @@ inline Index find(std::vector<Index>& parent, Index x) {
   return x;
 }
 
+// The triangles in value order, visited from the largest (the end of
+// `order`): pipelined_pass.hpp's edge source, so that the rows, values and
+// parents of the triangles ahead are loaded while one is linked
+struct ValueOrderEdges {
+  const Index* order;
+  const Index* dual_edges;
+  const double* values;
+  std::uint64_t edge_at(std::int64_t p) const { return std::uint64_t(order[p]); }
+  void prefetch_row(std::uint64_t e) const {
+    __builtin_prefetch(dual_edges + 2 * e);
+    __builtin_prefetch(values + e);
+  }
+  void ends(std::uint64_t e, std::int32_t& u, std::int32_t& v) const {
+    u = dual_edges[2 * e];
+    v = dual_edges[2 * e + 1];
+  }
+};
+
+// the forest and the births its links read, for the pass's prefetches
+struct ElderForest {
+  const Index* parent;
+  const double* birth;
+  void prefetch(std::int32_t x) const { __builtin_prefetch(parent + x); }
+  void prefetch_parent(std::int32_t x) const {
+    const Index up = parent[x];
+    __builtin_prefetch(parent + up);
+    __builtin_prefetch(birth + up);
+  }
+};
+
 
 }  // namespace
 
@@ -148,7 +179,8 @@ void delaunay_radius_values(const double* p, const Index* tets, std::size_t t,
 
 std::vector<Void> persistent_voids(const Index* tets, const double* p, std::size_t t,
                                    const DualGraph& dual, const std::vector<double>& tv,
-                                   const std::vector<double>& fv, std::size_t top) {
+                                   const std::vector<double>& fv, std::size_t top,
+                                   int threads) {
   const std::size_t n = t + 1, f = dual.n_triangles();
   const Index infinite = Index(t);
   std::vector<double> birth(n);
@@ -167,36 +199,45 @@ std::vector<Void> persistent_voids(const Index* tets, const double* p, std::size
   // in the order of the full bits, stably: the order of a 64-bit sort
   std::vector<std::uint64_t> key(f);
   std::vector<Index> order(f);
-  for (std::size_t e = 0; e < f; ++e) {
+  detail::for_each_index(threads, f, [&](std::size_t e) {
     const double v = fv[e] == 0.0 ? 0.0 : fv[e];
     std::memcpy(&key[e], &v, sizeof v);
     order[e] = Index(e);
-  }
-  detail::radix_sort(key, order, 32);  // top 32 bits: runs of equal ones ordered below
-  for (std::size_t i = 0; i < f;) {
-    std::size_t j = i + 1;
-    while (j < f && (key[j] >> 32) == (key[i] >> 32)) ++j;
-    if (j - i > 32) {  // a long run (equal values, e.g. of a lattice)
-      std::vector<std::pair<std::uint64_t, Index>> run(j - i);
-      for (std::size_t a = i; a < j; ++a) run[a - i] = {key[a], order[a]};
-      std::stable_sort(run.begin(), run.end(),
-                       [](const auto& x, const auto& y) { return x.first < y.first; });
-      for (std::size_t a = i; a < j; ++a) std::tie(key[a], order[a]) = run[a - i];
-    } else {  // insertion sort, stable
-      for (std::size_t a = i + 1; a < j; ++a) {
-        const std::uint64_t k = key[a];
-        const Index e = order[a];
-        std::size_t b = a;
-        for (; b > i && key[b - 1] > k; --b) {
-          key[b] = key[b - 1];
-          order[b] = order[b - 1];
+  }, 1 << 16);
+  detail::radix_sort(key, order, 32, threads);  // top 32 bits: runs of equal ones ordered below
+  // the runs, in chunks that start where a run starts
+  const std::size_t chunks = threads > 1 && f > (std::size_t(1) << 16) ? 4 * std::size_t(threads) : 1;
+  auto run_start_from = [&](std::size_t i) {
+    while (i > 0 && i < f && (key[i] >> 32) == (key[i - 1] >> 32)) ++i;
+    return std::min(i, f);
+  };
+  detail::for_each_index(threads, chunks, [&](std::size_t c) {
+    const std::size_t end = run_start_from((c + 1) * f / chunks);
+    for (std::size_t i = run_start_from(c * f / chunks); i < end;) {
+      std::size_t j = i + 1;
+      while (j < f && (key[j] >> 32) == (key[i] >> 32)) ++j;
+      if (j - i > 32) {  // a long run (equal values, e.g. of a lattice)
+        std::vector<std::pair<std::uint64_t, Index>> run(j - i);
+        for (std::size_t a = i; a < j; ++a) run[a - i] = {key[a], order[a]};
+        std::stable_sort(run.begin(), run.end(),
+                         [](const auto& x, const auto& y) { return x.first < y.first; });
+        for (std::size_t a = i; a < j; ++a) std::tie(key[a], order[a]) = run[a - i];
+      } else {  // insertion sort, stable
+        for (std::size_t a = i + 1; a < j; ++a) {
+          const std::uint64_t k = key[a];
+          const Index e = order[a];
+          std::size_t b = a;
+          for (; b > i && key[b - 1] > k; --b) {
+            key[b] = key[b - 1];
+            order[b] = order[b - 1];
+          }
+          key[b] = k;
+          order[b] = e;
         }
-        key[b] = k;
-        order[b] = e;
       }
+      i = j;
     }
-    i = j;
-  }
+  }, 1);
   std::vector<std::uint64_t>().swap(key);
 
   std::vector<Index> parent(n);
@@ -242,12 +283,16 @@ std::vector<Void> persistent_voids(const Index* tets, const double* p, std::size
     }
   };
   for (Index x : pre) link(find(parent, x), find(parent, infinite), -1);
-  for (std::size_t i = f; i-- > 0;) {
-    const Index e = order[i];
-    const Index ru = find(parent, dual.dual_edges[2 * std::size_t(e)]);
-    const Index rv = find(parent, dual.dual_edges[2 * std::size_t(e) + 1]);
-    if (ru != rv) link(ru, rv, e);
-  }
+  const ValueOrderEdges edges{order.data(), dual.dual_edges.data(), fv.data()};
+  ElderForest forest{parent.data(), birth.data()};
+  auto step = [&](const detail::Slot& s) {
+    const Index ru = find(parent, s.u), rv = find(parent, s.v);
+    if (ru != rv) link(ru, rv, Index(s.e));
+  };
+  if (threads >= 2)
+    detail::two_thread_pass(edges, std::int64_t(f), forest, [](std::uint64_t) {}, step);
+  else
+    detail::pipelined_pass(edges, std::int64_t(f), forest, step);
   std::sort_heap(deaths.begin(), deaths.end(), better);
   return deaths;
 }
