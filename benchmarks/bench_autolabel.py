@@ -1,8 +1,15 @@
 """Speed of the engine's inside/outside labelling (issue 19) against the Delaunay stage.
 
-Not a test. One run, one process: the engine's CGAL Delaunay of a noisy sphere
-(``_engine.delaunay_3d``) and then ``_engine.auto_label`` on its tetrahedra,
-both timed on the same machine state; prints the ratio (target <= 0.3 at 1M).
+Not a test. One process, two measurements of a noisy sphere, each a ratio of
+two times taken on the same machine state (target <= 0.3 at 1M):
+
+- standalone: ``_engine.delaunay_3d`` on the points as given (random order),
+  then ``_engine.auto_label`` on its tetrahedra;
+- in the closed pipeline (what ``seeds="auto"`` runs): ``ClosedComplex``
+  numbers the points along the Morton curve before its Delaunay, and
+  ``reconstruct(seeds="labelling")`` times its "labelling" stage
+  (``auto_label`` on that numbering: neighbouring tetrahedra share cache
+  lines, so it runs faster than standalone).
 
 Usage::
 
@@ -44,6 +51,13 @@ def main(argv=None):
     print(f"seeds {r['inside_seeds']} inside / {r['outside_seeds']} outside, {r['uncertain']} "
           f"uncertain, {r['conflicts']} conflicts, vote {r['clusters_voted']} clusters in "
           f"{r['vote_iterations']} iterations; load average {os.getloadavg()}")
+    del tets, nbrs, r
+    c = _engine.ClosedComplex(p, threads=args.threads)
+    c.reconstruct(seeds="labelling")
+    st = dict(c.stage_timings())
+    print(f"in the closed pipeline: delaunay stage {st['delaunay']:.2f} s; labelling stage "
+          f"{st['labelling']:.2f} s; ratio {st['labelling'] / st['delaunay']:.2f}; "
+          f"load average {os.getloadavg()}")
 
 
 if __name__ == "__main__":
