@@ -68,9 +68,8 @@ inline void radix_sort(std::vector<std::uint64_t>& key, std::vector<Index>& row,
     return std::size_t((k >> (low_bit + p * kBits)) & (kBuckets - 1));
   };
   // chunks of at least 1 << 16 keys, so small sorts stay on one thread
-  const std::size_t chunks =
-      threads > 1 ? std::max<std::size_t>(1, std::min<std::size_t>(4 * std::size_t(threads), m >> 16))
-                  : 1;
+  const std::size_t most = threads > 1 ? 4 * std::size_t(threads) : 1;
+  const std::size_t chunks = std::max<std::size_t>(1, std::min(most, m >> 16));
   if (chunks == 1) return radix_detail::sort_sequential(key, row, low_bit);
   auto chunk_begin = [&](std::size_t c) { return c * m / chunks; };
   std::vector<std::size_t> count(chunks * kBuckets);

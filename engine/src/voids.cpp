@@ -206,7 +206,8 @@ std::vector<Void> persistent_voids(const Index* tets, const double* p, std::size
   }, 1 << 16);
   detail::radix_sort(key, order, 32, threads);  // top 32 bits: runs of equal ones ordered below
   // the runs, in chunks that start where a run starts
-  const std::size_t chunks = threads > 1 && f > (std::size_t(1) << 16) ? 4 * std::size_t(threads) : 1;
+  const bool split = threads > 1 && f > (std::size_t(1) << 16);
+  const std::size_t chunks = split ? 4 * std::size_t(threads) : 1;
   auto run_start_from = [&](std::size_t i) {
     while (i > 0 && i < f && (key[i] >> 32) == (key[i - 1] >> 32)) ++i;
     return std::min(i, f);

@@ -45,8 +45,9 @@ struct Void {
 // Complexity: one stable radix sort of the f triangle values (on their top
 // 32 bits, then the short runs of equal top bits by the full value) and one
 // union-find pass, O(f α(t)); O(d log top) over the d deaths (a heap of the
-// top ones). threads >= 2: the pass's random reads of the triangles' rows
-// on a second thread (pipelined_pass.hpp); the same result.
+// top ones). threads >= 2: the keys, the sort and its runs on the threads,
+// the pass's random reads of the triangles' rows on a second thread
+// (pipelined_pass.hpp); the same result.
 std::vector<Void> persistent_voids(const Index* tetrahedra, const double* points,
                                    std::size_t n_tets, const DualGraph& dual,
                                    const std::vector<double>& tet_values,
