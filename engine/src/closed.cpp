@@ -30,6 +30,7 @@
 #include "lexfilter/order.hpp"
 #include "lexfilter/threads.hpp"
 #include "lexfilter/topology.hpp"
+#include "parallel.hpp"
 
 namespace lexfilter {
 
@@ -60,33 +61,48 @@ inline void smallest_first(Index f[3]) {
 // infinite vertex kept, and the cut is rerun on the rest. The result stays
 // the lexicographic optimum of the seeds that remain (make_manifold instead
 // relabels tetrahedra after the cut). Returns how many seeds were removed.
-std::size_t drop_seeds_at_pinches(const Pinches& p, const Index* tets,
-                                  const VertexTetrahedra& around,
+//
+// The tetrahedra around the pinches come from one pass over all of them
+// with the pinches' vertices marked (a few thousand of a million): no star
+// lists of every vertex.
+std::size_t drop_seeds_at_pinches(const Pinches& p, const Index* tets, std::size_t t,
                                   const std::vector<Index>& internal_ids, Index infinite,
-                                  SeedReport& seeds) {
-  std::vector<Index> near;
-  auto star = [&](Index v) {
-    return std::make_pair(around.tets.begin() + around.indptr[std::size_t(v)],
-                          around.tets.begin() + around.indptr[std::size_t(v) + 1]);
-  };
+                                  SeedReport& seeds, int threads) {
+  constexpr std::uint8_t kPinched = 1, kEdgeEnd = 2;
+  std::vector<std::uint8_t> mark(internal_ids.size(), 0);
+  std::vector<std::pair<Index, Index>> edges;  // (smaller, larger) internal vertex
   for (std::size_t e = 0; 2 * e < p.edges.size(); ++e) {
     const Index a = internal_ids[std::size_t(p.edges[2 * e])];
     const Index b = internal_ids[std::size_t(p.edges[2 * e + 1])];
-    const auto [first, last] = star(a);
-    for (auto it = first; it != last; ++it) {
-      const Index* q = tets + 4 * std::size_t(*it);
-      if (q[0] == b || q[1] == b || q[2] == b || q[3] == b) near.push_back(*it);
+    edges.emplace_back(std::min(a, b), std::max(a, b));
+    mark[std::size_t(a)] |= kEdgeEnd;
+    mark[std::size_t(b)] |= kEdgeEnd;
+  }
+  std::sort(edges.begin(), edges.end());
+  for (const std::int64_t row : p.vertices)
+    mark[std::size_t(internal_ids[std::size_t(row)])] |= kPinched;
+  std::vector<std::uint8_t> near(t, 0);
+  detail::for_each_index(threads, t, [&](std::size_t i) {
+    const Index* q = tets + 4 * i;
+    const std::uint8_t m[4] = {mark[std::size_t(q[0])], mark[std::size_t(q[1])],
+                               mark[std::size_t(q[2])], mark[std::size_t(q[3])]};
+    if ((m[0] | m[1] | m[2] | m[3]) & kPinched) {  // in a pinched vertex's star
+      near[i] = 1;
+      return;
     }
-  }
-  for (const std::int64_t row : p.vertices) {
-    const auto [first, last] = star(internal_ids[std::size_t(row)]);
-    near.insert(near.end(), first, last);
-  }
-  std::sort(near.begin(), near.end());
+    for (int x = 0; x < 4; ++x)  // holding both ends of a pinched edge
+      for (int y = x + 1; y < 4; ++y)
+        if ((m[x] & m[y] & kEdgeEnd) &&
+            std::binary_search(edges.begin(), edges.end(),
+                               std::make_pair(std::min(q[x], q[y]), std::max(q[x], q[y])))) {
+          near[i] = 1;
+          return;
+        }
+  }, 1 << 14);
   std::size_t kept = 0;
   for (std::size_t i = 0; i < seeds.tetrahedra.size(); ++i) {
     const Index x = seeds.tetrahedra[i];
-    if (x != infinite && std::binary_search(near.begin(), near.end(), x)) continue;
+    if (x != infinite && near[std::size_t(x)]) continue;
     seeds.tetrahedra[kept] = x;
     seeds.labels[kept++] = seeds.labels[i];
   }
@@ -715,15 +731,15 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   // drop_seeds_at_pinches until the cut of result.faces (its topology known)
   // no longer pinches near a seed
   auto unpinch = [&] {
-    const VertexTetrahedra around = vertex_tetrahedra(s.tt.tetrahedra.data(), t, n);
     std::size_t removed = 0;
     int rounds = 0;
     std::vector<std::int32_t>().swap(local_faces);  // result.faces changes below
     std::string counts = std::to_string(count());  // the pinches after each round
     while (pinched() && rounds < kMaxPinchRounds) {
       const Pinches p = pinches(result.faces.data(), result.faces.size() / 3, s.threads);
-      const std::size_t k = drop_seeds_at_pinches(p, s.tt.tetrahedra.data(), around,
-                                                  s.prep.internal_ids, s.infinite(), result.seeds);
+      const std::size_t k = drop_seeds_at_pinches(p, s.tt.tetrahedra.data(), t, s.prep.internal_ids,
+                                                  s.infinite(), result.seeds,
+                                                  stage_threads(s.threads, t));
       if (k == 0) break;  // the cut pinches away from every seed
       removed += k;
       ++rounds;
