@@ -17,14 +17,18 @@ namespace radix_detail {
 constexpr int kBits = 11;
 constexpr std::size_t kBuckets = std::size_t(1) << kBits;
 
+// passes over the key's bits from low_bit up, and the digit of pass p
+inline int passes_from(int low_bit) { return (64 - low_bit + kBits - 1) / kBits; }
+inline std::size_t digit(std::uint64_t key, int low_bit, int p) {
+  return std::size_t((key >> (low_bit + p * kBits)) & (kBuckets - 1));
+}
+
 // one thread: every pass's counts from one scan of the keys
 inline void sort_sequential(std::vector<std::uint64_t>& key, std::vector<Index>& row,
                             int low_bit) {
-  const int passes = (64 - low_bit + kBits - 1) / kBits;
+  const int passes = passes_from(low_bit);
   const std::size_t m = key.size();
-  auto digit = [low_bit](std::uint64_t k, int p) {
-    return std::size_t((k >> (low_bit + p * kBits)) & (kBuckets - 1));
-  };
+  auto digit = [low_bit](std::uint64_t k, int p) { return radix_detail::digit(k, low_bit, p); };
   std::vector<std::size_t> count(std::size_t(passes) * kBuckets, 0);
   for (std::size_t i = 0; i < m; ++i)
     for (int p = 0; p < passes; ++p) ++count[std::size_t(p) * kBuckets + digit(key[i], p)];
@@ -59,14 +63,11 @@ inline void sort_sequential(std::vector<std::uint64_t>& key, std::vector<Index>&
 // the chunks before it in every bucket: the order of the sequential sort.
 inline void radix_sort(std::vector<std::uint64_t>& key, std::vector<Index>& row, int low_bit = 0,
                        int threads = 1) {
-  using radix_detail::kBits;
   using radix_detail::kBuckets;
-  const int passes = (64 - low_bit + kBits - 1) / kBits;
+  const int passes = radix_detail::passes_from(low_bit);
   const std::size_t m = key.size();
   if (m == 0) return;
-  auto digit = [low_bit](std::uint64_t k, int p) {
-    return std::size_t((k >> (low_bit + p * kBits)) & (kBuckets - 1));
-  };
+  auto digit = [low_bit](std::uint64_t k, int p) { return radix_detail::digit(k, low_bit, p); };
   // chunks of at least 1 << 16 keys, so small sorts stay on one thread
   const std::size_t most = threads > 1 ? 4 * std::size_t(threads) : 1;
   const std::size_t chunks = std::max<std::size_t>(1, std::min(most, m >> 16));
