@@ -17,6 +17,20 @@ namespace {
 
 constexpr const char* kNotBall = " (is the complex a 3-ball, and the input a cycle?)";
 
+// A co-tree of the whole complex whose boundary map is not injective holds a
+// 2-cycle that bounds no set of tetrahedra (H2 != 0, as around a cavity).
+// Then the chains with a given boundary are Γ0 + ∂(tetrahedra) + that cycle,
+// and the dual-graph search sees only the first coset: refused, not a
+// silently non-minimal filling.
+[[noreturn]] void throw_two_cycle(std::size_t n_triangles) {
+  throw InvalidInputError(
+      "the complex is not a 3-ball: " + std::to_string(n_triangles) +
+      " of its triangles form a closed surface that bounds no set of its tetrahedra (a "
+      "cavity), so the lexicographic minimum over all fillings is not a co-tree filling; "
+      "the co-tree filling needs a triangulated 3-ball (a Delaunay triangulation is one), "
+      "the matrix route (lexicographic_minimal_filling) takes any complex");
+}
+
 inline void sort3(std::int32_t& a, std::int32_t& b, std::int32_t& c) {
   if (a > b) std::swap(a, b);
   if (b > c) std::swap(b, c);
@@ -158,8 +172,10 @@ void xor_into(std::vector<std::int32_t>& acc, const std::int32_t* b, std::size_t
 // edges by increasing id, columns = the core triangles by increasing index;
 // V tracked), then Alg 4 on the cycle. The same steps, in the same order, as
 // lexfilter.core's reduce_boundary_matrix + find_chain_with_boundary.
+// whole: the rows are a co-tree of the whole complex, where a column that
+// reduces to zero (a 2-cycle among them) means the complex is no 3-ball.
 void fill_core(const std::int32_t* eid, std::size_t f, const std::uint8_t* alive,
-               const std::uint8_t* cyc, std::int64_t n_edges, std::uint8_t* chain) {
+               const std::uint8_t* cyc, std::int64_t n_edges, bool whole, std::uint8_t* chain) {
   std::vector<std::int32_t> core;
   for (std::size_t t = 0; t < f; ++t)
     if (alive[t]) core.push_back(static_cast<std::int32_t>(t));
@@ -202,6 +218,7 @@ void fill_core(const std::int32_t* eid, std::size_t f, const std::uint8_t* alive
     r_ptr[j + 1] = static_cast<std::int64_t>(r_buf.size());
     v_ptr[j + 1] = static_cast<std::int64_t>(v_buf.size());
     if (!ra.empty()) pivot_of_row[ra.back()] = static_cast<std::int32_t>(j);
+    else if (whole) throw_two_cycle(va.size());  // va: the columns of the 2-cycle
   }
   // Alg 4: sweep the cycle from the top row down
   std::vector<std::uint8_t> mask(static_cast<std::size_t>(n_rows), 0);
@@ -227,12 +244,16 @@ void fill_core(const std::int32_t* eid, std::size_t f, const std::uint8_t* alive
 // row t), from edge ids, peeling and, when peeling stalls, the exact finish:
 // chain_n[t] = 1 iff row t is in Γ (k entries, zeroed by the caller). The
 // complex's f triangles (`all_vertices`) serve the error messages only.
+// whole: the rows are the co-tree of a spanning tree of the whole complex's
+// dual graph (a 2-cycle among them is refused, fill_core). Peeling never
+// removes a triangle of a 2-cycle (each of its edges has two of them), so
+// such a cycle always reaches the exact finish.
 // Fills info's n_cotree, n_edges, n_peeled, n_core, fallback.
 template <class RowVertices, class AllVertices>
 void fill_cotree(const RowVertices& row_vertices, std::size_t k,
                  const AllVertices& all_vertices, std::size_t f, std::int64_t n_points,
-                 View<std::int64_t> cycle_edges, std::int64_t max_peel_steps, CotreeInfo& info,
-                 std::uint8_t* chain_n) {
+                 View<std::int64_t> cycle_edges, std::int64_t max_peel_steps, bool whole,
+                 CotreeInfo& info, std::uint8_t* chain_n) {
   info.n_cotree = static_cast<std::int64_t>(k);
   const std::size_t r = cycle_edges.size / 2;
   LargeArray<std::int32_t> eid(3 * k);
@@ -276,7 +297,7 @@ void fill_cotree(const RowVertices& row_vertices, std::size_t k,
   info.n_core = info.n_cotree - info.n_peeled;
   info.fallback = info.n_core > 0;
   if (info.fallback) {
-    fill_core(eid.data(), k, alive.data(), cyc.data(), info.n_edges, chain_n);
+    fill_core(eid.data(), k, alive.data(), cyc.data(), info.n_edges, whole, chain_n);
   } else {
     std::int64_t left = 0;
     for (std::int64_t e = 0; e < info.n_edges; ++e) left += cyc[e];
@@ -341,7 +362,7 @@ CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> tri
     };
     LargeArray<std::uint8_t> chain_n(rows.size(), 0);
     fill_cotree(row_vertices, rows.size(), all_vertices, f, n_points, cycle_edges,
-                max_peel_steps, info, chain_n.data());
+                max_peel_steps, true, info, chain_n.data());
     for (std::size_t t = 0; t < rows.size(); ++t)
       if (chain_n[t]) chain[rows[t]] = 1;
   }
@@ -638,10 +659,10 @@ CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const I
       try {
         if (last)
           fill_cotree(row_vertices, rows.size(), all_vertices, order.size,
-                      std::int64_t(n_points), cycle_edges, -1, info, chain.data());
+                      std::int64_t(n_points), cycle_edges, -1, true, info, chain.data());
         else
           fill_cotree(row_vertices, rows.size(), row_vertices, rows.size(),
-                      std::int64_t(n_points), cycle_edges, -1, info, chain.data());
+                      std::int64_t(n_points), cycle_edges, -1, false, info, chain.data());
       } catch (const NotACycleError&) {
         if (last) throw;
         next_try = 2 * region.size();

@@ -20,6 +20,7 @@
 #include "lexfilter/order.hpp"
 #include "lexfilter/spatial.hpp"
 #include "lexfilter/threads.hpp"
+#include "lexfilter/union_find.hpp"
 #include "open_boundary.hpp"
 #include "parallel.hpp"
 
@@ -191,6 +192,61 @@ void check_symmetric(const Index* nbrs, std::size_t t) {
     }
 }
 
+// The faces across the hull (neighbour -1) of a triangulation given by the
+// caller form one closed surface, each of its edges on exactly two of them.
+// For tetrahedra filling a region of space that means no cavity (by
+// Alexander duality a 2-cycle bounding no tetrahedra is a bounded component
+// of the complement, whose boundary would be a second surface). The
+// co-tree filling needs that (cotree.hpp); a Delaunay triangulation, whose
+// hull is a sphere, always passes. O(h log h) for h hull faces.
+void check_one_boundary_surface(const Index* tets, const Index* nbrs, std::size_t t,
+                                std::size_t n) {
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> edges;  // (edge, hull face)
+  std::uint32_t h = 0;
+  for (std::size_t i = 0; i < t; ++i)
+    for (int k = 0; k < 4; ++k) {
+      if (nbrs[4 * i + k] >= 0) continue;
+      Index v[3];
+      for (int a = 0, j = 0; a < 4; ++a)
+        if (a != k) v[j++] = tets[4 * i + a];
+      for (int a = 0; a < 3; ++a) {
+        const std::uint64_t x = std::uint64_t(std::min(v[a], v[(a + 1) % 3]));
+        const std::uint64_t y = std::uint64_t(std::max(v[a], v[(a + 1) % 3]));
+        edges.emplace_back(x * n + y, h);
+      }
+      ++h;
+    }
+  const std::string what = "the complex given by `tetrahedra` is not a 3-ball: ";
+  const std::string need = "; the open patch's co-tree filling needs a triangulated 3-ball, "
+                           "as a Delaunay triangulation is";
+  if (h == 0)
+    throw InvalidInputError(what + "no face lies on its boundary (`neighbors` has no -1)" + need);
+  std::sort(edges.begin(), edges.end());
+  PackedDisjointSets surfaces(h);
+  std::size_t n_surfaces = h;
+  for (std::size_t e = 0; e < edges.size();) {
+    std::size_t end = e + 1;
+    while (end < edges.size() && edges[end].first == edges[e].first) ++end;
+    if (end - e != 2) {
+      const std::uint64_t key = edges[e].first;
+      throw InvalidInputError(what + "its boundary edge (" + std::to_string(key / n) + ", " +
+                              std::to_string(key % n) + ") lies on " + std::to_string(end - e) +
+                              " boundary faces, not 2" + need);
+    }
+    const std::int32_t a = surfaces.find(std::int32_t(edges[e].second));
+    const std::int32_t b = surfaces.find(std::int32_t(edges[e + 1].second));
+    if (a != b) {
+      surfaces.link(a, b, -1);
+      --n_surfaces;
+    }
+    e = end;
+  }
+  if (n_surfaces != 1)
+    throw InvalidInputError(what + "its boundary is " + std::to_string(n_surfaces) +
+                            " separate closed surfaces (a cavity inside), so a filling is "
+                            "not unique up to tetrahedra" + need);
+}
+
 // `order` is a permutation of the codes the tetrahedra list (each face once,
 // by the tetrahedron of smaller index: dual_graph's rows).
 void check_face_order(const std::vector<FaceCode>& order, const Index* nbrs, std::size_t t) {
@@ -340,7 +396,10 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     tri_storage.swap(c.triangles);
     tri = tri_storage.data();
   } else {
-    if (input.tetrahedra != nullptr) check_symmetric(tt.neighbors.data(), t);
+    if (input.tetrahedra != nullptr) {
+      check_symmetric(tt.neighbors.data(), t);
+      check_one_boundary_surface(tt.tetrahedra.data(), tt.neighbors.data(), t, n);
+    }
     const Index* tets = tt.tetrahedra.data();
     const Index* nbrs = tt.neighbors.data();
     // the triangle order as face codes (no triangle or dual-edge arrays: the

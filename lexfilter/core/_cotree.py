@@ -163,7 +163,10 @@ def cotree_filling(n_dual_vertices, dual_edges, triangles, order, cycle_edges, *
     InvalidInputError
         Bad shapes or dtypes, out-of-range indices, a triangle with a
         repeated vertex, ``order`` not a permutation, a cycle edge that is a
-        loop or is listed twice.
+        loop or is listed twice; a complex with a cavity (a closed surface
+        of its triangles that bounds no set of its tetrahedra: the fillings
+        are then not all co-tree fillings, use
+        :func:`lexicographic_minimal_filling`).
     NotACycleError
         Some vertex of the cycle has odd degree, or (for a complex that is
         not a 3-ball) the cycle does not bound.

@@ -48,8 +48,10 @@ struct OpenInput {
   // Optional: a Delaunay tetrahedralisation of the points computed elsewhere
   // (another backend, or one kept for many reconstructions), in the input
   // numbering: (t, 4) vertex rows and (t, 4) neighbours, -1 across the hull
-  // (delaunay.hpp's layout; rows need not be oriented). Trusted, not checked
-  // beyond index ranges. When null, the engine triangulates (CGAL).
+  // (delaunay.hpp's layout; rows need not be oriented). Trusted to be
+  // Delaunay; checked: index ranges, symmetric neighbours, and (for the
+  // filling) one closed hull surface, each hull edge on two hull faces (no
+  // cavity: InvalidInputError). When null, the engine triangulates (CGAL).
   const std::int32_t* tetrahedra = nullptr;
   const std::int32_t* neighbors = nullptr;
   std::size_t n_tetrahedra = 0;
