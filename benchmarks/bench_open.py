@@ -10,19 +10,26 @@ runs in a fresh child process, one after the other in the same run:
 - ``open/qhull``, ``open/cgal``: ``lexfilter.reconstruct_open`` (Delaunay
   complex, co-tree filling), everything included;
 - ``open/cech``: the paper's Čech variant (Alg. 4 + 3 on the Čech complex),
-  at a small size only: it is the matrix route.
+  at a small size only: it is the matrix route;
+- ``open/again`` (with ``--again``): ``Reconstructor.open`` twice on one cloud,
+  boundaries of every 4th rim vertex (routed segments, as a sparse polyline of
+  picked points gives), the second patch timed alone: what each further patch
+  costs on the kept triangulation (its tetrahedra handed back and checked, its
+  triangle order reused).
 
 With ``--repeat N`` (default 2) the jobs run N times, interleaved, and the
 fastest run of each is used; every time is printed.
 
 Printed ratios: open/qhull time / qhull time (issue 4 target <= 1.35); open/cgal
-(the engine's open pipeline) time / the engine's Delaunay alone (issue 17 target <= 1.2).
+(the engine's open pipeline) time / the engine's Delaunay alone (issue 17 target <= 1.2);
+with --again, a further patch / the first one on the same Reconstructor.
 
 Usage::
 
     python benchmarks/bench_open.py                  # 200k and 1M, Čech at 3k
     python benchmarks/bench_open.py --sizes 20000 --cech-size 2000
     python benchmarks/bench_open.py --sizes 1000000 --repeat 1 --skip-qhull --cech-size 0
+    python benchmarks/bench_open.py --sizes 1000000 --repeat 1 --skip-qhull --cech-size 0 --again
 """
 
 import argparse
@@ -82,6 +89,22 @@ def job_open(points, backend, complex="delaunay", radius=None):
             "nonmanifold_edges": r.topology.nonmanifold_edges, "stages": r.info.timings}
 
 
+def job_open_again(points):
+    import lexfilter
+
+    rec = lexfilter.Reconstructor(points, backend="cgal")
+    t0 = time.perf_counter()
+    rec.open(np.r_[np.arange(0, RIM, 4), 0])
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    r = rec.open(np.r_[np.arange(1, RIM, 4), 1])
+    return {"seconds": time.perf_counter() - t0, "first_seconds": first,
+            "faces": int(r.faces.shape[0]), "loops": r.topology.boundary_loops,
+            "euler": r.topology.euler_characteristic, "routed": len(r.routed_segments),
+            "nonmanifold_edges": r.topology.nonmanifold_edges, "stages": r.info.timings}
+
+
+job_open_again.prepare = _prepare
 job_qhull.prepare = _prepare
 job_engine_delaunay.prepare = _prepare
 job_open.prepare = _prepare
@@ -108,6 +131,8 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=2, help="runs per job, the fastest is kept")
     ap.add_argument("--skip-qhull", action="store_true",
                     help="only the engine's jobs (no qhull, no open/qhull)")
+    ap.add_argument("--again", action="store_true",
+                    help="also a further patch on a kept Reconstructor (open/again)")
     args = ap.parse_args(argv)
     backends = ("cgal",) if args.skip_qhull else ("qhull", "cgal")
     print(f"load average at start: {os.getloadavg()}")
@@ -122,11 +147,22 @@ def main(argv=None):
             for backend in backends:
                 rows[backend] = keep_fastest(rows.get(backend), run_child(
                     "bench_open:job_open", n=n, seed=args.seed, backend=backend))
+            if args.again:
+                rows["again"] = keep_fastest(rows.get("again"), run_child(
+                    "bench_open:job_open_again", n=n, seed=args.seed))
         if q is not None:
             _row(n, "qhull", q)
         _row(n, "engine-dt", dt)
         for backend in backends:
             _row(n, f"open/{backend}", rows[backend])
+        again = rows.get("again")
+        if again is not None:
+            _row(n, "open/again", again)
+            if "error" not in again:
+                print(f"{'':>9} ratio: a further patch ({again['routed']} segment(s) routed) / "
+                      f"the first on the same Reconstructor {again['seconds']:.2f} / "
+                      f"{again['first_seconds']:.2f} s = "
+                      f"{again['seconds'] / again['first_seconds']:.3f}")
         if "error" not in dt and "error" not in rows["cgal"]:
             inner = rows["cgal"]["stages"].get("delaunay", float("nan"))
             print(f"{'':>9} ratio: open/cgal total / the engine's Delaunay alone "

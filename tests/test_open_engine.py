@@ -26,6 +26,24 @@ def test_routed_boundary_equals_the_reference(seed, every):
     np.testing.assert_array_equal(r.faces, faces)
 
 
+def test_route_through_a_vertex_of_many_tetrahedra_equals_the_reference():
+    """A sphere and its centre: the centre lies on every tetrahedron (about 2n of them,
+    past the local star search's 512), and the shortest path between antipodes runs
+    through it, so the routing takes the star fallback (the whole incidence)."""
+    i = np.arange(700) + 0.5
+    z = 1 - 2 * i / 700
+    phi = np.pi * (1 + 5 ** 0.5) * i
+    p = np.vstack([np.c_[np.sqrt(1 - z * z) * np.cos(phi), np.sqrt(1 - z * z) * np.sin(phi), z],
+                   [[0.0, 0.0, 0.0]]])
+    loop = np.array([0, 699, 350, 0])  # north pole, south pole, the equator
+    r = reconstruct_open(p, loop)
+    faces, directed, routed = reference_open(p, loop)
+    assert routed[0][2] == (0, 700, 699)  # through the centre
+    assert r.routed_segments == routed
+    np.testing.assert_array_equal(r.boundary_edges, directed)
+    np.testing.assert_array_equal(r.faces, faces)
+
+
 @pytest.mark.parametrize("seed", range(3))
 @pytest.mark.parametrize("every", [1, 4])
 def test_cech_variant_equals_the_reference(seed, every):
@@ -83,6 +101,37 @@ def test_engine_refuses_an_order_that_is_not_the_triangulations():
     with pytest.raises(InvalidInputError, match="not the triangle order"):
         _engine.reconstruct_open(p, [loop], tetrahedra=tets, neighbors=nbrs,
                                  order=r["order"][:-1])
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_engine_checks_given_neighbours_and_order(threads):
+    """Given tetrahedra are checked, not trusted: neighbours listed back (the first
+    tetrahedron that is not, whichever thread finds it; chunks of 2**16), and an order
+    made of the listed codes only (here one face's code from its other tetrahedron)."""
+    p, rim_n, _ = hemisphere_with_clutter(30000, rim_n=48, seed=4)
+    loop = np.r_[np.arange(rim_n), 0].astype(np.int64)
+    tets, nbrs = _engine.delaunay_3d(p - p.mean(axis=0))[:2]
+    assert tets.shape[0] > 3 * 2 ** 16
+    r = _engine.reconstruct_open(p, [loop], tetrahedra=tets, neighbors=nbrs, keep_order=True,
+                                 threads=threads)
+    broken = nbrs.copy()
+    firsts = []
+    for i in (2 ** 16 + 5, 2 * 2 ** 16 + 7):  # a tetrahedron in the second and third chunk
+        k = int(np.flatnonzero(broken[i] > i)[0])
+        j = broken[i, k]
+        broken[j, broken[j] == i] = -1  # j no longer lists i back
+        firsts.append(i)
+    with pytest.raises(InvalidInputError, match=f"not symmetric: tetrahedron {firsts[0]} "):
+        _engine.reconstruct_open(p, [loop], tetrahedra=tets, neighbors=broken, threads=threads)
+    order = r["order"].copy()
+    c = int(order[len(order) // 2])
+    i, k = divmod(c, 4)
+    j = int(nbrs[i, k])
+    assert j > i  # an interior face, listed by i
+    order[len(order) // 2] = 4 * j + int(np.flatnonzero(nbrs[j] == i)[0])  # its code from j
+    with pytest.raises(InvalidInputError, match="not the triangle order of these tetrahedra"):
+        _engine.reconstruct_open(p, [loop], tetrahedra=tets, neighbors=nbrs, order=order,
+                                 threads=threads)
 
 
 def test_engine_result_carries_the_log_line_and_timings():

@@ -84,6 +84,63 @@ Incidence incidence(const std::int32_t* tets, std::size_t t, std::size_t n) {
   return inc;
 }
 
+// The tetrahedra around a vertex, ascending (incidence()'s lists), for the
+// few vertices a routing visits: found across the faces at the vertex from
+// one of its tetrahedra, so that no vertex -> tetrahedra table (4 t entries,
+// written at random) is built. Built on first use: each vertex's count of
+// tetrahedra and one of them, one pass. A star that faces do not connect
+// (a pinched vertex of a given complex) or a very large one falls back to
+// incidence(), built once: the same lists either way.
+class VertexStars {
+ public:
+  VertexStars(const Index* tets, const Index* nbrs, std::size_t t, std::size_t n)
+      : tets_(tets), nbrs_(nbrs), t_(t), n_(n) {}
+
+  void of(std::int32_t v, std::vector<std::int32_t>& star) {
+    star.clear();
+    if (!whole_.indptr.empty()) return copy_listed(v, star);
+    if (count_.empty()) {
+      count_.assign(n_, 0);
+      some_.assign(n_, -1);
+      for (std::size_t i = 0; i < t_; ++i)
+        for (int k = 0; k < 4; ++k) {
+          const std::size_t u = std::size_t(tets_[4 * i + k]);
+          ++count_[u];
+          some_[u] = std::int32_t(i);
+        }
+    }
+    const std::size_t want = std::size_t(count_[std::size_t(v)]);
+    if (want == 0) return;
+    star.push_back(some_[std::size_t(v)]);
+    for (std::size_t h = 0; h < star.size() && star.size() <= kLargest; ++h) {
+      const std::size_t i = std::size_t(star[h]);
+      for (int k = 0; k < 4; ++k) {
+        if (tets_[4 * i + k] == v) continue;  // the face opposite v lacks it
+        const Index j = nbrs_[4 * i + k];
+        if (j >= 0 && std::find(star.begin(), star.end(), j) == star.end()) star.push_back(j);
+      }
+    }
+    if (star.size() != want) {  // not face-connected, or too large to search so
+      whole_ = incidence(tets_, t_, n_);
+      star.clear();
+      return copy_listed(v, star);
+    }
+    std::sort(star.begin(), star.end());
+  }
+
+ private:
+  static constexpr std::size_t kLargest = 512;  // linear searches stay cheap below
+  void copy_listed(std::int32_t v, std::vector<std::int32_t>& star) const {
+    star.assign(whole_.tets.begin() + whole_.indptr[std::size_t(v)],
+                whole_.tets.begin() + whole_.indptr[std::size_t(v) + 1]);
+  }
+  const Index* tets_;
+  const Index* nbrs_;
+  std::size_t t_, n_;
+  std::vector<std::int32_t> count_, some_;
+  Incidence whole_;
+};
+
 // The Čech complex of radius r on the points: pairs at distance <= 2r (as
 // scipy's cKDTree.query_pairs: squared distance <= (2r)^2), and the
 // triangles of such pairs whose smallest enclosing ball has radius <= r.
@@ -179,17 +236,30 @@ Cech cech_complex(const double* p, std::size_t n, double radius, int threads) {
 }
 
 // Each neighbour of larger index lists the tetrahedron back (dual_graph's
-// check, for a triangulation given by the caller).
-void check_symmetric(const Index* nbrs, std::size_t t) {
-  for (std::size_t i = 0; i < t; ++i)
-    for (int k = 0; k < 4; ++k) {
-      const Index j = nbrs[4 * i + k];
-      if (j < 0 || std::size_t(j) <= i) continue;
-      const Index* back = nbrs + 4 * std::size_t(j);
-      if (back[0] != Index(i) && back[1] != Index(i) && back[2] != Index(i) && back[3] != Index(i))
-        throw InvalidInputError("`neighbors` is not symmetric: tetrahedron " + std::to_string(i) +
-                                " lists a neighbour that does not list it back");
-    }
+// check, for a triangulation given by the caller). On the threads, by
+// chunks of tetrahedra (the reads of the neighbours' rows are at random);
+// the message names the first such tetrahedron whatever the threads.
+void check_symmetric(const Index* nbrs, std::size_t t, int threads) {
+  constexpr std::size_t kChunk = std::size_t(1) << 16;
+  const std::size_t chunks = (t + kChunk - 1) / kChunk;
+  std::vector<std::int64_t> first_bad(chunks, -1);
+  detail::for_each_index(threads, chunks, [&](std::size_t c) {
+    for (std::size_t i = c * kChunk; i < std::min(t, (c + 1) * kChunk); ++i)
+      for (int k = 0; k < 4; ++k) {
+        const Index j = nbrs[4 * i + k];
+        if (j < 0 || std::size_t(j) <= i) continue;
+        const Index* back = nbrs + 4 * std::size_t(j);
+        if (back[0] != Index(i) && back[1] != Index(i) && back[2] != Index(i) &&
+            back[3] != Index(i)) {
+          first_bad[c] = std::int64_t(i);
+          return;
+        }
+      }
+  }, 1);
+  for (const std::int64_t i : first_bad)
+    if (i >= 0)
+      throw InvalidInputError("`neighbors` is not symmetric: tetrahedron " + std::to_string(i) +
+                              " lists a neighbour that does not list it back");
 }
 
 // The faces across the hull (neighbour -1) of a triangulation given by the
@@ -254,18 +324,22 @@ void check_face_order(const std::vector<FaceCode>& order, const Index* nbrs, std
     return InvalidInputError("`order` is not the triangle order of these tetrahedra (a "
                              "permutation of their face codes)");
   };
+  // distinct codes in range (a bitmap, in cache), then in one sequential
+  // pass each of them listed and as many as are listed: the same set
   std::vector<std::uint64_t> seen((4 * t + 63) / 64, 0);
   for (FaceCode c : order) {
     if (c >= 4 * t) throw bad();
-    const Index j = nbrs[c];
-    if (!(j < 0 || std::size_t(j) > (c >> 2))) throw bad();
     std::uint64_t& w = seen[c >> 6];
     const std::uint64_t bit = std::uint64_t{1} << (c & 63);
     if (w & bit) throw bad();
     w |= bit;
   }
   std::size_t listed = 0;
-  for (std::size_t i = 0; i < 4 * t; ++i) listed += nbrs[i] < 0 || std::size_t(nbrs[i]) > i / 4;
+  for (std::size_t i = 0; i < 4 * t; ++i) {
+    const bool is_listed = nbrs[i] < 0 || std::size_t(nbrs[i]) > i / 4;
+    if (!is_listed && (seen[i >> 6] >> (i & 63) & 1)) throw bad();
+    listed += is_listed;
+  }
   if (listed != order.size()) throw bad();
 }
 
@@ -318,23 +392,31 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
   if (scale != 1.0)
     for (double& x : local) x *= scale;
   Tetrahedralization tt;
+  // the tetrahedra and neighbours read by every later stage: the caller's
+  // arrays in place when given (checked here, not copied), else tt's
+  const Index* tets_in = nullptr;
+  const Index* nbrs_in = nullptr;
+  std::size_t t = 0;
   if (input.tetrahedra != nullptr) {
     if (input.neighbors == nullptr)
       throw InvalidInputError("`tetrahedra` given without `neighbors`");
-    const std::size_t t = input.n_tetrahedra;
-    tt.tetrahedra.assign(input.tetrahedra, input.tetrahedra + 4 * t);
-    tt.neighbors.assign(input.neighbors, input.neighbors + 4 * t);
+    t = input.n_tetrahedra;
+    tets_in = input.tetrahedra;
+    nbrs_in = input.neighbors;
     std::vector<std::uint8_t> on(n, 0);
-    for (std::int32_t v : tt.tetrahedra) {
+    for (std::size_t i = 0; i < 4 * t; ++i) {
+      const std::int32_t v = tets_in[i];
       if (v < 0 || std::size_t(v) >= n)
         throw InvalidInputError("`tetrahedra` has vertex " + std::to_string(v) + " outside [0, " +
                                 std::to_string(n) + ")");
       on[std::size_t(v)] = 1;
     }
-    for (std::int32_t x : tt.neighbors)
+    for (std::size_t i = 0; i < 4 * t; ++i) {
+      const std::int32_t x = nbrs_in[i];
       if (x < -1 || x >= std::int64_t(t))
         throw InvalidInputError("`neighbors` has tetrahedron " + std::to_string(x) +
                                 " outside [-1, " + std::to_string(t) + ")");
+    }
     for (std::size_t i = 0; i < n; ++i)
       if (!on[i]) result.dropped_points.push_back(std::int32_t(i));
   } else {
@@ -344,8 +426,10 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     for (std::size_t i = 0; i < n; ++i)
       if (tt.vertex_of_point[i] != Index(i)) result.dropped_points.push_back(std::int32_t(i));
     std::vector<Index>().swap(tt.vertex_of_point);
+    t = tt.n_tetrahedra();
+    tets_in = tt.tetrahedra.data();
+    nbrs_in = tt.neighbors.data();
   }
-  const std::size_t t = tt.n_tetrahedra();
   result.n_tetrahedra = std::int64_t(t);
   result.points_dropped = std::int64_t(result.dropped_points.size());
 
@@ -397,11 +481,11 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     tri = tri_storage.data();
   } else {
     if (input.tetrahedra != nullptr) {
-      check_symmetric(tt.neighbors.data(), t);
-      check_one_boundary_surface(tt.tetrahedra.data(), tt.neighbors.data(), t, n);
+      check_symmetric(nbrs_in, t, threads);
+      check_one_boundary_surface(tets_in, nbrs_in, t, n);
     }
-    const Index* tets = tt.tetrahedra.data();
-    const Index* nbrs = tt.neighbors.data();
+    const Index* tets = tets_in;
+    const Index* nbrs = nbrs_in;
     // the triangle order as face codes (no triangle or dual-edge arrays: the
     // filling reads both from the tetrahedra), computed on another thread
     // while the boundary is routed, when threads allow
@@ -450,12 +534,13 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
         }
         return false;
       };
-      Incidence inc;
+      VertexStars stars(tets, nbrs, t, n);
+      std::vector<std::int32_t> star;
       const detail::NeighbourFn neighbours =
           [&](std::int64_t v, const std::function<void(std::int64_t)>& visit) {
-            if (inc.indptr.empty()) inc = incidence(tets, t, n);
-            for (std::int64_t k = inc.indptr[v]; k < inc.indptr[v + 1]; ++k) {
-              const std::int32_t* q = tets + 4 * std::size_t(inc.tets[k]);
+            stars.of(std::int32_t(v), star);
+            for (const std::int32_t i : star) {
+              const std::int32_t* q = tets + 4 * std::size_t(i);
               for (int j = 0; j < 4; ++j)
                 if (q[j] != v) visit(q[j]);
             }
@@ -508,7 +593,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     for (std::size_t w = 0; w < bits.size(); ++w)
       before[w + 1] = before[w] + std::uint32_t(__builtin_popcountll(bits[w]));
     const std::size_t m = chosen_codes.size();
-    const Index* tets = tt.tetrahedra.data();
+    const Index* tets = tets_in;
     // the curve, on another thread when threads allow, while the rows and
     // ranks are written: a vertex of each face by rank (the codes ascending,
     // read off the bitmap: the tetrahedra in order) and their Morton order
