@@ -268,7 +268,8 @@ void check_symmetric(const Index* nbrs, std::size_t t, int threads) {
 // Alexander duality a 2-cycle bounding no tetrahedra is a bounded component
 // of the complement, whose boundary would be a second surface). The
 // co-tree filling needs that (cotree.hpp); a Delaunay triangulation, whose
-// hull is a sphere, always passes. O(h log h) for h hull faces.
+// hull is a sphere, always passes. Conservative: parts that meet at a
+// vertex only are refused too. O(t + h log h) for h hull faces.
 void check_one_boundary_surface(const Index* tets, const Index* nbrs, std::size_t t,
                                 std::size_t n) {
   std::vector<std::pair<std::uint64_t, std::uint32_t>> edges;  // (edge, hull face)
@@ -313,8 +314,9 @@ void check_one_boundary_surface(const Index* tets, const Index* nbrs, std::size_
   }
   if (n_surfaces != 1)
     throw InvalidInputError(what + "its boundary is " + std::to_string(n_surfaces) +
-                            " separate closed surfaces (a cavity inside), so a filling is "
-                            "not unique up to tetrahedra" + need);
+                            " separate closed surfaces (a cavity inside, or parts that meet "
+                            "at vertices only), so a filling is not unique up to tetrahedra" +
+                            need);
 }
 
 // `order` is a permutation of the codes the tetrahedra list (each face once,
