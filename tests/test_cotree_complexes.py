@@ -5,8 +5,13 @@
   first fills in (cotree.cpp, boundary_chain) does not hold a filling and has to grow.
   Both engine routes give the matrix route's lex-minimal filling (Alg 4 + 3).
 - The whole thick shell (a cavity, H2 != 0): the fillings of a ring differ by more
-  than boundaries of tetrahedra, which the co-tree filling cannot see; both routes
-  refuse it instead of returning a non-minimal patch. The matrix route still answers.
+  than boundaries of tetrahedra. The dual-graph route (lexfilter.core.cotree_filling)
+  takes the least of its solution plus the co-tree's 2-cycles and equals the matrix
+  route for rings on the cavity's wall, whatever the triangles' numbering and also
+  when nothing is peeled (before, its exact finish kept whichever solution the
+  reduction met: 32 of 60 such cases wrong, e.g. 52 faces for the 744 of the
+  minimum). The open patch's route, which searches the coset of one solution,
+  refuses the shell instead (it returned 2017 faces for the 1221 of the minimum).
 - A hull edge on four hull faces: refused by name.
 """
 
@@ -50,11 +55,12 @@ def shell():
     return p, tets, nbrs, wall, upper
 
 
-def _ring(p, kept_tets):
-    """The 1-cycle along the outer wall at 60 degrees from the pole, routed through the
-    complex's edges (SciPy's Dijkstra, tests/_open_reference.py)."""
-    outer = np.arange(INNER, INNER + OUTER)
-    near = outer[np.abs(p[outer, 2] - 1.6 * np.cos(np.radians(60))) < 0.12]
+def _ring(p, kept_tets, theta=60, wall="outer"):
+    """The 1-cycle along the outer (or inner) wall at theta degrees from the pole,
+    routed through the complex's edges (SciPy's Dijkstra, tests/_open_reference.py)."""
+    ids, radius = ((np.arange(INNER, INNER + OUTER), 1.6) if wall == "outer"
+                   else (np.arange(INNER), 1.0))
+    near = ids[np.abs(p[ids, 2] - radius * np.cos(np.radians(theta))) < 0.12]
     ring = near[np.argsort(np.arctan2(p[near, 1], p[near, 0]))][::2]
     loop = np.r_[ring, ring[0]]
     local = p - p.mean(axis=0)
@@ -89,24 +95,35 @@ def test_bowl_filling_grows_past_the_hollow_and_equals_the_matrix_route(shell):
     np.testing.assert_array_equal(np.sort(g_tri[g_order[chain[g_order]]], axis=1), expected)
 
 
-def test_shell_with_a_cavity_is_refused_by_both_routes(shell):
+@pytest.mark.parametrize("theta", [30, 90, 150])
+def test_shell_with_a_cavity_graph_route_equals_the_matrix_route(shell, theta):
+    p, tets, nbrs, wall, _ = shell
+    kt, kn = _subcomplex(tets, nbrs, wall)
+    cycle = _ring(p, kt.astype(np.int64), theta, wall="inner")
+    local = p - p.mean(axis=0)
+    tri = _triangles(kt)
+    order = triangle_order(local, tri)
+    mask = lexicographic_minimal_filling(tri, order, cycle, method="reference")
+    expected = tri[order[mask[order]]]
+    g_tri, dual_edges, _, n_tets = _engine.dual_graph(kt, kn)
+    rng = np.random.default_rng(theta)
+    for numbering in (np.arange(len(g_tri)), rng.permutation(len(g_tri))):
+        t, d = g_tri[numbering], dual_edges[numbering]
+        t_order = triangle_order(local, t.astype(np.int64))
+        for peel in (None, 0):  # 0: the exact finish holds the whole co-tree
+            chain, info = cotree_filling(int(n_tets) + 1, d, t, t_order, cycle,
+                                         return_info=True, _max_peel_steps=peel)
+            assert info.fallback  # the cavity's surface is never peeled
+            np.testing.assert_array_equal(np.sort(t[t_order[chain[t_order]]], axis=1),
+                                          expected)
+
+
+def test_shell_with_a_cavity_is_refused_by_the_open_patch(shell):
     p, tets, nbrs, wall, _ = shell
     kt, kn = _subcomplex(tets, nbrs, wall)
     cycle = _ring(p, kt.astype(np.int64))
     with pytest.raises(InvalidInputError, match="2 separate closed surfaces"):
         _engine.reconstruct_open(p, boundary_edges=cycle, tetrahedra=kt, neighbors=kn)
-    g_tri, dual_edges, _, n_tets = _engine.dual_graph(kt, kn)
-    g_order = triangle_order(p - p.mean(axis=0), g_tri.astype(np.int64))
-    with pytest.raises(InvalidInputError, match="closed surface that bounds no set"):
-        cotree_filling(int(n_tets) + 1, dual_edges, g_tri, g_order, cycle)
-    # the matrix route takes any complex: a filling with exactly that boundary
-    tri = _triangles(kt)
-    mask = lexicographic_minimal_filling(tri, triangle_order(p - p.mean(axis=0), tri), cycle,
-                                         method="reference")
-    chosen = tri[mask]
-    edges = np.sort(np.concatenate([chosen[:, [0, 1]], chosen[:, [0, 2]], chosen[:, [1, 2]]]),
-                    axis=1)
-    np.testing.assert_array_equal(cycle_mod2(edges, len(p)), cycle)  # both sorted (a < b)
 
 
 def test_hull_edge_on_four_hull_faces_is_refused():

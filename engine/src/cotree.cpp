@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -19,16 +20,20 @@ constexpr const char* kNotBall = " (is the complex a 3-ball, and the input a cyc
 
 // A co-tree of the whole complex whose boundary map is not injective holds a
 // 2-cycle that bounds no set of tetrahedra (H2 != 0, as around a cavity).
-// Then the chains with a given boundary are Γ0 + ∂(tetrahedra) + that cycle,
-// and the dual-graph search sees only the first coset: refused, not a
-// silently non-minimal filling.
+// Then the chains with a given boundary are Γ0 + ∂(tetrahedra) + those
+// cycles. The lex-minimal one still lies on the co-tree of T* (a T*
+// triangle is the largest of its fundamental cut), so the dual-graph route
+// takes the least of its solution plus the co-tree's 2-cycles (fill_core,
+// given the triangles' ranks); where no ranks are at hand (a search over
+// Γ0's coset only), refused, not a silently non-minimal filling.
 [[noreturn]] void throw_two_cycle(std::size_t n_triangles) {
   throw InvalidInputError(
       "the complex is not a 3-ball: " + std::to_string(n_triangles) +
       " of its triangles form a closed surface that bounds no set of its tetrahedra (a "
-      "cavity), so the lexicographic minimum over all fillings is not a co-tree filling; "
-      "the co-tree filling needs a triangulated 3-ball (a Delaunay triangulation is one), "
-      "the matrix route (lexicographic_minimal_filling) takes any complex");
+      "cavity), which a filling grown from a region's solution cannot see; the open patch "
+      "needs a triangulated 3-ball (a Delaunay triangulation is one), the dual-graph "
+      "filling (cotree_filling) and the matrix route (lexicographic_minimal_filling) take "
+      "any complex");
 }
 
 inline void sort3(std::int32_t& a, std::int32_t& b, std::int32_t& c) {
@@ -167,15 +172,57 @@ void xor_into(std::vector<std::int32_t>& acc, const std::int32_t* b, std::size_t
   acc.swap(scratch);
 }
 
+// The place in the triangle order of each co-tree row (k entries), built
+// only when a 2-cycle asks for it.
+using RowRanks = std::function<std::vector<std::int64_t>()>;
+
+// gamma (over the core columns) replaced by the lex-least of gamma + any sum
+// of the 2-cycles: the cycles brought to distinct tops (the column of
+// largest rank), then from the highest top down each cycle added where gamma
+// holds its top. Adding one changes nothing above its top, so no top is
+// left in gamma and any other sum would bring back its highest top.
+void least_with_cycles(std::vector<std::vector<std::int32_t>>& cycles,
+                       const std::vector<std::int32_t>& core, const std::int64_t* rank,
+                       std::vector<std::uint8_t>& gamma, std::vector<std::int32_t>& scratch) {
+  const auto top = [&](const std::vector<std::int32_t>& z) {
+    return *std::max_element(z.begin(), z.end(), [&](std::int32_t a, std::int32_t b) {
+      return rank[core[std::size_t(a)]] < rank[core[std::size_t(b)]];
+    });
+  };
+  std::vector<std::pair<std::int32_t, std::vector<std::int32_t>>> basis;  // (top, cycle)
+  for (std::vector<std::int32_t>& z : cycles) {
+    for (;;) {
+      if (z.empty()) break;
+      const std::int32_t t = top(z);
+      auto same = std::find_if(basis.begin(), basis.end(),
+                               [t](const auto& b) { return b.first == t; });
+      if (same == basis.end()) {
+        basis.emplace_back(t, std::move(z));
+        break;
+      }
+      xor_into(z, same->second.data(), same->second.size(), scratch);
+    }
+  }
+  std::sort(basis.begin(), basis.end(), [&](const auto& x, const auto& y) {
+    return rank[core[std::size_t(x.first)]] > rank[core[std::size_t(y.first)]];
+  });
+  for (const auto& [t, z] : basis)
+    if (gamma[std::size_t(t)])
+      for (const std::int32_t j : z) gamma[std::size_t(j)] ^= 1;
+}
+
 // The exact finish on the triangles left by peeling (the chain is unique
-// there): the paper's Alg 1 on the core's boundary matrix (rows = the core's
+// there in a 3-ball): the paper's Alg 1 on the core's boundary matrix (rows = the core's
 // edges by increasing id, columns = the core triangles by increasing index;
 // V tracked), then Alg 4 on the cycle. The same steps, in the same order, as
 // lexfilter.core's reduce_boundary_matrix + find_chain_with_boundary.
 // whole: the rows are a co-tree of the whole complex, where a column that
-// reduces to zero (a 2-cycle among them) means the complex is no 3-ball.
+// reduces to zero (a 2-cycle among them, its V column) means the complex is
+// no 3-ball: with row_ranks the chain becomes the lex-least of itself plus
+// those 2-cycles, without them that is refused (throw_two_cycle).
 void fill_core(const std::int32_t* eid, std::size_t f, const std::uint8_t* alive,
-               const std::uint8_t* cyc, std::int64_t n_edges, bool whole, std::uint8_t* chain) {
+               const std::uint8_t* cyc, std::int64_t n_edges, bool whole,
+               const RowRanks* row_ranks, std::uint8_t* chain) {
   std::vector<std::int32_t> core;
   for (std::size_t t = 0; t < f; ++t)
     if (alive[t]) core.push_back(static_cast<std::int32_t>(t));
@@ -202,6 +249,7 @@ void fill_core(const std::int32_t* eid, std::size_t f, const std::uint8_t* alive
   std::vector<std::int32_t> r_buf, v_buf;
   std::vector<std::int32_t> pivot_of_row(static_cast<std::size_t>(n_rows), -1);
   std::vector<std::int32_t> ra, va, scratch;
+  std::vector<std::vector<std::int32_t>> two_cycles;  // core columns, ascending
   for (std::size_t j = 0; j < n_cols; ++j) {
     const std::int32_t t = core[j];
     ra = {row_of[eid[3 * t]], row_of[eid[3 * t + 1]], row_of[eid[3 * t + 2]]};
@@ -217,8 +265,12 @@ void fill_core(const std::int32_t* eid, std::size_t f, const std::uint8_t* alive
     v_buf.insert(v_buf.end(), va.begin(), va.end());
     r_ptr[j + 1] = static_cast<std::int64_t>(r_buf.size());
     v_ptr[j + 1] = static_cast<std::int64_t>(v_buf.size());
-    if (!ra.empty()) pivot_of_row[ra.back()] = static_cast<std::int32_t>(j);
-    else if (whole) throw_two_cycle(va.size());  // va: the columns of the 2-cycle
+    if (!ra.empty()) {
+      pivot_of_row[ra.back()] = static_cast<std::int32_t>(j);
+    } else if (whole) {  // va: the columns of a 2-cycle
+      if (!row_ranks) throw_two_cycle(va.size());
+      two_cycles.push_back(va);
+    }
   }
   // Alg 4: sweep the cycle from the top row down
   std::vector<std::uint8_t> mask(static_cast<std::size_t>(n_rows), 0);
@@ -236,6 +288,8 @@ void fill_core(const std::int32_t* eid, std::size_t f, const std::uint8_t* alive
     for (std::int64_t p = r_ptr[k]; p < r_ptr[k + 1]; ++p) mask[r_buf[p]] ^= 1;
     for (std::int64_t p = v_ptr[k]; p < v_ptr[k + 1]; ++p) gamma[v_buf[p]] ^= 1;
   }
+  if (!two_cycles.empty())
+    least_with_cycles(two_cycles, core, (*row_ranks)().data(), gamma, scratch);
   for (std::size_t j = 0; j < n_cols; ++j)
     if (gamma[j]) chain[core[j]] = 1;
 }
@@ -245,15 +299,15 @@ void fill_core(const std::int32_t* eid, std::size_t f, const std::uint8_t* alive
 // chain_n[t] = 1 iff row t is in Γ (k entries, zeroed by the caller). The
 // complex's f triangles (`all_vertices`) serve the error messages only.
 // whole: the rows are the co-tree of a spanning tree of the whole complex's
-// dual graph (a 2-cycle among them is refused, fill_core). Peeling never
-// removes a triangle of a 2-cycle (each of its edges has two of them), so
-// such a cycle always reaches the exact finish.
+// dual graph (a 2-cycle among them: fill_core, with row_ranks when that tree
+// is T*). Peeling never removes a triangle of a 2-cycle (each of its edges
+// has two of them), so such a cycle always reaches the exact finish.
 // Fills info's n_cotree, n_edges, n_peeled, n_core, fallback.
 template <class RowVertices, class AllVertices>
 void fill_cotree(const RowVertices& row_vertices, std::size_t k,
                  const AllVertices& all_vertices, std::size_t f, std::int64_t n_points,
                  View<std::int64_t> cycle_edges, std::int64_t max_peel_steps, bool whole,
-                 CotreeInfo& info, std::uint8_t* chain_n) {
+                 const RowRanks* row_ranks, CotreeInfo& info, std::uint8_t* chain_n) {
   info.n_cotree = static_cast<std::int64_t>(k);
   const std::size_t r = cycle_edges.size / 2;
   LargeArray<std::int32_t> eid(3 * k);
@@ -297,7 +351,8 @@ void fill_cotree(const RowVertices& row_vertices, std::size_t k,
   info.n_core = info.n_cotree - info.n_peeled;
   info.fallback = info.n_core > 0;
   if (info.fallback) {
-    fill_core(eid.data(), k, alive.data(), cyc.data(), info.n_edges, whole, chain_n);
+    fill_core(eid.data(), k, alive.data(), cyc.data(), info.n_edges, whole, row_ranks,
+              chain_n);
   } else {
     std::int64_t left = 0;
     for (std::int64_t e = 0; e < info.n_edges; ++e) left += cyc[e];
@@ -361,8 +416,16 @@ CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> tri
       for (int j = 0; j < 3; ++j) q[j] = static_cast<std::int32_t>(row[j]);
     };
     LargeArray<std::uint8_t> chain_n(rows.size(), 0);
+    // the rows' places in the order, for a complex with a cavity only
+    const RowRanks row_ranks = [&] {
+      std::vector<std::int64_t> place(f);
+      for (std::size_t q = 0; q < f; ++q) place[std::size_t(dual.order[q])] = std::int64_t(q);
+      std::vector<std::int64_t> ranks(rows.size());
+      for (std::size_t t = 0; t < rows.size(); ++t) ranks[t] = place[std::size_t(rows[t])];
+      return ranks;
+    };
     fill_cotree(row_vertices, rows.size(), all_vertices, f, n_points, cycle_edges,
-                max_peel_steps, true, info, chain_n.data());
+                max_peel_steps, true, &row_ranks, info, chain_n.data());
     for (std::size_t t = 0; t < rows.size(); ++t)
       if (chain_n[t]) chain[rows[t]] = 1;
   }
@@ -659,10 +722,12 @@ CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const I
       try {
         if (last)
           fill_cotree(row_vertices, rows.size(), all_vertices, order.size,
-                      std::int64_t(n_points), cycle_edges, -1, true, info, chain.data());
+                      std::int64_t(n_points), cycle_edges, -1, true, nullptr, info,
+                      chain.data());
         else
           fill_cotree(row_vertices, rows.size(), row_vertices, rows.size(),
-                      std::int64_t(n_points), cycle_edges, -1, false, info, chain.data());
+                      std::int64_t(n_points), cycle_edges, -1, false, nullptr, info,
+                      chain.data());
       } catch (const NotACycleError&) {
         if (last) throw;
         next_try = 2 * region.size();

@@ -130,6 +130,10 @@ def cotree_filling(n_dual_vertices, dual_edges, triangles, order, cycle_edges, *
                    return_info=False, _max_peel_steps=None):
     """Lex-minimal 2-chain with boundary `cycle_edges` in a triangulated 3-ball.
 
+    Also exact for a complex with cavities (closed surfaces of its triangles that
+    bound no set of its tetrahedra): the chains on the co-tree with that boundary
+    then differ by those surfaces, and the least of them is returned.
+
     Parameters
     ----------
     n_dual_vertices : int
@@ -163,10 +167,7 @@ def cotree_filling(n_dual_vertices, dual_edges, triangles, order, cycle_edges, *
     InvalidInputError
         Bad shapes or dtypes, out-of-range indices, a triangle with a
         repeated vertex, ``order`` not a permutation, a cycle edge that is a
-        loop or is listed twice; a complex with a cavity (a closed surface
-        of its triangles that bounds no set of its tetrahedra: the fillings
-        are then not all co-tree fillings, use
-        :func:`lexicographic_minimal_filling`).
+        loop or is listed twice.
     NotACycleError
         Some vertex of the cycle has odd degree, or (for a complex that is
         not a 3-ball) the cycle does not bound.

@@ -45,20 +45,22 @@ struct CotreeInfo {
 //
 // Output: chain[t] = 1 iff triangle t is in Γ (f entries, all written).
 //
+// A complex with a cavity (a closed surface of co-tree triangles bounding
+// no set of tetrahedra, H2 != 0) has more than one chain on the co-tree
+// with that boundary; the lex-minimal filling is still one of them (a
+// T* triangle is the largest of its fundamental cut), and the exact finish,
+// which always meets such a surface (peeling keeps it whole), returns the
+// least of its solution plus those surfaces.
+//
 // Throws InvalidInputError (an index out of range, `order` not a
-// permutation, a triangle repeating a vertex, no triangles, sizes; a
-// 2-cycle among the co-tree triangles, i.e. a closed surface bounding no
-// set of tetrahedra, as around a cavity: the complex is not a 3-ball and
-// the minimum over all fillings is not a co-tree filling; peeling keeps
-// such a surface whole, so the exact finish always meets it),
+// permutation, a triangle repeating a vertex, no triangles, sizes),
 // NotABoundaryError (a cycle edge on no triangle), NotACycleError (the
 // cycle does not bound: left over after peeling or on the core; the complex
 // is then not a 3-ball or the input not a cycle). The odd-degree and
 // duplicate-edge checks of the cycle are the caller's (the Python API does
 // them); here a cycle edge listed twice cancels, as over Z/2.
 //
-// Trusted, not checked: that dual_edges match triangles and that the
-// complex is a 3-ball beyond the 2-cycle check above.
+// Trusted, not checked: that dual_edges match triangles.
 // Complexity: O(f + n_points + r) for the edge ids (vertices renumbered by
 // first appearance for locality, edges numbered by theirs in one pass with a
 // short linear search per vertex), one union-find pass, one peeling pass; the
@@ -94,8 +96,8 @@ CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> tri
 // delaunay_3d returns them (vertices < n_points), order a permutation of
 // the listed codes, and no cavity: the hull faces one closed surface (the
 // caller's check for tetrahedra it did not triangulate, open.cpp; a 2-cycle
-// would let Γ0's coset miss the minimum unseen, and step 1 meets it only when
-// it reaches all the tetrahedra, where it throws as cotree_filling does).
+// would let Γ0's coset miss the minimum unseen; step 1 meets one only when it
+// reaches all the tetrahedra, and throws InvalidInputError there).
 // Throws as cotree_filling does for a cycle that does not
 // bound or has an edge on no triangle (from step 1 on all the tetrahedra).
 // `threads` >= 2: step 2's faces are gathered on a helper thread (the same
