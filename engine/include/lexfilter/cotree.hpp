@@ -64,7 +64,9 @@ struct CotreeInfo {
 // Complexity: O(f + n_points + r) for the edge ids (vertices renumbered by
 // first appearance for locality, edges numbered by theirs in one pass with a
 // short linear search per vertex), one union-find pass, one peeling pass; the
-// exact fallback is a sparse Z/2 reduction of the core only.
+// exact fallback is a sparse Z/2 reduction of the core only (with cavities,
+// plus one pass over the order for the rows' ranks and the surfaces'
+// elimination).
 template <class Index, class Rank>
 CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> triangles,
                           View<std::int64_t> cycle_edges, std::int64_t max_peel_steps,
