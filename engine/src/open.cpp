@@ -20,7 +20,7 @@
 #include "lexfilter/order.hpp"
 #include "lexfilter/spatial.hpp"
 #include "lexfilter/threads.hpp"
-#include "lexfilter/union_find.hpp"
+#include "lexfilter/topology.hpp"
 #include "open_boundary.hpp"
 #include "parallel.hpp"
 
@@ -269,51 +269,38 @@ void check_symmetric(const Index* nbrs, std::size_t t, int threads) {
 // of the complement, whose boundary would be a second surface). The
 // co-tree filling needs that (cotree.hpp); a Delaunay triangulation, whose
 // hull is a sphere, always passes. Conservative: parts that meet at a
-// vertex only are refused too. O(t + h log h) for h hull faces.
+// vertex only are refused too. O(t + h) for h hull faces (analyse_surface).
 void check_one_boundary_surface(const Index* tets, const Index* nbrs, std::size_t t,
-                                std::size_t n) {
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> edges;  // (edge, hull face)
-  std::uint32_t h = 0;
+                                int threads) {
+  std::vector<Index> hull;  // (h, 3) the faces across the hull
   for (std::size_t i = 0; i < t; ++i)
-    for (int k = 0; k < 4; ++k) {
-      if (nbrs[4 * i + k] >= 0) continue;
-      Index v[3];
-      for (int a = 0, j = 0; a < 4; ++a)
-        if (a != k) v[j++] = tets[4 * i + a];
-      for (int a = 0; a < 3; ++a) {
-        const std::uint64_t x = std::uint64_t(std::min(v[a], v[(a + 1) % 3]));
-        const std::uint64_t y = std::uint64_t(std::max(v[a], v[(a + 1) % 3]));
-        edges.emplace_back(x * n + y, h);
-      }
-      ++h;
-    }
+    for (int k = 0; k < 4; ++k)
+      if (nbrs[4 * i + k] < 0)
+        for (int a = 0; a < 4; ++a)
+          if (a != k) hull.push_back(tets[4 * i + a]);
+  const std::size_t h = hull.size() / 3;
   const std::string what = "the complex given by `tetrahedra` is not a 3-ball: ";
   const std::string need = "; the open patch's co-tree filling needs a triangulated 3-ball, "
                            "as a Delaunay triangulation is";
   if (h == 0)
     throw InvalidInputError(what + "no face lies on its boundary (`neighbors` has no -1)" + need);
-  std::sort(edges.begin(), edges.end());
-  PackedDisjointSets surfaces(h);
-  std::size_t n_surfaces = h;
-  for (std::size_t e = 0; e < edges.size();) {
-    std::size_t end = e + 1;
-    while (end < edges.size() && edges[end].first == edges[e].first) ++end;
-    if (end - e != 2) {
-      const std::uint64_t key = edges[e].first;
-      throw InvalidInputError(what + "its boundary edge (" + std::to_string(key / n) + ", " +
-                              std::to_string(key % n) + ") lies on " + std::to_string(end - e) +
-                              " boundary faces, not 2" + need);
+  const SurfaceAnalysis a = analyse_surface(hull.data(), h, true, threads);
+  if (!a.nm_keys.empty()) {  // the first edge on three or more hull faces, and on how many
+    const Index x = Index(a.nm_keys[0] / a.n), y = Index(a.nm_keys[0] % a.n);
+    std::size_t on = 0;
+    for (std::size_t f = 0; f < h; ++f) {
+      const Index* q = hull.data() + 3 * f;
+      on += (q[0] == x || q[1] == x || q[2] == x) && (q[0] == y || q[1] == y || q[2] == y);
     }
-    const std::int32_t a = surfaces.find(std::int32_t(edges[e].second));
-    const std::int32_t b = surfaces.find(std::int32_t(edges[e + 1].second));
-    if (a != b) {
-      surfaces.link(a, b, -1);
-      --n_surfaces;
-    }
-    e = end;
+    throw InvalidInputError(what + "its boundary edge (" + std::to_string(x) + ", " +
+                            std::to_string(y) + ") lies on " + std::to_string(on) +
+                            " boundary faces, not 2" + need);
   }
-  if (n_surfaces != 1)
-    throw InvalidInputError(what + "its boundary is " + std::to_string(n_surfaces) +
+  if (a.boundary > 0)
+    throw InvalidInputError(what + std::to_string(a.boundary) +
+                            " of its boundary edges lie on one boundary face only, not 2" + need);
+  if (a.components != 1)
+    throw InvalidInputError(what + "its boundary is " + std::to_string(a.components) +
                             " separate closed surfaces (a cavity inside, or parts that meet "
                             "at vertices only), so a filling is not unique up to tetrahedra" +
                             need);
@@ -484,7 +471,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
   } else {
     if (input.tetrahedra != nullptr) {
       check_symmetric(nbrs_in, t, threads);
-      check_one_boundary_surface(tets_in, nbrs_in, t, n);
+      check_one_boundary_surface(tets_in, nbrs_in, t, threads);
     }
     const Index* tets = tets_in;
     const Index* nbrs = nbrs_in;
