@@ -14,6 +14,15 @@ def sphere(n, sigma=0.002, seed=0, radius=1.0, center=(0.0, 0.0, 0.0)):
     return p * radius * (1 + sigma * rng.normal(size=(n, 1))) + np.asarray(center)
 
 
+def fibonacci_sphere(n):
+    """n points spread evenly on the unit sphere (the Fibonacci lattice), noise-free."""
+    i = np.arange(n) + 0.5
+    phi = np.arccos(1 - 2 * i / n)
+    theta = np.pi * (1 + 5 ** 0.5) * i
+    return np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi),
+                     np.cos(phi)], axis=1)
+
+
 def torus(n, R=1.0, r=0.3, sigma=0.002, seed=0):
     rng = np.random.default_rng(seed)
     u = np.empty(0)

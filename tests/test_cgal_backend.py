@@ -14,6 +14,8 @@ from lexfilter._errors import BackendUnavailableError, DegenerateInputError, Inv
 from lexfilter.geometry import _cgal
 from lexfilter.geometry._cgal import cgal_available, cgal_delaunay
 
+from _clouds import fibonacci_sphere
+
 SKIP_REASON = ("the engine lexfilter._engine does not import "
                "(apt-get install libcgal-dev libgmp-dev libtbb-dev && "
                "pip install --force-reinstall .)")
@@ -84,14 +86,6 @@ def cospherical_integer_points(r=45):
     x, y, z = np.meshgrid(k, k, k, indexing="ij")
     on = x * x + y * y + z * z == r * r
     return np.stack([x[on], y[on], z[on]], axis=1).astype(np.float64)
-
-
-def fibonacci_sphere(n):
-    i = np.arange(n) + 0.5
-    phi = np.arccos(1 - 2 * i / n)
-    theta = np.pi * (1 + 5 ** 0.5) * i
-    return np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi),
-                     np.cos(phi)], axis=1)
 
 
 def grid_points(m=5):

@@ -8,10 +8,10 @@
   than boundaries of tetrahedra. The dual-graph route (lexfilter.core.cotree_filling)
   takes the least of its solution plus the co-tree's 2-cycles and equals the matrix
   route for rings on the cavity's wall, whatever the triangles' numbering and also
-  when nothing is peeled (before, its exact finish kept whichever solution the
-  reduction met: 32 of 60 such cases wrong, e.g. 52 faces for the 744 of the
-  minimum). The open patch's route, which searches the coset of one solution,
-  refuses the shell instead (it returned 2017 faces for the 1221 of the minimum).
+  when nothing is peeled (before 88be845 its exact finish kept whichever solution
+  the reduction met, which fails this test). The open patch's route, which searches
+  the coset of one solution, refuses the shell instead (before b4ea84a it returned a
+  larger, non-minimal patch).
 - A hull edge on four hull faces: refused by name.
 """
 
@@ -20,19 +20,13 @@ import pytest
 
 from lexfilter import InvalidInputError, _engine
 from lexfilter.core import cotree_filling, lexicographic_minimal_filling
+from lexfilter.core._chains import facets
 from lexfilter.geometry import triangle_order
 
+from _clouds import fibonacci_sphere
 from _open_reference import cycle_mod2, delaunay_edges, route
 
 INNER, OUTER = 400, 800  # points on the spheres of radius 1 and 1.6
-
-
-def _fibonacci_sphere(n, radius):
-    i = np.arange(n) + 0.5
-    z = 1 - 2 * i / n
-    phi = np.pi * (1 + 5 ** 0.5) * i
-    s = np.sqrt(1 - z * z)
-    return radius * np.c_[s * np.cos(phi), s * np.sin(phi), z]
 
 
 def _subcomplex(tets, nbrs, keep):
@@ -48,7 +42,7 @@ def shell():
     """Points, and the Delaunay tetrahedra between the two spheres (the hollow, whose
     tetrahedra have inner vertices only, dropped) with their neighbours; also whether
     each lies in the upper half (the bowl)."""
-    p = np.vstack([_fibonacci_sphere(INNER, 1.0), _fibonacci_sphere(OUTER, 1.6)])
+    p = np.vstack([fibonacci_sphere(INNER), 1.6 * fibonacci_sphere(OUTER)])
     tets, nbrs = _engine.delaunay_3d(p, threads=1)[:2]
     wall = ~(tets < INNER).all(axis=1)
     upper = p[tets].mean(axis=1)[:, 2] > 0.0
@@ -68,17 +62,12 @@ def _ring(p, kept_tets, theta=60, wall="outer"):
     return cycle_mod2(directed, len(p))
 
 
-def _triangles(kept_tets):
-    faces = [kept_tets[:, [b for b in range(4) if b != k]] for k in range(4)]
-    return np.unique(np.sort(np.concatenate(faces), axis=1), axis=0).astype(np.int64)
-
-
 def test_bowl_filling_grows_past_the_hollow_and_equals_the_matrix_route(shell):
     p, tets, nbrs, wall, upper = shell
     kt, kn = _subcomplex(tets, nbrs, wall & upper)
     cycle = _ring(p, kt.astype(np.int64))
     local = p - p.mean(axis=0)
-    tri = _triangles(kt)
+    tri = facets(kt)[0]
     order = triangle_order(local, tri)
     mask = lexicographic_minimal_filling(tri, order, cycle, method="reference")
     expected = tri[order[mask[order]]]  # in the triangle order
@@ -101,7 +90,7 @@ def test_shell_with_a_cavity_graph_route_equals_the_matrix_route(shell, theta):
     kt, kn = _subcomplex(tets, nbrs, wall)
     cycle = _ring(p, kt.astype(np.int64), theta, wall="inner")
     local = p - p.mean(axis=0)
-    tri = _triangles(kt)
+    tri = facets(kt)[0]
     order = triangle_order(local, tri)
     mask = lexicographic_minimal_filling(tri, order, cycle, method="reference")
     expected = tri[order[mask[order]]]

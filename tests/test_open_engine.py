@@ -9,7 +9,7 @@ import pytest
 from lexfilter import BoundaryError, InvalidInputError, Reconstructor, reconstruct_open
 from lexfilter import _engine
 
-from _clouds import hemisphere_with_clutter
+from _clouds import fibonacci_sphere, hemisphere_with_clutter
 from _open_reference import reference_open
 
 
@@ -30,11 +30,7 @@ def test_route_through_a_vertex_of_many_tetrahedra_equals_the_reference():
     """A sphere and its centre: the centre lies on every tetrahedron (about 2n of them,
     past the local star search's 512), and the shortest path between antipodes runs
     through it, so the routing takes the star fallback (the whole incidence)."""
-    i = np.arange(700) + 0.5
-    z = 1 - 2 * i / 700
-    phi = np.pi * (1 + 5 ** 0.5) * i
-    p = np.vstack([np.c_[np.sqrt(1 - z * z) * np.cos(phi), np.sqrt(1 - z * z) * np.sin(phi), z],
-                   [[0.0, 0.0, 0.0]]])
+    p = np.vstack([fibonacci_sphere(700), [[0.0, 0.0, 0.0]]])
     loop = np.array([0, 699, 350, 0])  # north pole, south pole, the equator
     r = reconstruct_open(p, loop)
     faces, directed, routed = reference_open(p, loop)
