@@ -11,7 +11,9 @@
 // the opposite poles), and a sort-free greedy pass for the strongest
 // constraints. Results do not depend on the thread count: the parallel
 // passes write only their own slots, or keep per-thread farthest centres
-// merged by an order-free rule (largest distance, then smallest index).
+// merged by an order-free rule (largest distance, then smallest index), or
+// unite ranges of tetrahedra where only the partition matters, or gather
+// per range what a pass in constraint order then adds up.
 #include "lexfilter/autolabel.hpp"
 
 #include <Eigen/IterativeLinearSolvers>
@@ -239,14 +241,7 @@ inline void keep_farthest(Farthest& f, double d2, Index tet) {
   }
 }
 
-// f(range, first, last) on `ranges` contiguous ranges of [0, n), in parallel.
-template <class F>
-void for_each_range(int ranges, std::size_t n, const F& f) {
-  detail::for_each_index(
-      ranges, std::size_t(ranges),
-      [&](std::size_t r) { f(r, n * r / std::size_t(ranges), n * (r + 1) / std::size_t(ranges)); },
-      1);
-}
+using detail::for_each_range;
 
 // The farthest centres of every point over all ranges, into the first.
 void merge_farthest(std::vector<std::vector<Farthest>>& per_range) {
@@ -430,31 +425,23 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   std::vector<Ball>().swap(balls);
   timer.lap("faces_and_minus_poles");
 
-  // every constraint f(u, v, w) in order: the triangles by slot, then the
-  // pole pairs; ahead(v) is called for the v of the constraints kAhead
-  // tetrahedra (or pole pairs) later, to prefetch what f will read of it
-  auto for_each_face = [&](auto&& f, auto&& ahead) {
-    for (std::size_t i = 0; i < t; ++i) {
-      if (i + kAhead < t)
+  // The constraints in order are the triangles by slot, then the pole
+  // pairs. f(u, v, w) for the triangles of tetrahedra [first, last) in slot
+  // order (v = inf across the hull); ahead(v) is called for the v of the
+  // triangles kAhead tetrahedra later, to prefetch what f will read of it.
+  // The passes run it on ranges of tetrahedra in parallel.
+  auto for_each_face_in = [&](std::size_t first, std::size_t last, auto&& f, auto&& ahead) {
+    for (std::size_t i = first; i < last; ++i) {
+      if (i + kAhead < last)
         for (int k = 0; k < 4; ++k) {
           const Index j = nbrs[4 * (i + kAhead) + k];
           if (j > Index(i + kAhead)) ahead(j);
         }
       for (int k = 0; k < 4; ++k) {
         const Index j = nbrs[4 * i + k];
-        if (j >= 0 && std::size_t(j) < i) continue;
+        if (j >= 0 && std::size_t(j) < i) continue;  // listed from the smaller one
         f(Index(i), j < 0 ? inf : j, face_w[4 * i + k]);
       }
-    }
-  };
-  auto for_each_constraint = [&](auto&& f, auto&& ahead) {
-    for_each_face(f, ahead);
-    for (std::size_t e = 0; e < pole_u.size(); ++e) {
-      if (e + kAhead < pole_u.size()) {
-        ahead(pole_u[e + kAhead]);
-        ahead(pole_v[e + kAhead]);
-      }
-      f(pole_u[e], pole_v[e], pole_w);
     }
   };
 
@@ -488,24 +475,54 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   };
   ParityDisjointSets sets(t + 1);
   // the strong constraints of the buckets below `top` in constraint order;
-  // the others are united as they come while they are consistent
+  // the others are united as they come while they are consistent: on the
+  // threads, ranges of tetrahedra at once, then the triangles between the
+  // ranges and the pole pairs (a consistent set of constraints leaves the
+  // same clusters and relative parities in any order, and an inconsistent
+  // one shows a contradiction in any order)
   std::vector<Strong> pending;
   bool consistent = true;
   auto collect = [&](int top) {
-    pending.clear();
-    pending.reserve(4 * t / 2 + pole_u.size() + 8);  // address space only: no pages touched
-    for_each_constraint([&](Index u, Index v, float w) {
-      const int b = bucket_of(w);
-      if (b < 0) return;
-      const std::uint8_t opposite = w < 0;
-      if (b < top) {
-        pending.push_back({u, v, opposite, std::uint16_t(b)});
-      } else if (consistent) {
-        bool contradiction = false;
-        sets.unite(u, v, opposite, &contradiction);
-        consistent = !contradiction;
-      }
-    }, [&](Index v) { sets.prefetch(v); });
+    // reserved (address space only, no pages touched), the first range's
+    // for them all: the others are appended to it
+    std::vector<std::vector<Strong>> pending_in(static_cast<std::size_t>(ranges));
+    for (std::size_t r = 0; r < pending_in.size(); ++r)
+      pending_in[r].reserve(r == 0 ? 2 * t + pole_u.size() + 8 : 2 * (t / pending_in.size()) + 8);
+    std::vector<char> consistent_in(static_cast<std::size_t>(ranges), 1);
+    auto unite = [&](const Strong& c, char& ok) {
+      if (!ok) return;
+      bool contradiction = false;
+      sets.unite(c.u, c.v, c.opposite, &contradiction);
+      ok = !contradiction;
+    };
+    char across_ok = 1;
+    detail::unite_in_ranges<Strong>(ranges, t, [&](std::size_t r, std::size_t first,
+                                                  std::size_t last, std::vector<Strong>& across) {
+      std::vector<Strong>& mine = pending_in[r];
+      for_each_face_in(first, last, [&](Index u, Index v, float w) {
+        const int b = bucket_of(w);
+        if (b < 0) return;
+        const Strong c{u, v, std::uint8_t(w < 0), std::uint16_t(b)};
+        if (b < top) mine.push_back(c);
+        else if (std::size_t(v) < last) unite(c, consistent_in[r]);
+        else across.push_back(c);
+      }, [&](Index v) { sets.prefetch(v); });
+    }, [&](const Strong& c) { unite(c, across_ok); });
+    pending = std::move(pending_in[0]);
+    for (std::size_t r = 1; r < pending_in.size(); ++r) {
+      pending.insert(pending.end(), pending_in[r].begin(), pending_in[r].end());
+      std::vector<Strong>().swap(pending_in[r]);
+    }
+    consistent = across_ok != 0;
+    for (char ok : consistent_in) consistent = consistent && ok;
+    char poles_ok = consistent;
+    const int pole_bucket = bucket_of(pole_w);
+    for (std::size_t e = 0; e < pole_u.size() && pole_bucket >= 0; ++e) {
+      const Strong c{pole_u[e], pole_v[e], std::uint8_t(pole_w < 0), std::uint16_t(pole_bucket)};
+      if (pole_bucket < top) pending.push_back(c);
+      else unite(c, poles_ok);
+    }
+    consistent = poles_ok != 0;
   };
   collect(first_bucket_at(kLevels[0]));
   if (!consistent) {
@@ -592,26 +609,55 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
     entries.reserve(3 * std::size_t(m) + 16);
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(m);
     std::vector<double> diag(std::size_t(m), 0.0);
-    for_each_constraint([&](Index u, Index v, float w) {
+    // the constraints between clusters (most join tetrahedra of one
+    // cluster) found on the threads, over ranges of the tetrahedra and of
+    // the pole pairs, then added up in constraint order: the same sums
+    struct Between {
+      Index ku, kv;
+      float w;
+      bool flip;  // sigma == -1
+    };
+    auto between = [&](Index u, Index v, float w, std::vector<Between>& list) {
       const std::uint32_t cu = code[u], cv = code[v];
       if ((cu >> 1) == (cv >> 1) || w == 0.0f) return;
-      const double a = std::abs(double(w));
-      const double sigma = ((w < 0) != (((cu ^ cv) & 1u) != 0)) ? -1.0 : 1.0;
-      const Index ku = Index(cu >> 1) - 1, kv = Index(cv >> 1) - 1;
-      // a (x_u - sigma x_v)^2, x of the outside cluster fixed
-      if (ku < 0) {
-        diag[kv] += a;
-        rhs[kv] += a * sigma * outside_x;
-      } else if (kv < 0) {
-        diag[ku] += a;
-        rhs[ku] += a * sigma * outside_x;
-      } else {
-        diag[ku] += a;
-        diag[kv] += a;
-        entries.emplace_back(ku, kv, -a * sigma);
-        entries.emplace_back(kv, ku, -a * sigma);
+      list.push_back({Index(cu >> 1) - 1, Index(cv >> 1) - 1, w,
+                      (w < 0) != (((cu ^ cv) & 1u) != 0)});
+    };
+    std::vector<std::vector<Between>> lists(2 * static_cast<std::size_t>(ranges));
+    for_each_range(ranges, t, [&](std::size_t r, std::size_t first, std::size_t last) {
+      for_each_face_in(first, last, [&](Index u, Index v, float w) { between(u, v, w, lists[r]); },
+                       [&](Index v) { prefetch(&code[v]); });
+    });
+    for_each_range(ranges, pole_u.size(), [&](std::size_t r, std::size_t first, std::size_t last) {
+      for (std::size_t e = first; e < last; ++e) {
+        if (e + kAhead < last) {
+          prefetch(&code[pole_u[e + kAhead]]);
+          prefetch(&code[pole_v[e + kAhead]]);
+        }
+        between(pole_u[e], pole_v[e], pole_w, lists[std::size_t(ranges) + r]);
       }
-    }, [&](Index v) { prefetch(&code[v]); });
+    });
+    for (auto& list : lists) {
+      for (const Between& c : list) {
+        const double a = std::abs(double(c.w));
+        const double sigma = c.flip ? -1.0 : 1.0;
+        const Index ku = c.ku, kv = c.kv;
+        // a (x_u - sigma x_v)^2, x of the outside cluster fixed
+        if (ku < 0) {
+          diag[kv] += a;
+          rhs[kv] += a * sigma * outside_x;
+        } else if (kv < 0) {
+          diag[ku] += a;
+          rhs[ku] += a * sigma * outside_x;
+        } else {
+          diag[ku] += a;
+          diag[kv] += a;
+          entries.emplace_back(ku, kv, -a * sigma);
+          entries.emplace_back(kv, ku, -a * sigma);
+        }
+      }
+      std::vector<Between>().swap(list);
+    }
     // a cluster with no constraint at all: x = 0 (no information)
     for (Index k = 0; k < m; ++k) entries.emplace_back(k, k, diag[k] * (1 + 1e-9) + 1e-12);
     Eigen::SparseMatrix<double> matrix(m, m);
@@ -647,13 +693,21 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   {
     std::vector<std::uint8_t> kind(t + 1);  // 0: no seed, 1 + label
     for (std::size_t i = 0; i <= t; ++i) kind[i] = out.seed[i] ? 1 + out.labels[i] : 0;
+    // (which tetrahedron is an island's root does not matter: ranges of
+    // tetrahedra united on the threads, then the triangles between them)
     SizedDisjointSets islands(t + 1);
-    for_each_face([&](Index a, Index b, float) {
-      if (kind[a] != 0 && kind[a] == kind[b]) islands.unite(a, b);
-    }, [&](Index b) {
-      prefetch(&kind[b]);
-      islands.prefetch(b);
-    });
+    using Pair = std::pair<Index, Index>;
+    detail::unite_in_ranges<Pair>(ranges, t, [&](std::size_t, std::size_t first,
+                                                std::size_t last, std::vector<Pair>& across) {
+      for_each_face_in(first, last, [&](Index a, Index b, float) {
+        if (kind[a] == 0 || kind[a] != kind[b]) return;
+        if (std::size_t(b) < last) islands.unite(a, b);
+        else across.push_back({a, b});
+      }, [&](Index b) {
+        prefetch(&kind[b]);
+        islands.prefetch(b);
+      });
+    }, [&](const Pair& e) { islands.unite(e.first, e.second); });
     std::int64_t largest[2] = {0, 0};
     for (std::size_t i = 0; i <= t; ++i)
       if (kind[i] != 0 && islands.is_root(Index(i)))

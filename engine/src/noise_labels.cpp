@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -132,9 +133,10 @@ struct Near {
 // ball about q through it, keeping it tangent there, until it is empty: the
 // points left on its sphere span a Delaunay cell whose other vertices are
 // all nearer to q, and the triangulation joins it to one of them). So the
-// nearest candidates are expanded first until the `count` best are all
-// expanded. False when two of these distances are equal (a kd-tree orders
-// ties its own way) or there are fewer than `count` vertices in reach.
+// nearest candidates are expanded first until the `count` - 1 best are all
+// expanded (the `count`-th is then a neighbour of one of them, seen). False
+// when two of these distances are equal (a kd-tree orders ties its own way)
+// or there are fewer than `count` vertices in reach.
 // `stamp` (one per point) marks the points already seen, with `*generation`.
 // neighbours(v, f) calls f(w) on the neighbours w of v (repeats allowed);
 // `size` vertices are numbered.
@@ -153,7 +155,7 @@ bool graph_nearest(const Neighbours& neighbours, std::size_t size, const double*
   for (;;) {
     int s = 0;
     while (s < m && out[s].expanded) ++s;
-    if (s == m) break;
+    if (s == m || (m == count && s >= count - 1)) break;
     out[s].expanded = true;
     neighbours(out[s].p, [&](Index w) {
       if (stamp[w] == gen) return;
@@ -174,14 +176,16 @@ bool graph_nearest(const Neighbours& neighbours, std::size_t size, const double*
   return true;
 }
 
-double median_of(std::vector<double>& v) {  // numpy's median (mean of the middle two)
-  if (v.empty()) return 0.0;
-  const std::size_t h = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + h, v.end());
+// numpy's median (mean of the middle two) of v[0, size), reordered
+double median_of(double* v, std::size_t size) {
+  if (size == 0) return 0.0;
+  const std::size_t h = size / 2;
+  std::nth_element(v, v + h, v + size);
   const double hi = v[h];
-  if (v.size() % 2) return hi;
-  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + h));
+  if (size % 2) return hi;
+  return 0.5 * (hi + *std::max_element(v, v + h));
 }
+double median_of(std::vector<double>& v) { return median_of(v.data(), v.size()); }
 
 double median4(double a, double b, double c, double d) {
   double v[4] = {a, b, c, d};
@@ -382,8 +386,7 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
       (all_inliers ? *all : inliers)
           .nearest(pts[i], std::min(k, 64), [&](std::size_t j, double) { v[m++] = inlier_knn[j]; });
     }
-    std::vector<double> w(v, v + m);
-    spacing[vertices[i]] = median_of(w);
+    spacing[vertices[i]] = median_of(v, std::size_t(m));
     outlier[i] = knn[i] > 2.5 * spacing[vertices[i]];
   });
   step("noise_knn");
@@ -396,29 +399,40 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
   std::vector<double> local(t);
   std::vector<std::uint8_t> big(t + 1, 0);
   big[t] = 1;
-  for (std::size_t i = 0; i < t; ++i) {
+  for_each_index(threads, t, [&](std::size_t i) {
     const Index* q = tets + 4 * i;
     local[i] = median4(spacing[q[0]], spacing[q[1]], spacing[q[2]], spacing[q[3]]);
     big[i] = std::isfinite(radius[i]) && radius[i] >= opt.big_ratio * local[i];
-  }
+  });
+  // (the components alone matter, not their roots: ranges of tetrahedra
+  // united on the threads, then the triangles between them)
   PackedDisjointSets sets(t + 1);
-  for (std::size_t i = 0; i < t; ++i) {
-    if (!big[i]) continue;
-    for (int f = 0; f < 4; ++f) {
-      const Index j = nbrs[4 * i + f];
-      if (j >= 0 && (std::size_t(j) < i || !big[j])) continue;
-      if (j >= 0) {
-        const double* ci = centre.data() + 3 * i;
-        const double* cj = centre.data() + 3 * std::size_t(j);
-        const double d2 = (ci[0] - cj[0]) * (ci[0] - cj[0]) + (ci[1] - cj[1]) * (ci[1] - cj[1]) +
-                          (ci[2] - cj[2]) * (ci[2] - cj[2]);
-        // the balls meet at a positive angle: Power Crust's "same side"
-        if (!(radius[i] * radius[i] + radius[j] * radius[j] - d2 > 0)) continue;
+  const auto unite = [&sets](Index u, Index v) {
+    const std::int32_t a = sets.find(u), b = sets.find(v);
+    if (a != b) sets.link(a, b, -1);
+  };
+  using Pair = std::pair<Index, Index>;
+  unite_in_ranges<Pair>(std::max(1, threads), t, [&](std::size_t, std::size_t first,
+                                                     std::size_t last, std::vector<Pair>& across) {
+    for (std::size_t i = first; i < last; ++i) {
+      if (!big[i]) continue;
+      for (int f = 0; f < 4; ++f) {
+        const Index j = nbrs[4 * i + f];
+        if (j >= 0 && (std::size_t(j) < i || !big[j])) continue;
+        if (j >= 0) {
+          const double* ci = centre.data() + 3 * i;
+          const double* cj = centre.data() + 3 * std::size_t(j);
+          const double d2 = (ci[0] - cj[0]) * (ci[0] - cj[0]) +
+                            (ci[1] - cj[1]) * (ci[1] - cj[1]) + (ci[2] - cj[2]) * (ci[2] - cj[2]);
+          // the balls meet at a positive angle: Power Crust's "same side"
+          if (!(radius[i] * radius[i] + radius[j] * radius[j] - d2 > 0)) continue;
+        }
+        const Index b = j >= 0 ? j : inf;
+        if (std::size_t(b) < last) unite(Index(i), b);
+        else across.push_back({Index(i), b});
       }
-      const std::int32_t a = sets.find(Index(i)), b = sets.find(j >= 0 ? j : inf);
-      if (a != b) sets.link(a, b, -1);
     }
-  }
+  }, [&](const Pair& e) { unite(e.first, e.second); });
   std::vector<std::int32_t> comp(t + 1);
   std::vector<std::int64_t> size(t + 1, 0);
   for (std::size_t i = 0; i <= t; ++i) {
