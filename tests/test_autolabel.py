@@ -41,14 +41,26 @@ def test_sphere_labels_match_the_inside_and_the_confidence_is_a_share():
     assert lab.stats["two_sided_share"] > 0.99
 
 
-def test_labels_do_not_depend_on_the_thread_count():
-    p = _sphere(20_000, 2) * (1 + 0.003 * np.random.default_rng(2).normal(size=(20_000, 1)))
+# sigma 0.003: the ball labelling alone; 0.014 (about 0.55 x the spacing):
+# the noise check's full pass and its big-ball components. pole_weight 0.995
+# puts the pole pairs in the strongest level, which then contradicts itself
+# (the sorted path); on 2 threads the union-find passes run on 2 ranges of
+# tetrahedra and the triangles between them
+@pytest.mark.parametrize("sigma, options", [(0.003, {}), (0.014, {}),
+                                            (0.003, {"pole_weight": 0.995}),
+                                            (0.003, {"tau": 0.5})])
+def test_labels_do_not_depend_on_the_thread_count(sigma, options):
+    p = _sphere(20_000, 2) * (1 + sigma * np.random.default_rng(2).normal(size=(20_000, 1)))
     rec = Reconstructor(p, backend="cgal", reuse=False)
     tt = rec.tetrahedralization
-    one, two = (label_tetrahedra(rec.local_points, tt.tetrahedra, tt.neighbors, threads=k)
-                for k in (1, 2))
+    one, two = (label_tetrahedra(rec.local_points, tt.tetrahedra, tt.neighbors, threads=k,
+                                 **options) for k in (1, 2))
     assert np.array_equal(one.labels, two.labels) and np.array_equal(one.seed, two.seed)
     assert np.array_equal(one.confidence, two.confidence)
+    counts = [{k: v for k, v in lab.stats.items() if k != "timings"} for lab in (one, two)]
+    assert counts[0] == counts[1]
+    if sigma > 0.01:
+        assert one.stats["thickness"] > 0  # the noise check ran
 
 
 def test_engine_agrees_with_the_python_prototype_where_both_are_confident():
