@@ -205,6 +205,11 @@ class SizedDisjointSets {
     parent_[a] += parent_[b];
     parent_[b] = a;
   }
+  // the root of x, without compressing its path (concurrent calls are safe)
+  Index root(Index x) const {
+    while (parent_[x] >= 0) x = parent_[x];
+    return x;
+  }
   bool is_root(Index x) const { return parent_[x] < 0; }
   void prefetch(Index x) const { lexfilter::prefetch(&parent_[x]); }
   void prefetch_parent(Index x) const {
@@ -712,18 +717,23 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
     for (std::size_t i = 0; i <= t; ++i)
       if (kind[i] != 0 && islands.is_root(Index(i)))
         largest[kind[i] - 1] = std::max(largest[kind[i] - 1], islands.size_of_root(Index(i)));
-    const Index outside_island = islands.find(inf);
-    for (std::size_t i = 0; i < t; ++i) {
-      if (i + kAhead < t) islands.prefetch_parent(Index(i + kAhead));
-      if (kind[i] == 0) continue;
-      const Index island = islands.find(Index(i));
-      if (island == outside_island) continue;
-      const double sz = double(islands.size_of_root(island));
-      if (sz < double(opt.min_island_tets) || sz < opt.min_island_share * largest[kind[i] - 1]) {
-        out.seed[i] = 0;
-        ++out.island_tets_dropped;
+    // read-only from here: the roots looked up on the threads
+    const Index outside_island = islands.root(inf);
+    std::vector<std::int64_t> dropped(static_cast<std::size_t>(ranges), 0);
+    for_each_range(ranges, t, [&](std::size_t r, std::size_t first, std::size_t last) {
+      for (std::size_t i = first; i < last; ++i) {
+        if (i + kAhead < last) islands.prefetch_parent(Index(i + kAhead));
+        if (kind[i] == 0) continue;
+        const Index island = islands.root(Index(i));
+        if (island == outside_island) continue;
+        const double sz = double(islands.size_of_root(island));
+        if (sz < double(opt.min_island_tets) || sz < opt.min_island_share * largest[kind[i] - 1]) {
+          out.seed[i] = 0;
+          ++dropped[r];
+        }
       }
-    }
+    });
+    for (std::int64_t d : dropped) out.island_tets_dropped += d;
   }
   // points with a seed on each side (the hull counts as an outside seed)
   {

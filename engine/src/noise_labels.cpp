@@ -435,10 +435,9 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
   }, [&](const Pair& e) { unite(e.first, e.second); });
   std::vector<std::int32_t> comp(t + 1);
   std::vector<std::int64_t> size(t + 1, 0);
-  for (std::size_t i = 0; i <= t; ++i) {
-    comp[i] = sets.find(Index(i));
+  for_each_index(threads, t + 1, [&](std::size_t i) { comp[i] = sets.root(Index(i)); });
+  for (std::size_t i = 0; i <= t; ++i)
     if (big[i]) ++size[comp[i]];
-  }
   step("noise_balls");
   const std::int32_t outside_comp = comp[t];
   // seeds of the components: 0 none, 1 outside, 2 inside

@@ -47,6 +47,13 @@ class PackedDisjointSets {
     }
   }
 
+  // The root of x without compressing its path: concurrent calls are safe
+  // (no writes).  Precondition: 0 <= x < size().  O(rank).
+  std::int32_t root(std::int32_t x) const {
+    while (cells_[x] >= 0) x = cells_[x];
+    return x;
+  }
+
   // The tag of a root (-1 for none).  Precondition: root is a root.
   std::int32_t tag(std::int32_t root) const {
     return ((-1 - cells_[root]) >> kRankBits) - 1;
