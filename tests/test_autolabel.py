@@ -44,7 +44,7 @@ def test_sphere_labels_match_the_inside_and_the_confidence_is_a_share():
 # sigma 0.003: the ball labelling alone; 0.014 (about 0.55 x the spacing):
 # the noise check's full pass and its big-ball components. pole_weight 0.995
 # puts the pole pairs in the strongest level, which then contradicts itself
-# (the sorted path); on 2 threads the union-find passes run on 2 ranges of
+# (measured; the sorted path); on 2 threads the union-find passes run on 2 ranges of
 # tetrahedra and the triangles between them
 @pytest.mark.parametrize("sigma, options", [(0.003, {}), (0.014, {}),
                                             (0.003, {"pole_weight": 0.995}),
@@ -59,8 +59,8 @@ def test_labels_do_not_depend_on_the_thread_count(sigma, options):
     assert np.array_equal(one.confidence, two.confidence)
     counts = [{k: v for k, v in lab.stats.items() if k != "timings"} for lab in (one, two)]
     assert counts[0] == counts[1]
-    if sigma > 0.01:
-        assert one.stats["thickness"] > 0  # the noise check ran
+    # the noise check's scale-aware labels (measured: they replace the ball labels here)
+    assert one.stats["noise_mode"] == (sigma > 0.01)
 
 
 def test_engine_agrees_with_the_python_prototype_where_both_are_confident():
