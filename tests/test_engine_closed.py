@@ -142,6 +142,23 @@ def _pinching_torus(n=40000):
     return p + rng.normal(scale=0.01, size=p.shape)
 
 
+def test_clean_ups_same_for_any_thread_count():
+    """make_manifold and insert_skipped_points read the vertex -> tetrahedra lists,
+    built on ranges of tetrahedra from two threads on (interpolate.cpp,
+    vertex_tetrahedra): the same faces, labels and reports as on one thread."""
+    p = _pinching_torus()
+    kw = {"make_manifold": True, "insert_skipped_points": True}
+    one = _engine.reconstruct_closed(p, np.array([1.0, 0, 0]), threads=1, **kw)
+    assert one["n_tetrahedra"] > 1 << 16  # the ranges are taken from 2**16 tetrahedra
+    assert one["insertion"]["points_inserted"] > 0
+    for threads in (2, 3):
+        got = _engine.reconstruct_closed(p, np.array([1.0, 0, 0]), threads=threads, **kw)
+        for key in ("faces", "tet_labels"):
+            np.testing.assert_array_equal(got[key], one[key])
+        for key in ("repair", "insertion", "topology"):
+            assert got[key] == one[key], key
+
+
 # the plain cut builds its faces on a second thread from this many triangles
 # on (closed.cpp, kAlongsideTriangles), handed over in runs of kFaceCutRun,
 # the worker woken every kWakeRuns runs

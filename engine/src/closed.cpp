@@ -817,7 +817,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
     const std::size_t f = s.dual.n_triangles();
     const TetMesh mesh{s.tt.tetrahedra.data(), s.tt.neighbors.data(), t, n,
                        s.dual.triangles.data(), s.dual.dual_edges.data(), f};
-    const VertexTetrahedra around = vertex_tetrahedra(s.tt.tetrahedra.data(), t, n);
+    const VertexTetrahedra around = vertex_tetrahedra(s.tt.tetrahedra.data(), t, n, s.threads);
     if (input.make_manifold)
       s.stage("repair", [&] { result.manifold = make_manifold_labels(mesh, around, labels); });
     if (input.insert_skipped_points)

@@ -13,9 +13,11 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "lexfilter/cleanups.hpp"
+#include "parallel.hpp"
 
 namespace lexfilter {
 
@@ -79,14 +81,29 @@ std::vector<std::int64_t> tet_face_triangles(const TetMesh& mesh) {
   return tf;
 }
 
-VertexTetrahedra vertex_tetrahedra(const Index* tetrahedra, std::size_t t, std::size_t n) {
+VertexTetrahedra vertex_tetrahedra(const Index* tetrahedra, std::size_t t, std::size_t n,
+                                   int threads) {
   VertexTetrahedra out;
   out.indptr.assign(n + 1, 0);
-  for (std::size_t i = 0; i < 4 * t; ++i) ++out.indptr[std::size_t(tetrahedra[i]) + 1];
-  for (std::size_t v = 0; v < n; ++v) out.indptr[v + 1] += out.indptr[v];
-  std::vector<std::int64_t> fill(out.indptr.begin(), out.indptr.end() - 1);
   out.tets.resize(4 * t);
-  for (std::size_t i = 0; i < 4 * t; ++i) out.tets[fill[tetrahedra[i]]++] = Index(i / 4);
+  // ranges of tetrahedra count, then place, their own entries: a vertex's
+  // list is its ranges' lists one after the other, ascending as one pass
+  // writes it
+  const std::size_t ranges = threads > 1 && t > (std::size_t(1) << 16) ? std::size_t(threads) : 1;
+  std::vector<std::vector<std::int64_t>> fill(ranges, std::vector<std::int64_t>(n, 0));
+  detail::for_each_range(int(ranges), t, [&](std::size_t r, std::size_t first, std::size_t last) {
+    for (std::size_t i = 4 * first; i < 4 * last; ++i) ++fill[r][std::size_t(tetrahedra[i])];
+  });
+  for (std::size_t v = 0; v < n; ++v) {  // counts -> where each range's entries start
+    std::int64_t at = out.indptr[v];
+    for (auto& f : fill) at += std::exchange(f[v], at);
+    out.indptr[v + 1] = at;
+  }
+  detail::for_each_range(int(ranges), t, [&](std::size_t r, std::size_t first, std::size_t last) {
+    std::int64_t* f = fill[r].data();
+    for (std::size_t i = 4 * first; i < 4 * last; ++i)
+      out.tets[std::size_t(f[tetrahedra[i]]++)] = Index(i / 4);
+  });
   return out;
 }
 

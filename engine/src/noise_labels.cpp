@@ -289,7 +289,7 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
       rank[std::size_t(morton[l])] = Index(l);
       for (int m = 0; m < 3; ++m) local_xyz[3 * l + std::size_t(m)] = xyz[3 * std::size_t(morton[l]) + std::size_t(m)];
     }
-    graph = delaunay_graph(tets, vertex_tetrahedra(tets, t, n), point, local_of, threads);
+    graph = delaunay_graph(tets, vertex_tetrahedra(tets, t, n, threads), point, local_of, threads);
   };
   const auto in_graph = [&](Index v, const auto& f) {
     for (std::int64_t a = graph.indptr[std::size_t(v)]; a < graph.indptr[std::size_t(v) + 1]; ++a)

@@ -29,12 +29,14 @@ struct TetMesh {
 };
 
 // CSR (indptr (n + 1), tets (4 t)) of the tetrahedra around each vertex,
-// ascending per vertex (a counting sort). O(n + t).
+// ascending per vertex (a counting sort, on `threads` ranges of tetrahedra;
+// the same lists for any count). O(threads n + t).
 struct VertexTetrahedra {
   std::vector<std::int64_t> indptr;
   std::vector<Index> tets;
 };
-VertexTetrahedra vertex_tetrahedra(const Index* tetrahedra, std::size_t t, std::size_t n);
+VertexTetrahedra vertex_tetrahedra(const Index* tetrahedra, std::size_t t, std::size_t n,
+                                   int threads = 1);
 
 struct ManifoldReport {
   std::int64_t rounds = 0;
