@@ -13,6 +13,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "lexfilter/cleanups.hpp"
 #include "lexfilter/cotree.hpp"
 #include "lexfilter/delaunay.hpp"
 #include "lexfilter/dual.hpp"
@@ -66,31 +67,13 @@ double power_of_two_scale(const std::vector<double>& local) {
   return std::ldexp(1.0, -e + 1);
 }
 
-// Vertex -> tetrahedra (CSR), by counting sort.
-struct Incidence {
-  std::vector<std::int64_t> indptr;
-  std::vector<std::int32_t> tets;
-};
-
-Incidence incidence(const std::int32_t* tets, std::size_t t, std::size_t n) {
-  Incidence inc;
-  inc.indptr.assign(n + 1, 0);
-  for (std::size_t i = 0; i < 4 * t; ++i) inc.indptr[std::size_t(tets[i]) + 1] += 1;
-  for (std::size_t v = 0; v < n; ++v) inc.indptr[v + 1] += inc.indptr[v];
-  std::vector<std::int64_t> fill(inc.indptr.begin(), inc.indptr.end() - 1);
-  inc.tets.resize(4 * t);
-  for (std::size_t j = 0; j < t; ++j)
-    for (int k = 0; k < 4; ++k) inc.tets[fill[std::size_t(tets[4 * j + k])]++] = std::int32_t(j);
-  return inc;
-}
-
-// The tetrahedra around a vertex, ascending (incidence()'s lists), for the
+// The tetrahedra around a vertex, ascending (vertex_tetrahedra's lists), for the
 // few vertices a routing visits: found across the faces at the vertex from
 // one of its tetrahedra, so that no vertex -> tetrahedra table (4 t entries,
 // written at random) is built. Built on first use: each vertex's count of
 // tetrahedra and one of them, one pass. A star that faces do not connect
 // (a pinched vertex of a given complex) or a very large one falls back to
-// incidence(), built once: the same lists either way.
+// vertex_tetrahedra (cleanups.hpp), built once: the same lists either way.
 class VertexStars {
  public:
   VertexStars(const Index* tets, const Index* nbrs, std::size_t t, std::size_t n)
@@ -121,7 +104,7 @@ class VertexStars {
       }
     }
     if (star.size() != want) {  // not face-connected, or too large to search so
-      whole_ = incidence(tets_, t_, n_);
+      whole_ = vertex_tetrahedra(tets_, t_, n_);
       star.clear();
       return copy_listed(v, star);
     }
@@ -138,7 +121,7 @@ class VertexStars {
   const Index* nbrs_;
   std::size_t t_, n_;
   std::vector<std::int32_t> count_, some_;
-  Incidence whole_;
+  VertexTetrahedra whole_;
 };
 
 // The Čech complex of radius r on the points: pairs at distance <= 2r (as
