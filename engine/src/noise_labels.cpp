@@ -86,9 +86,8 @@ DelaunayGraph delaunay_graph(const Index* tets, const VertexTetrahedra& around,
   // stamp per vertex marks the neighbours already listed), then concatenated
   std::vector<std::vector<Index>> lists(static_cast<std::size_t>(ranges));
   std::vector<std::int64_t> count(m + 1, 0);
-  for_each_index(ranges, std::size_t(ranges), [&](std::size_t r) {
+  for_each_range(ranges, m, [&](std::size_t r, std::size_t first, std::size_t last) {
     std::vector<std::uint32_t> stamp(m, 0);
-    const std::size_t first = m * r / std::size_t(ranges), last = m * (r + 1) / std::size_t(ranges);
     std::vector<Index>& list = lists[r];
     list.reserve(16 * (last - first));
     for (std::size_t v = first; v < last; ++v) {
@@ -107,7 +106,7 @@ DelaunayGraph delaunay_graph(const Index* tets, const VertexTetrahedra& around,
       }
       count[v + 1] = std::int64_t(list.size() - before);
     }
-  }, 1);
+  });
   DelaunayGraph g;
   g.indptr = std::move(count);
   for (std::size_t v = 0; v < m; ++v) g.indptr[v + 1] += g.indptr[v];
@@ -303,11 +302,11 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
     if (!morton.empty()) {
       const int ranges = std::max(1, threads);
       std::vector<std::vector<std::size_t>> left_in(static_cast<std::size_t>(ranges));
-      for_each_index(ranges, std::size_t(ranges), [&](std::size_t r) {
+      for_each_range(ranges, m, [&](std::size_t r, std::size_t first, std::size_t last) {
         std::vector<std::uint32_t> stamp(vertices.size(), 0);
         std::uint32_t generation = 0;
         Near hits[16];
-        for (std::size_t e = m * r / std::size_t(ranges); e < m * (r + 1) / std::size_t(ranges); ++e) {
+        for (std::size_t e = first; e < last; ++e) {
           const std::size_t i = which(e);
           if (!graph_nearest(in_graph, vertices.size(), local_xyz.data(), rank[i], count,
                              stamp.data(), &generation, hits)) {
@@ -319,7 +318,7 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
               visit(std::size_t(morton[std::size_t(hits[a].p)]), std::sqrt(hits[a].d2));
           });
         }
-      }, 1);
+      });
       for (const auto& l : left_in) left.insert(left.end(), l.begin(), l.end());
     } else {
       for (std::size_t e = 0; e < m; ++e) left.push_back(which(e));
