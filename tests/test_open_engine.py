@@ -200,3 +200,39 @@ def test_thread_counts_give_the_same_patch():
     for r in runs[1:]:
         for key in ("faces", "boundary_edges", "chain", "order"):
             np.testing.assert_array_equal(r[key], runs[0][key], err_msg=key)
+
+
+def _lattice_dome_with_copies():
+    """An integer lattice (distances and circumspheres tie exactly) in a dome, its rows
+    shuffled, a few points given twice: the routing, the order's tie rule and the dropped
+    copies all see vertex numbers."""
+    g = np.arange(-6, 7, dtype=float)
+    x, y, z = np.meshgrid(g, g, np.arange(0, 4, dtype=float), indexing="ij")
+    p = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
+    p = p[(np.abs(p[:, 0]) + np.abs(p[:, 1]) + p[:, 2] * 2 <= 9)]
+    rng = np.random.default_rng(5)
+    p = p[rng.permutation(len(p))]
+    p = np.vstack([p, p[rng.choice(len(p), 6, replace=False)]])
+    # a loop of four vertices on the bottom layer, (5, 3) apart: each segment is routed,
+    # and lattice paths of equal length tie (the routing's ties go to the smaller row)
+    def row(x, y):
+        return int(np.flatnonzero((p == [x, y, 0]).all(axis=1))[0])
+    corners = [row(-5, 0), row(0, -3), row(5, 0), row(0, 3)]
+    return p, np.array(corners + corners[:1], dtype=np.int64)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_morton_numbering_gives_the_input_numberings_patch(threads):
+    """The engine numbers the vertices along the Morton curve when it triangulates;
+    asking for the order (face codes over tetrahedra in the input numbering) keeps the
+    input's numbering. Both give the same patch, boundary, routing and dropped copies."""
+    p, loop = _lattice_dome_with_copies()
+    renumbered = _engine.reconstruct_open(p, [loop], threads=threads)
+    as_given = _engine.reconstruct_open(p, [loop], threads=threads, keep_order=True)
+    assert len(renumbered["routed_segments"]) > 0
+    assert renumbered["points_dropped"] == 6
+    assert renumbered["faces"].shape[0] > 100
+    for key in ("faces", "boundary_edges", "dropped_points"):
+        np.testing.assert_array_equal(renumbered[key], as_given[key], err_msg=key)
+    assert renumbered["routed_segments"] == as_given["routed_segments"]
+    assert renumbered["topology"] == as_given["topology"]

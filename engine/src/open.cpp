@@ -353,16 +353,42 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
   // pipeline does
   // "delaunay", or "tetrahedra" when given (copied and checked)
   stages.start(input.tetrahedra != nullptr ? "tetrahedra" : "delaunay");
-  double centroid[3] = {0.0, 0.0, 0.0};
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) centroid[k] += input.points[3 * i + k];
-  for (int k = 0; k < 3; ++k) centroid[k] /= double(n);
-  std::vector<double> local(3 * n);
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) local[3 * i + k] = input.points[3 * i + k] - centroid[k];
-  const double scale = power_of_two_scale(local);
-  if (scale != 1.0)
-    for (double& x : local) x *= scale;
+  // When the engine triangulates (and no order or chain over the caller's
+  // tetrahedra is asked for), the vertices are numbered along the Morton
+  // curve as in the closed pipeline (prepare_points: the same coordinates,
+  // permuted), so that the passes over the tetrahedra read nearby points.
+  // Everything the caller sees stays in the input numbering: the order's
+  // tie rule reads the input rows (point_ids), the routing runs on them, and
+  // the faces are mapped back (the routing's ties go to the smaller input
+  // row either way). On benchmarks/bench_open.py's 1M cloud, one thread,
+  // builds alternating: filling 0.68-0.72 s -> 0.50-0.59 s, the rest within
+  // the machine's noise.
+  const bool renumber =
+      input.tetrahedra == nullptr && !cech && !input.keep_order && !input.keep_chain;
+  PreparedPoints prep;  // the numbering (when renumber)
+  std::vector<double> local;
+  double scale = 1.0;
+  if (renumber) {
+    prep = prepare_points(input.points, n);
+    local.swap(prep.local);
+    scale = prep.scale;
+  } else {
+    double centroid[3] = {0.0, 0.0, 0.0};
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) centroid[k] += input.points[3 * i + k];
+    for (int k = 0; k < 3; ++k) centroid[k] /= double(n);
+    local.resize(3 * n);
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) local[3 * i + k] = input.points[3 * i + k] - centroid[k];
+    scale = power_of_two_scale(local);
+    if (scale != 1.0)
+      for (double& x : local) x *= scale;
+  }
+  // input row <-> vertex of the triangulation
+  const auto vertex_of = [&](std::int64_t row) {
+    return renumber ? std::int64_t(prep.internal_ids[std::size_t(row)]) : row;
+  };
+  const auto row_of = [&](Index v) { return renumber ? prep.point_ids[std::size_t(v)] : v; };
   Tetrahedralization tt;
   // the tetrahedra and neighbours read by every later stage: the caller's
   // arrays in place when given (checked here, not copied), else tt's
@@ -395,8 +421,11 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     DelaunayOptions options;
     options.threads = threads;
     tt = delaunay_3d(local.data(), n, options);
+    // (a duplicate keeps its first copy, the first input row: the Morton
+    // order is stable)
     for (std::size_t i = 0; i < n; ++i)
-      if (tt.vertex_of_point[i] != Index(i)) result.dropped_points.push_back(std::int32_t(i));
+      if (tt.vertex_of_point[i] != Index(i)) result.dropped_points.push_back(row_of(Index(i)));
+    std::sort(result.dropped_points.begin(), result.dropped_points.end());
     std::vector<Index>().swap(tt.vertex_of_point);
     t = tt.n_tetrahedra();
     tets_in = tt.tetrahedra.data();
@@ -465,7 +494,8 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     double order_seconds = 0.0;
     auto compute_order = [&] {
       const auto t0 = Clock::now();
-      order = face_order(local.data(), tets, nbrs, t, threads);
+      order = face_order(local.data(), tets, nbrs, t, threads,
+                         renumber ? prep.point_ids.data() : nullptr);
       order_seconds = seconds_since(t0);
     };
     // joined on every way out (an error while routing, a cancelling progress)
@@ -489,7 +519,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       // tetrahedra (their incident tetrahedra, ascending); the whole vertex
       // -> tetrahedra incidence only once a segment must be routed
       std::vector<std::uint8_t> on_boundary(n, 0);
-      for (std::int64_t v : segs) on_boundary[std::size_t(v)] = 1;
+      for (std::int64_t v : segs) on_boundary[std::size_t(vertex_of(v))] = 1;
       std::vector<std::pair<std::int32_t, std::int32_t>> at_boundary;  // (vertex, tetrahedron)
       for (std::size_t i = 0; i < t; ++i)
         for (int k = 0; k < 4; ++k)
@@ -497,8 +527,11 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
             at_boundary.emplace_back(tets[4 * i + k], std::int32_t(i));
       std::stable_sort(at_boundary.begin(), at_boundary.end(),
                        [](const auto& x, const auto& y) { return x.first < y.first; });
-      const auto is_edge = [&](std::int64_t a, std::int64_t b) {
-        auto it = std::lower_bound(at_boundary.begin(), at_boundary.end(), std::int32_t(a),
+      // the routing sees input rows (its ties go to the smaller row, as
+      // without the renumbering), and their coordinates
+      const auto is_edge = [&](std::int64_t row_a, std::int64_t row_b) {
+        const std::int32_t a = std::int32_t(vertex_of(row_a)), b = std::int32_t(vertex_of(row_b));
+        auto it = std::lower_bound(at_boundary.begin(), at_boundary.end(), a,
                                    [](const auto& x, std::int32_t v) { return x.first < v; });
         for (; it != at_boundary.end() && it->first == a; ++it) {
           const std::int32_t* q = tets + 4 * std::size_t(it->second);
@@ -509,15 +542,26 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       VertexStars stars(tets, nbrs, t, n);
       std::vector<std::int32_t> star;
       const detail::NeighbourFn neighbours =
-          [&](std::int64_t v, const std::function<void(std::int64_t)>& visit) {
-            stars.of(std::int32_t(v), star);
+          [&](std::int64_t row, const std::function<void(std::int64_t)>& visit) {
+            const std::int32_t v = std::int32_t(vertex_of(row));
+            stars.of(v, star);
             for (const std::int32_t i : star) {
               const std::int32_t* q = tets + 4 * std::size_t(i);
               for (int j = 0; j < 4; ++j)
-                if (q[j] != v) visit(q[j]);
+                if (q[j] != v) visit(row_of(q[j]));
             }
           };
-      directed = detail::route_segments(local.data(), n, segs, is_edge, neighbours, result.routed);
+      std::vector<double> by_row;  // the coordinates by input row, for a routing
+      bool routes = false;
+      for (std::size_t s = 0; s < segs.size() && !routes; s += 2)
+        routes = !is_edge(segs[s], segs[s + 1]);
+      if (renumber && routes) {
+        by_row.resize(3 * n);
+        for (std::size_t v = 0; v < n; ++v)
+          std::copy_n(local.data() + 3 * v, 3, by_row.data() + 3 * std::size_t(prep.point_ids[v]));
+      }
+      directed = detail::route_segments(by_row.empty() ? local.data() : by_row.data(), n, segs,
+                                        is_edge, neighbours, result.routed);
     }
     const std::vector<std::int64_t> cycle = detail::cycle_mod2(directed);
     if (ahead.thread.joinable()) {
@@ -532,9 +576,12 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     result.n_triangles = std::int64_t(f);
     stages.start("filling");
     check_boundary_cycle(cycle, false);
+    std::vector<std::int64_t> cycle_vertices(cycle.size());  // in the triangulation's numbering
+    for (std::size_t i = 0; i < cycle.size(); ++i) cycle_vertices[i] = vertex_of(cycle[i]);
     filling = cotree_filling_of_faces(local.data(), tets, nbrs, t, n,
                                       View<FaceCode>{order.data(), f},
-                                      View<std::int64_t>{cycle.data(), cycle.size()}, threads);
+                                      View<std::int64_t>{cycle_vertices.data(), cycle_vertices.size()},
+                                      threads);
     result.filling_fallback = filling.info.fallback;
     const auto in_chain = [&](FaceCode c) { return filling.chain[c >> 6] >> (c & 63) & 1u; };
     chosen_codes.swap(filling.codes);
@@ -602,6 +649,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
         at_rank[before[c >> 6] + std::size_t(__builtin_popcountll(below))] = std::uint32_t(i);
         Index* v = result.faces.data() + 3 * i;
         face_vertices(tets, c, v);
+        for (int k = 0; k < 3; ++k) v[k] = row_of(v[k]);
         if (v[0] > v[1]) std::swap(v[0], v[1]);
         if (v[1] > v[2]) std::swap(v[1], v[2]);
         if (v[0] > v[1]) std::swap(v[0], v[1]);
