@@ -54,19 +54,6 @@ struct Stages {
   }
 };
 
-// 1.0 for a cloud of safe extent (2^-64 .. 2^64), else the power of two
-// taking the largest absolute centred coordinate into [1, 2) (exact), as
-// Reconstructor._power_of_two_scale.
-double power_of_two_scale(const std::vector<double>& local) {
-  double extent = 0.0;
-  for (double x : local) extent = std::max(extent, std::fabs(x));
-  if (extent == 0.0 || (extent >= std::ldexp(1.0, -64) && extent <= std::ldexp(1.0, 64)))
-    return 1.0;
-  int e = 0;
-  std::frexp(extent, &e);
-  return std::ldexp(1.0, -e + 1);
-}
-
 // The tetrahedra around a vertex, ascending (vertex_tetrahedra's lists), for the
 // few vertices a routing visits: found across the faces at the vertex from
 // one of its tetrahedra, so that no vertex -> tetrahedra table (4 t entries,
@@ -348,15 +335,15 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
   std::vector<std::int64_t> segs = detail::boundary_segments(input);
   const int threads = stage_threads(input.threads, n);
 
-  // translated to the centroid (summed in row order, as NumPy's mean over
-  // axis 0) and scaled by a power of two when tiny or huge, as the Python
-  // pipeline does
   // "delaunay", or "tetrahedra" when given (copied and checked)
   stages.start(input.tetrahedra != nullptr ? "tetrahedra" : "delaunay");
-  // When the engine triangulates (and no order or chain over the caller's
-  // tetrahedra is asked for), the vertices are numbered along the Morton
-  // curve as in the closed pipeline (prepare_points: the same coordinates,
-  // permuted), so that the passes over the tetrahedra read nearby points.
+  // The points translated to the centroid (summed in row order, as NumPy's
+  // mean over axis 0) and scaled by a power of two when tiny or huge, as the
+  // Python pipeline does (spatial.hpp). When the engine triangulates (and no
+  // order or chain over the caller's tetrahedra is asked for), the vertices
+  // are numbered along the Morton curve as in the closed pipeline
+  // (prepare_points: the same coordinates, permuted), so that the passes
+  // over the tetrahedra read nearby points.
   // Everything the caller sees stays in the input numbering: the order's
   // tie rule reads the input rows (point_ids), the routing runs on them, and
   // the faces are mapped back (the routing's ties go to the smaller input
@@ -365,25 +352,10 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
   // the machine's noise.
   const bool renumber =
       input.tetrahedra == nullptr && !cech && !input.keep_order && !input.keep_chain;
-  PreparedPoints prep;  // the numbering (when renumber)
-  std::vector<double> local;
-  double scale = 1.0;
-  if (renumber) {
-    prep = prepare_points(input.points, n);
-    local.swap(prep.local);
-    scale = prep.scale;
-  } else {
-    double centroid[3] = {0.0, 0.0, 0.0};
-    for (std::size_t i = 0; i < n; ++i)
-      for (int k = 0; k < 3; ++k) centroid[k] += input.points[3 * i + k];
-    for (int k = 0; k < 3; ++k) centroid[k] /= double(n);
-    local.resize(3 * n);
-    for (std::size_t i = 0; i < n; ++i)
-      for (int k = 0; k < 3; ++k) local[3 * i + k] = input.points[3 * i + k] - centroid[k];
-    scale = power_of_two_scale(local);
-    if (scale != 1.0)
-      for (double& x : local) x *= scale;
-  }
+  PreparedPoints prep =
+      renumber ? prepare_points(input.points, n) : centred_points(input.points, n);
+  const std::vector<double>& local = prep.local;
+  const double scale = prep.scale;
   // input row <-> vertex of the triangulation
   const auto vertex_of = [&](std::int64_t row) {
     return renumber ? std::int64_t(prep.internal_ids[std::size_t(row)]) : row;

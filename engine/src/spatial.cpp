@@ -51,20 +51,21 @@ std::vector<Index> spatial_order(const double* p, std::size_t n, int bits) {
   return order;
 }
 
-PreparedPoints prepare_points(const double* p, std::size_t n) {
-  PreparedPoints out;
+namespace {
+
+// out's centroid, local coordinates (row point_ids[i] at i, row i without
+// them) and scale
+void centre(const double* p, std::size_t n, PreparedPoints& out) {
   for (std::size_t i = 0; i < n; ++i)
     for (int k = 0; k < 3; ++k) out.centroid[k] += p[3 * i + k];
   for (int k = 0; k < 3; ++k) out.centroid[k] /= double(n);
-  out.point_ids = spatial_order(p, n);
-  out.internal_ids.resize(n);
+  const bool renumbered = !out.point_ids.empty();
   resize_on_huge_pages(out.local, 3 * n);  // read in random order by the order's ties
   double extent = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
-    const Index row = out.point_ids[i];
-    out.internal_ids[std::size_t(row)] = Index(i);
+    const std::size_t row = renumbered ? std::size_t(out.point_ids[i]) : i;
     for (int k = 0; k < 3; ++k) {
-      const double x = p[3 * std::size_t(row) + k] - out.centroid[k];
+      const double x = p[3 * row + k] - out.centroid[k];
       out.local[3 * i + k] = x;
       extent = std::max(extent, std::fabs(x));
     }
@@ -76,6 +77,22 @@ PreparedPoints prepare_points(const double* p, std::size_t n) {
     out.scale = std::ldexp(1.0, -e + 1);
     for (double& x : out.local) x *= out.scale;
   }
+}
+
+}  // namespace
+
+PreparedPoints prepare_points(const double* p, std::size_t n) {
+  PreparedPoints out;
+  out.point_ids = spatial_order(p, n);
+  out.internal_ids.resize(n);
+  for (std::size_t i = 0; i < n; ++i) out.internal_ids[std::size_t(out.point_ids[i])] = Index(i);
+  centre(p, n, out);
+  return out;
+}
+
+PreparedPoints centred_points(const double* p, std::size_t n) {
+  PreparedPoints out;
+  centre(p, n, out);
   return out;
 }
 

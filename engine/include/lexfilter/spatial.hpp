@@ -34,4 +34,9 @@ struct PreparedPoints {
 // taking it into [1, 2). O(n).
 PreparedPoints prepare_points(const double* xyz, std::size_t n);
 
+// The same centroid, scale and coordinates with the rows kept in their input
+// order (point_ids and internal_ids empty): for a triangulation numbered as
+// the input. O(n).
+PreparedPoints centred_points(const double* xyz, std::size_t n);
+
 }  // namespace lexfilter
