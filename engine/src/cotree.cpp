@@ -771,8 +771,7 @@ CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const I
 FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
                                     const Index* neighbors, std::size_t n_tets,
                                     std::size_t n_points,
-                                    View<FaceCode> order, View<std::int64_t> cycle_edges,
-                                    int threads) {
+                                    View<FaceCode> order, View<std::int64_t> cycle_edges) {
   if (order.size == 0) throw InvalidInputError("`triangles` is empty");
   if (order.size >= (std::size_t{1} << 31) / 3)
     throw InvalidInputError(std::to_string(order.size) + " triangles exceed the int32 index range");
@@ -796,8 +795,7 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
   std::vector<FaceCode>& gamma = out.codes;  // found largest first
   std::int64_t n_tree = 0;
   // largest first, with the loads of many faces in flight (the codes'
-  // neighbour rows and Γ0 bits are read at random); on two threads one
-  // gathers the faces' ends while this one unites: the same steps either way
+  // neighbour rows and Γ0 bits are read at random)
   const std::uint64_t* g0w = g0.data();
   const auto step = [&](const detail::Slot& s) {
     const FaceCode c = static_cast<FaceCode>(s.e);
@@ -820,10 +818,7 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
     }
   };
   const Faces faces{{order.data, neighbors, outside}, g0w};
-  if (threads >= 2)
-    detail::two_thread_pass(faces, m, sets, [](std::uint64_t) {}, step);
-  else
-    detail::pipelined_pass(faces, m, sets, step);
+  detail::pipelined_pass(faces, m, sets, step);
   std::reverse(gamma.begin(), gamma.end());
   std::fill(out.chain.begin(), out.chain.end(), 0);
   for (FaceCode c : gamma) out.chain[c >> 6] |= std::uint64_t{1} << (c & 63);

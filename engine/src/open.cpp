@@ -552,8 +552,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     for (std::size_t i = 0; i < cycle.size(); ++i) cycle_vertices[i] = vertex_of(cycle[i]);
     filling = cotree_filling_of_faces(local.data(), tets, nbrs, t, n,
                                       View<FaceCode>{order.data(), f},
-                                      View<std::int64_t>{cycle_vertices.data(), cycle_vertices.size()},
-                                      threads);
+                                      View<std::int64_t>{cycle_vertices.data(), cycle_vertices.size()});
     result.filling_fallback = filling.info.fallback;
     const auto in_chain = [&](FaceCode c) { return filling.chain[c >> 6] >> (c & 63) & 1u; };
     chosen_codes.swap(filling.codes);

@@ -102,8 +102,9 @@ CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> tri
 // reaches all the tetrahedra, and throws InvalidInputError there).
 // Throws as cotree_filling does for a cycle that does not
 // bound or has an edge on no triangle (from step 1 on all the tetrahedra).
-// `threads` >= 2: step 2's faces are gathered on a helper thread (the same
-// result for any count).
+// Step 2 runs on the calling thread: with the tetrahedra along the Morton
+// curve (the open pipeline's numbering) a helper gathering the faces was
+// not faster on two idle cores and up to 2x slower on a busy one.
 // Complexity: O(f α(f)) for step 2 (one pass in `order`, with prefetching);
 // step 1 costs the co-tree filling of the region, at most twice that of the
 // smallest tried region where A bounds (all the tetrahedra at worst).
@@ -116,7 +117,6 @@ struct FaceFilling {
 FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
                                     const Index* neighbors, std::size_t n_tets,
                                     std::size_t n_points,
-                                    View<FaceCode> order, View<std::int64_t> cycle_edges,
-                                    int threads = 1);
+                                    View<FaceCode> order, View<std::int64_t> cycle_edges);
 
 }  // namespace lexfilter
