@@ -4,14 +4,17 @@ Not a test. Points: a noisy unit-sphere shell (radius 1, Gaussian radial
 noise sigma = 0.2 % of the radius, seeded), as in ``bench_delaunay.py``.
 Every row runs in a fresh child process:
 
-- ``closed/<backend>``: :class:`lexfilter.Reconstructor` stage by stage —
-  Delaunay, dual graph, triangle order, tetrahedron orientation, automatic
-  seeds (filtration values + persistent voids, the default of the filter and
-  of ``lexfilter batch --filter closed``), cut (lexicographic union-find),
-  output (oriented cut triangles), topology. Before each stage the child
-  resets its peak resident set (``echo 5 > /proc/self/clear_refs``), so the
-  peak of a stage is its own, and all the arrays kept by earlier stages are
-  inside it (that is what a stage costs in a real run).
+- ``closed/<backend>``: the engine's pipeline on a :class:`lexfilter.Reconstructor`
+  (automatic seeds, the default of the filter and of ``lexfilter batch
+  --filter closed``), its stages' peaks read at their progress events:
+  Delaunay (on qhull's triangulation also the orientation and the adoption
+  as ``dual_graph``), the seeds (the labelling, the dual graph, filtration
+  values and the 16 largest voids inside them), the triangle order, the cut,
+  the output faces, the topology and the pinch check. At every event the
+  child resets its peak resident set (``echo 5 > /proc/self/clear_refs``)
+  and gives the peak since the last event to every stage running then, so
+  a stage's column is the highest resident set while it ran, all the arrays
+  kept by earlier stages inside it (what the stage costs in a real run).
 - ``whole/<backend>``: ``lexfilter.reconstruct_closed(points)`` in one call,
   as users run it: the triangle order is computed beside the seeds on a
   second core, so both stages' arrays are alive at once (only the peak).
@@ -40,8 +43,11 @@ from pathlib import Path
 from _clouds import noisy_sphere
 
 ROOT = Path(__file__).resolve().parents[1]
-STAGES = ("delaunay", "dual_graph", "order", "orientation", "seeds", "cut", "output",
-          "topology")
+# the engine's stages (reconstruct's progress events; orientation and
+# dual_graph on qhull's triangulation only, the labelling, dual graph,
+# filtration values and voids inside "seeds")
+STAGES = ("delaunay", "orientation", "dual_graph", "labelling", "filtration_values", "voids_16",
+          "seeds", "order", "cut", "output", "topology", "pinches")
 BUDGET = 20 * 2**30      # "the largest size that fits in 20 GB"
 KEEP_FREE = 4 * 2**30    # shared machine: never leave less than this available
 
@@ -59,53 +65,54 @@ def _reset_peak():
         f.write("5")
 
 
+class StagePeaks:
+    """Peak resident set of each stage of one run, from its progress events.
+
+    Stages nest (the seeds hold the labelling and the voids) or run side by
+    side (the order beside the seeds at 1M): at every event the peak since the
+    previous event goes to each stage running in that interval, then the peak
+    is reset. So a stage's column is the highest resident set while it ran."""
+
+    def __init__(self, base):
+        self.base, self.running, self.peaks, self.seconds = base, set(), {}, {}
+        _reset_peak()
+
+    def __call__(self, stage, seconds):
+        hwm = _status_kb("VmHWM") - self.base
+        for s in self.running:
+            self.peaks[s] = max(self.peaks.get(s, 0), hwm)
+        _reset_peak()
+        if seconds is None:
+            self.running.add(stage)
+            self.peaks.setdefault(stage, 0)
+        else:
+            self.running.discard(stage)
+            self.seconds[stage] = seconds
+
+
 def child_closed(backend, n, seed):
-    """The closed pipeline, one stage at a time; print one JSON line."""
+    """The closed pipeline as the engine runs it (automatic seeds), its stages'
+    peaks read at their progress events; print one JSON line."""
     sys.path.insert(0, str(ROOT))
     import lexfilter  # noqa: F401  (same imports as a real run, before the baseline)
-    from lexfilter.core._lexmincut import lexicographic_partition
-    from lexfilter.reconstruction._closed import _cut_faces, _resolve_seeds
     from lexfilter.reconstruction._reconstructor import Reconstructor
-    from lexfilter.reconstruction._topology import surface_topology
 
     points = noisy_sphere(n, seed)
-    rec = Reconstructor(points, backend=backend, check_memory=False)
     base = _status_kb("VmRSS")
-    out = {"kind": f"closed/{backend}", "n": n, "base_mb": base / 2**20, "stages": {}}
-    state = {}
-
-    def seeds():
-        state["seeds"] = _resolve_seeds(rec, None, None, None, None, "persistence", 2.0, 4096)
-
-    def cut():
-        s = state["seeds"]
-        state["part"] = lexicographic_partition(rec.dual.n_dual_vertices, rec.dual.dual_edges,
-                                                rec.order, s.tetrahedra, s.labels)
-
-    def output():
-        state["faces"] = _cut_faces(rec, state["part"])
-
-    def topology():
-        state["topo"] = surface_topology(state["faces"], rec.n_points)
-
-    steps = {"delaunay": lambda: rec.tetrahedralization, "dual_graph": lambda: rec.dual,
-             "order": lambda: rec.order, "orientation": lambda: rec.signs,
-             "seeds": seeds, "cut": cut, "output": output, "topology": topology}
-    t_all = time.perf_counter()
-    for name in STAGES:
-        _reset_peak()
-        t0 = time.perf_counter()
-        steps[name]()
-        sec = time.perf_counter() - t0
-        out["stages"][name] = {"peak": _status_kb("VmHWM") - base,
-                               "after": _status_kb("VmRSS") - base, "seconds": sec}
-    out["seconds"] = time.perf_counter() - t_all
-    out["peak"] = max(s["peak"] for s in out["stages"].values())
-    out["tetrahedra"] = int(rec.tetrahedralization.tetrahedra.shape[0])
-    out["faces"] = int(state["faces"].shape[0])
-    out["watertight"] = bool(state["topo"].watertight)
-    out["genus"] = state["topo"].genus
-    print(json.dumps(out))
+    peaks = StagePeaks(base)
+    rec = Reconstructor(points, backend=backend, check_memory=False, progress=peaks)
+    t0 = time.perf_counter()
+    r = rec.engine.reconstruct(seeds="auto", progress=peaks)  # the Delaunay, then the rest
+    sec = time.perf_counter() - t0
+    peaks("", 0.0)  # the peak since the last event, to the stages still running (none)
+    stages = {name: {"peak": peaks.peaks[name], "seconds": peaks.seconds.get(name)}
+              for name in peaks.peaks}
+    topo = r["topology"]
+    print(json.dumps({"kind": f"closed/{backend}", "n": n, "base_mb": base / 2**20,
+                      "stages": stages, "seconds": sec,
+                      "peak": max(v["peak"] for v in stages.values()),
+                      "tetrahedra": int(r["n_tetrahedra"]), "faces": int(r["faces"].shape[0]),
+                      "watertight": bool(topo["watertight"]), "genus": topo["genus"]}))
 
 
 def child_whole(backend, n, seed):
@@ -209,7 +216,8 @@ def _fmt_row(r, model=None):
         if model is not None:
             line += f"  est {model / r['n']:>5.0f}"
         return line
-    cells = " ".join(f"{r['stages'][s]['peak'] / r['n']:>7.0f}" for s in STAGES)
+    cells = " ".join(f"{r['stages'][s]['peak'] / r['n']:>7.0f}" if s in r["stages"] else f"{'-':>7}"
+                     for s in STAGES)
     line = (f"{r['n']:>9} {r['kind']:<13} {cells} {r['peak'] / r['n']:>7.0f} "
             f"{r['peak'] / 2**20:>8.0f} {r['base_mb']:>7.0f} {r['seconds']:>7.1f}")
     if model is not None:

@@ -72,7 +72,11 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
 
-    import _topology_numba
+    try:
+        import _topology_numba
+    except ModuleNotFoundError as e:  # numba left lexfilter's dependencies (issue 17)
+        raise SystemExit(f"bench_topology.py compares the engine with the numba kernels it "
+                         f"replaced and needs numba: pip install numba ({e})") from None
     from lexfilter.reconstruction import surface_topology
 
     _topology_numba.surface_topology(torus_grid(4, 4))  # compile (or load numba's cache)
