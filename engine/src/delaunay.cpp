@@ -204,9 +204,11 @@ std::vector<std::uint32_t> rows_by_first_label(DT& dt, std::size_t n, int thread
     first_row[v + 1] = first_row[v] + fill[v + 1].load(std::memory_order_relaxed);
     fill[v].store(first_row[v], std::memory_order_relaxed);
   }
-  // read in random order by every later stage
-  resize_on_huge_pages(out.tetrahedra, 4 * t);
-  resize_on_huge_pages(out.neighbors, 4 * t);
+  // read in random order by every later stage; zeroed on first touch and
+  // by the resize (about 0.3 s for both at 1M points), so one on each thread
+  detail::for_each_index(threads, 2, [&](std::size_t k) {
+    resize_on_huge_pages(k == 0 ? out.tetrahedra : out.neighbors, 4 * t);
+  }, 1);
   Index* tet = out.tetrahedra.data();
   Index* nb = out.neighbors.data();
   for_each_cell(chunk_begin, t, threads, [&](std::size_t i, const Iterator& cell) {
