@@ -254,6 +254,38 @@ def test_default_threads_rule(monkeypatch):
         _engine.stage_threads(0, 1000)
 
 
+def test_own_busy_threads_are_not_competition(monkeypatch):
+    """Regression: stage_threads counted this process's own runnable threads (NumPy's BLAS
+    threads spinning after a matrix product, any computing thread) as other work, and the
+    whole pipeline then ran on one thread on an idle machine."""
+    import os
+    import threading
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("one core")
+    monkeypatch.delenv("LEXFILTER_THREADS", raising=False)
+    a = np.random.default_rng(0).random(2_000_000)
+    stop = threading.Event()
+
+    def spin():  # np.sort releases the GIL: this thread is runnable while it sorts
+        while not stop.is_set():
+            np.sort(a)
+
+    pairs = []
+    for _ in range(5):
+        alone = _engine.stage_threads(0, 10**7)
+        t = threading.Thread(target=spin)
+        t.start()
+        try:
+            with_own = _engine.stage_threads(0, 10**7)
+        finally:
+            stop.set()
+            t.join()
+            stop.clear()
+        pairs.append((alone, with_own))
+    # another process's load shows in both calls of a pair; the own thread must not
+    assert sum(w >= a for a, w in pairs) >= 3, pairs
+
+
 def test_located_seed_contains_the_query():
     rng = np.random.default_rng(2)
     p = rng.random((2000, 3))

@@ -5,10 +5,15 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 #include <thread>
 
 #include "lexfilter/errors.hpp"
+
+#if defined(__linux__)
+#include <dirent.h>
+#endif
 
 namespace lexfilter {
 
@@ -32,13 +37,43 @@ int env_threads() {
   return value < 1 ? 1 : static_cast<int>(value);  // as thread_count(): max(1, int(env))
 }
 
-// Tasks runnable besides the caller, the most of 5 looks 2 ms apart (one
-// look is a single instant): the fourth field of /proc/loadavg
-// ("running/total") counts the calling thread itself. -1 when unknown (not
-// Linux, or no /proc).
-int others_running() {
-  int most = -1;
 #if defined(__linux__)
+// Threads of this process runnable now (state R in /proc/self/task/*/stat),
+// the calling one included; -1 when unknown.
+int own_running() {
+  DIR* dir = opendir("/proc/self/task");
+  if (dir == nullptr) return -1;
+  int running = 0;
+  while (const dirent* e = readdir(dir)) {
+    if (e->d_name[0] == '.') continue;
+    const std::string path = std::string("/proc/self/task/") + e->d_name + "/stat";
+    std::FILE* f = std::fopen(path.c_str(), "r");
+    if (f == nullptr) continue;  // the thread just ended
+    char line[512];
+    const std::size_t got = std::fread(line, 1, sizeof line - 1, f);
+    std::fclose(f);
+    line[got] = '\0';
+    const char* close = std::strrchr(line, ')');  // the state follows "pid (comm) "
+    if (close != nullptr && close[1] == ' ' && close[2] == 'R') ++running;
+  }
+  closedir(dir);
+  return running;
+}
+#endif
+
+// Tasks of other processes runnable now, the median of 5 looks 2 ms apart:
+// the fourth field of /proc/loadavg ("running/total") counts every runnable
+// thread of the machine, this process's own too, which are not competition
+// (the caller; NumPy's BLAS threads spinning for a while after a matrix
+// product). A look is one instant, and on this shared VM about 1 % of looks
+// see a task that is gone the next millisecond; the most of 5 looks saw one
+// in ~5 % of the calls on an idle machine (all of them right after a matrix
+// product) and the whole pipeline then ran on one thread. A competitor that
+// keeps a core busy is runnable at every look. -1 when unknown (not Linux,
+// or no /proc).
+int others_running() {
+#if defined(__linux__)
+  int seen[5];
   for (int look = 0; look < 5; ++look) {
     if (look > 0) std::this_thread::sleep_for(std::chrono::milliseconds(2));
     std::FILE* f = std::fopen("/proc/loadavg", "r");
@@ -48,10 +83,14 @@ int others_running() {
     const int got = std::fscanf(f, "%lf %lf %lf %d/%d", &l1, &l5, &l15, &running, &total);
     std::fclose(f);
     if (got != 5 || running < 1) return -1;
-    most = std::max(most, running - 1);
+    const int own = own_running();  // read just after: may count one that woke since
+    seen[look] = std::max(0, running - (own >= 1 ? own : 1));
   }
+  std::nth_element(seen, seen + 2, seen + 5);
+  return seen[2];
+#else
+  return -1;
 #endif
-  return most;
 }
 
 // Hardware threads not busy with other work, or all of them when unknown.
