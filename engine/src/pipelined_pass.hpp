@@ -1,8 +1,9 @@
 // The greedy union-find passes over edges in rank order, largest first, with
 // their loads in flight ahead of the unions (lexmincut.cpp's cuts and
-// forests, cotree.cpp's parity pass). `Sets` is any disjoint-set forest with
-// prefetch(x) and prefetch_parent(x); step(slot) runs the finds and unions
-// of one edge, in rank order, m - 1 down to 0, on the calling thread.
+// forests, cotree.cpp's parity pass, voids.cpp's elder rule). `Sets` is any
+// disjoint-set forest with prefetch(x) and prefetch_parent(x); step(slot)
+// runs the finds and unions of one edge, in rank order, m - 1 down to 0, on
+// the calling thread.
 #pragma once
 
 #include <algorithm>
@@ -58,7 +59,7 @@ void pipelined_pass(const Source& src, std::int64_t m, Sets& sets, Step&& step) 
 }
 
 // The same pass on two threads, for graphs whose edge rows are read in
-// random order (an arbitrary `edges` array, or face codes in the triangle
+// random order (an arbitrary `edges` array; the voids' triangles in value
 // order): a helper thread gathers the edges of rank m-1 down to 0 into
 // blocks of slots (the random reads of the rows, their index checks, and
 // mark(e) for each edge), while this thread runs step over the filled
