@@ -100,10 +100,14 @@ def _version():
 def _engine_extension():
     """The C++ engine (engine/) and its Python binding (bindings/python/): required."""
     sources = sorted(glob.glob("engine/src/*.cpp")) + sorted(glob.glob("bindings/python/*.cpp"))
+    # the headers too: an edit of one alone rebuilds the engine
+    headers = sorted(glob.glob("engine/include/lexfilter/*.hpp") + glob.glob("engine/src/*.hpp")
+                     + glob.glob("bindings/python/*.hpp"))
     include_dirs, define_macros, libraries = _cgal_flags()
     return Pybind11Extension(
         ENGINE_NAME,
         sources,
+        depends=headers,
         cxx_std=17,
         include_dirs=["engine/include"] + include_dirs,
         define_macros=define_macros + [("LEXFILTER_VERSION", f'"{_version()}"')],
