@@ -103,8 +103,7 @@ def child_closed(backend, n, seed):
     rec = Reconstructor(points, backend=backend, check_memory=False, progress=peaks)
     t0 = time.perf_counter()
     r = rec.engine.reconstruct(seeds="auto", progress=peaks)  # the Delaunay, then the rest
-    sec = time.perf_counter() - t0
-    peaks("", 0.0)  # the peak since the last event, to the stages still running (none)
+    sec = time.perf_counter() - t0  # every stage has ended: its last event gave it its peak
     stages = {name: {"peak": peaks.peaks[name], "seconds": peaks.seconds.get(name)}
               for name in peaks.peaks}
     topo = r["topology"]
