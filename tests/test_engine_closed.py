@@ -533,3 +533,30 @@ def test_plain_cut_needs_no_dual_graph_and_agrees_with_it(name):
     reused = c.reconstruct(seeds="explicit", inside=inside, reuse=True)
     np.testing.assert_array_equal(reused["faces"], plain["faces"])
     assert plain["n_triangles"] == c.dual_graph()[0].shape[0]
+
+
+@pytest.mark.parametrize("name", ["noisy-sphere", "grid-shell", "torus"])
+def test_contracted_cut_equals_the_cut_on_the_spanning_forest(name):
+    """The plain cut unites each tetrahedron with its largest neighbour before
+    its pass (lexicographic_partition_of_faces_contracted); the reused
+    complex cuts on the maximum spanning forest of the whole order: many
+    markers on both sides (seed tetrahedra everywhere, ties on the grid)
+    give the same faces and labels."""
+    p = {"noisy-sphere": lambda: sphere(3000, sigma=0.02, seed=8),
+         "grid-shell": lambda: grid_shell(9).astype(float),
+         "torus": lambda: torus(3000, seed=4)}[name]()
+    rng = np.random.default_rng(6)
+    tets = _engine.delaunay_3d(p, threads=1)[0]
+    for trial in range(3):
+        # markers at the centroids of 80 distinct tetrahedra, half of them each side
+        chosen = rng.choice(len(tets), 80, replace=False)
+        at = p[tets[chosen]].mean(axis=1)
+        inside, outside = at[:40], at[40:]
+        c = _engine.ClosedComplex(p)
+        plain = c.reconstruct(seeds="explicit", inside=inside, outside=outside)
+        assert "forest" not in [s for s, _ in c.stage_timings()]
+        reused = c.reconstruct(seeds="explicit", inside=inside, outside=outside, reuse=True)
+        assert "forest" in [s for s, _ in c.stage_timings()]
+        assert plain["faces"].shape[0] > 0
+        np.testing.assert_array_equal(plain["faces"], reused["faces"])
+        np.testing.assert_array_equal(plain["tet_labels"], reused["tet_labels"])

@@ -104,3 +104,65 @@ def test_face_order_rejects_out_of_range_neighbors():
     bad[0, 0] = len(tets)
     with pytest.raises(ValueError, match="out of range"):
         _engine._face_order_for_test(points, tets, bad)
+
+
+def _ranks_of_every_face(points, tets, nbrs):
+    """Rank in the §1 order of face k of every tetrahedron i, (t, 4), and
+    the (R_B, R_C) of each, from triangle_order and triangle_radii on
+    dual_graph's triangles (the reference arithmetic)."""
+    tri, _, _, _ = _engine.dual_graph(tets, nbrs)
+    t = len(tets)
+    i, k = np.nonzero((nbrs < 0) | (nbrs > np.arange(t)[:, None]))
+    row_of_code = np.full(4 * t, -1, np.int64)
+    row_of_code[4 * i + k] = np.arange(len(i))
+    rank_of_row = np.empty(len(i), np.int64)
+    rank_of_row[_engine.triangle_order(points, tri, threads=1)] = np.arange(len(i))
+    rb, rc = _engine.triangle_radii(points, tri)
+    row = np.empty((t, 4), np.int64)
+    for a in range(t):  # a face listed by the neighbour: its code there
+        for b in range(4):
+            j = nbrs[a, b]
+            if j < 0 or j > a:
+                row[a, b] = row_of_code[4 * a + b]
+            else:
+                row[a, b] = row_of_code[4 * j + int(np.nonzero(nbrs[j] == a)[0][-1])]
+    return rank_of_row[row], rb[row], rc[row]
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("name", ["random", "grid", "grid-jitter", "wide-range"])
+def test_heaviest_faces_are_the_largest_in_the_order(name, threads):
+    points = _cloud(name, seed=5)
+    tets, nbrs = _engine.delaunay_3d(points, threads=1)[:2]
+    t = len(tets)
+    rank, rb, rc = _ranks_of_every_face(points, tets, nbrs)
+    best = rank.argmax(axis=1)
+    at = np.arange(t)
+    other = nbrs[at, best]
+    want = np.where(other < 0, t, other)
+    # undecided where another face has the largest one's R_B and R_C
+    same = (rb == rb[at, best][:, None]) & (rc == rc[at, best][:, None])
+    want[same.sum(axis=1) > 1] = -1
+    got = _engine._heaviest_faces_for_test(points, tets, nbrs, threads=threads)
+    np.testing.assert_array_equal(got, want)
+    if name == "grid":  # the ties are there to be left undecided
+        assert np.count_nonzero(got == -1) > 0
+    elif name != "grid-jitter":  # and rare in general position
+        assert np.count_nonzero(got >= 0) > 0.99 * t
+
+
+@pytest.mark.parametrize("name", ["random", "grid", "wide-range"])
+def test_face_order_between_parts_is_the_order_restricted(name):
+    points = _cloud(name, seed=9)
+    tets, nbrs = _engine.delaunay_3d(points, threads=1)[:2]
+    t = len(tets)
+    part = np.random.default_rng(2).integers(0, 3, t + 1).astype(np.int32)
+    full = _engine._face_order_for_test(points, tets, nbrs)
+    other = nbrs.reshape(-1)[full]
+    between = part[full >> 2] != part[np.where(other < 0, t, other)]
+    assert 0 < np.count_nonzero(between) < len(full)
+    for threads in (1, 2):
+        got = _engine._face_order_for_test(points, tets, nbrs, threads=threads, part=part)
+        np.testing.assert_array_equal(got, full[between])
+    with pytest.raises(ValueError, match="part"):
+        _engine._face_order_for_test(points, tets, nbrs, part=part[:-1])

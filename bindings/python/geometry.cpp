@@ -210,46 +210,81 @@ py::tuple dual_graph(py::object tetrahedra, py::object neighbors, int threads) {
                         to_numpy(std::move(g.opposite), {f, 2}), g.n_tets);
 }
 
-// face_order (order.hpp) for the tests: the face codes of the closed
-// pipeline, smallest first, to compare with triangle_order on dual_graph
-py::array_t<std::int64_t> face_order_for_test(CArray<double> points, py::object tetrahedra,
-                                              py::object neighbors, int threads,
-                                              py::object ids) {
+// The arrays of face_order and heaviest_faces for the tests, checked.
+struct OrderInput {
+  CArray<std::int32_t> tets, nbrs, ids;
+  std::size_t t = 0;
+  const lexfilter::Index* id_data = nullptr;
+};
+
+OrderInput checked_order_input(CArray<double>& points, py::object tetrahedra,
+                               py::object neighbors, py::object ids) {
   require_shape(points, 3, "points");
-  auto tets = checked_triangles(tetrahedra, std::size_t(points.shape(0)), 4, "tetrahedra");
-  auto nbrs = CArray<std::int32_t>::ensure(neighbors);
-  if (!nbrs) throw py::error_already_set();
-  require_shape(nbrs, 4, "neighbors");
-  const auto t = static_cast<std::size_t>(tets.shape(0));
-  if (std::size_t(nbrs.shape(0)) != t)
+  OrderInput in;
+  in.tets = checked_triangles(tetrahedra, std::size_t(points.shape(0)), 4, "tetrahedra");
+  in.nbrs = CArray<std::int32_t>::ensure(neighbors);
+  if (!in.nbrs) throw py::error_already_set();
+  require_shape(in.nbrs, 4, "neighbors");
+  in.t = static_cast<std::size_t>(in.tets.shape(0));
+  if (std::size_t(in.nbrs.shape(0)) != in.t)
     throw py::value_error("`tetrahedra` and `neighbors` must have the same number of rows");
-  for (py::ssize_t i = 0; i < nbrs.size(); ++i)
-    if (nbrs.data()[i] < -1 || nbrs.data()[i] >= std::int32_t(t))
+  for (py::ssize_t i = 0; i < in.nbrs.size(); ++i)
+    if (in.nbrs.data()[i] < -1 || in.nbrs.data()[i] >= std::int32_t(in.t))
       throw py::value_error("`neighbors` has an index out of range [-1, t)");
   // ids: the vertex numbers the tie rule sees (a permutation of 0 .. n-1)
-  CArray<std::int32_t> id_array;
-  const lexfilter::Index* id_data = nullptr;
   if (!ids.is_none()) {
-    id_array = CArray<std::int32_t>::ensure(ids);
-    if (!id_array) throw py::error_already_set();
+    in.ids = CArray<std::int32_t>::ensure(ids);
+    if (!in.ids) throw py::error_already_set();
     const auto n = std::size_t(points.shape(0));
-    if (id_array.ndim() != 1 || std::size_t(id_array.shape(0)) != n)
+    if (in.ids.ndim() != 1 || std::size_t(in.ids.shape(0)) != n)
       throw py::value_error("`ids` must have one entry per point");
     std::vector<char> seen(n, 0);
     for (std::size_t i = 0; i < n; ++i) {
-      const std::int32_t v = id_array.data()[i];
+      const std::int32_t v = in.ids.data()[i];
       if (v < 0 || std::size_t(v) >= n || seen[std::size_t(v)]++)
         throw py::value_error("`ids` must be a permutation of 0 .. n-1");
     }
-    id_data = id_array.data();
+    in.id_data = in.ids.data();
+  }
+  return in;
+}
+
+// face_order (order.hpp) for the tests: the face codes of the closed
+// pipeline, smallest first, to compare with triangle_order on dual_graph;
+// with part, those between different parts only
+py::array_t<std::int64_t> face_order_for_test(CArray<double> points, py::object tetrahedra,
+                                              py::object neighbors, int threads,
+                                              py::object ids, py::object part) {
+  const OrderInput in = checked_order_input(points, tetrahedra, neighbors, ids);
+  CArray<std::int32_t> part_array;
+  if (!part.is_none()) {
+    part_array = CArray<std::int32_t>::ensure(part);
+    if (!part_array) throw py::error_already_set();
+    if (part_array.ndim() != 1 || std::size_t(part_array.shape(0)) != in.t + 1)
+      throw py::value_error("`part` must have one entry per tetrahedron and one for the outside");
   }
   std::vector<lexfilter::FaceCode> codes;
   {
     py::gil_scoped_release nogil;
-    codes = lexfilter::face_order(points.data(), tets.data(), nbrs.data(), t, threads, id_data);
+    codes = lexfilter::face_order(points.data(), in.tets.data(), in.nbrs.data(), in.t, threads,
+                                  in.id_data, part.is_none() ? nullptr : part_array.data());
   }
   std::vector<std::int64_t> out(codes.begin(), codes.end());
   return to_numpy(std::move(out), {py::ssize_t(out.size())});
+}
+
+// heaviest_faces (order.hpp) for the tests
+py::array_t<std::int32_t> heaviest_faces_for_test(CArray<double> points, py::object tetrahedra,
+                                                  py::object neighbors, int threads,
+                                                  py::object ids) {
+  const OrderInput in = checked_order_input(points, tetrahedra, neighbors, ids);
+  std::vector<lexfilter::Index> up;
+  {
+    py::gil_scoped_release nogil;
+    up = lexfilter::heaviest_faces(points.data(), in.tets.data(), in.nbrs.data(), in.t, threads,
+                                   in.id_data);
+  }
+  return to_numpy(std::move(up), {py::ssize_t(in.t)});
 }
 }  // namespace
 
@@ -323,9 +358,15 @@ inputs on idle cores).)doc");
         "(q,) int64 tetrahedron reached by a walk from each start (-1 outside, -2 gave up).");
   m.def("_face_order_for_test", &face_order_for_test, py::arg("points"),
         py::arg("tetrahedra"), py::arg("neighbors"), py::arg("threads") = 1,
-        py::arg("ids") = py::none(),
+        py::arg("ids") = py::none(), py::arg("part") = py::none(),
         "face_order (engine/include/lexfilter/order.hpp): face codes 4 i + k, smallest first; "
-        "ids: the vertex numbers the tie rule sees (None: the vertices).");
+        "ids: the vertex numbers the tie rule sees (None: the vertices); part ((t + 1,) int32): "
+        "only the faces between different parts.");
+  m.def("_heaviest_faces_for_test", &heaviest_faces_for_test, py::arg("points"),
+        py::arg("tetrahedra"), py::arg("neighbors"), py::arg("threads") = 1,
+        py::arg("ids") = py::none(),
+        "heaviest_faces (order.hpp): per tetrahedron the neighbour across its largest face "
+        "(t: the outside; -1: its largest faces tie in R_B and R_C).");
   m.def("dual_graph", &dual_graph, py::arg("tetrahedra"), py::arg("neighbors"),
         py::arg("threads") = 1,
         "(triangles, dual_edges, opposite, n_tets) of the tetrahedralisation plus infinity.");

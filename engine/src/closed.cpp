@@ -12,7 +12,10 @@
 // the output of a plain cut; the explicit dual graph ((f, 3) triangles,
 // (f, 2) dual edges and opposite vertices: 56 bytes a triangle) is built
 // only for what walks it (voids, the spanning forest, the clean-ups,
-// oriented_faces of a given labelling).
+// oriented_faces of a given labelling). A single cut with few seeds orders
+// only the triangles between the parts left once every tetrahedron is
+// united with its largest neighbour (lexicographic_partition_of_faces_contracted):
+// about one in six on a sampled sphere.
 #include <algorithm>
 #include <condition_variable>
 #include <cstdint>
@@ -172,6 +175,23 @@ const std::vector<FaceCode>& ClosedComplex::State::face_codes() {
       has_codes = true;
     });
   return codes;
+}
+
+const std::vector<Index>& ClosedComplex::State::largest_faces() {
+  if (!has_up)
+    stage("order", [&] {
+      up = heaviest_faces(prep.local.data(), tt.tetrahedra.data(), tt.neighbors.data(),
+                          tt.n_tetrahedra(), stage_threads(threads, 2 * tt.n_tetrahedra()),
+                          prep.point_ids.data());
+      has_up = true;
+    });
+  return up;
+}
+
+std::vector<FaceCode> ClosedComplex::State::face_codes_between(const std::int32_t* part) const {
+  return face_order(prep.local.data(), tt.tetrahedra.data(), tt.neighbors.data(),
+                    tt.n_tetrahedra(), stage_threads(threads, 2 * tt.n_tetrahedra()),
+                    prep.point_ids.data(), part);
 }
 
 std::vector<std::int32_t> ClosedComplex::State::faces_of_cut(const FaceCut& cut,
@@ -695,13 +715,26 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   };
   const bool plain = !reuse && !input.make_manifold && !input.insert_skipped_points;
   const bool guessed = result.seeds.source == "labelling";
-  const std::vector<FaceCode>* codes = plain || guessed ? &s.face_codes() : nullptr;
-  // on the face codes: no dual graph, no (f,) cut mask; the cut comes out
-  // in the order with its sides, the same faces as oriented_faces(labels)
+  // On the face codes: no dual graph, no (f,) cut mask; the cut comes out
+  // in the order with its sides, the same faces as oriented_faces(labels).
+  // One cut with few seeds (markers, voids): each tetrahedron united first
+  // with its largest neighbour, only the faces between the parts so made
+  // are ordered and visited (on a 1M sphere about one in six). The
+  // labelling seeds most tetrahedra (24.6k of 25k on bench_autolabel's 5k
+  // sphere), which are not united so, and its seeds are cut again after
+  // each round of pinches: on the whole order, made once.
+  const bool contracted = plain && !guessed;
+  const std::vector<Index>* up = contracted ? &s.largest_faces() : nullptr;
+  const std::vector<FaceCode>* codes = guessed ? &s.face_codes() : nullptr;
   auto cut_on_codes = [&](const FaceCutObserver& found = nullptr) {
-    return lexicographic_partition_of_faces(s.tt.neighbors.data(), t,
-                                            {codes->data(), codes->size()}, seed_view(),
-                                            labels.data(), found);
+    if (!contracted)
+      return lexicographic_partition_of_faces(s.tt.neighbors.data(), t,
+                                              {codes->data(), codes->size()}, seed_view(),
+                                              labels.data(), found);
+    return lexicographic_partition_of_faces_contracted(
+        s.tt.neighbors.data(), t, up->data(), seed_view(),
+        [&](const std::int32_t* part) { return s.face_codes_between(part); },
+        stage_threads(s.threads, t), labels.data(), found);
   };
   // the same with its faces (faces_of_cut) built alongside on a second
   // thread when there is one: cut_for_faces() starts the worker (kept in
@@ -709,7 +742,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   std::unique_ptr<FacesAlongside> alongside;
   auto cut_for_faces = [&](bool with_local) {
     alongside.reset();
-    if (s.threads < 2 || codes->size() < kAlongsideTriangles) return cut_on_codes();
+    if (s.threads < 2 || 2 * t < kAlongsideTriangles) return cut_on_codes();
     alongside = std::make_unique<FacesAlongside>(s, with_local);
     return cut_on_codes(alongside->observer());
   };

@@ -12,6 +12,7 @@
 #include "lexfilter/threads.hpp"
 #include "lexfilter/union_find.hpp"
 #include "graph_checks.hpp"
+#include "parallel.hpp"
 #include "pipelined_pass.hpp"
 
 namespace lexfilter {
@@ -242,13 +243,13 @@ std::int64_t partition_on_forest(std::int64_t n_vertices, View<std::int32_t> tre
   return n_cut;
 }
 
-FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_tets,
-                                         View<FaceCode> order, const LabelledSeeds& seeds,
-                                         std::int32_t* labels, const FaceCutObserver& found) {
-  const std::int64_t n = static_cast<std::int64_t>(n_tets) + 1;
-  detail::check_vertex_count(n);
-  PackedDisjointSets sets(static_cast<std::size_t>(n));
-  plant_seeds(sets, n, seeds);
+namespace {
+
+// The pass of lexicographic_partition_of_faces over `order` on sets
+// prepared by the caller (seeds planted, edges known to be in the forest
+// united).
+FaceCut partition_pass(PackedDisjointSets& sets, const Index* neighbors, std::size_t n_tets,
+                       View<FaceCode> order, std::int32_t* labels, const FaceCutObserver& found) {
   FaceCut out;
   if (found) {
     out.codes.reserve(kFaceCutRun);
@@ -284,6 +285,58 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
   }
   if (labels) sets.tags_of_all(labels);
   return out;
+}
+
+}  // namespace
+
+FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_tets,
+                                         View<FaceCode> order, const LabelledSeeds& seeds,
+                                         std::int32_t* labels, const FaceCutObserver& found) {
+  const std::int64_t n = static_cast<std::int64_t>(n_tets) + 1;
+  detail::check_vertex_count(n);
+  PackedDisjointSets sets(static_cast<std::size_t>(n));
+  plant_seeds(sets, n, seeds);
+  return partition_pass(sets, neighbors, n_tets, order, labels, found);
+}
+
+FaceCut lexicographic_partition_of_faces_contracted(
+    const Index* neighbors, std::size_t n_tets, const Index* up, const LabelledSeeds& seeds,
+    const std::function<std::vector<FaceCode>(const std::int32_t* part)>& order_between,
+    int threads, std::int32_t* labels, const FaceCutObserver& found) {
+  const std::int64_t n = static_cast<std::int64_t>(n_tets) + 1;
+  detail::check_vertex_count(n);
+  PackedDisjointSets sets(static_cast<std::size_t>(n));
+  plant_seeds(sets, n, seeds);
+  // A seed's largest edge in the forest is the one to its label's root, not
+  // its largest face: seeds are not united along up
+  std::vector<std::uint8_t> seed(static_cast<std::size_t>(n), 0);
+  for (std::size_t i = 0; i < seeds.vertices.size; ++i) seed[std::size_t(seeds.vertices[i])] = 1;
+  for (std::size_t i = 0; i < n_tets; ++i) {
+    const Index j = up[i];
+    if (j < 0 || seed[i]) continue;
+    const std::int32_t ru = sets.find(Index(i)), rv = sets.find(j);
+    if (ru == rv) continue;
+    const std::int32_t lu = sets.tag(ru), lv = sets.tag(rv);
+    // a forest edge never joins two labels (Fact 1); up is wrong otherwise
+    if (lu >= 0 && lv >= 0)
+      throw Error("internal error: the largest face of tetrahedron " + std::to_string(i) +
+                  " joins two seed labels");
+    sets.link(ru, rv, lu >= 0 ? lu : lv);
+  }
+  // the parts: each element's root, then every element pointed at it (the
+  // pass's finds take one step)
+  std::vector<std::int32_t> part(static_cast<std::size_t>(n));
+  constexpr std::size_t kGrain = 1 << 14;
+  detail::for_each_index(threads, part.size(), [&](std::size_t x) {
+    part[x] = sets.root(std::int32_t(x));
+  }, kGrain);
+  const std::size_t blocks = (part.size() + kGrain - 1) / kGrain;
+  detail::for_each_index(threads, blocks, [&](std::size_t b) {
+    sets.point_at_roots(part.data(), b * kGrain, std::min(part.size(), (b + 1) * kGrain));
+  }, 1);
+  const std::vector<FaceCode> between = order_between(part.data());
+  std::vector<std::int32_t>().swap(part);
+  return partition_pass(sets, neighbors, n_tets, {between.data(), between.size()}, labels, found);
 }
 
 std::int64_t maximum_spanning_forest_of_faces(const Index* neighbors, std::size_t n_tets,

@@ -263,13 +263,13 @@ inline OrderEntry order_entry(const double* p, const Index* tets, const Index* i
   return make_entry(rb, rc, code);
 }
 
-// order_entry of the faces of tetrahedron i listed in `listed` (bit k: the
-// face opposite vertex k), into out; returns how many. The same values bit
-// for bit, the shared work done once: the four vertices sorted by their
-// numbers (a face's sorted triple is that order without its opposite
-// vertex), the six squared edges.
-inline int tet_entries(const double* points, const Index* tet, const Index* ids, unsigned listed,
-                       FaceCode code0, OrderEntry* out) {
+// R_B and R_C of the faces of tetrahedron `tet` listed in `listed` (bit k:
+// the face opposite vertex k) into rb[k], rc[k]. The same values bit for
+// bit as sorted_radii on each face, the shared work done once: the four
+// vertices sorted by their numbers (a face's sorted triple is that order
+// without its opposite vertex), the six squared edges.
+inline void tet_face_radii(const double* points, const Index* tet, const Index* ids,
+                           unsigned listed, double* rb, double* rc) {
   Index id[4];
   double P[4][3];
   for (int j = 0; j < 4; ++j) {
@@ -292,16 +292,24 @@ inline int tet_entries(const double* points, const Index* tet, const Index* ids,
   double E[4][4];
   for (int x = 0; x < 4; ++x)
     for (int y = x + 1; y < 4; ++y) E[x][y] = E[y][x] = sqdist(P[x], P[y]);
-  int n = 0;
   for (int k = 0; k < 4; ++k) {
     if (!(listed >> k & 1)) continue;
     // s without k
     const int at = s[0] == k ? 0 : s[1] == k ? 1 : s[2] == k ? 2 : 3;
     const int a = s[at == 0 ? 1 : 0], b = s[at <= 1 ? 2 : 1], c = s[at <= 2 ? 3 : 2];
-    double rb, rc;
-    radii_of(E[a][b], E[a][c], E[b][c], dot_from(P[a], P[b], P[c]), rb, rc);
-    out[n++] = make_entry(rb, rc, code0 + FaceCode(k));
+    radii_of(E[a][b], E[a][c], E[b][c], dot_from(P[a], P[b], P[c]), rb[k], rc[k]);
   }
+}
+
+// order_entry of the faces of tetrahedron i listed in `listed` into out;
+// returns how many.
+inline int tet_entries(const double* points, const Index* tet, const Index* ids, unsigned listed,
+                       FaceCode code0, OrderEntry* out) {
+  double rb[4], rc[4];
+  tet_face_radii(points, tet, ids, listed, rb, rc);
+  int n = 0;
+  for (int k = 0; k < 4; ++k)
+    if (listed >> k & 1) out[n++] = make_entry(rb[k], rc[k], code0 + FaceCode(k));
   return n;
 }
 
@@ -528,13 +536,15 @@ void sort_bucket(const BlockPool& pool, const std::vector<ChunkLists>& lists, st
 }  // namespace
 
 std::vector<FaceCode> face_order(const double* points, const Index* tets, const Index* nbrs,
-                                 std::size_t t, int threads, const Index* ids) {
+                                 std::size_t t, int threads, const Index* ids,
+                                 const std::int32_t* part) {
   if (t >= kMaxFaceCodeTets)
     throw InvalidInputError("the triangulation has " + std::to_string(t) +
                             " tetrahedra; the closed pipeline supports at most 2**30 - 1");
-  auto listed = [nbrs](std::size_t i, int k) {
+  auto listed = [nbrs, part, t](std::size_t i, int k) {
     const Index j = nbrs[4 * i + k];
-    return j < 0 || std::size_t(j) > i;
+    if (j >= 0 && std::size_t(j) < i) return false;
+    return !part || part[i] != part[j < 0 ? t : std::size_t(j)];
   };
   // the radii pass's chunks of tetrahedra, 2 a thread. More balance better
   // on a busy machine, but every chunk leaves a partly filled block per
@@ -588,7 +598,8 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
           }
         unsigned mask = 0;
         for (int k = 0; k < 4; ++k) mask |= unsigned(listed(i, k)) << k;
-        n += tet_entries(points, tets + 4 * i, ids, mask, FaceCode(4 * i), batch + n);
+        // (with parts, most tetrahedra have no face to order)
+        if (mask) n += tet_entries(points, tets + 4 * i, ids, mask, FaceCode(4 * i), batch + n);
       }
       for (std::size_t j = 0; j < n; ++j) mine.push(pool, bk.bucket(batch[j].rb), batch[j]);
     }
@@ -628,6 +639,37 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     }
   }, 1);
   return codes;
+}
+
+std::vector<Index> heaviest_faces(const double* points, const Index* tets, const Index* nbrs,
+                                  std::size_t t, int threads, const Index* ids) {
+  std::vector<Index> up(t);
+  constexpr std::size_t kAheadTets = 16;  // prefetch the points of tetrahedra ahead
+  detail::for_each_index(threads, t, [&](std::size_t i) {
+    if (i + kAheadTets < t)
+      for (int k = 0; k < 4; ++k) {
+        const Index v = tets[4 * (i + kAheadTets) + k];
+        __builtin_prefetch(points + 3 * std::size_t(v));
+        if (ids) __builtin_prefetch(ids + v);
+      }
+    double rb[4], rc[4];
+    tet_face_radii(points, tets + 4 * i, ids, 0xF, rb, rc);
+    // the largest in the order: R_B largest, then R_C smallest; equal in
+    // both (the sorted triples would decide): not known, -1
+    int best = 0;
+    bool tied = false;
+    for (int k = 1; k < 4; ++k) {
+      if (rb[k] > rb[best] || (rb[k] == rb[best] && rc[k] < rc[best])) {
+        best = k;
+        tied = false;
+      } else if (rb[k] == rb[best] && rc[k] == rc[best]) {
+        tied = true;
+      }
+    }
+    const Index j = nbrs[4 * i + std::size_t(best)];
+    up[i] = tied ? Index(-1) : j < 0 ? Index(t) : j;
+  }, 1 << 14);
+  return up;
 }
 
 }  // namespace lexfilter

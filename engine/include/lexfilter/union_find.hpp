@@ -82,6 +82,16 @@ class PackedDisjointSets {
     return ra;
   }
 
+  // Points every element straight at its root, roots[x] (as root(x)
+  // returned it, computed before: no other call in between): finds after
+  // it take one step. Writes only x's own cell, so threads may share the
+  // elements out.  Precondition: 0 <= lo <= hi <= size().  O(hi - lo).
+  void point_at_roots(const std::int32_t* roots, std::size_t lo, std::size_t hi) {
+    std::int32_t* c = cells_.data();
+    for (std::size_t x = lo; x < hi; ++x)
+      if (c[x] >= 0) c[x] = roots[x];
+  }
+
   // Hint that x's cell (then, with prefetch_parent, its parent's) will be
   // read soon: the passes issue these some edges ahead, so that many cache
   // misses are in flight at once.  Any x in range; never faults.
