@@ -553,25 +553,43 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
   const std::size_t chunks = threads > 1 && t > (std::size_t(1) << 16) ? 2 * std::size_t(threads) : 1;
   auto chunk_begin = [&](std::size_t c) { return c * t / chunks; };
   std::vector<std::size_t> listed_in(chunks, 0);  // counted on the threads too
+  // with parts, most tetrahedra have no face to order: the count also keeps
+  // those that have, (i << 4) | their mask, for the passes below
+  std::vector<std::vector<std::uint64_t>> with_faces(part ? chunks : 0);
   detail::for_each_index(threads, chunks, [&](std::size_t c) {
     std::size_t k = 0;
-    for (std::size_t i = chunk_begin(c); i < chunk_begin(c + 1); ++i)
-      for (int j = 0; j < 4; ++j) k += listed(i, j);
+    for (std::size_t i = chunk_begin(c); i < chunk_begin(c + 1); ++i) {
+      unsigned mask = 0;
+      for (int j = 0; j < 4; ++j) mask |= unsigned(listed(i, j)) << j;
+      k += unsigned(__builtin_popcount(mask));
+      if (part && mask) with_faces[c].push_back(std::uint64_t(i) << 4 | mask);
+    }
     listed_in[c] = k;
   }, 1);
   // < 4 t < 2**32: the codes fit 32 bits
   const std::size_t m = std::accumulate(listed_in.begin(), listed_in.end(), std::size_t{0});
   if (m == 0) return {};
   // The buckets from the R_B of every 64th tetrahedron's faces (tetrahedron
-  // 0 lists all its faces): an R_B beyond their range gets the key of its
-  // end, which keeps the key monotone; the few such triangles only make
-  // runs of equal keys longer, and runs are sorted exactly. So the entries
-  // are bucketed in the one pass that computes them.
+  // 0 lists all its faces; with parts, of those kept): an R_B beyond their
+  // range gets the key of its end, which keeps the key monotone; the few
+  // such triangles only make runs of equal keys longer, and runs are sorted
+  // exactly. So the entries are bucketed in the one pass that computes them.
   constexpr std::size_t kSampleStep = 64;
   std::vector<std::uint64_t> sample;
-  for (std::size_t i = 0; i < t; i += kSampleStep)
+  auto sample_faces = [&](std::size_t i, unsigned mask) {
     for (int k = 0; k < 4; ++k)
-      if (listed(i, k)) sample.push_back(order_entry(points, tets, ids, FaceCode(4 * i + k)).rb);
+      if (mask >> k & 1) sample.push_back(order_entry(points, tets, ids, FaceCode(4 * i + k)).rb);
+  };
+  if (part) {
+    for (const auto& list : with_faces)
+      for (std::size_t e = 0; e < list.size(); e += kSampleStep) sample_faces(list[e] >> 4, list[e] & 15);
+  } else {
+    for (std::size_t i = 0; i < t; i += kSampleStep) {
+      unsigned mask = 0;
+      for (int k = 0; k < 4; ++k) mask |= unsigned(listed(i, k)) << k;
+      sample_faces(i, mask);
+    }
+  }
   const Bucketing bk(sample, m);
   std::vector<std::uint64_t>().swap(sample);
   const std::size_t nb = bk.n_buckets;
@@ -583,28 +601,40 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
   // and the pushes' memory accesses overlap better apart)
   constexpr std::size_t kAheadTets = 16;  // prefetch the points of tetrahedra ahead
   constexpr std::size_t kBatch = 32;      // tetrahedra
+  auto prefetch_tet = [&](std::size_t i) {
+    for (int k = 0; k < 4; ++k) {
+      const Index v = tets[4 * i + k];
+      __builtin_prefetch(points + 3 * std::size_t(v));
+      if (ids) __builtin_prefetch(ids + v);
+    }
+  };
   detail::for_each_index(threads, chunks, [&](std::size_t c) {
     ChunkLists& mine = lists[c];
     OrderEntry batch[4 * kBatch];
-    const std::size_t end = chunk_begin(c + 1);
-    for (std::size_t i0 = chunk_begin(c); i0 < end; i0 += kBatch) {
+    // the j-th tetrahedron of the chunk with faces to order, and its mask
+    const std::size_t size =
+        part ? with_faces[c].size() : chunk_begin(c + 1) - chunk_begin(c);
+    auto tet_of = [&](std::size_t j) {
+      return part ? std::size_t(with_faces[c][j] >> 4) : chunk_begin(c) + j;
+    };
+    for (std::size_t j0 = 0; j0 < size; j0 += kBatch) {
       std::size_t n = 0;
-      for (std::size_t i = i0; i < std::min(end, i0 + kBatch); ++i) {
-        if (i + kAheadTets < t)
-          for (int k = 0; k < 4; ++k) {
-            const Index v = tets[4 * (i + kAheadTets) + k];
-            __builtin_prefetch(points + 3 * std::size_t(v));
-            if (ids) __builtin_prefetch(ids + v);
-          }
+      for (std::size_t j = j0; j < std::min(size, j0 + kBatch); ++j) {
+        if (j + kAheadTets < size) prefetch_tet(tet_of(j + kAheadTets));
+        const std::size_t i = tet_of(j);
         unsigned mask = 0;
-        for (int k = 0; k < 4; ++k) mask |= unsigned(listed(i, k)) << k;
-        // (with parts, most tetrahedra have no face to order)
-        if (mask) n += tet_entries(points, tets + 4 * i, ids, mask, FaceCode(4 * i), batch + n);
+        if (part) {
+          mask = unsigned(with_faces[c][j] & 15);
+        } else {
+          for (int k = 0; k < 4; ++k) mask |= unsigned(listed(i, k)) << k;
+        }
+        n += tet_entries(points, tets + 4 * i, ids, mask, FaceCode(4 * i), batch + n);
       }
       for (std::size_t j = 0; j < n; ++j) mine.push(pool, bk.bucket(batch[j].rb), batch[j]);
     }
     mine.finish(pool);
   }, 1);
+  std::vector<std::vector<std::uint64_t>>().swap(with_faces);
 
   // buckets in groups of about equal size (scratch for each), each bucket
   // sorted, its codes written in their place
