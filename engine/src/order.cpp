@@ -611,26 +611,33 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
   detail::for_each_index(threads, chunks, [&](std::size_t c) {
     ChunkLists& mine = lists[c];
     OrderEntry batch[4 * kBatch];
-    // the j-th tetrahedron of the chunk with faces to order, and its mask
-    const std::size_t size =
-        part ? with_faces[c].size() : chunk_begin(c + 1) - chunk_begin(c);
-    auto tet_of = [&](std::size_t j) {
-      return part ? std::size_t(with_faces[c][j] >> 4) : chunk_begin(c) + j;
-    };
-    for (std::size_t j0 = 0; j0 < size; j0 += kBatch) {
-      std::size_t n = 0;
-      for (std::size_t j = j0; j < std::min(size, j0 + kBatch); ++j) {
-        if (j + kAheadTets < size) prefetch_tet(tet_of(j + kAheadTets));
-        const std::size_t i = tet_of(j);
-        unsigned mask = 0;
-        if (part) {
-          mask = unsigned(with_faces[c][j] & 15);
-        } else {
-          for (int k = 0; k < 4; ++k) mask |= unsigned(listed(i, k)) << k;
-        }
-        n += tet_entries(points, tets + 4 * i, ids, mask, FaceCode(4 * i), batch + n);
-      }
+    std::size_t n = 0;
+    auto flush = [&] {
       for (std::size_t j = 0; j < n; ++j) mine.push(pool, bk.bucket(batch[j].rb), batch[j]);
+      n = 0;
+    };
+    if (part) {  // the tetrahedra kept by the count
+      const std::vector<std::uint64_t>& kept = with_faces[c];
+      for (std::size_t j0 = 0; j0 < kept.size(); j0 += kBatch) {
+        for (std::size_t j = j0; j < std::min(kept.size(), j0 + kBatch); ++j) {
+          if (j + kAheadTets < kept.size()) prefetch_tet(std::size_t(kept[j + kAheadTets] >> 4));
+          const std::size_t i = std::size_t(kept[j] >> 4);
+          n += tet_entries(points, tets + 4 * i, ids, unsigned(kept[j] & 15), FaceCode(4 * i),
+                           batch + n);
+        }
+        flush();
+      }
+    } else {
+      const std::size_t end = chunk_begin(c + 1);
+      for (std::size_t i0 = chunk_begin(c); i0 < end; i0 += kBatch) {
+        for (std::size_t i = i0; i < std::min(end, i0 + kBatch); ++i) {
+          if (i + kAheadTets < t) prefetch_tet(i + kAheadTets);
+          unsigned mask = 0;
+          for (int k = 0; k < 4; ++k) mask |= unsigned(listed(i, k)) << k;
+          n += tet_entries(points, tets + 4 * i, ids, mask, FaceCode(4 * i), batch + n);
+        }
+        flush();
+      }
     }
     mine.finish(pool);
   }, 1);
