@@ -138,8 +138,7 @@ def test_heaviest_faces_are_the_largest_in_the_order(name, threads):
     rank, rb, rc = _ranks_of_every_face(points, tets, nbrs)
     best = rank.argmax(axis=1)
     at = np.arange(t)
-    other = nbrs[at, best]
-    want = np.where(other < 0, t, other)
+    want = best.astype(np.int8)
     # undecided where another face has the largest one's R_B and R_C
     same = (rb == rb[at, best][:, None]) & (rc == rc[at, best][:, None])
     want[same.sum(axis=1) > 1] = -1

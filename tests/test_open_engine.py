@@ -236,3 +236,36 @@ def test_morton_numbering_gives_the_input_numberings_patch(threads):
         np.testing.assert_array_equal(renumbered[key], as_given[key], err_msg=key)
     assert renumbered["routed_segments"] == as_given["routed_segments"]
     assert renumbered["topology"] == as_given["topology"]
+
+
+def _grid_cap(k):
+    """A flat grid of k x k points with a lifted ring: exact ties in R_B and R_C."""
+    g = np.stack(np.meshgrid(np.arange(k), np.arange(k), indexing="ij"), -1).reshape(-1, 2)
+    z = ((g[:, 0] - k // 2) ** 2 + (g[:, 1] - k // 2) ** 2 < (k // 3) ** 2).astype(float)
+    return np.c_[g.astype(float), z]
+
+
+@pytest.mark.parametrize("case", ["hemisphere", "hemisphere-routed", "two-loops", "grid"])
+def test_contracted_filling_equals_the_filling_on_the_whole_order(case):
+    """Without an order kept or given, the filling unites each tetrahedron with its
+    largest neighbour first and orders only the faces between the parts and those of
+    the patch inside them (cotree_filling_of_faces_contracted); with keep_order the
+    whole order is built and walked. Same patch, counts and fallback."""
+    if case == "grid":
+        p = _grid_cap(30)
+        k = 30
+        ring = [0, k - 1, k * k - 1, k * (k - 1)]  # the corners: routed along the border
+        boundary = [np.array(ring + [0], np.int64)]
+    else:
+        p, rim_n, _ = hemisphere_with_clutter(20000, rim_n=96, seed=5, sigma=0.01)
+        every = 6 if case == "hemisphere-routed" else 1
+        boundary = [np.r_[np.arange(0, rim_n, every), 0].astype(np.int64)]
+        if case == "two-loops":
+            boundary = [np.r_[np.arange(0, 48), 0].astype(np.int64),
+                        np.r_[np.arange(48, 96), 48].astype(np.int64)]
+    got = _engine.reconstruct_open(p, boundary=boundary)
+    want = _engine.reconstruct_open(p, boundary=boundary, keep_order=True)
+    assert got["faces"].shape[0] > 0
+    np.testing.assert_array_equal(got["faces"], want["faces"])
+    for key in ("n_triangles", "filling_fallback", "topology", "points_used"):
+        assert got[key] == want[key], key

@@ -274,15 +274,14 @@ py::array_t<std::int64_t> face_order_for_test(CArray<double> points, py::object 
 }
 
 // heaviest_faces (order.hpp) for the tests
-py::array_t<std::int32_t> heaviest_faces_for_test(CArray<double> points, py::object tetrahedra,
+py::array_t<std::int8_t> heaviest_faces_for_test(CArray<double> points, py::object tetrahedra,
                                                   py::object neighbors, int threads,
                                                   py::object ids) {
   const OrderInput in = checked_order_input(points, tetrahedra, neighbors, ids);
-  std::vector<lexfilter::Index> up;
+  std::vector<std::int8_t> up;
   {
     py::gil_scoped_release nogil;
-    up = lexfilter::heaviest_faces(points.data(), in.tets.data(), in.nbrs.data(), in.t, threads,
-                                   in.id_data);
+    up = lexfilter::heaviest_faces(points.data(), in.tets.data(), in.t, threads, in.id_data);
   }
   return to_numpy(std::move(up), {py::ssize_t(in.t)});
 }
@@ -365,8 +364,8 @@ inputs on idle cores).)doc");
   m.def("_heaviest_faces_for_test", &heaviest_faces_for_test, py::arg("points"),
         py::arg("tetrahedra"), py::arg("neighbors"), py::arg("threads") = 1,
         py::arg("ids") = py::none(),
-        "heaviest_faces (order.hpp): per tetrahedron the neighbour across its largest face "
-        "(t: the outside; -1: its largest faces tie in R_B and R_C).");
+        "heaviest_faces (order.hpp): per tetrahedron its largest face k (opposite vertex k; "
+        "-1: its largest faces tie in R_B and R_C).");
   m.def("dual_graph", &dual_graph, py::arg("tetrahedra"), py::arg("neighbors"),
         py::arg("threads") = 1,
         "(triangles, dual_edges, opposite, n_tets) of the tetrahedralisation plus infinity.");

@@ -177,12 +177,11 @@ const std::vector<FaceCode>& ClosedComplex::State::face_codes() {
   return codes;
 }
 
-const std::vector<Index>& ClosedComplex::State::largest_faces() {
+const std::vector<std::int8_t>& ClosedComplex::State::largest_faces() {
   if (!has_up)
     stage("order", [&] {
-      up = heaviest_faces(prep.local.data(), tt.tetrahedra.data(), tt.neighbors.data(),
-                          tt.n_tetrahedra(), stage_threads(threads, 2 * tt.n_tetrahedra()),
-                          prep.point_ids.data());
+      up = heaviest_faces(prep.local.data(), tt.tetrahedra.data(), tt.n_tetrahedra(),
+                          stage_threads(threads, 2 * tt.n_tetrahedra()), prep.point_ids.data());
       has_up = true;
     });
   return up;
@@ -724,7 +723,7 @@ ClosedResult ClosedComplex::reconstruct(const ClosedInput& input, bool reuse,
   // sphere), which are not united so, and its seeds are cut again after
   // each round of pinches: on the whole order, made once.
   const bool contracted = plain && !guessed;
-  const std::vector<Index>* up = contracted ? &s.largest_faces() : nullptr;
+  const std::vector<std::int8_t>* up = contracted ? &s.largest_faces() : nullptr;
   const std::vector<FaceCode>* codes = guessed ? &s.face_codes() : nullptr;
   auto cut_on_codes = [&](const FaceCutObserver& found = nullptr) {
     if (!contracted)

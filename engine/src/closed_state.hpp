@@ -38,7 +38,7 @@ struct ClosedComplex::State {
   bool has_codes = false;
   std::vector<FaceCode> codes;       // the triangles as face codes, smallest first
   bool has_up = false;
-  std::vector<Index> up;             // each tetrahedron's largest face's neighbour (heaviest_faces)
+  std::vector<std::int8_t> up;       // each tetrahedron's largest face (heaviest_faces)
   bool has_order = false;
   std::vector<Index> order;          // the same as dual graph rows (order())
   bool has_values = false;
@@ -64,7 +64,7 @@ struct ClosedComplex::State {
   std::size_t triangle_count() const;         // the Delaunay triangles (dual edges)
   const DualGraph& graph();                   // the dual graph, built on first use
   const std::vector<FaceCode>& face_codes();  // the order as face codes (face_order)
-  const std::vector<Index>& largest_faces();  // up (heaviest_faces), on first use
+  const std::vector<std::int8_t>& largest_faces();  // up (heaviest_faces), on first use
   // the faces between different parts in the order (face_order with part)
   std::vector<FaceCode> face_codes_between(const std::int32_t* part) const;
   // the cut triangles oriented out of their higher-labelled side, in input

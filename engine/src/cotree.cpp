@@ -11,6 +11,7 @@
 #include "lexfilter/errors.hpp"
 #include "lexfilter/large_array.hpp"
 #include "graph_checks.hpp"
+#include "parallel.hpp"
 #include "pipelined_pass.hpp"
 
 namespace lexfilter {
@@ -480,6 +481,23 @@ class ParitySets {
     return x;
   }
 
+  // The same without compressing the path: concurrent calls are safe.
+  std::int32_t root(std::int32_t x, std::uint32_t& par) const {
+    std::uint32_t q = 0;
+    while (cells_[x] >= 0) {
+      q ^= std::uint32_t(cells_[x]) & 1u;
+      x = cells_[x] >> 1;
+    }
+    par = q;
+    return x;
+  }
+
+  // Points x (not a root) straight at its root r, at parity par (root's
+  // answers, computed before): writes x's own cell only.
+  void point_at(std::int32_t x, std::int32_t r, std::uint32_t par) {
+    if (cells_[x] >= 0) cells_[x] = (r << 1) | std::int32_t(par);
+  }
+
   // Unite two distinct roots whose labels differ by d (x_ra ⊕ x_rb = d), by rank.
   void link(std::int32_t ra, std::int32_t rb, std::uint32_t d) {
     std::int32_t* c = cells_.data();
@@ -626,8 +644,11 @@ void add_cone(const double* points, const Index* tetrahedra, const Index* neighb
 // not bound in K is dropped. At worst K ends as all tetrahedra, where A
 // bounds (a 3-ball) and fill_cotree's errors are the answer's. Returns the
 // CotreeInfo of the successful try.
+// (whole_order(): the codes of every triangle, smallest first; asked only
+// for the last try, on all the tetrahedra)
 CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const Index* neighbors,
-                          std::size_t n_tets, std::size_t n_points, View<FaceCode> order,
+                          std::size_t n_tets, std::size_t n_points,
+                          const std::function<View<FaceCode>()>& whole_order,
                           View<std::int64_t> cycle_edges, std::uint64_t* g0) {
   LargeArray<std::int32_t> local(n_tets, -1);  // tetrahedron -> its place in K, or -1
   std::vector<std::int32_t> region;
@@ -716,6 +737,7 @@ CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const I
         q[1] = tri[3 * t + 1];
         q[2] = tri[3 * t + 2];
       };
+      const View<FaceCode> order = last ? whole_order() : View<FaceCode>{nullptr, 0};
       const auto all_vertices = [&](std::size_t t, std::int32_t* q) { sorted_face(order[t], q); };
       CotreeInfo info;
       LargeArray<std::uint8_t> chain(rows.size(), 0);
@@ -768,35 +790,19 @@ CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const I
 
 }  // namespace
 
-FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
-                                    const Index* neighbors, std::size_t n_tets,
-                                    std::size_t n_points,
-                                    View<FaceCode> order, View<std::int64_t> cycle_edges) {
-  if (order.size == 0) throw InvalidInputError("`triangles` is empty");
-  if (order.size >= (std::size_t{1} << 31) / 3)
-    throw InvalidInputError(std::to_string(order.size) + " triangles exceed the int32 index range");
-  if (cycle_edges.size % 2) throw InvalidInputError("`cycle_edges` must be vertex pairs");
-  const std::size_t words = (4 * n_tets + 63) / 64;
-  FaceFilling out;
-  out.chain.assign(words, 0);
-  // Γ0, then Γ = Γ0 + ∂B for the labelling of the dual vertices that keeps
-  // the faces' constraints x_u ⊕ x_v = Γ0(face) greedily, largest face
-  // first: a face is in Γ iff its constraint contradicts the larger ones
-  // (its two ends already joined with the other parity). Its unions are
-  // exactly Kruskal's (the tree T*), and on the co-tree this is the unique
-  // chain with boundary A (DESIGN §4 Fact 2), the lex-minimal one.
-  std::vector<std::uint64_t>& g0 = out.chain;  // Γ0, then reused for Γ
-  if (cycle_edges.size > 0)
-    out.info = boundary_chain(points, tetrahedra, neighbors, n_tets, n_points, order,
-                              cycle_edges, g0.data());
-  const std::int64_t m = static_cast<std::int64_t>(order.size);
-  const std::int32_t outside = static_cast<std::int32_t>(n_tets);
-  ParitySets sets(n_tets + 1);  // < 2^30: 4 t <= 2 f (two tetrahedra a face), f < 2^31 / 3
-  std::vector<FaceCode>& gamma = out.codes;  // found largest first
+namespace {
+
+// Step 2's pass over `order` (largest first) on sets where some tree edges
+// may be united already: a face whose ends are apart is a tree edge (united
+// with the parity its Γ0 bit asks), one whose ends are joined with the
+// other parity is in Γ (pushed to gamma, largest first). Returns the tree
+// edges it united.
+std::int64_t parity_pass(ParitySets& sets, const Index* neighbors, std::size_t n_tets,
+                         View<FaceCode> order, const std::uint64_t* g0w,
+                         std::vector<FaceCode>& gamma) {
   std::int64_t n_tree = 0;
   // largest first, with the loads of many faces in flight (the codes'
   // neighbour rows and Γ0 bits are read at random)
-  const std::uint64_t* g0w = g0.data();
   const auto step = [&](const detail::Slot& s) {
     const FaceCode c = static_cast<FaceCode>(s.e);
     const std::uint32_t want = std::uint32_t(g0w[c >> 6] >> (c & 63)) & 1u;
@@ -817,13 +823,133 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
       __builtin_prefetch(g0w + (c >> 6));
     }
   };
-  const Faces faces{{order.data, neighbors, outside}, g0w};
-  detail::pipelined_pass(faces, m, sets, step);
+  const Faces faces{{order.data, neighbors, static_cast<std::int32_t>(n_tets)}, g0w};
+  detail::pipelined_pass(faces, static_cast<std::int64_t>(order.size), sets, step);
+  return n_tree;
+}
+
+}  // namespace
+
+FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedra,
+                                    const Index* neighbors, std::size_t n_tets,
+                                    std::size_t n_points,
+                                    View<FaceCode> order, View<std::int64_t> cycle_edges) {
+  if (order.size == 0) throw InvalidInputError("`triangles` is empty");
+  if (order.size >= (std::size_t{1} << 31) / 3)
+    throw InvalidInputError(std::to_string(order.size) + " triangles exceed the int32 index range");
+  if (cycle_edges.size % 2) throw InvalidInputError("`cycle_edges` must be vertex pairs");
+  const std::size_t words = (4 * n_tets + 63) / 64;
+  FaceFilling out;
+  out.chain.assign(words, 0);
+  // Γ0, then Γ = Γ0 + ∂B for the labelling of the dual vertices that keeps
+  // the faces' constraints x_u ⊕ x_v = Γ0(face) greedily, largest face
+  // first: a face is in Γ iff its constraint contradicts the larger ones
+  // (its two ends already joined with the other parity). Its unions are
+  // exactly Kruskal's (the tree T*), and on the co-tree this is the unique
+  // chain with boundary A (DESIGN §4 Fact 2), the lex-minimal one.
+  std::vector<std::uint64_t>& g0 = out.chain;  // Γ0, then reused for Γ
+  if (cycle_edges.size > 0)
+    out.info = boundary_chain(points, tetrahedra, neighbors, n_tets, n_points,
+                              [order] { return order; }, cycle_edges, g0.data());
+  const std::int64_t m = static_cast<std::int64_t>(order.size);
+  ParitySets sets(n_tets + 1);  // < 2^30: 4 t <= 2 f (two tetrahedra a face), f < 2^31 / 3
+  std::vector<FaceCode>& gamma = out.codes;  // found largest first
+  const std::int64_t n_tree = parity_pass(sets, neighbors, n_tets, order, g0.data(), gamma);
   std::reverse(gamma.begin(), gamma.end());
   std::fill(out.chain.begin(), out.chain.end(), 0);
   for (FaceCode c : gamma) out.chain[c >> 6] |= std::uint64_t{1} << (c & 63);
   out.info.n_tree = n_tree;
   out.info.n_cotree = m - n_tree;
+  return out;
+}
+
+FaceFilling cotree_filling_of_faces_contracted(
+    const double* points, const Index* tetrahedra, const Index* neighbors, std::size_t n_tets,
+    std::size_t n_points, const std::int8_t* largest, const FaceOrderFn& order_of,
+    View<std::int64_t> cycle_edges, int threads) {
+  std::size_t m = 0;  // the triangles
+  for (std::size_t i = 0; i < n_tets; ++i)
+    for (unsigned k = 0; k < 4; ++k) {
+      const Index j = neighbors[4 * i + k];
+      m += j < 0 || std::size_t(j) > i;
+    }
+  if (m == 0) throw InvalidInputError("`triangles` is empty");
+  if (m >= (std::size_t{1} << 31) / 3)
+    throw InvalidInputError(std::to_string(m) + " triangles exceed the int32 index range");
+  if (cycle_edges.size % 2) throw InvalidInputError("`cycle_edges` must be vertex pairs");
+  const std::size_t words = (4 * n_tets + 63) / 64;
+  FaceFilling out;
+  out.chain.assign(words, 0);
+  std::vector<std::uint64_t>& g0 = out.chain;  // Γ0, then reused for Γ
+  std::vector<FaceCode> whole;  // the whole order, only if the last try asks
+  if (cycle_edges.size > 0)
+    out.info = boundary_chain(
+        points, tetrahedra, neighbors, n_tets, n_points,
+        [&] {
+          if (whole.empty()) whole = order_of(nullptr, nullptr);
+          return View<FaceCode>{whole.data(), whole.size()};
+        },
+        cycle_edges, g0.data());
+  std::vector<FaceCode>().swap(whole);
+  const std::uint64_t* g0w = g0.data();
+  const auto bit = [g0w](FaceCode c) { return std::uint32_t(g0w[c >> 6] >> (c & 63)) & 1u; };
+  // the largest face of each tetrahedron is in T* (the cut property): united
+  // first, with the parity its Γ0 bit asks, as the pass would
+  ParitySets sets(n_tets + 1);
+  std::int64_t n_tree = 0;
+  const std::int32_t outside = static_cast<std::int32_t>(n_tets);
+  for (std::size_t i = 0; i < n_tets; ++i) {
+    if (largest[i] < 0) continue;
+    const unsigned k = unsigned(largest[i]);
+    const Index j = neighbors[4 * i + k];
+    std::uint32_t pu, pv;
+    const std::int32_t ru = sets.find(std::int32_t(i), pu);
+    const std::int32_t rv = sets.find(j < 0 ? outside : j, pv);
+    if (ru == rv) continue;  // the same face, the largest of its other tetrahedron too
+    sets.link(ru, rv, pu ^ pv ^ bit(listed_code(neighbors, i, k)));
+    ++n_tree;
+  }
+  // each element's root and parity, then every element pointed at them
+  std::vector<std::int32_t> part(n_tets + 1);
+  std::vector<std::uint8_t> parity(n_tets + 1);
+  constexpr std::size_t kGrain = 1 << 14;  // tetrahedra; a multiple of 16: whole words of codes
+  detail::for_each_index(threads, n_tets + 1, [&](std::size_t x) {
+    std::uint32_t par;
+    part[x] = sets.root(std::int32_t(x), par);
+    parity[x] = std::uint8_t(par);
+  }, kGrain);
+  const std::size_t blocks = (n_tets + 1 + kGrain - 1) / kGrain;
+  detail::for_each_index(threads, blocks, [&](std::size_t b) {
+    for (std::size_t x = b * kGrain; x < std::min(n_tets + 1, (b + 1) * kGrain); ++x)
+      sets.point_at(std::int32_t(x), part[x], parity[x]);
+  }, 1);
+  // A face inside a part closes a cycle of T* edges (the part's): it is in
+  // Γ iff its ends' parities differ from its Γ0 bit, whatever the order (a
+  // tree edge never is). Those faces, and the faces between parts, are the
+  // pass's; the bits are set a block of tetrahedra (whole words) a thread.
+  std::vector<std::uint64_t> in_gamma(words, 0);
+  detail::for_each_index(threads, blocks, [&](std::size_t b) {
+    for (std::size_t i = b * kGrain; i < std::min(n_tets, (b + 1) * kGrain); ++i)
+      for (unsigned k = 0; k < 4; ++k) {
+        const Index j = neighbors[4 * i + k];
+        if (j >= 0 && std::size_t(j) < i) continue;
+        const std::size_t v = j < 0 ? n_tets : std::size_t(j);
+        if (part[i] != part[v]) continue;
+        const FaceCode c = FaceCode(4 * i + k);
+        if ((parity[i] ^ parity[v]) != bit(c)) in_gamma[c >> 6] |= std::uint64_t{1} << (c & 63);
+      }
+  }, 1);
+  std::vector<std::uint8_t>().swap(parity);
+  const std::vector<FaceCode> order = order_of(part.data(), in_gamma.data());
+  std::vector<std::int32_t>().swap(part);
+  std::vector<std::uint64_t>().swap(in_gamma);
+  std::vector<FaceCode>& gamma = out.codes;  // found largest first
+  n_tree += parity_pass(sets, neighbors, n_tets, {order.data(), order.size()}, g0w, gamma);
+  std::reverse(gamma.begin(), gamma.end());
+  std::fill(out.chain.begin(), out.chain.end(), 0);
+  for (FaceCode c : gamma) out.chain[c >> 6] |= std::uint64_t{1} << (c & 63);
+  out.info.n_tree = n_tree;
+  out.info.n_cotree = std::int64_t(m) - n_tree;
   return out;
 }
 

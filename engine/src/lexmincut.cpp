@@ -300,7 +300,7 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
 }
 
 FaceCut lexicographic_partition_of_faces_contracted(
-    const Index* neighbors, std::size_t n_tets, const Index* up, const LabelledSeeds& seeds,
+    const Index* neighbors, std::size_t n_tets, const std::int8_t* up, const LabelledSeeds& seeds,
     const std::function<std::vector<FaceCode>(const std::int32_t* part)>& order_between,
     int threads, std::int32_t* labels, const FaceCutObserver& found) {
   const std::int64_t n = static_cast<std::int64_t>(n_tets) + 1;
@@ -312,8 +312,9 @@ FaceCut lexicographic_partition_of_faces_contracted(
   std::vector<std::uint8_t> seed(static_cast<std::size_t>(n), 0);
   for (std::size_t i = 0; i < seeds.vertices.size; ++i) seed[std::size_t(seeds.vertices[i])] = 1;
   for (std::size_t i = 0; i < n_tets; ++i) {
-    const Index j = up[i];
-    if (j < 0 || seed[i]) continue;
+    if (up[i] < 0 || seed[i]) continue;
+    const Index across = neighbors[4 * i + std::size_t(up[i])];
+    const Index j = across < 0 ? Index(n_tets) : across;
     const std::int32_t ru = sets.find(Index(i)), rv = sets.find(j);
     if (ru == rv) continue;
     const std::int32_t lu = sets.tag(ru), lv = sets.tag(rv);

@@ -462,12 +462,20 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     // the triangle order as face codes (no triangle or dual-edge arrays: the
     // filling reads both from the tetrahedra), computed on another thread
     // while the boundary is routed, when threads allow
+    // Without an order given or kept, the filling needs only each
+    // tetrahedron's largest face and the order of the faces it still has to
+    // visit (cotree_filling_of_faces_contracted): "order" is then that.
+    const bool contracted = input.order == nullptr && !input.keep_order;
+    const Index* tie_ids = renumber ? prep.point_ids.data() : nullptr;
     std::vector<FaceCode> order;
+    std::vector<std::int8_t> largest;
     double order_seconds = 0.0;
     auto compute_order = [&] {
       const auto t0 = Clock::now();
-      order = face_order(local.data(), tets, nbrs, t, threads,
-                         renumber ? prep.point_ids.data() : nullptr);
+      if (contracted)
+        largest = heaviest_faces(local.data(), tets, t, threads, tie_ids);
+      else
+        order = face_order(local.data(), tets, nbrs, t, threads, tie_ids);
       order_seconds = seconds_since(t0);
     };
     // joined on every way out (an error while routing, a cancelling progress)
@@ -544,15 +552,23 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       stages.start("order");
       compute_order();
     }
-    const std::size_t f = order.size();
-    result.n_triangles = std::int64_t(f);
     stages.start("filling");
     check_boundary_cycle(cycle, false);
     std::vector<std::int64_t> cycle_vertices(cycle.size());  // in the triangulation's numbering
     for (std::size_t i = 0; i < cycle.size(); ++i) cycle_vertices[i] = vertex_of(cycle[i]);
-    filling = cotree_filling_of_faces(local.data(), tets, nbrs, t, n,
-                                      View<FaceCode>{order.data(), f},
-                                      View<std::int64_t>{cycle_vertices.data(), cycle_vertices.size()});
+    const View<std::int64_t> cycle_view{cycle_vertices.data(), cycle_vertices.size()};
+    if (contracted) {
+      const FaceOrderFn order_of = [&](const std::int32_t* part, const std::uint64_t* also) {
+        return face_order(local.data(), tets, nbrs, t, threads, tie_ids, part, also);
+      };
+      filling = cotree_filling_of_faces_contracted(local.data(), tets, nbrs, t, n, largest.data(),
+                                                   order_of, cycle_view, threads);
+    } else {
+      filling = cotree_filling_of_faces(local.data(), tets, nbrs, t, n,
+                                        View<FaceCode>{order.data(), order.size()}, cycle_view);
+    }
+    const std::size_t f = std::size_t(filling.info.n_tree + filling.info.n_cotree);
+    result.n_triangles = std::int64_t(f);
     result.filling_fallback = filling.info.fallback;
     const auto in_chain = [&](FaceCode c) { return filling.chain[c >> 6] >> (c & 63) & 1u; };
     chosen_codes.swap(filling.codes);

@@ -537,14 +537,16 @@ void sort_bucket(const BlockPool& pool, const std::vector<ChunkLists>& lists, st
 
 std::vector<FaceCode> face_order(const double* points, const Index* tets, const Index* nbrs,
                                  std::size_t t, int threads, const Index* ids,
-                                 const std::int32_t* part) {
+                                 const std::int32_t* part, const std::uint64_t* also) {
   if (t >= kMaxFaceCodeTets)
     throw InvalidInputError("the triangulation has " + std::to_string(t) +
                             " tetrahedra; the closed pipeline supports at most 2**30 - 1");
-  auto listed = [nbrs, part, t](std::size_t i, int k) {
+  auto listed = [nbrs, part, also, t](std::size_t i, int k) {
     const Index j = nbrs[4 * i + k];
     if (j >= 0 && std::size_t(j) < i) return false;
-    return !part || part[i] != part[j < 0 ? t : std::size_t(j)];
+    if (!part || part[i] != part[j < 0 ? t : std::size_t(j)]) return true;
+    const std::size_t c = 4 * i + std::size_t(k);
+    return also && (also[c >> 6] >> (c & 63) & 1u);
   };
   // the radii pass's chunks of tetrahedra, 2 a thread. More balance better
   // on a busy machine, but every chunk leaves a partly filled block per
@@ -678,9 +680,9 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
   return codes;
 }
 
-std::vector<Index> heaviest_faces(const double* points, const Index* tets, const Index* nbrs,
-                                  std::size_t t, int threads, const Index* ids) {
-  std::vector<Index> up(t);
+std::vector<std::int8_t> heaviest_faces(const double* points, const Index* tets,
+                                        std::size_t t, int threads, const Index* ids) {
+  std::vector<std::int8_t> up(t);
   constexpr std::size_t kAheadTets = 16;  // prefetch the points of tetrahedra ahead
   detail::for_each_index(threads, t, [&](std::size_t i) {
     if (i + kAheadTets < t)
@@ -703,8 +705,7 @@ std::vector<Index> heaviest_faces(const double* points, const Index* tets, const
         tied = true;
       }
     }
-    const Index j = nbrs[4 * i + std::size_t(best)];
-    up[i] = tied ? Index(-1) : j < 0 ? Index(t) : j;
+    up[i] = tied ? std::int8_t(-1) : std::int8_t(best);
   }, 1 << 14);
   return up;
 }

@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "lexfilter/lexmincut.hpp"
@@ -118,5 +119,25 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
                                     const Index* neighbors, std::size_t n_tets,
                                     std::size_t n_points,
                                     View<FaceCode> order, View<std::int64_t> cycle_edges);
+
+// The triangles in the order (face_order, order.hpp): with part and also
+// null, all of them; else those between different parts (part: n_tets + 1
+// entries) and those whose bit is set in also (a bit per face code).
+using FaceOrderFn =
+    std::function<std::vector<FaceCode>(const std::int32_t* part, const std::uint64_t* also)>;
+
+// The same filling without the whole order: each tetrahedron's largest face
+// (largest, heaviest_faces in order.hpp; -1 for none) is an edge of T* (the
+// cut property), so these are united first; a face inside one of the parts
+// so made closes a cycle of them, and is in Γ iff its constraint fails
+// then, in any order. Only the faces between parts and those of Γ inside
+// parts are ordered (order_of) and visited. The whole order is asked for
+// only when step 1 reaches all the tetrahedra. Same chain, codes and info
+// bit for bit. Complexity: O(f) besides order_of and step 1.
+FaceFilling cotree_filling_of_faces_contracted(const double* points, const Index* tetrahedra,
+                                               const Index* neighbors, std::size_t n_tets,
+                                               std::size_t n_points, const std::int8_t* largest,
+                                               const FaceOrderFn& order_of,
+                                               View<std::int64_t> cycle_edges, int threads = 1);
 
 }  // namespace lexfilter

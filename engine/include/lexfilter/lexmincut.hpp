@@ -159,8 +159,9 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
                                          const FaceCutObserver& found = nullptr);
 
 // The same cut and labels, the pass over fewer faces. Every tetrahedron i
-// that is not a seed is first united with up[i] (heaviest_faces, order.hpp:
-// the other end of its largest face, n_tets for the outside, -1 for none):
+// that is not a seed is first united with the tetrahedron across its
+// largest face up[i] (heaviest_faces, order.hpp; n_tets for the outside;
+// none for -1):
 // the largest dual edge at a vertex is in the maximum spanning forest with
 // the seeds of each label merged (DESIGN.md §4, Fact 1), so the pass would
 // unite it too, and a face inside one of the parts so made is in the
@@ -175,7 +176,7 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
 // these tetrahedra (an up that joins two labels throws Error).
 // Complexity: O(f + t α(t)) besides order_between.
 FaceCut lexicographic_partition_of_faces_contracted(
-    const Index* neighbors, std::size_t n_tets, const Index* up, const LabelledSeeds& seeds,
+    const Index* neighbors, std::size_t n_tets, const std::int8_t* up, const LabelledSeeds& seeds,
     const std::function<std::vector<FaceCode>(const std::int32_t* part)>& order_between,
     int threads = 1, std::int32_t* labels = nullptr, const FaceCutObserver& found = nullptr);
 

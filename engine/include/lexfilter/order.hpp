@@ -70,21 +70,23 @@ std::vector<Index> triangle_order(const double* points, const Index* triangles, 
 //
 // part (n_tets + 1 entries, the last for the outside, or null): only the
 // faces between two tetrahedra of different parts are ordered (the faces
-// that lexicographic_partition_of_faces_contracted still has to visit).
+// that lexicographic_partition_of_faces_contracted still has to visit), and
+// with `also` (a bit per face code) those whose bit is set too.
 std::vector<FaceCode> face_order(const double* points, const Index* tetrahedra,
                                  const Index* neighbors, std::size_t n_tets, int threads = 1,
-                                 const Index* ids = nullptr, const std::int32_t* part = nullptr);
+                                 const Index* ids = nullptr, const std::int32_t* part = nullptr,
+                                 const std::uint64_t* also = nullptr);
 
-// For each tetrahedron, the neighbour across its largest face in the §1
-// order (n_tets for a face on the hull), or -1 when its largest faces tie in
-// both R_B and R_C (the sorted triples would decide; left undecided). The
+// For each tetrahedron, its largest face in the §1 order (k: the face
+// opposite its vertex k), or -1 when its largest faces tie in both R_B and
+// R_C (the sorted triples would decide; left undecided). The
 // largest dual edge at a dual vertex is in the maximum spanning forest
 // (DESIGN.md §4, Fact 1: the forest of the lexicographic cut): for a
 // tetrahedron that is not a seed this edge can be united before the cut's
 // pass. Same arithmetic as face_order, bit for bit; ids as there.
 // Precondition as face_order's. O(n_tets), parallel over the tetrahedra.
-std::vector<Index> heaviest_faces(const double* points, const Index* tetrahedra,
-                                  const Index* neighbors, std::size_t n_tets, int threads = 1,
-                                  const Index* ids = nullptr);
+std::vector<std::int8_t> heaviest_faces(const double* points, const Index* tetrahedra,
+                                        std::size_t n_tets, int threads = 1,
+                                        const Index* ids = nullptr);
 
 }  // namespace lexfilter
