@@ -159,21 +159,20 @@ FaceCut lexicographic_partition_of_faces(const Index* neighbors, std::size_t n_t
                                          const FaceCutObserver& found = nullptr);
 
 // The same cut and labels, the pass over fewer faces. Every tetrahedron i
-// that is not a seed is first united with the tetrahedron across its
-// largest face up[i] (heaviest_faces, order.hpp; n_tets for the outside;
-// none for -1):
-// the largest dual edge at a vertex is in the maximum spanning forest with
-// the seeds of each label merged (DESIGN.md §4, Fact 1), so the pass would
-// unite it too, and a face inside one of the parts so made is in the
+// that is not a seed is first united with the tetrahedron across its largest
+// face up[i] (heaviest_faces, order.hpp; n_tets across the hull; nothing for
+// -1): the largest dual edge at a vertex is in the maximum spanning forest
+// with the seeds of each label merged (DESIGN.md §4, Fact 1), so the pass
+// would unite it too, and a face inside one of the parts so made is in the
 // forest or closes a cycle in it, never cut. Then order_between(part), with
 // part (n_tets + 1 entries) the part of each dual vertex, must return the
-// faces between different parts smallest first (face_order with `part`),
-// and the pass runs over these alone. On a Delaunay dual graph the parts
-// are few (the flow of each tetrahedron to its largest neighbour: about
-// 1600 parts for 1.2M tetrahedra on a sampled sphere) and about one face in
-// six lies between two of them. Preconditions as
-// lexicographic_partition_of_faces's; up as heaviest_faces returns it for
-// these tetrahedra (an up that joins two labels throws Error).
+// faces between different parts smallest first (face_order with `part`), and
+// the pass runs over these alone. On a Delaunay dual graph the parts are few
+// (the flow of each tetrahedron to its largest neighbour: about 1600 parts
+// for 1.2M tetrahedra on a sampled sphere) and about one face in six lies
+// between two of them. Preconditions as lexicographic_partition_of_faces's;
+// up as heaviest_faces returns it for these tetrahedra (an up that joins two
+// labels throws Error).
 // Complexity: O(f + t α(t)) besides order_between.
 FaceCut lexicographic_partition_of_faces_contracted(
     const Index* neighbors, std::size_t n_tets, const std::int8_t* up, const LabelledSeeds& seeds,

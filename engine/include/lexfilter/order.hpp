@@ -79,11 +79,12 @@ std::vector<FaceCode> face_order(const double* points, const Index* tetrahedra,
 
 // For each tetrahedron, its largest face in the §1 order (k: the face
 // opposite its vertex k), or -1 when its largest faces tie in both R_B and
-// R_C (the sorted triples would decide; left undecided). The
-// largest dual edge at a dual vertex is in the maximum spanning forest
-// (DESIGN.md §4, Fact 1: the forest of the lexicographic cut): for a
-// tetrahedron that is not a seed this edge can be united before the cut's
-// pass. Same arithmetic as face_order, bit for bit; ids as there.
+// R_C (the sorted triples would decide; left undecided). The largest dual
+// edge at a dual vertex is in the maximum spanning forest (the cut
+// property; DESIGN.md §4 Fact 1: the forest of the lexicographic cut, and
+// T* of the co-tree filling): for a tetrahedron that is not a seed this
+// edge can be united before the pass (lexmincut.hpp, cotree.hpp). Same
+// arithmetic as face_order, bit for bit; ids as there.
 // Precondition as face_order's. O(n_tets), parallel over the tetrahedra.
 std::vector<std::int8_t> heaviest_faces(const double* points, const Index* tetrahedra,
                                         std::size_t n_tets, int threads = 1,
