@@ -133,22 +133,6 @@ void ClosedComplex::State::to_local(const double* q, std::size_t k,
   }
 }
 
-namespace {
-
-// the faces of each tetrahedron that it lists (dual.hpp): towards a larger
-// neighbour or the hull
-std::size_t count_listed_faces(const Index* nbrs, std::size_t t) {
-  std::size_t f = 0;
-  for (std::size_t i = 0; i < t; ++i)
-    for (int k = 0; k < 4; ++k) {
-      const Index j = nbrs[4 * i + k];
-      f += (j < 0 || std::size_t(j) > i);
-    }
-  return f;
-}
-
-}  // namespace
-
 std::size_t ClosedComplex::State::triangle_count() const {
   if (has_codes) return codes.size();
   if (has_dual) return dual.n_triangles();

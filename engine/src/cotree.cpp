@@ -867,12 +867,7 @@ FaceFilling cotree_filling_of_faces_contracted(
     const double* points, const Index* tetrahedra, const Index* neighbors, std::size_t n_tets,
     std::size_t n_points, const std::int8_t* largest, const FaceOrderFn& order_of,
     View<std::int64_t> cycle_edges, int threads) {
-  std::size_t m = 0;  // the triangles
-  for (std::size_t i = 0; i < n_tets; ++i)
-    for (unsigned k = 0; k < 4; ++k) {
-      const Index j = neighbors[4 * i + k];
-      m += j < 0 || std::size_t(j) > i;
-    }
+  const std::size_t m = count_listed_faces(neighbors, n_tets);  // the triangles
   if (m == 0) throw InvalidInputError("`triangles` is empty");
   if (m >= (std::size_t{1} << 31) / 3)
     throw InvalidInputError(std::to_string(m) + " triangles exceed the int32 index range");

@@ -66,6 +66,17 @@ inline void radii_of(double eab, double eac, double ebc, double uv, double& r_b,
   r_c = rc;
 }
 
+// Asks for the points (and numbers) of tetrahedron i's vertices ahead of
+// their use: the passes read the tetrahedra in order, their points nearby.
+inline void prefetch_tet(const double* points, const Index* tets, const Index* ids,
+                         std::size_t i) {
+  for (int k = 0; k < 4; ++k) {
+    const Index v = tets[4 * i + k];
+    __builtin_prefetch(points + 3 * std::size_t(v));
+    if (ids) __builtin_prefetch(ids + v);
+  }
+}
+
 // the same on the vertices a, b, c of the points p, already in their sorted order
 inline void sorted_radii(const double* p, Index a, Index b, Index c, double& r_b, double& r_c) {
   const double* pa = p + 3 * std::size_t(a);
@@ -603,13 +614,6 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
   // and the pushes' memory accesses overlap better apart)
   constexpr std::size_t kAheadTets = 16;  // prefetch the points of tetrahedra ahead
   constexpr std::size_t kBatch = 32;      // tetrahedra
-  auto prefetch_tet = [&](std::size_t i) {
-    for (int k = 0; k < 4; ++k) {
-      const Index v = tets[4 * i + k];
-      __builtin_prefetch(points + 3 * std::size_t(v));
-      if (ids) __builtin_prefetch(ids + v);
-    }
-  };
   detail::for_each_index(threads, chunks, [&](std::size_t c) {
     ChunkLists& mine = lists[c];
     OrderEntry batch[4 * kBatch];
@@ -622,7 +626,8 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
       const std::vector<std::uint64_t>& kept = with_faces[c];
       for (std::size_t j0 = 0; j0 < kept.size(); j0 += kBatch) {
         for (std::size_t j = j0; j < std::min(kept.size(), j0 + kBatch); ++j) {
-          if (j + kAheadTets < kept.size()) prefetch_tet(std::size_t(kept[j + kAheadTets] >> 4));
+          if (j + kAheadTets < kept.size())
+            prefetch_tet(points, tets, ids, std::size_t(kept[j + kAheadTets] >> 4));
           const std::size_t i = std::size_t(kept[j] >> 4);
           n += tet_entries(points, tets + 4 * i, ids, unsigned(kept[j] & 15), FaceCode(4 * i),
                            batch + n);
@@ -633,7 +638,7 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
       const std::size_t end = chunk_begin(c + 1);
       for (std::size_t i0 = chunk_begin(c); i0 < end; i0 += kBatch) {
         for (std::size_t i = i0; i < std::min(end, i0 + kBatch); ++i) {
-          if (i + kAheadTets < t) prefetch_tet(i + kAheadTets);
+          if (i + kAheadTets < t) prefetch_tet(points, tets, ids, i + kAheadTets);
           unsigned mask = 0;
           for (int k = 0; k < 4; ++k) mask |= unsigned(listed(i, k)) << k;
           n += tet_entries(points, tets + 4 * i, ids, mask, FaceCode(4 * i), batch + n);
@@ -685,12 +690,7 @@ std::vector<std::int8_t> heaviest_faces(const double* points, const Index* tets,
   std::vector<std::int8_t> up(t);
   constexpr std::size_t kAheadTets = 16;  // prefetch the points of tetrahedra ahead
   detail::for_each_index(threads, t, [&](std::size_t i) {
-    if (i + kAheadTets < t)
-      for (int k = 0; k < 4; ++k) {
-        const Index v = tets[4 * (i + kAheadTets) + k];
-        __builtin_prefetch(points + 3 * std::size_t(v));
-        if (ids) __builtin_prefetch(ids + v);
-      }
+    if (i + kAheadTets < t) prefetch_tet(points, tets, ids, i + kAheadTets);
     double rb[4], rc[4];
     tet_face_radii(points, tets + 4 * i, ids, 0xF, rb, rc);
     // the largest in the order: R_B largest, then R_C smallest; equal in
