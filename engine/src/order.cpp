@@ -13,6 +13,10 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define LEXFILTER_AVX_KERNEL 1
+#include <immintrin.h>
+#endif
 
 #include "lexfilter/errors.hpp"
 #include "lexfilter/large_array.hpp"
@@ -685,28 +689,167 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
   return codes;
 }
 
-std::vector<std::int8_t> heaviest_faces(const double* points, const Index* tets,
-                                        std::size_t t, int threads, const Index* ids) {
-  std::vector<std::int8_t> up(t);
-  constexpr std::size_t kAheadTets = 16;  // prefetch the points of tetrahedra ahead
-  detail::for_each_index(threads, t, [&](std::size_t i) {
+namespace {
+
+// the largest of four faces (R_B largest, then R_C smallest), or -1 when
+// another face equals it in both (the sorted triples would decide)
+inline std::int8_t largest_of(const double* rb, const double* rc) {
+  int best = 0;
+  bool tied = false;
+  for (int k = 1; k < 4; ++k) {
+    if (rb[k] > rb[best] || (rb[k] == rb[best] && rc[k] < rc[best])) {
+      best = k;
+      tied = false;
+    } else if (rb[k] == rb[best] && rc[k] == rc[best]) {
+      tied = true;
+    }
+  }
+  return tied ? std::int8_t(-1) : std::int8_t(best);
+}
+
+constexpr std::size_t kAheadTets = 16;  // prefetch the points of tetrahedra ahead
+
+void heaviest_faces_scalar(const double* points, const Index* tets, const Index* ids,
+                           std::size_t first, std::size_t last, std::size_t t,
+                           std::int8_t* up) {
+  for (std::size_t i = first; i < last; ++i) {
     if (i + kAheadTets < t) prefetch_tet(points, tets, ids, i + kAheadTets);
     double rb[4], rc[4];
     tet_face_radii(points, tets + 4 * i, ids, 0xF, rb, rc);
-    // the largest in the order: R_B largest, then R_C smallest; equal in
-    // both (the sorted triples would decide): not known, -1
-    int best = 0;
-    bool tied = false;
-    for (int k = 1; k < 4; ++k) {
-      if (rb[k] > rb[best] || (rb[k] == rb[best] && rc[k] < rc[best])) {
-        best = k;
-        tied = false;
-      } else if (rb[k] == rb[best] && rc[k] == rc[best]) {
-        tied = true;
+    up[i] = largest_of(rb, rc);
+  }
+}
+
+#ifdef LEXFILTER_AVX_KERNEL
+// sqdist and dot_from (above) in the four lanes, operation for operation
+// (lambdas would not take the function's target: helpers of their own)
+__attribute__((target("avx"))) inline __m256d sqdist_avx(const __m256d* x, const __m256d* y) {
+  const __m256d d0 = _mm256_sub_pd(x[0], y[0]), d1 = _mm256_sub_pd(x[1], y[1]),
+                d2 = _mm256_sub_pd(x[2], y[2]);
+  __m256d s = _mm256_mul_pd(d0, d0);
+  s = _mm256_add_pd(s, _mm256_mul_pd(d1, d1));
+  return _mm256_add_pd(s, _mm256_mul_pd(d2, d2));
+}
+
+__attribute__((target("avx"))) inline __m256d dot_from_avx(const __m256d* a, const __m256d* b,
+                                                           const __m256d* c) {
+  __m256d uv = _mm256_mul_pd(_mm256_sub_pd(b[0], a[0]), _mm256_sub_pd(c[0], a[0]));
+  uv = _mm256_add_pd(uv, _mm256_mul_pd(_mm256_sub_pd(b[1], a[1]), _mm256_sub_pd(c[1], a[1])));
+  return _mm256_add_pd(uv, _mm256_mul_pd(_mm256_sub_pd(b[2], a[2]), _mm256_sub_pd(c[2], a[2])));
+}
+
+// heaviest_faces_scalar on four tetrahedra at a time, one in each lane: the
+// operations of tet_face_radii and radii_of in the same order (IEEE
+// add, mul, div and sqrt round the same in a lane; no FMA), so the same bits.
+// Without the scalar code's unpredictable branches (obtuse or not, which
+// face is largest): 0.37-0.39 s instead of 0.50 s on the 6.2M tetrahedra of
+// the 1M sphere of bench_closed.py, 2 threads. The scalar code does the
+// tail of each block, and everything where AVX is missing.
+__attribute__((target("avx"))) void heaviest_faces_avx(const double* points, const Index* tets,
+                                                       const Index* ids, std::size_t first,
+                                                       std::size_t last, std::size_t t,
+                                                       std::int8_t* up) {
+  const __m256d half = _mm256_set1_pd(0.5), two = _mm256_set1_pd(2.0),
+                zero = _mm256_setzero_pd(),
+                inf = _mm256_set1_pd(std::numeric_limits<double>::infinity());
+  std::size_t i = first;
+  for (; i + 4 <= last; i += 4) {
+    if (i + 4 + kAheadTets < t)
+      for (int l = 0; l < 4; ++l) prefetch_tet(points, tets, ids, i + l + kAheadTets);
+    // C[j][m][l]: coordinate m of the j-th vertex by number of lane l's
+    // tetrahedron; pos[l][j]: its place in the tetrahedron
+    alignas(32) double C[4][3][4];
+    int pos[4][4];
+    for (int l = 0; l < 4; ++l) {
+      const Index* tet = tets + 4 * (i + std::size_t(l));
+      Index id[4];
+      for (int j = 0; j < 4; ++j) id[j] = ids ? ids[tet[j]] : tet[j];
+      int* s = pos[l];
+      for (int j = 0; j < 4; ++j) s[j] = j;
+      auto order = [&](int x, int y) {  // tet_face_radii's network
+        const bool swap = id[s[x]] > id[s[y]];
+        const int sx = swap ? s[y] : s[x], sy = swap ? s[x] : s[y];
+        s[x] = sx;
+        s[y] = sy;
+      };
+      order(0, 1);
+      order(2, 3);
+      order(0, 2);
+      order(1, 3);
+      order(1, 2);
+      for (int j = 0; j < 4; ++j) {
+        const double* x = points + 3 * std::size_t(tet[s[j]]);
+        for (int m = 0; m < 3; ++m) C[j][m][l] = x[m];
       }
     }
-    up[i] = tied ? std::int8_t(-1) : std::int8_t(best);
-  }, 1 << 14);
+    __m256d P[4][3];
+    for (int j = 0; j < 4; ++j)
+      for (int m = 0; m < 3; ++m) P[j][m] = _mm256_load_pd(C[j][m]);
+    __m256d E[4][4];
+    for (int x = 0; x < 4; ++x)
+      for (int y = x + 1; y < 4; ++y) E[x][y] = sqdist_avx(P[x], P[y]);
+    // face j: without the j-th vertex, the others (a, b, c) in their order
+    static constexpr int kFace[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
+    __m256d rb[4], rc[4];
+    for (int j = 0; j < 4; ++j) {
+      const int a = kFace[j][0], b = kFace[j][1], c = kFace[j][2];
+      const __m256d eab = E[a][b], eac = E[a][c], ebc = E[b][c];
+      const __m256d uv = dot_from_avx(P[a], P[b], P[c]);
+      const __m256d m = _mm256_mul_pd(eab, eac);
+      const __m256d cross2 = _mm256_sub_pd(m, _mm256_mul_pd(uv, uv));
+      const __m256d longest = _mm256_max_pd(_mm256_max_pd(eab, eac), ebc);
+      const __m256d circum =
+          _mm256_mul_pd(_mm256_sqrt_pd(_mm256_div_pd(_mm256_mul_pd(m, ebc), cross2)), half);
+      rc[j] = _mm256_blendv_pd(inf, circum, _mm256_cmp_pd(cross2, zero, _CMP_GT_OQ));
+      const __m256d on_edge = _mm256_or_pd(
+          _mm256_cmp_pd(_mm256_mul_pd(two, longest), _mm256_add_pd(_mm256_add_pd(eab, eac), ebc),
+                        _CMP_GE_OQ),
+          _mm256_cmp_pd(rc[j], inf, _CMP_NLT_UQ));  // !isfinite(rc), rc >= 0
+      rb[j] = _mm256_blendv_pd(rc[j], _mm256_mul_pd(_mm256_sqrt_pd(longest), half), on_edge);
+    }
+    // the largest: R_B largest, then R_C smallest among those; bit j of
+    // lane l in hits[l] when face j is it
+    const __m256d top = _mm256_max_pd(_mm256_max_pd(rb[0], rb[1]), _mm256_max_pd(rb[2], rb[3]));
+    __m256d on_top[4], low = inf;
+    for (int j = 0; j < 4; ++j) {
+      on_top[j] = _mm256_cmp_pd(rb[j], top, _CMP_EQ_OQ);
+      low = _mm256_min_pd(low, _mm256_blendv_pd(inf, rc[j], on_top[j]));
+    }
+    int hits[4] = {0, 0, 0, 0};
+    for (int j = 0; j < 4; ++j) {
+      const int bits =
+          _mm256_movemask_pd(_mm256_and_pd(on_top[j], _mm256_cmp_pd(rc[j], low, _CMP_EQ_OQ)));
+      for (int l = 0; l < 4; ++l) hits[l] |= (bits >> l & 1) << j;
+    }
+    for (int l = 0; l < 4; ++l) {
+      const int h = hits[l];  // one face: it; several (tied) or none: -1
+      up[i + std::size_t(l)] =
+          (h != 0 && (h & (h - 1)) == 0) ? std::int8_t(pos[l][__builtin_ctz(unsigned(h))])
+                                          : std::int8_t(-1);
+    }
+  }
+  heaviest_faces_scalar(points, tets, ids, i, last, t, up);
+}
+#endif
+
+}  // namespace
+
+std::vector<std::int8_t> heaviest_faces(const double* points, const Index* tets,
+                                        std::size_t t, int threads, const Index* ids) {
+  std::vector<std::int8_t> up(t);
+  constexpr std::size_t kBlock = 1 << 12;  // tetrahedra a task
+#ifdef LEXFILTER_AVX_KERNEL
+  static const bool avx = __builtin_cpu_supports("avx");
+#else
+  constexpr bool avx = false;
+#endif
+  detail::for_each_index(threads, (t + kBlock - 1) / kBlock, [&](std::size_t b) {
+    const std::size_t first = b * kBlock, last = std::min(t, first + kBlock);
+#ifdef LEXFILTER_AVX_KERNEL
+    if (avx) return heaviest_faces_avx(points, tets, ids, first, last, t, up.data());
+#endif
+    heaviest_faces_scalar(points, tets, ids, first, last, t, up.data());
+  }, 4);
   return up;
 }
 
