@@ -6,6 +6,7 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "lexfilter/errors.hpp"
 #include "lexfilter/large_array.hpp"
@@ -95,13 +96,12 @@ void greedy_pass(const OrderedGraph<Index, Rank>& g, PackedDisjointSets& sets, V
   if (check && !all_distinct()) detail::throw_graph_error(g);
 }
 
-// Tags the seed vertices and pre-merges the seeds of each label.
-void plant_seeds(PackedDisjointSets& sets, std::int64_t n, const LabelledSeeds& seeds) {
+// InvalidInputError unless the seeds fit n vertices and kMaxLabel.
+void check_seeds(std::int64_t n, const LabelledSeeds& seeds) {
   if (seeds.labels.size != seeds.vertices.size)
     throw InvalidInputError("`labels` (shape (" + std::to_string(seeds.labels.size) +
                             ",)) must have one label per seed, like `seeds` (shape (" +
                             std::to_string(seeds.vertices.size) + ",))");
-  std::int32_t max_label = -1;
   for (std::size_t i = 0; i < seeds.vertices.size; ++i) {
     const std::int32_t v = seeds.vertices[i], l = seeds.labels[i];
     if (v < 0) throw InvalidInputError("`seeds` has a negative index (" + std::to_string(v) + ")");
@@ -112,8 +112,17 @@ void plant_seeds(PackedDisjointSets& sets, std::int64_t n, const LabelledSeeds& 
     if (l > kMaxLabel)
       throw InvalidInputError("`labels` has label " + std::to_string(l) + "; at most " +
                               std::to_string(kMaxLabel));
-    max_label = std::max(max_label, l);
   }
+}
+
+// Tags the seeds' sets with their labels and unites those of each label.
+// Each seed's set holds no other seed: seeds are planted before any edge
+// is united, or after unions that never reach two seeds (the contracted cut).
+void plant_seeds(PackedDisjointSets& sets, std::int64_t n, const LabelledSeeds& seeds) {
+  check_seeds(n, seeds);
+  std::int32_t max_label = -1;
+  for (std::size_t i = 0; i < seeds.labels.size; ++i)
+    max_label = std::max(max_label, seeds.labels[i]);
   std::vector<std::int32_t> first(static_cast<std::size_t>(max_label + 1), -1);
   for (std::size_t i = 0; i < seeds.vertices.size; ++i) {
     const std::int32_t v = seeds.vertices[i], l = seeds.labels[i];
@@ -123,7 +132,6 @@ void plant_seeds(PackedDisjointSets& sets, std::int64_t n, const LabelledSeeds& 
       throw SeedError("vertex " + std::to_string(v) + " is seeded with two labels (" +
                       std::to_string(old) + " and " + std::to_string(l) + ")");
     if (old == l) continue;  // listed twice with one label
-    // an untagged vertex is still a singleton: seeds are planted before any edge
     sets.set_tag(rv, l);
     std::int32_t& rep = first[static_cast<std::size_t>(l)];
     if (rep < 0) {
@@ -305,25 +313,44 @@ FaceCut lexicographic_partition_of_faces_contracted(
     int threads, std::int32_t* labels, const FaceCutObserver& found) {
   const std::int64_t n = static_cast<std::int64_t>(n_tets) + 1;
   detail::check_vertex_count(n);
+  check_seeds(n, seeds);
   PackedDisjointSets sets(static_cast<std::size_t>(n));
-  plant_seeds(sets, n, seeds);
   // A seed's largest edge in the forest is the one to its label's root, not
-  // its largest face: seeds are not united along up
+  // its largest face: seeds are not united along up. Each other element
+  // unites along its one edge up, so a path of those edges between two seeds
+  // would need one edge more than its inner elements have: no part holds
+  // two seeds, and they are planted afterwards.
   std::vector<std::uint8_t> seed(static_cast<std::size_t>(n), 0);
   for (std::size_t i = 0; i < seeds.vertices.size; ++i) seed[std::size_t(seeds.vertices[i])] = 1;
-  for (std::size_t i = 0; i < n_tets; ++i) {
-    if (up[i] < 0 || seed[i]) continue;
-    const Index across = neighbors[4 * i + std::size_t(up[i])];
-    const Index j = across < 0 ? Index(n_tets) : across;
-    const std::int32_t ru = sets.find(Index(i)), rv = sets.find(j);
-    if (ru == rv) continue;
-    const std::int32_t lu = sets.tag(ru), lv = sets.tag(rv);
-    // a forest edge never joins two labels (Fact 1); up is wrong otherwise
-    if (lu >= 0 && lv >= 0)
-      throw Error("internal error: the largest face of tetrahedron " + std::to_string(i) +
-                  " joins two seed labels");
-    sets.link(ru, rv, lu >= 0 ? lu : lv);
-  }
+  const auto unite = [&sets](Index u, Index v) {
+    const std::int32_t ru = sets.find(u), rv = sets.find(v);
+    if (ru != rv) sets.link(ru, rv, -1);
+  };
+  using Pair = std::pair<Index, Index>;
+  const auto contract = [&](std::size_t, std::size_t first, std::size_t last,
+                            std::vector<Pair>& across) {
+    for (std::size_t i = first; i < std::min(last, n_tets); ++i) {
+      if (up[i] < 0 || seed[i]) continue;
+      const Index nb = neighbors[4 * i + std::size_t(up[i])];
+      const Index j = nb < 0 ? Index(n_tets) : nb;
+      if (std::size_t(j) >= first && std::size_t(j) < last) unite(Index(i), j);
+      else across.push_back({Index(i), j});
+    }
+  };
+  detail::unite_in_ranges<Pair>(std::max(1, threads), std::size_t(n), contract,
+                                [&](const Pair& e) { unite(e.first, e.second); });
+  std::vector<std::uint8_t>().swap(seed);
+  // up is wrong if a part holds two seeds (a forest edge never joins two
+  // labels: Fact 1): checked, as the planting would report a seed error
+  std::vector<std::pair<std::int32_t, std::int32_t>> roots(seeds.vertices.size);
+  for (std::size_t i = 0; i < roots.size(); ++i)
+    roots[i] = {sets.find(seeds.vertices[i]), seeds.vertices[i]};
+  std::sort(roots.begin(), roots.end());
+  for (std::size_t i = 1; i < roots.size(); ++i)
+    if (roots[i].first == roots[i - 1].first && roots[i].second != roots[i - 1].second)
+      throw Error("internal error: the largest faces unite seeds " +
+                  std::to_string(roots[i - 1].second) + " and " + std::to_string(roots[i].second));
+  plant_seeds(sets, n, seeds);
   // the parts: each element's root, then every element pointed at it (the
   // pass's finds take one step)
   std::vector<std::int32_t> part(static_cast<std::size_t>(n));
