@@ -33,6 +33,7 @@
 #include "lexfilter/order.hpp"
 #include "lexfilter/threads.hpp"
 #include "lexfilter/topology.hpp"
+#include "bits.hpp"
 #include "parallel.hpp"
 
 namespace lexfilter {
@@ -441,7 +442,7 @@ std::vector<std::int32_t> cut_faces(const ClosedComplex::State& s, const std::ve
   std::uint64_t count = 0;
   for (std::size_t w = 0; w < bits.size(); ++w) {
     words[w] = {bits[w], count};
-    count += std::uint64_t(__builtin_popcountll(bits[w]));
+    count += detail::popcount64(bits[w]);
   }
   std::vector<std::uint64_t>().swap(bits);
   // the cut rows in the triangle order, without a branch per triangle (a
@@ -452,7 +453,7 @@ std::vector<std::int32_t> cut_faces(const ClosedComplex::State& s, const std::ve
     const Word& w = words[std::size_t(e) >> 6];
     const unsigned b = unsigned(e) & 63;
     const std::uint64_t below = w.bits & ((std::uint64_t{1} << b) - 1);
-    rank_rows[k] = std::uint32_t(w.before + std::uint64_t(__builtin_popcountll(below)));
+    rank_rows[k] = std::uint32_t(w.before + detail::popcount64(below));
     k += (w.bits >> b) & 1;
   }
   std::vector<Word>().swap(words);

@@ -890,20 +890,40 @@ FaceFilling cotree_filling_of_faces_contracted(
   const auto bit = [g0w](FaceCode c) { return std::uint32_t(g0w[c >> 6] >> (c & 63)) & 1u; };
   // the largest face of each tetrahedron is in T* (the cut property): united
   // first, with the parity its Γ0 bit asks, as the pass would
+  // (on ranges of tetrahedra at once: these edges form a forest, so the
+  // parities between elements do not depend on the order of the unions)
   ParitySets sets(n_tets + 1);
-  std::int64_t n_tree = 0;
-  const std::int32_t outside = static_cast<std::int32_t>(n_tets);
-  for (std::size_t i = 0; i < n_tets; ++i) {
-    if (largest[i] < 0) continue;
-    const unsigned k = unsigned(largest[i]);
-    const Index j = neighbors[4 * i + k];
+  struct Edge {
+    std::int32_t u, v;
+    std::uint32_t want;
+  };
+  const auto unite = [&sets](const Edge& e) -> std::int64_t {
     std::uint32_t pu, pv;
-    const std::int32_t ru = sets.find(std::int32_t(i), pu);
-    const std::int32_t rv = sets.find(j < 0 ? outside : j, pv);
-    if (ru == rv) continue;  // the same face, the largest of its other tetrahedron too
-    sets.link(ru, rv, pu ^ pv ^ bit(listed_code(neighbors, i, k)));
-    ++n_tree;
-  }
+    const std::int32_t ru = sets.find(e.u, pu), rv = sets.find(e.v, pv);
+    if (ru == rv) return 0;  // the same face, the largest of its other tetrahedron too
+    sets.link(ru, rv, pu ^ pv ^ e.want);
+    return 1;
+  };
+  const int ranges = std::max(1, threads);
+  std::vector<std::int64_t> united(std::size_t(ranges) + 1, 0);  // the last: across ranges
+  const auto contract = [&](std::size_t r, std::size_t first, std::size_t last,
+                            std::vector<Edge>& across) {
+    std::int64_t k_united = 0;  // (a counter of its own: no false sharing)
+    for (std::size_t i = first; i < std::min(last, n_tets); ++i) {
+      if (largest[i] < 0) continue;
+      const unsigned k = unsigned(largest[i]);
+      const Index nb = neighbors[4 * i + k];
+      const std::size_t j = nb < 0 ? n_tets : std::size_t(nb);
+      const Edge e{std::int32_t(i), std::int32_t(j), bit(listed_code(neighbors, i, k))};
+      if (j >= first && j < last) k_united += unite(e);
+      else across.push_back(e);
+    }
+    united[r] = k_united;
+  };
+  detail::unite_in_ranges<Edge>(ranges, n_tets + 1, contract,
+                                [&](const Edge& e) { united[std::size_t(ranges)] += unite(e); });
+  std::int64_t n_tree = 0;
+  for (std::int64_t u : united) n_tree += u;
   // each element's root and parity, then every element pointed at them
   std::vector<std::int32_t> part(n_tets + 1);
   std::vector<std::uint8_t> parity(n_tets + 1);

@@ -22,6 +22,7 @@
 #include "lexfilter/spatial.hpp"
 #include "lexfilter/threads.hpp"
 #include "lexfilter/topology.hpp"
+#include "bits.hpp"
 #include "open_boundary.hpp"
 #include "parallel.hpp"
 
@@ -597,7 +598,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     const std::vector<std::uint64_t>& bits = filling.chain;
     std::vector<std::uint32_t> before(bits.size() + 1, 0);
     for (std::size_t w = 0; w < bits.size(); ++w)
-      before[w + 1] = before[w] + std::uint32_t(__builtin_popcountll(bits[w]));
+      before[w + 1] = before[w] + detail::popcount64(bits[w]);
     const std::size_t m = chosen_codes.size();
     const Index* tets = tets_in;
     // the curve, on another thread when threads allow, while the rows and
@@ -625,22 +626,33 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
           curve_error = std::current_exception();
         }
       });
-    // the rows, ascending as dual_graph lists them, in the output order, and
-    // the output row of each rank
+    // the output row of each rank, then the rows read off the bitmap (the
+    // tetrahedra in order, not at random as in the triangle order) and
+    // written at their output rows, ascending as dual_graph lists them
     std::vector<std::uint32_t> at_rank(m);
     try {
       result.faces.resize(3 * m);
-      detail::for_each_index(std::max(threads - 1, 1), m, [&](std::size_t i) {
+      const int workers = std::max(threads - 1, 1);
+      detail::for_each_index(workers, m, [&](std::size_t i) {
         const FaceCode c = chosen_codes[i];
         const std::uint64_t below = bits[c >> 6] & ((std::uint64_t{1} << (c & 63)) - 1);
-        at_rank[before[c >> 6] + std::size_t(__builtin_popcountll(below))] = std::uint32_t(i);
-        Index* v = result.faces.data() + 3 * i;
-        face_vertices(tets, c, v);
-        for (int k = 0; k < 3; ++k) v[k] = row_of(v[k]);
-        if (v[0] > v[1]) std::swap(v[0], v[1]);
-        if (v[1] > v[2]) std::swap(v[1], v[2]);
-        if (v[0] > v[1]) std::swap(v[0], v[1]);
+        at_rank[before[c >> 6] + detail::popcount64(below)] = std::uint32_t(i);
       });
+      constexpr std::size_t kWords = 1 << 10;  // words of the bitmap a task
+      detail::for_each_index(workers, (bits.size() + kWords - 1) / kWords, [&](std::size_t b) {
+        std::size_t p = before[b * kWords];
+        for (std::size_t w = b * kWords; w < std::min(bits.size(), (b + 1) * kWords); ++w)
+          for (std::uint64_t x = bits[w]; x; x &= x - 1, ++p) {
+            const FaceCode c = FaceCode(64 * w + std::size_t(__builtin_ctzll(x)));
+            Index v[3];
+            face_vertices(tets, c, v);
+            for (int k = 0; k < 3; ++k) v[k] = row_of(v[k]);
+            if (v[0] > v[1]) std::swap(v[0], v[1]);
+            if (v[1] > v[2]) std::swap(v[1], v[2]);
+            if (v[0] > v[1]) std::swap(v[0], v[1]);
+            std::copy_n(v, 3, result.faces.data() + 3 * std::size_t(at_rank[p]));
+          }
+      }, 1);
     } catch (...) {
       if (curve_thread.joinable()) curve_thread.join();
       throw;

@@ -21,6 +21,7 @@
 #include "lexfilter/errors.hpp"
 #include "lexfilter/large_array.hpp"
 
+#include "bits.hpp"
 #include "parallel.hpp"
 #include "radix_sort.hpp"
 
@@ -578,7 +579,7 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     for (std::size_t i = chunk_begin(c); i < chunk_begin(c + 1); ++i) {
       unsigned mask = 0;
       for (int j = 0; j < 4; ++j) mask |= unsigned(listed(i, j)) << j;
-      k += unsigned(__builtin_popcount(mask));
+      k += detail::popcount64(mask);
       if (part && mask) with_faces[c].push_back(std::uint64_t(i) << 4 | mask);
     }
     listed_in[c] = k;
