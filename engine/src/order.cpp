@@ -841,8 +841,6 @@ std::vector<std::int8_t> heaviest_faces(const double* points, const Index* tets,
   constexpr std::size_t kBlock = 1 << 12;  // tetrahedra a task
 #ifdef LEXFILTER_AVX_KERNEL
   static const bool avx = __builtin_cpu_supports("avx");
-#else
-  constexpr bool avx = false;
 #endif
   detail::for_each_index(threads, (t + kBlock - 1) / kBlock, [&](std::size_t b) {
     const std::size_t first = b * kBlock, last = std::min(t, first + kBlock);
