@@ -150,6 +150,24 @@ def test_heaviest_faces_are_the_largest_in_the_order(name, threads):
         assert np.count_nonzero(got >= 0) > 0.99 * t
 
 
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("name", ["random", "grid-jitter", "wide-range"])
+def test_heaviest_faces_with_ids_are_those_of_the_renumbered_cloud(name, threads):
+    # ids (as the pipelines pass their point_ids) set the vertex order the
+    # arithmetic and the tie rule see: the same as renumbering the cloud
+    points = _cloud(name, seed=6)
+    tets, nbrs = _engine.delaunay_3d(points, threads=1)[:2]
+    ids = np.random.default_rng(4).permutation(len(points)).astype(np.int32)
+    renumbered = np.empty_like(points)
+    renumbered[ids] = points
+    want = _engine._heaviest_faces_for_test(renumbered, ids[tets], nbrs, threads=1)
+    got = _engine._heaviest_faces_for_test(points, tets, nbrs, threads=threads, ids=ids)
+    np.testing.assert_array_equal(got, want)
+    plain = _engine._heaviest_faces_for_test(points, tets, nbrs, threads=threads)
+    if name != "random":  # near ties, where the vertex order rounds differently
+        assert np.count_nonzero(got != plain) > 0
+
+
 @pytest.mark.parametrize("name", ["random", "grid", "wide-range"])
 def test_face_order_between_parts_is_the_order_restricted(name):
     points = _cloud(name, seed=9)
