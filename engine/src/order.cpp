@@ -279,21 +279,15 @@ inline OrderEntry order_entry(const double* p, const Index* tets, const Index* i
   return make_entry(rb, rc, code);
 }
 
-// R_B and R_C of the faces of tetrahedron `tet` listed in `listed` (bit k:
-// the face opposite vertex k) into rb[k], rc[k]. The same values bit for
-// bit as sorted_radii on each face, the shared work done once: the four
-// vertices sorted by their numbers (a face's sorted triple is that order
-// without its opposite vertex), the six squared edges.
-inline void tet_face_radii(const double* points, const Index* tet, const Index* ids,
-                           unsigned listed, double* rb, double* rc) {
+// s: the positions 0..3 of tetrahedron `tet`'s vertices by increasing number
+// (ids[.], the vertices themselves when ids is null): a sorting network,
+// with selects (the comparisons are unpredictable)
+inline void positions_by_number(const Index* tet, const Index* ids, int s[4]) {
   Index id[4];
-  double P[4][3];
   for (int j = 0; j < 4; ++j) {
     id[j] = ids ? ids[tet[j]] : tet[j];
-    std::copy_n(points + 3 * std::size_t(tet[j]), 3, P[j]);
+    s[j] = j;
   }
-  // s: the positions by increasing number (a sorting network, with selects)
-  int s[4] = {0, 1, 2, 3};
   auto order = [&](int x, int y) {
     const bool swap = id[s[x]] > id[s[y]];
     const int sx = swap ? s[y] : s[x], sy = swap ? s[x] : s[y];
@@ -305,6 +299,19 @@ inline void tet_face_radii(const double* points, const Index* tet, const Index* 
   order(0, 2);
   order(1, 3);
   order(1, 2);
+}
+
+// R_B and R_C of the faces of tetrahedron `tet` listed in `listed` (bit k:
+// the face opposite vertex k) into rb[k], rc[k]. The same values bit for
+// bit as sorted_radii on each face, the shared work done once: the four
+// vertices sorted by their numbers (a face's sorted triple is that order
+// without its opposite vertex), the six squared edges.
+inline void tet_face_radii(const double* points, const Index* tet, const Index* ids,
+                           unsigned listed, double* rb, double* rc) {
+  double P[4][3];
+  for (int j = 0; j < 4; ++j) std::copy_n(points + 3 * std::size_t(tet[j]), 3, P[j]);
+  int s[4];
+  positions_by_number(tet, ids, s);
   double E[4][4];
   for (int x = 0; x < 4; ++x)
     for (int y = x + 1; y < 4; ++y) E[x][y] = E[y][x] = sqdist(P[x], P[y]);
@@ -763,23 +770,9 @@ __attribute__((target("avx"))) void heaviest_faces_avx(const double* points, con
     int pos[4][4];
     for (int l = 0; l < 4; ++l) {
       const Index* tet = tets + 4 * (i + std::size_t(l));
-      Index id[4];
-      for (int j = 0; j < 4; ++j) id[j] = ids ? ids[tet[j]] : tet[j];
-      int* s = pos[l];
-      for (int j = 0; j < 4; ++j) s[j] = j;
-      auto order = [&](int x, int y) {  // tet_face_radii's network
-        const bool swap = id[s[x]] > id[s[y]];
-        const int sx = swap ? s[y] : s[x], sy = swap ? s[x] : s[y];
-        s[x] = sx;
-        s[y] = sy;
-      };
-      order(0, 1);
-      order(2, 3);
-      order(0, 2);
-      order(1, 3);
-      order(1, 2);
+      positions_by_number(tet, ids, pos[l]);
       for (int j = 0; j < 4; ++j) {
-        const double* x = points + 3 * std::size_t(tet[s[j]]);
+        const double* x = points + 3 * std::size_t(tet[pos[l][j]]);
         for (int m = 0; m < 3; ++m) C[j][m][l] = x[m];
       }
     }
