@@ -364,6 +364,14 @@ void fill_cotree(const RowVertices& row_vertices, std::size_t k,
   }
 }
 
+// The checks every filling makes of its f triangles and the cycle's edges.
+void check_filling_input(std::size_t f, View<std::int64_t> cycle_edges) {
+  if (f == 0) throw InvalidInputError("`triangles` is empty");
+  if (f >= (std::size_t{1} << 31) / 3)
+    throw InvalidInputError(std::to_string(f) + " triangles exceed the int32 index range");
+  if (cycle_edges.size % 2) throw InvalidInputError("`cycle_edges` must be vertex pairs");
+}
+
 }  // namespace
 
 template <class Index, class Rank>
@@ -376,10 +384,7 @@ CotreeInfo cotree_filling(const OrderedGraph<Index, Rank>& dual, View<Index> tri
     throw InvalidInputError("`triangles` (" + std::to_string(triangles.size / 3) +
                             " rows) and `dual_edges` (" + std::to_string(f) +
                             " rows) must have one row per triangle");
-  if (f == 0) throw InvalidInputError("`triangles` is empty");
-  if (f >= (std::size_t{1} << 31) / 3)
-    throw InvalidInputError(std::to_string(f) + " triangles exceed the int32 index range");
-  if (cycle_edges.size % 2) throw InvalidInputError("`cycle_edges` must be vertex pairs");
+  check_filling_input(f, cycle_edges);
   detail::check_index_range(triangles.data, triangles.size, (std::int64_t{1} << 31) - 1,
                             "triangles");
   std::int64_t n_points = 0;
@@ -792,6 +797,21 @@ CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const I
 
 namespace {
 
+// Bit c of a bitmap of face codes (Γ0).
+inline std::uint32_t code_bit(const std::uint64_t* words, FaceCode c) {
+  return std::uint32_t(words[c >> 6] >> (c & 63)) & 1u;
+}
+
+// Γ's faces found largest first (out.codes) put smallest first, the chain's
+// bitmap (Γ0 until now) made theirs, and the counts of the m triangles.
+void finish_filling(FaceFilling& out, std::int64_t n_tree, std::size_t m) {
+  std::reverse(out.codes.begin(), out.codes.end());
+  std::fill(out.chain.begin(), out.chain.end(), 0);
+  for (FaceCode c : out.codes) out.chain[c >> 6] |= std::uint64_t{1} << (c & 63);
+  out.info.n_tree = n_tree;
+  out.info.n_cotree = std::int64_t(m) - n_tree;
+}
+
 // Step 2's pass over `order` (largest first) on sets where some tree edges
 // may be united already: a face whose ends are apart is a tree edge (united
 // with the parity its Γ0 bit asks), one whose ends are joined with the
@@ -805,7 +825,7 @@ std::int64_t parity_pass(ParitySets& sets, const Index* neighbors, std::size_t n
   // neighbour rows and Γ0 bits are read at random)
   const auto step = [&](const detail::Slot& s) {
     const FaceCode c = static_cast<FaceCode>(s.e);
-    const std::uint32_t want = std::uint32_t(g0w[c >> 6] >> (c & 63)) & 1u;
+    const std::uint32_t want = code_bit(g0w, c);
     std::uint32_t pu, pv;
     const std::int32_t ru = sets.find(s.u, pu);
     const std::int32_t rv = sets.find(s.v, pv);
@@ -834,10 +854,7 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
                                     const Index* neighbors, std::size_t n_tets,
                                     std::size_t n_points,
                                     View<FaceCode> order, View<std::int64_t> cycle_edges) {
-  if (order.size == 0) throw InvalidInputError("`triangles` is empty");
-  if (order.size >= (std::size_t{1} << 31) / 3)
-    throw InvalidInputError(std::to_string(order.size) + " triangles exceed the int32 index range");
-  if (cycle_edges.size % 2) throw InvalidInputError("`cycle_edges` must be vertex pairs");
+  check_filling_input(order.size, cycle_edges);
   const std::size_t words = (4 * n_tets + 63) / 64;
   FaceFilling out;
   out.chain.assign(words, 0);
@@ -851,15 +868,9 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
   if (cycle_edges.size > 0)
     out.info = boundary_chain(points, tetrahedra, neighbors, n_tets, n_points,
                               [order] { return order; }, cycle_edges, g0.data());
-  const std::int64_t m = static_cast<std::int64_t>(order.size);
   ParitySets sets(n_tets + 1);  // < 2^30: 4 t <= 2 f (two tetrahedra a face), f < 2^31 / 3
-  std::vector<FaceCode>& gamma = out.codes;  // found largest first
-  const std::int64_t n_tree = parity_pass(sets, neighbors, n_tets, order, g0.data(), gamma);
-  std::reverse(gamma.begin(), gamma.end());
-  std::fill(out.chain.begin(), out.chain.end(), 0);
-  for (FaceCode c : gamma) out.chain[c >> 6] |= std::uint64_t{1} << (c & 63);
-  out.info.n_tree = n_tree;
-  out.info.n_cotree = m - n_tree;
+  const std::int64_t n_tree = parity_pass(sets, neighbors, n_tets, order, g0.data(), out.codes);
+  finish_filling(out, n_tree, order.size);
   return out;
 }
 
@@ -868,10 +879,7 @@ FaceFilling cotree_filling_of_faces_contracted(
     std::size_t n_points, const std::int8_t* largest, const FaceOrderFn& order_of,
     View<std::int64_t> cycle_edges, int threads) {
   const std::size_t m = count_listed_faces(neighbors, n_tets);  // the triangles
-  if (m == 0) throw InvalidInputError("`triangles` is empty");
-  if (m >= (std::size_t{1} << 31) / 3)
-    throw InvalidInputError(std::to_string(m) + " triangles exceed the int32 index range");
-  if (cycle_edges.size % 2) throw InvalidInputError("`cycle_edges` must be vertex pairs");
+  check_filling_input(m, cycle_edges);
   const std::size_t words = (4 * n_tets + 63) / 64;
   FaceFilling out;
   out.chain.assign(words, 0);
@@ -887,7 +895,6 @@ FaceFilling cotree_filling_of_faces_contracted(
         cycle_edges, g0.data());
   std::vector<FaceCode>().swap(whole);
   const std::uint64_t* g0w = g0.data();
-  const auto bit = [g0w](FaceCode c) { return std::uint32_t(g0w[c >> 6] >> (c & 63)) & 1u; };
   // the largest face of each tetrahedron is in T* (the cut property): united
   // first, with the parity its Γ0 bit asks, as the pass would
   // (on ranges of tetrahedra at once: these edges form a forest, so the
@@ -914,7 +921,7 @@ FaceFilling cotree_filling_of_faces_contracted(
       const unsigned k = unsigned(largest[i]);
       const Index nb = neighbors[4 * i + k];
       const std::size_t j = nb < 0 ? n_tets : std::size_t(nb);
-      const Edge e{std::int32_t(i), std::int32_t(j), bit(listed_code(neighbors, i, k))};
+      const Edge e{std::int32_t(i), std::int32_t(j), code_bit(g0w, listed_code(neighbors, i, k))};
       if (j >= first && j < last) k_united += unite(e);
       else across.push_back(e);
     }
@@ -951,20 +958,16 @@ FaceFilling cotree_filling_of_faces_contracted(
         const std::size_t v = j < 0 ? n_tets : std::size_t(j);
         if (part[i] != part[v]) continue;
         const FaceCode c = FaceCode(4 * i + k);
-        if ((parity[i] ^ parity[v]) != bit(c)) in_gamma[c >> 6] |= std::uint64_t{1} << (c & 63);
+        if ((parity[i] ^ parity[v]) != code_bit(g0w, c))
+          in_gamma[c >> 6] |= std::uint64_t{1} << (c & 63);
       }
   }, 1);
   std::vector<std::uint8_t>().swap(parity);
   const std::vector<FaceCode> order = order_of(part.data(), in_gamma.data());
   std::vector<std::int32_t>().swap(part);
   std::vector<std::uint64_t>().swap(in_gamma);
-  std::vector<FaceCode>& gamma = out.codes;  // found largest first
-  n_tree += parity_pass(sets, neighbors, n_tets, {order.data(), order.size()}, g0w, gamma);
-  std::reverse(gamma.begin(), gamma.end());
-  std::fill(out.chain.begin(), out.chain.end(), 0);
-  for (FaceCode c : gamma) out.chain[c >> 6] |= std::uint64_t{1} << (c & 63);
-  out.info.n_tree = n_tree;
-  out.info.n_cotree = std::int64_t(m) - n_tree;
+  n_tree += parity_pass(sets, neighbors, n_tets, {order.data(), order.size()}, g0w, out.codes);
+  finish_filling(out, n_tree, m);
   return out;
 }
 
