@@ -760,25 +760,33 @@ __attribute__((target("avx"))) void heaviest_faces_avx(const double* points, con
   const __m256d half = _mm256_set1_pd(0.5), two = _mm256_set1_pd(2.0),
                 zero = _mm256_setzero_pd(),
                 inf = _mm256_set1_pd(std::numeric_limits<double>::infinity());
+  const __m256i xyz = _mm256_set_epi64x(0, -1, -1, -1);  // the first three of four doubles
   std::size_t i = first;
   for (; i + 4 <= last; i += 4) {
     if (i + 4 + kAheadTets < t)
       for (int l = 0; l < 4; ++l) prefetch_tet(points, tets, ids, i + l + kAheadTets);
-    // C[j][m][l]: coordinate m of the j-th vertex by number of lane l's
-    // tetrahedron; pos[l][j]: its place in the tetrahedron
-    alignas(32) double C[4][3][4];
+    // pos[l][j]: the place in lane l's tetrahedron of its j-th vertex by number
     int pos[4][4];
-    for (int l = 0; l < 4; ++l) {
-      const Index* tet = tets + 4 * (i + std::size_t(l));
-      positions_by_number(tet, ids, pos[l]);
-      for (int j = 0; j < 4; ++j) {
-        const double* x = points + 3 * std::size_t(tet[pos[l][j]]);
-        for (int m = 0; m < 3; ++m) C[j][m][l] = x[m];
-      }
-    }
+    for (int l = 0; l < 4; ++l) positions_by_number(tets + 4 * (i + std::size_t(l)), ids, pos[l]);
+    // P[j][m]: coordinate m of the j-th vertex by number, lane l for
+    // tetrahedron i + l: each point's (x, y, z) in one masked load (nothing
+    // read past z), the four lanes' transposed in registers (a copy through
+    // an array, scalar stores read back as vectors, took 0.68 s against
+    // 0.58 s on one thread for the 1M sphere's 6.2M tetrahedra)
     __m256d P[4][3];
-    for (int j = 0; j < 4; ++j)
-      for (int m = 0; m < 3; ++m) P[j][m] = _mm256_load_pd(C[j][m]);
+    for (int j = 0; j < 4; ++j) {
+      __m256d r[4];
+      for (int l = 0; l < 4; ++l)
+        r[l] = _mm256_maskload_pd(
+            points + 3 * std::size_t(tets[4 * (i + std::size_t(l)) + std::size_t(pos[l][j])]), xyz);
+      const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]);  // x0 x1 z0 z1
+      const __m256d t1 = _mm256_unpackhi_pd(r[0], r[1]);  // y0 y1 -  -
+      const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]);  // x2 x3 z2 z3
+      const __m256d t3 = _mm256_unpackhi_pd(r[2], r[3]);  // y2 y3 -  -
+      P[j][0] = _mm256_permute2f128_pd(t0, t2, 0x20);
+      P[j][1] = _mm256_permute2f128_pd(t1, t3, 0x20);
+      P[j][2] = _mm256_permute2f128_pd(t0, t2, 0x31);
+    }
     __m256d E[4][4];
     for (int x = 0; x < 4; ++x)
       for (int y = x + 1; y < 4; ++y) E[x][y] = sqdist_avx(P[x], P[y]);
