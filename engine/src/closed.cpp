@@ -134,10 +134,13 @@ void ClosedComplex::State::to_local(const double* q, std::size_t k,
   }
 }
 
-std::size_t ClosedComplex::State::triangle_count() const {
+std::size_t ClosedComplex::State::triangle_count() {
   if (has_codes) return codes.size();
   if (has_dual) return dual.n_triangles();
-  return count_listed_faces(tt.neighbors.data(), tt.n_tetrahedra());
+  if (n_listed < 0)
+    n_listed = std::int64_t(count_listed_faces(tt.neighbors.data(), tt.n_tetrahedra(),
+                                               stage_threads(threads, tt.n_tetrahedra())));
+  return std::size_t(n_listed);
 }
 
 const DualGraph& ClosedComplex::State::graph() {

@@ -61,7 +61,8 @@ struct ClosedComplex::State {
   }
 
   Index infinite() const { return Index(tt.n_tetrahedra()); }
-  std::size_t triangle_count() const;         // the Delaunay triangles (dual edges)
+  std::int64_t n_listed = -1;                 // triangle_count() once counted
+  std::size_t triangle_count();               // the Delaunay triangles (dual edges)
   const DualGraph& graph();                   // the dual graph, built on first use
   const std::vector<FaceCode>& face_codes();  // the order as face codes (face_order)
   const std::vector<std::int8_t>& largest_faces();  // up (heaviest_faces), on first use

@@ -878,7 +878,7 @@ FaceFilling cotree_filling_of_faces_contracted(
     const double* points, const Index* tetrahedra, const Index* neighbors, std::size_t n_tets,
     std::size_t n_points, const std::int8_t* largest, const FaceOrderFn& order_of,
     View<std::int64_t> cycle_edges, int threads) {
-  const std::size_t m = count_listed_faces(neighbors, n_tets);  // the triangles
+  const std::size_t m = count_listed_faces(neighbors, n_tets, threads);  // the triangles
   check_filling_input(m, cycle_edges);
   const std::size_t words = (4 * n_tets + 63) / 64;
   FaceFilling out;

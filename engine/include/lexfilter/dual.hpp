@@ -41,16 +41,8 @@ using FaceCode = std::uint32_t;
 constexpr std::size_t kMaxFaceCodeTets = std::size_t(1) << 30;  // 4 t codes fit 32 bits
 
 // The number of face codes: the faces the tetrahedra list (towards a larger
-// neighbour or the hull). O(n_tets).
-inline std::size_t count_listed_faces(const Index* neighbors, std::size_t n_tets) {
-  std::size_t f = 0;
-  for (std::size_t i = 0; i < n_tets; ++i)
-    for (int k = 0; k < 4; ++k) {
-      const Index j = neighbors[4 * i + k];
-      f += (j < 0 || std::size_t(j) > i);
-    }
-  return f;
-}
+// neighbour or the hull). O(n_tets), ranges of tetrahedra on the threads.
+std::size_t count_listed_faces(const Index* neighbors, std::size_t n_tets, int threads = 1);
 
 // The vertices of face code c, as `tetrahedra` lists them (not sorted).
 inline void face_vertices(const Index* tetrahedra, FaceCode c, Index out[3]) {
