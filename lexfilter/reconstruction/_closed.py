@@ -282,7 +282,7 @@ def closed_from_reconstructor(rec, inside=None, outside=None, *, normals=None, r
     # stages computed for this call (cached ones cost nothing now)
     stage = {k: v for k, v in rec.timings.items() if k not in t_start and k != "engine"}
     stage.update(r["timings"])
-    used = int(np.count_nonzero(np.bincount(faces.ravel(), minlength=rec.n_points)))
+    used = topo.n_vertices  # the points on a face (faces index the points)
     share = used / rec.n_points
     notes = list(report.warnings)  # the labelling used although unsure
     for msg in notes:

@@ -184,7 +184,7 @@ def _result(r, n, complex, backend, dropped, centroid, t_call, extra_timings=Non
         topo = SurfaceTopology(**_engine.surface_topology(faces.astype(np.int32)))
     timings = dict(extra_timings or {})
     timings.update(r["timings"])
-    used = int(np.count_nonzero(np.bincount(faces.ravel(), minlength=n))) if faces.size else 0
+    used = topo.n_vertices  # the points on a face (faces index the points)
     info = ReconstructionInfo(backend, n, int(r["n_tetrahedra"]), int(r["n_triangles"]),
                               dropped, used, used / n, timings, centroid, repair,
                               seconds=time.perf_counter() - t_call)
