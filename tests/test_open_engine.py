@@ -202,6 +202,31 @@ def test_thread_counts_give_the_same_patch():
             np.testing.assert_array_equal(r[key], runs[0][key], err_msg=key)
 
 
+@pytest.mark.parametrize("seed", range(2))
+def test_orientation_does_not_depend_on_the_vertex_numbering_or_threads(seed):
+    """orient_open_patch numbers the vertices only to place its edge buckets (the
+    pipeline passes its Morton numbering as vertex_rank): any permutation, and 2
+    threads, give the rows of the default call. The rows come in with their vertices
+    shuffled, so the traversal has flips to make."""
+    p, rim_n, _ = hemisphere_with_clutter(20000, rim_n=128, seed=seed, sigma=0.005)
+    r = _engine.reconstruct_open(p, [np.r_[np.arange(0, rim_n, 2), 0]])
+    rng = np.random.default_rng(seed)
+    faces = np.take_along_axis(r["faces"], rng.permuted(np.tile([0, 1, 2], (len(r["faces"]), 1)),
+                                                        axis=1), axis=1)
+    n = p.shape[0]
+    base = _engine.orient_open_patch(faces, r["boundary_edges"], n)
+    assert not np.array_equal(faces, base)  # some rows were flipped or rotated
+    np.testing.assert_array_equal(base, r["faces"])  # the pipeline's own orientation
+    for rank in (np.arange(n, dtype=np.int32), rng.permutation(n).astype(np.int32)):
+        for threads in (1, 2):
+            np.testing.assert_array_equal(
+                _engine.orient_open_patch(faces, r["boundary_edges"], n, vertex_rank=rank,
+                                          threads=threads), base)
+    with pytest.raises(ValueError, match="permutation"):
+        _engine.orient_open_patch(faces, r["boundary_edges"], n,
+                                  vertex_rank=np.zeros(n, dtype=np.int32))
+
+
 def _lattice_dome_with_copies():
     """An integer lattice (distances and circumspheres tie exactly) in a dome, its rows
     shuffled, a few points given twice: the routing, the order's tie rule and the dropped

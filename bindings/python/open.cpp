@@ -11,6 +11,7 @@
 
 #include "bind.hpp"
 #include "lexfilter/open.hpp"
+#include "lexfilter/threads.hpp"
 #include "numpy_util.hpp"
 
 namespace py = pybind11;
@@ -135,12 +136,25 @@ py::list order_boundary_vertices(CArray<double> points, py::object vertices) {
 }
 
 py::array_t<std::int32_t> orient_open_patch(py::object faces, py::object directed,
-                                            std::size_t n) {
+                                            std::size_t n, py::object vertex_rank, int threads) {
   auto f = CArray<std::int32_t>::ensure(faces);
   auto d = CArray<std::int64_t>::ensure(directed);
   if (!f || !d) throw py::error_already_set();
   require_shape(f, 3, "faces");
   require_shape(d, 2, "directed");
+  CArray<std::int32_t> rank;  // checked one to one: it numbers the edge buckets
+  if (!vertex_rank.is_none()) {
+    rank = CArray<std::int32_t>::ensure(vertex_rank);
+    if (!rank) throw py::error_already_set();
+    if (rank.ndim() != 1 || std::size_t(rank.shape(0)) != n)
+      throw py::value_error("`vertex_rank` must have shape (n,)");
+    std::vector<std::uint8_t> seen(n, 0);
+    for (py::ssize_t i = 0; i < rank.size(); ++i) {
+      const std::int32_t x = rank.data()[i];
+      if (x < 0 || std::size_t(x) >= n || seen[std::size_t(x)]++)
+        throw py::value_error("`vertex_rank` is not a permutation of 0 .. n-1");
+    }
+  }
   std::vector<std::int32_t> out(f.data(), f.data() + f.size());
   for (std::int32_t v : out)
     if (v < 0 || std::size_t(v) >= n) throw py::value_error("`faces` index out of range");
@@ -150,7 +164,9 @@ py::array_t<std::int32_t> orient_open_patch(py::object faces, py::object directe
   const auto m = static_cast<std::size_t>(f.shape(0));
   {
     py::gil_scoped_release nogil;
-    lexfilter::orient_open_patch(out.data(), m, d.data(), std::size_t(d.shape(0)), n);
+    lexfilter::orient_open_patch(out.data(), m, d.data(), std::size_t(d.shape(0)), n, nullptr,
+                                 lexfilter::stage_threads(threads, m),
+                                 vertex_rank.is_none() ? nullptr : rank.data());
   }
   return to_numpy(std::move(out), {py::ssize_t(m), 3});
 }
@@ -181,7 +197,9 @@ points and `tetrahedra`), timings.)doc");
         py::arg("vertices"),
         "Closed polylines (int64, first vertex repeated) through an unordered vertex set.");
   m.def("orient_open_patch", &orient_open_patch, py::arg("faces"), py::arg("directed"),
-        py::arg("n"), "Faces (rows ascending) oriented along the directed boundary edges.");
+        py::arg("n"), py::arg("vertex_rank") = py::none(), py::arg("threads") = 1,
+        "Faces (rows ascending) oriented along the directed boundary edges; vertex_rank "
+        "(a permutation of the n vertices) and threads change how, not the result.");
 }
 
 }  // namespace lexfilter_python

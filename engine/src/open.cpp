@@ -668,7 +668,8 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
   }
   const std::size_t n_faces = result.faces.size() / 3;
   orient_open_patch(result.faces.data(), n_faces, directed.data(), directed.size() / 2, n,
-                    spatial.empty() ? nullptr : spatial.data(), threads);
+                    spatial.empty() ? nullptr : spatial.data(), threads,
+                    renumber ? prep.internal_ids.data() : nullptr);
   result.boundary_edges = std::move(directed);
 
   stages.start("topology");

@@ -427,35 +427,45 @@ std::vector<std::vector<std::int64_t>> order_boundary_vertices(const double* poi
 }
 
 void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_t* directed,
-                       std::size_t r, std::size_t n, const std::uint32_t* spatial, int threads) {
+                       std::size_t r, std::size_t n, const std::uint32_t* spatial, int threads,
+                       const std::int32_t* vertex_rank) {
   if (f == 0) return;
   // The work arrays list the faces at positions p in `spatial`'s order (the
   // faces' own without it): face perm[p] at position p. The result does not
   // depend on it: the traversal below visits the faces in their own order.
   std::vector<std::uint32_t> perm(f), pos(f);
-  for (std::size_t p = 0; p < f; ++p) perm[p] = spatial ? spatial[p] : std::uint32_t(p);
-  for (std::size_t p = 0; p < f; ++p) pos[perm[p]] = std::uint32_t(p);
   std::vector<std::int32_t> faces(3 * f);
-  detail::for_each_index(threads, f, [&](std::size_t p) {
+  detail::for_each_index(threads, f, [&](std::size_t p) {  // (perm is one to one)
+    perm[p] = spatial ? spatial[p] : std::uint32_t(p);
+    pos[perm[p]] = std::uint32_t(p);
     std::copy_n(face_data + 3 * std::size_t(perm[p]), 3, faces.data() + 3 * p);
   });
   const std::size_t m = 3 * f;  // directed edges d = 3 p + k: faces[d] -> faces[3 p + (k + 1) % 3]
   auto head = [](std::size_t d) { return d % 3 == 2 ? d - 2 : d + 1; };
   // _face_pairs: the directed edges grouped by undirected edge. The vertices
-  // are renumbered by first appearance (compact buckets), then the edges are
-  // bucketed by their lower vertex (counting sort) and each bucket sorted by
-  // (upper, d).
-  std::vector<std::int32_t> local(n, -1), lf(m);
-  std::int32_t u = 0;
-  for (std::size_t d = 0; d < m; ++d) {
-    std::int32_t& x = local[std::size_t(faces[d])];
-    if (x < 0) x = u++;
-    lf[d] = x;
+  // are renumbered, nearby ones near (vertex_rank, or by first appearance
+  // along the faces: compact buckets), then the edges are bucketed by their
+  // lower vertex (counting sort) and each bucket sorted by (upper, d). The
+  // numbering only places the buckets: which edges pair, and so the result,
+  // does not depend on it.
+  std::vector<std::int32_t> lf(m);
+  std::size_t u = 0;
+  if (vertex_rank) {
+    detail::for_each_index(threads, m, [&](std::size_t d) {
+      lf[d] = vertex_rank[std::size_t(faces[d])];
+    }, 1 << 14);
+    u = n;
+  } else {
+    std::vector<std::int32_t> local(n, -1);
+    for (std::size_t d = 0; d < m; ++d) {
+      std::int32_t& x = local[std::size_t(faces[d])];
+      if (x < 0) x = std::int32_t(u++);
+      lf[d] = x;
+    }
   }
-  std::vector<std::int32_t>().swap(local);
-  std::vector<std::uint32_t> start(std::size_t(u) + 1, 0);
+  std::vector<std::uint32_t> start(u + 1, 0);
   for (std::size_t d = 0; d < m; ++d) start[std::size_t(std::min(lf[d], lf[head(d)])) + 1] += 1;
-  for (std::size_t v = 0; v < std::size_t(u); ++v) start[v + 1] += start[v];
+  for (std::size_t v = 0; v < u; ++v) start[v + 1] += start[v];
   // (upper << 33) | (d << 1) | (d runs from the lower end): sorting the
   // words sorts by (upper, d), and the direction is read without the faces
   std::vector<std::uint64_t> item(m);
@@ -477,7 +487,7 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
   std::vector<std::int32_t> nbr = std::move(lf);
   std::fill(nbr.begin(), nbr.end(), -1);
   std::vector<std::int8_t> w(m, 0);
-  detail::for_each_index(threads, std::size_t(u), [&](std::size_t v) {
+  detail::for_each_index(threads, u, [&](std::size_t v) {
     std::uint64_t* lo = item.data() + start[v];
     std::uint64_t* hi = item.data() + start[v + 1];
     for (std::uint64_t* p = lo + 1; p < hi; ++p)  // insertion sort: buckets are small
@@ -539,8 +549,9 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
     }
     ++n_comp;
   }
-  for (std::size_t i = 0; i < f; ++i)
+  detail::for_each_index(threads, f, [&](std::size_t i) {
     if (flip[i]) std::swap(faces[3 * i], faces[3 * i + 2]);
+  }, 1 << 14);
   // _boundary_votes: faces running a requested edge forwards, backwards
   std::vector<std::int64_t> want, rev;
   std::vector<std::uint8_t> on(n, 0);
@@ -552,23 +563,31 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
   }
   std::sort(want.begin(), want.end());
   std::sort(rev.begin(), rev.end());
+  // the votes found on ranges of faces at once (the few faces on the
+  // boundary: (component, forwards) pairs), then counted
+  const std::size_t ranges = threads > 1 ? 8 * std::size_t(threads) : 1;
+  std::vector<std::vector<std::pair<std::int32_t, bool>>> votes(ranges);
+  detail::for_each_index(threads, ranges, [&](std::size_t q) {
+    for (std::size_t i = f * q / ranges, end = f * (q + 1) / ranges; i < end; ++i)
+      for (int k = 0; k < 3; ++k) {
+        const std::int64_t a = faces[3 * i + k], b = faces[3 * i + (k + 1) % 3];
+        if (!(on[a] && on[b])) continue;
+        const std::int64_t code = a * std::int64_t(n) + b;
+        if (std::binary_search(want.begin(), want.end(), code)) votes[q].emplace_back(comp[i], true);
+        if (std::binary_search(rev.begin(), rev.end(), code)) votes[q].emplace_back(comp[i], false);
+      }
+  }, 1);
   std::vector<std::int64_t> agree(n_comp, 0), disagree(n_comp, 0);
-  for (int k = 0; k < 3; ++k)
-    for (std::size_t i = 0; i < f; ++i) {
-      const std::int64_t a = faces[3 * i + k], b = faces[3 * i + (k + 1) % 3];
-      if (!(on[a] && on[b])) continue;
-      const std::int64_t code = a * std::int64_t(n) + b;
-      if (std::binary_search(want.begin(), want.end(), code)) agree[comp[i]] += 1;
-      if (std::binary_search(rev.begin(), rev.end(), code)) disagree[comp[i]] += 1;
-    }
-  for (std::size_t i = 0; i < f; ++i) {
+  for (const auto& found : votes)
+    for (const auto& [c, forwards] : found) (forwards ? agree : disagree)[std::size_t(c)] += 1;
+  detail::for_each_index(threads, f, [&](std::size_t i) {
     std::int32_t* row = faces.data() + 3 * i;
     if (disagree[comp[i]] > agree[comp[i]]) std::swap(row[0], row[2]);
     // smallest_first: rotate, orientation kept
     const int k = row[1] < row[0] ? (row[2] < row[1] ? 2 : 1) : (row[2] < row[0] ? 2 : 0);
     std::int32_t* out = face_data + 3 * std::size_t(perm[i]);
     for (int j = 0; j < 3; ++j) out[j] = row[(k + j) % 3];
-  }
+  }, 1 << 14);
 }
 
 }  // namespace lexfilter

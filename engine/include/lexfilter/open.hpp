@@ -130,10 +130,13 @@ std::vector<std::vector<std::int64_t>> order_boundary_vertices(const double* poi
 // `spatial` (optional, f entries): the faces listed in a spatially coherent
 // order (a permutation of 0 .. f-1); the result is the same, the traversal
 // then reads nearby memory. `threads`: for the loops that allow them (the
-// same result for any count).
+// same result for any count). `vertex_rank` (optional, n entries): the
+// vertices numbered one to one so that nearby ones are near (the engine's
+// Morton numbering); the result is the same, without it the vertices are
+// numbered by first appearance along the faces, one pass that no thread shares.
 void orient_open_patch(std::int32_t* faces, std::size_t f, const std::int64_t* directed,
                        std::size_t r, std::size_t n, const std::uint32_t* spatial = nullptr,
-                       int threads = 1);
+                       int threads = 1, const std::int32_t* vertex_rank = nullptr);
 
 // The open patch. Stages (progress and timings): delaunay (or tetrahedra
 // when given: copied and checked), boundary (routing; with the order, as
