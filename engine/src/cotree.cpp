@@ -889,7 +889,7 @@ FaceFilling cotree_filling_of_faces_contracted(
     out.info = boundary_chain(
         points, tetrahedra, neighbors, n_tets, n_points,
         [&] {
-          if (whole.empty()) whole = order_of(nullptr, nullptr);
+          if (whole.empty()) whole = order_of(nullptr);
           return View<FaceCode>{whole.data(), whole.size()};
         },
         cycle_edges, g0.data());
@@ -948,24 +948,28 @@ FaceFilling cotree_filling_of_faces_contracted(
   // A face inside a part closes a cycle of T* edges (the part's): it is in
   // Γ iff its ends' parities differ from its Γ0 bit, whatever the order (a
   // tree edge never is). Those faces, and the faces between parts, are the
-  // pass's; the bits are set a block of tetrahedra (whole words) a thread.
-  std::vector<std::uint64_t> in_gamma(words, 0);
-  detail::for_each_index(threads, blocks, [&](std::size_t b) {
-    for (std::size_t i = b * kGrain; i < std::min(n_tets, (b + 1) * kGrain); ++i)
+  // pass's: listed on ranges of tetrahedra at once, 2 a thread (the order's
+  // chunks).
+  const std::size_t chunks = threads > 1 ? 2 * std::size_t(threads) : 1;
+  ListedFaces listed(chunks);
+  detail::for_each_index(threads, chunks, [&](std::size_t b) {
+    for (std::size_t i = n_tets * b / chunks, end = n_tets * (b + 1) / chunks; i < end; ++i) {
+      unsigned mask = 0;
       for (unsigned k = 0; k < 4; ++k) {
         const Index j = neighbors[4 * i + k];
         if (j >= 0 && std::size_t(j) < i) continue;
         const std::size_t v = j < 0 ? n_tets : std::size_t(j);
-        if (part[i] != part[v]) continue;
-        const FaceCode c = FaceCode(4 * i + k);
-        if ((parity[i] ^ parity[v]) != code_bit(g0w, c))
-          in_gamma[c >> 6] |= std::uint64_t{1} << (c & 63);
+        const bool visited = part[i] != part[v] ||
+                             (parity[i] ^ parity[v]) != code_bit(g0w, FaceCode(4 * i + k));
+        mask |= unsigned(visited) << k;
       }
+      if (mask) listed[b].push_back(std::uint64_t(i) << 4 | mask);
+    }
   }, 1);
   std::vector<std::uint8_t>().swap(parity);
-  const std::vector<FaceCode> order = order_of(part.data(), in_gamma.data());
   std::vector<std::int32_t>().swap(part);
-  std::vector<std::uint64_t>().swap(in_gamma);
+  const std::vector<FaceCode> order = order_of(&listed);
+  ListedFaces().swap(listed);
   n_tree += parity_pass(sets, neighbors, n_tets, {order.data(), order.size()}, g0w, out.codes);
   finish_filling(out, n_tree, m);
   return out;

@@ -559,8 +559,9 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     for (std::size_t i = 0; i < cycle.size(); ++i) cycle_vertices[i] = vertex_of(cycle[i]);
     const View<std::int64_t> cycle_view{cycle_vertices.data(), cycle_vertices.size()};
     if (contracted) {
-      const FaceOrderFn order_of = [&](const std::int32_t* part, const std::uint64_t* also) {
-        return face_order(local.data(), tets, nbrs, t, threads, tie_ids, part, also);
+      const FaceOrderFn order_of = [&](const ListedFaces* listed) {
+        return listed ? face_order_of_listed(local.data(), tets, t, threads, tie_ids, *listed)
+                      : face_order(local.data(), tets, nbrs, t, threads, tie_ids);
       };
       filling = cotree_filling_of_faces_contracted(local.data(), tets, nbrs, t, n, largest.data(),
                                                    order_of, cycle_view, threads);

@@ -558,9 +558,14 @@ void sort_bucket(const BlockPool& pool, const std::vector<ChunkLists>& lists, st
 
 }  // namespace
 
-std::vector<FaceCode> face_order(const double* points, const Index* tets, const Index* nbrs,
-                                 std::size_t t, int threads, const Index* ids,
-                                 const std::int32_t* part, const std::uint64_t* also) {
+namespace {
+
+// face_order, or with `given` (face_order_of_listed) the faces it lists
+// instead of those that nbrs, part and also select
+std::vector<FaceCode> order_faces(const double* points, const Index* tets, const Index* nbrs,
+                                  std::size_t t, int threads, const Index* ids,
+                                  const std::int32_t* part, const std::uint64_t* also,
+                                  const ListedFaces* given) {
   if (t >= kMaxFaceCodeTets)
     throw InvalidInputError("the triangulation has " + std::to_string(t) +
                             " tetrahedra; the closed pipeline supports at most 2**30 - 1");
@@ -575,19 +580,27 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
   // on a busy machine, but every chunk leaves a partly filled block per
   // bucket, memory touched for the first time: at 1M on 2 cores 8 a thread
   // gained standalone (warm memory) and not in the pipeline
-  const std::size_t chunks = threads > 1 && t > (std::size_t(1) << 16) ? 2 * std::size_t(threads) : 1;
+  std::size_t chunks = threads > 1 && t > (std::size_t(1) << 16) ? 2 * std::size_t(threads) : 1;
   auto chunk_begin = [&](std::size_t c) { return c * t / chunks; };
-  std::vector<std::size_t> listed_in(chunks, 0);  // counted on the threads too
   // with parts, most tetrahedra have no face to order: the count also keeps
-  // those that have, (i << 4) | their mask, for the passes below
-  std::vector<std::vector<std::uint64_t>> with_faces(part ? chunks : 0);
+  // those that have, (i << 4) | their mask, for the passes below; given,
+  // the caller's lists are those, and the chunks
+  if (given) chunks = std::max<std::size_t>(1, given->size());
+  const bool listing = part || given;
+  ListedFaces own(part && !given ? chunks : 0);
+  const ListedFaces& with_faces = given ? *given : own;
+  std::vector<std::size_t> listed_in(chunks, 0);  // counted on the threads too
   detail::for_each_index(threads, chunks, [&](std::size_t c) {
     std::size_t k = 0;
-    for (std::size_t i = chunk_begin(c); i < chunk_begin(c + 1); ++i) {
-      unsigned mask = 0;
-      for (int j = 0; j < 4; ++j) mask |= unsigned(listed(i, j)) << j;
-      k += detail::popcount64(mask);
-      if (part && mask) with_faces[c].push_back(std::uint64_t(i) << 4 | mask);
+    if (given) {
+      for (const std::uint64_t x : (*given)[c]) k += detail::popcount64(x & 15);
+    } else {
+      for (std::size_t i = chunk_begin(c); i < chunk_begin(c + 1); ++i) {
+        unsigned mask = 0;
+        for (int j = 0; j < 4; ++j) mask |= unsigned(listed(i, j)) << j;
+        k += detail::popcount64(mask);
+        if (part && mask) own[c].push_back(std::uint64_t(i) << 4 | mask);
+      }
     }
     listed_in[c] = k;
   }, 1);
@@ -605,7 +618,7 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     for (int k = 0; k < 4; ++k)
       if (mask >> k & 1) sample.push_back(order_entry(points, tets, ids, FaceCode(4 * i + k)).rb);
   };
-  if (part) {
+  if (listing) {
     for (const auto& list : with_faces)
       for (std::size_t e = 0; e < list.size(); e += kSampleStep) sample_faces(list[e] >> 4, list[e] & 15);
   } else {
@@ -634,7 +647,7 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
       for (std::size_t j = 0; j < n; ++j) mine.push(pool, bk.bucket(batch[j].rb), batch[j]);
       n = 0;
     };
-    if (part) {  // the tetrahedra kept by the count
+    if (listing) {  // the tetrahedra kept by the count (or given)
       const std::vector<std::uint64_t>& kept = with_faces[c];
       for (std::size_t j0 = 0; j0 < kept.size(); j0 += kBatch) {
         for (std::size_t j = j0; j < std::min(kept.size(), j0 + kBatch); ++j) {
@@ -660,7 +673,7 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     }
     mine.finish(pool);
   }, 1);
-  std::vector<std::vector<std::uint64_t>>().swap(with_faces);
+  ListedFaces().swap(own);
 
   // buckets in groups of about equal size (scratch for each), each bucket
   // sorted, its codes written in their place
@@ -695,6 +708,20 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
     }
   }, 1);
   return codes;
+}
+
+}  // namespace
+
+std::vector<FaceCode> face_order(const double* points, const Index* tets, const Index* nbrs,
+                                 std::size_t t, int threads, const Index* ids,
+                                 const std::int32_t* part, const std::uint64_t* also) {
+  return order_faces(points, tets, nbrs, t, threads, ids, part, also, nullptr);
+}
+
+std::vector<FaceCode> face_order_of_listed(const double* points, const Index* tets,
+                                           std::size_t t, int threads, const Index* ids,
+                                           const ListedFaces& listed) {
+  return order_faces(points, tets, nullptr, t, threads, ids, nullptr, nullptr, &listed);
 }
 
 namespace {

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "lexfilter/lexmincut.hpp"
+#include "lexfilter/order.hpp"
 #include "lexfilter/types.hpp"
 
 namespace lexfilter {
@@ -120,11 +121,9 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
                                     std::size_t n_points,
                                     View<FaceCode> order, View<std::int64_t> cycle_edges);
 
-// The triangles in the order (face_order, order.hpp): with part and also
-// null, all of them; else those between different parts (part: n_tets + 1
-// entries) and those whose bit is set in also (a bit per face code).
-using FaceOrderFn =
-    std::function<std::vector<FaceCode>(const std::int32_t* part, const std::uint64_t* also)>;
+// The triangles in the order (order.hpp): with listed null, all of them
+// (face_order); else the listed ones (face_order_of_listed).
+using FaceOrderFn = std::function<std::vector<FaceCode>(const ListedFaces* listed)>;
 
 // The same filling without the whole order: each tetrahedron's largest face
 // (largest, heaviest_faces in order.hpp; -1 for none) is an edge of T* (the

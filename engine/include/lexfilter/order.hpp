@@ -77,6 +77,19 @@ std::vector<FaceCode> face_order(const double* points, const Index* tetrahedra,
                                  const Index* ids = nullptr, const std::int32_t* part = nullptr,
                                  const std::uint64_t* also = nullptr);
 
+// Faces the caller lists: (i << 4) | mask for each tetrahedron i with faces
+// to order (bit k of the mask: face code 4 i + k), i ascending along each
+// list and from one list to the next.
+using ListedFaces = std::vector<std::vector<std::uint64_t>>;
+
+// face_order of the listed faces (for a caller that found them in a pass of
+// its own: face_order's pass to select them is saved). The lists are also
+// the chunks the radii pass runs at once: a few of about equal length (2 a
+// thread, as face_order makes them). O(m log m) for m faces.
+std::vector<FaceCode> face_order_of_listed(const double* points, const Index* tetrahedra,
+                                           std::size_t n_tets, int threads, const Index* ids,
+                                           const ListedFaces& listed);
+
 // For each tetrahedron, its largest face in the §1 order (k: the face
 // opposite its vertex k), or -1 when its largest faces tie in both R_B and
 // R_C (the sorted triples would decide; left undecided). The largest dual
