@@ -15,7 +15,7 @@ std::size_t count_listed_faces(const Index* neighbors, std::size_t n_tets, int t
   std::vector<std::size_t> listed(ranges, 0);
   detail::for_each_index(threads, ranges, [&](std::size_t r) {
     std::size_t f = 0;  // a counter of its own (no false sharing)
-    for (std::size_t i = n_tets * r / ranges; i < n_tets * (r + 1) / ranges; ++i)
+    for (std::size_t i = n_tets * r / ranges, end = n_tets * (r + 1) / ranges; i < end; ++i)
       for (int k = 0; k < 4; ++k) {
         const Index j = neighbors[4 * i + k];
         f += (j < 0 || std::size_t(j) > i);

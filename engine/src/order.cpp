@@ -721,6 +721,7 @@ std::vector<FaceCode> face_order(const double* points, const Index* tets, const 
 std::vector<FaceCode> face_order_of_listed(const double* points, const Index* tets,
                                            std::size_t t, int threads, const Index* ids,
                                            const ListedFaces& listed) {
+  if (listed.empty()) return {};
   return order_faces(points, tets, nullptr, t, threads, ids, nullptr, nullptr, &listed);
 }
 
