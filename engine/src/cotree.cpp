@@ -591,6 +591,14 @@ bool may_meet(const double* points, const Index* q, const double* c, const doubl
   return true;
 }
 
+// n copies of value, written on the threads (the arrays of a tetrahedron
+// each: 25 MB at 1M points)
+LargeArray<std::int32_t> filled(std::size_t n, std::int32_t value, int threads) {
+  LargeArray<std::int32_t> a(n);
+  detail::for_each_index(threads, n, [&](std::size_t i) { a[i] = value; }, 1 << 16);
+  return a;
+}
+
 // Adds to the region (local, region) the tetrahedra that may meet the cone
 // over the cycle from the centroid of its vertices (a 2-chain of space with
 // boundary A: the triangles (centroid, a, b) over its edges), found per
@@ -601,7 +609,7 @@ void add_cone(const double* points, const Index* tetrahedra, const Index* neighb
               std::size_t n_tets, View<std::int64_t> cycle_edges, std::size_t n_points,
               const std::vector<std::int32_t>& slot,
               const std::vector<std::vector<std::int32_t>>& at_vertex,
-              LargeArray<std::int32_t>& local, std::vector<std::int32_t>& region) {
+              LargeArray<std::int32_t>& local, std::vector<std::int32_t>& region, int threads) {
   const std::size_t r = cycle_edges.size / 2;
   double c[3] = {0.0, 0.0, 0.0};
   std::size_t nv = 0;
@@ -612,7 +620,8 @@ void add_cone(const double* points, const Index* tetrahedra, const Index* neighb
     ++nv;
   }
   for (int k = 0; k < 3; ++k) c[k] /= double(nv);
-  LargeArray<std::int32_t> stamp(n_tets, -1);  // the cone triangle that visited it last
+  // the cone triangle that visited each tetrahedron last
+  LargeArray<std::int32_t> stamp = filled(n_tets, -1, threads);
   std::vector<std::int32_t> queue;
   for (std::size_t e = 0; e < r; ++e) {
     const std::size_t ia = std::size_t(cycle_edges[2 * e]);
@@ -654,8 +663,9 @@ void add_cone(const double* points, const Index* tetrahedra, const Index* neighb
 CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const Index* neighbors,
                           std::size_t n_tets, std::size_t n_points,
                           const std::function<View<FaceCode>()>& whole_order,
-                          View<std::int64_t> cycle_edges, std::uint64_t* g0) {
-  LargeArray<std::int32_t> local(n_tets, -1);  // tetrahedron -> its place in K, or -1
+                          View<std::int64_t> cycle_edges, std::uint64_t* g0, int threads) {
+  // tetrahedron -> its place in K, or -1
+  LargeArray<std::int32_t> local = filled(n_tets, -1, threads);
   std::vector<std::int32_t> region;
   {
     // the tetrahedra at the cycle's vertices, then those near the cone
@@ -670,20 +680,30 @@ CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const I
     }
     std::vector<std::uint8_t> on(n_points, 0);  // a byte a point: stays in cache
     for (std::size_t v = 0; v < n_points; ++v) on[v] = slot[v] >= 0;
-    for (std::size_t i = 0; i < n_tets; ++i) {
-      const Index* q = tetrahedra + 4 * i;
-      if (!(on[std::size_t(q[0])] | on[std::size_t(q[1])] | on[std::size_t(q[2])] |
-            on[std::size_t(q[3])]))
-        continue;
-      for (int k = 0; k < 4; ++k) {
-        const std::int32_t x = slot[std::size_t(q[k])];
-        if (x >= 0) at_vertex[std::size_t(x)].push_back(std::int32_t(i));
+    // the tetrahedra at a cycle vertex, found on ranges at once, then taken
+    // in order
+    const std::size_t ranges = threads > 1 ? 4 * std::size_t(threads) : 1;
+    std::vector<std::vector<std::int32_t>> at(ranges);
+    detail::for_each_index(threads, ranges, [&](std::size_t r) {
+      for (std::size_t i = n_tets * r / ranges, end = n_tets * (r + 1) / ranges; i < end; ++i) {
+        const Index* q = tetrahedra + 4 * i;
+        if (on[std::size_t(q[0])] | on[std::size_t(q[1])] | on[std::size_t(q[2])] |
+            on[std::size_t(q[3])])
+          at[r].push_back(std::int32_t(i));
       }
-      local[i] = std::int32_t(region.size());
-      region.push_back(std::int32_t(i));
-    }
+    }, 1);
+    for (const auto& found : at)
+      for (const std::int32_t i : found) {
+        const Index* q = tetrahedra + 4 * std::size_t(i);
+        for (int k = 0; k < 4; ++k) {
+          const std::int32_t x = slot[std::size_t(q[k])];
+          if (x >= 0) at_vertex[std::size_t(x)].push_back(i);
+        }
+        local[std::size_t(i)] = std::int32_t(region.size());
+        region.push_back(i);
+      }
     add_cone(points, tetrahedra, neighbors, n_tets, cycle_edges, n_points, slot, at_vertex, local,
-             region);
+             region, threads);
   }
   const auto sorted_face = [tetrahedra](FaceCode c, std::int32_t* q) {
     Index v[3];
@@ -867,7 +887,7 @@ FaceFilling cotree_filling_of_faces(const double* points, const Index* tetrahedr
   std::vector<std::uint64_t>& g0 = out.chain;  // Γ0, then reused for Γ
   if (cycle_edges.size > 0)
     out.info = boundary_chain(points, tetrahedra, neighbors, n_tets, n_points,
-                              [order] { return order; }, cycle_edges, g0.data());
+                              [order] { return order; }, cycle_edges, g0.data(), 1);
   ParitySets sets(n_tets + 1);  // < 2^30: 4 t <= 2 f (two tetrahedra a face), f < 2^31 / 3
   const std::int64_t n_tree = parity_pass(sets, neighbors, n_tets, order, g0.data(), out.codes);
   finish_filling(out, n_tree, order.size);
@@ -892,7 +912,7 @@ FaceFilling cotree_filling_of_faces_contracted(
           if (whole.empty()) whole = order_of(nullptr);
           return View<FaceCode>{whole.data(), whole.size()};
         },
-        cycle_edges, g0.data());
+        cycle_edges, g0.data(), threads);
   std::vector<FaceCode>().swap(whole);
   const std::uint64_t* g0w = g0.data();
   // the largest face of each tetrahedron is in T* (the cut property): united
