@@ -684,14 +684,15 @@ CotreeInfo boundary_chain(const double* points, const Index* tetrahedra, const I
     // in order
     const std::size_t ranges = threads > 1 ? 4 * std::size_t(threads) : 1;
     std::vector<std::vector<std::int32_t>> at(ranges);
-    detail::for_each_index(threads, ranges, [&](std::size_t r) {
-      for (std::size_t i = n_tets * r / ranges, end = n_tets * (r + 1) / ranges; i < end; ++i) {
+    detail::for_each_range(threads, ranges, n_tets,
+                           [&](std::size_t r, std::size_t first, std::size_t last) {
+      for (std::size_t i = first; i < last; ++i) {
         const Index* q = tetrahedra + 4 * i;
         if (on[std::size_t(q[0])] | on[std::size_t(q[1])] | on[std::size_t(q[2])] |
             on[std::size_t(q[3])])
           at[r].push_back(std::int32_t(i));
       }
-    }, 1);
+    });
     for (const auto& found : at)
       for (const std::int32_t i : found) {
         const Index* q = tetrahedra + 4 * std::size_t(i);
@@ -972,8 +973,9 @@ FaceFilling cotree_filling_of_faces_contracted(
   // chunks).
   const std::size_t chunks = threads > 1 ? 2 * std::size_t(threads) : 1;
   ListedFaces listed(chunks);
-  detail::for_each_index(threads, chunks, [&](std::size_t b) {
-    for (std::size_t i = n_tets * b / chunks, end = n_tets * (b + 1) / chunks; i < end; ++i) {
+  detail::for_each_range(threads, chunks, n_tets,
+                         [&](std::size_t b, std::size_t first, std::size_t last) {
+    for (std::size_t i = first; i < last; ++i) {
       unsigned mask = 0;
       for (unsigned k = 0; k < 4; ++k) {
         const Index j = neighbors[4 * i + k];
@@ -985,7 +987,7 @@ FaceFilling cotree_filling_of_faces_contracted(
       }
       if (mask) listed[b].push_back(std::uint64_t(i) << 4 | mask);
     }
-  }, 1);
+  });
   std::vector<std::uint8_t>().swap(parity);
   std::vector<std::int32_t>().swap(part);
   const std::vector<FaceCode> order = order_of(&listed);

@@ -13,15 +13,16 @@ namespace lexfilter {
 std::size_t count_listed_faces(const Index* neighbors, std::size_t n_tets, int threads) {
   const std::size_t ranges = threads > 1 ? 4 * std::size_t(threads) : 1;
   std::vector<std::size_t> listed(ranges, 0);
-  detail::for_each_index(threads, ranges, [&](std::size_t r) {
+  detail::for_each_range(threads, ranges, n_tets,
+                         [&](std::size_t r, std::size_t first, std::size_t last) {
     std::size_t f = 0;  // a counter of its own (no false sharing)
-    for (std::size_t i = n_tets * r / ranges, end = n_tets * (r + 1) / ranges; i < end; ++i)
+    for (std::size_t i = first; i < last; ++i)
       for (int k = 0; k < 4; ++k) {
         const Index j = neighbors[4 * i + k];
         f += (j < 0 || std::size_t(j) > i);
       }
     listed[r] = f;
-  }, 1);
+  });
   std::size_t f = 0;
   for (const std::size_t k : listed) f += k;
   return f;

@@ -567,8 +567,8 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
   // boundary: (component, forwards) pairs), then counted
   const std::size_t ranges = threads > 1 ? 8 * std::size_t(threads) : 1;
   std::vector<std::vector<std::pair<std::int32_t, bool>>> votes(ranges);
-  detail::for_each_index(threads, ranges, [&](std::size_t q) {
-    for (std::size_t i = f * q / ranges, end = f * (q + 1) / ranges; i < end; ++i)
+  detail::for_each_range(threads, ranges, f, [&](std::size_t q, std::size_t first, std::size_t last) {
+    for (std::size_t i = first; i < last; ++i)
       for (int k = 0; k < 3; ++k) {
         const std::int64_t a = faces[3 * i + k], b = faces[3 * i + (k + 1) % 3];
         if (!(on[a] && on[b])) continue;
@@ -576,7 +576,7 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
         if (std::binary_search(want.begin(), want.end(), code)) votes[q].emplace_back(comp[i], true);
         if (std::binary_search(rev.begin(), rev.end(), code)) votes[q].emplace_back(comp[i], false);
       }
-  }, 1);
+  });
   std::vector<std::int64_t> agree(n_comp, 0), disagree(n_comp, 0);
   for (const auto& found : votes)
     for (const auto& [c, forwards] : found) (forwards ? agree : disagree)[std::size_t(c)] += 1;

@@ -561,31 +561,30 @@ void sort_bucket(const BlockPool& pool, const std::vector<ChunkLists>& lists, st
 namespace {
 
 // face_order, or with `given` (face_order_of_listed) the faces it lists
-// instead of those that nbrs, part and also select
+// instead of those that nbrs and part select
 std::vector<FaceCode> order_faces(const double* points, const Index* tets, const Index* nbrs,
                                   std::size_t t, int threads, const Index* ids,
-                                  const std::int32_t* part, const std::uint64_t* also,
-                                  const ListedFaces* given) {
+                                  const std::int32_t* part, const ListedFaces* given) {
   if (t >= kMaxFaceCodeTets)
     throw InvalidInputError("the triangulation has " + std::to_string(t) +
                             " tetrahedra; the closed pipeline supports at most 2**30 - 1");
-  auto listed = [nbrs, part, also, t](std::size_t i, int k) {
+  auto listed = [nbrs, part, t](std::size_t i, int k) {
     const Index j = nbrs[4 * i + k];
     if (j >= 0 && std::size_t(j) < i) return false;
-    if (!part || part[i] != part[j < 0 ? t : std::size_t(j)]) return true;
-    const std::size_t c = 4 * i + std::size_t(k);
-    return also && (also[c >> 6] >> (c & 63) & 1u);
+    return !part || part[i] != part[j < 0 ? t : std::size_t(j)];
   };
   // the radii pass's chunks of tetrahedra, 2 a thread. More balance better
   // on a busy machine, but every chunk leaves a partly filled block per
   // bucket, memory touched for the first time: at 1M on 2 cores 8 a thread
-  // gained standalone (warm memory) and not in the pipeline
-  std::size_t chunks = threads > 1 && t > (std::size_t(1) << 16) ? 2 * std::size_t(threads) : 1;
+  // gained standalone (warm memory) and not in the pipeline. Given lists
+  // are the chunks.
+  const std::size_t chunks =
+      given ? given->size()
+            : threads > 1 && t > (std::size_t(1) << 16) ? 2 * std::size_t(threads) : 1;
   auto chunk_begin = [&](std::size_t c) { return c * t / chunks; };
   // with parts, most tetrahedra have no face to order: the count also keeps
-  // those that have, (i << 4) | their mask, for the passes below; given,
-  // the caller's lists are those, and the chunks
-  if (given) chunks = std::max<std::size_t>(1, given->size());
+  // those that have, (i << 4) | their mask, for the passes below (given:
+  // the caller's lists are those)
   const bool listing = part || given;
   ListedFaces own(part && !given ? chunks : 0);
   const ListedFaces& with_faces = given ? *given : own;
@@ -714,15 +713,15 @@ std::vector<FaceCode> order_faces(const double* points, const Index* tets, const
 
 std::vector<FaceCode> face_order(const double* points, const Index* tets, const Index* nbrs,
                                  std::size_t t, int threads, const Index* ids,
-                                 const std::int32_t* part, const std::uint64_t* also) {
-  return order_faces(points, tets, nbrs, t, threads, ids, part, also, nullptr);
+                                 const std::int32_t* part) {
+  return order_faces(points, tets, nbrs, t, threads, ids, part, nullptr);
 }
 
 std::vector<FaceCode> face_order_of_listed(const double* points, const Index* tets,
                                            std::size_t t, int threads, const Index* ids,
                                            const ListedFaces& listed) {
   if (listed.empty()) return {};
-  return order_faces(points, tets, nullptr, t, threads, ids, nullptr, nullptr, &listed);
+  return order_faces(points, tets, nullptr, t, threads, ids, nullptr, &listed);
 }
 
 namespace {

@@ -35,13 +35,18 @@ void for_each_index(int threads, std::size_t n, const F& f, std::size_t grain = 
   for (std::size_t i = 0; i < n; ++i) f(i);
 }
 
-// f(r, first, last) on `ranges` contiguous ranges of [0, n), in parallel.
+// f(r, first, last) on `ranges` contiguous ranges of [0, n), on `threads`
+// threads (more ranges than threads balance a busy machine).
+template <class F>
+void for_each_range(int threads, std::size_t ranges, std::size_t n, const F& f) {
+  for_each_index(
+      threads, ranges, [&](std::size_t r) { f(r, n * r / ranges, n * (r + 1) / ranges); }, 1);
+}
+
+// the same, a range a thread
 template <class F>
 void for_each_range(int ranges, std::size_t n, const F& f) {
-  for_each_index(
-      ranges, std::size_t(ranges),
-      [&](std::size_t r) { f(r, n * r / std::size_t(ranges), n * (r + 1) / std::size_t(ranges)); },
-      1);
+  for_each_range(ranges, std::size_t(ranges), n, f);
 }
 
 // A union-find pass whose outcome is the partition alone (not which element

@@ -70,12 +70,10 @@ std::vector<Index> triangle_order(const double* points, const Index* triangles, 
 //
 // part (n_tets + 1 entries, the last for the outside, or null): only the
 // faces between two tetrahedra of different parts are ordered (the faces
-// that lexicographic_partition_of_faces_contracted still has to visit), and
-// with `also` (a bit per face code) those whose bit is set too.
+// that lexicographic_partition_of_faces_contracted still has to visit).
 std::vector<FaceCode> face_order(const double* points, const Index* tetrahedra,
                                  const Index* neighbors, std::size_t n_tets, int threads = 1,
-                                 const Index* ids = nullptr, const std::int32_t* part = nullptr,
-                                 const std::uint64_t* also = nullptr);
+                                 const Index* ids = nullptr, const std::int32_t* part = nullptr);
 
 // Faces the caller lists: (i << 4) | mask for each tetrahedron i with faces
 // to order (bit k of the mask: face code 4 i + k), i ascending along each
