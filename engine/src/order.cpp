@@ -773,13 +773,22 @@ __attribute__((target("avx"))) inline __m256d dot_from_avx(const __m256d* a, con
   return _mm256_add_pd(uv, _mm256_mul_pd(_mm256_sub_pd(b[2], a[2]), _mm256_sub_pd(c[2], a[2])));
 }
 
+// mask ? b : a in each lane, by bits. GCC 12 folds _mm256_blendv_pd into a
+// generic vector select, which in a function that only its target attribute
+// makes AVX it expands lane by lane, with a branch on each lane's sign (46
+// of them in this kernel, unpredictable). Bitwise, the same bits.
+__attribute__((target("avx"))) inline __m256d select_avx(__m256d mask, __m256d b, __m256d a) {
+  return _mm256_or_pd(_mm256_and_pd(mask, b), _mm256_andnot_pd(mask, a));
+}
+
 // heaviest_faces_scalar on four tetrahedra at a time, one in each lane: the
 // operations of tet_face_radii and radii_of in the same order (IEEE
 // add, mul, div and sqrt round the same in a lane; no FMA), so the same bits.
 // Without the scalar code's unpredictable branches (obtuse or not, which
-// face is largest): 0.37-0.39 s instead of 0.50 s on the 6.2M tetrahedra of
-// the 1M sphere of bench_closed.py, 2 threads. The scalar code does the
-// tail of each block, and everything where AVX is missing.
+// face is largest; select_avx keeps the compiler from adding its own): on
+// the 6.2M tetrahedra of the 1M sphere of bench_closed.py 0.23 s on one
+// thread, 0.15 s on two (the scalar code: 0.50 s on two). The scalar code
+// does the tail of each block, and everything where AVX is missing.
 __attribute__((target("avx"))) void heaviest_faces_avx(const double* points, const Index* tets,
                                                        const Index* ids, std::size_t first,
                                                        std::size_t last, std::size_t t,
@@ -829,12 +838,12 @@ __attribute__((target("avx"))) void heaviest_faces_avx(const double* points, con
       const __m256d longest = _mm256_max_pd(_mm256_max_pd(eab, eac), ebc);
       const __m256d circum =
           _mm256_mul_pd(_mm256_sqrt_pd(_mm256_div_pd(_mm256_mul_pd(m, ebc), cross2)), half);
-      rc[j] = _mm256_blendv_pd(inf, circum, _mm256_cmp_pd(cross2, zero, _CMP_GT_OQ));
+      rc[j] = select_avx(_mm256_cmp_pd(cross2, zero, _CMP_GT_OQ), circum, inf);
       const __m256d on_edge = _mm256_or_pd(
           _mm256_cmp_pd(_mm256_mul_pd(two, longest), _mm256_add_pd(_mm256_add_pd(eab, eac), ebc),
                         _CMP_GE_OQ),
           _mm256_cmp_pd(rc[j], inf, _CMP_NLT_UQ));  // !isfinite(rc), rc >= 0
-      rb[j] = _mm256_blendv_pd(rc[j], _mm256_mul_pd(_mm256_sqrt_pd(longest), half), on_edge);
+      rb[j] = select_avx(on_edge, _mm256_mul_pd(_mm256_sqrt_pd(longest), half), rc[j]);
     }
     // the largest: R_B largest, then R_C smallest among those; bit j of
     // lane l in hits[l] when face j is it
@@ -842,7 +851,7 @@ __attribute__((target("avx"))) void heaviest_faces_avx(const double* points, con
     __m256d on_top[4], low = inf;
     for (int j = 0; j < 4; ++j) {
       on_top[j] = _mm256_cmp_pd(rb[j], top, _CMP_EQ_OQ);
-      low = _mm256_min_pd(low, _mm256_blendv_pd(inf, rc[j], on_top[j]));
+      low = _mm256_min_pd(low, select_avx(on_top[j], rc[j], inf));
     }
     int hits[4] = {0, 0, 0, 0};
     for (int j = 0; j < 4; ++j) {
