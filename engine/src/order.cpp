@@ -73,6 +73,7 @@ inline void radii_of(double eab, double eac, double ebc, double uv, double& r_b,
 
 // Asks for the points (and numbers) of tetrahedron i's vertices ahead of
 // their use: the passes read the tetrahedra in order, their points nearby.
+constexpr std::size_t kAheadTets = 16;  // tetrahedra ahead
 inline void prefetch_tet(const double* points, const Index* tets, const Index* ids,
                          std::size_t i) {
   for (int k = 0; k < 4; ++k) {
@@ -333,6 +334,189 @@ inline int tet_entries(const double* points, const Index* tet, const Index* ids,
   int n = 0;
   for (int k = 0; k < 4; ++k)
     if (listed >> k & 1) out[n++] = make_entry(rb[k], rc[k], code0 + FaceCode(k));
+  return n;
+}
+
+#ifdef LEXFILTER_AVX_KERNEL
+// sqdist and dot_from (above) in the four lanes, operation for operation
+// (lambdas would not take the function's target: helpers of their own)
+__attribute__((target("avx"))) inline __m256d sqdist_avx(const __m256d* x, const __m256d* y) {
+  const __m256d d0 = _mm256_sub_pd(x[0], y[0]), d1 = _mm256_sub_pd(x[1], y[1]),
+                d2 = _mm256_sub_pd(x[2], y[2]);
+  __m256d s = _mm256_mul_pd(d0, d0);
+  s = _mm256_add_pd(s, _mm256_mul_pd(d1, d1));
+  return _mm256_add_pd(s, _mm256_mul_pd(d2, d2));
+}
+
+__attribute__((target("avx"))) inline __m256d dot_from_avx(const __m256d* a, const __m256d* b,
+                                                           const __m256d* c) {
+  __m256d uv = _mm256_mul_pd(_mm256_sub_pd(b[0], a[0]), _mm256_sub_pd(c[0], a[0]));
+  uv = _mm256_add_pd(uv, _mm256_mul_pd(_mm256_sub_pd(b[1], a[1]), _mm256_sub_pd(c[1], a[1])));
+  return _mm256_add_pd(uv, _mm256_mul_pd(_mm256_sub_pd(b[2], a[2]), _mm256_sub_pd(c[2], a[2])));
+}
+
+// mask ? b : a in each lane, by bits. GCC 12 folds _mm256_blendv_pd into a
+// generic vector select, which in a function that only its target attribute
+// makes AVX it expands lane by lane, with a branch on each lane's sign (46
+// of them in this kernel, unpredictable). Bitwise, the same bits.
+__attribute__((target("avx"))) inline __m256d select_avx(__m256d mask, __m256d b, __m256d a) {
+  return _mm256_or_pd(_mm256_and_pd(mask, b), _mm256_andnot_pd(mask, a));
+}
+
+// positions_by_number of four tetrahedra q[0..3] at once, one in each lane
+// of the network's comparisons (written out: whether GCC vectorised the
+// scalar network across four calls, or branched, depended on the caller)
+__attribute__((target("avx"), always_inline)) inline void compare_exchange_x4(
+    __m128i& id_x, __m128i& id_y, __m128i& at_x, __m128i& at_y) {
+  const __m128i swap = _mm_cmpgt_epi32(id_x, id_y);
+  const __m128i lo = _mm_min_epi32(id_x, id_y), hi = _mm_max_epi32(id_x, id_y);
+  const __m128i ax = _mm_or_si128(_mm_and_si128(swap, at_y), _mm_andnot_si128(swap, at_x));
+  const __m128i ay = _mm_or_si128(_mm_and_si128(swap, at_x), _mm_andnot_si128(swap, at_y));
+  id_x = lo;
+  id_y = hi;
+  at_x = ax;
+  at_y = ay;
+}
+
+__attribute__((target("avx"), always_inline)) inline void positions_by_number_x4(
+    const Index* const q[4], const Index* ids, int pos[4][4]) {
+  __m128i id[4], at[4];
+  for (int j = 0; j < 4; ++j) {
+    id[j] = ids ? _mm_setr_epi32(ids[q[0][j]], ids[q[1][j]], ids[q[2][j]], ids[q[3][j]])
+                : _mm_setr_epi32(q[0][j], q[1][j], q[2][j], q[3][j]);
+    at[j] = _mm_set1_epi32(j);
+  }
+  compare_exchange_x4(id[0], id[1], at[0], at[1]);
+  compare_exchange_x4(id[2], id[3], at[2], at[3]);
+  compare_exchange_x4(id[0], id[2], at[0], at[2]);
+  compare_exchange_x4(id[1], id[3], at[1], at[3]);
+  compare_exchange_x4(id[1], id[2], at[1], at[2]);
+  alignas(16) std::int32_t a[4][4];
+  for (int j = 0; j < 4; ++j) _mm_store_si128(reinterpret_cast<__m128i*>(a[j]), at[j]);
+  for (int l = 0; l < 4; ++l)
+    for (int j = 0; j < 4; ++j) pos[l][j] = a[j][l];
+}
+
+// tet_face_radii on four tetrahedra q[0..3], one in each lane, every face:
+// rb[j], rc[j] of lane l for the face without the j-th vertex by number of
+// q[l], which is at place pos[l][j] of q[l]. The operations of
+// tet_face_radii and radii_of in the same order (IEEE add, mul, div and
+// sqrt round the same in a lane; no FMA), so the same bits, without the
+// scalar code's unpredictable branches (obtuse or not).
+__attribute__((target("avx"), always_inline)) inline void face_radii_avx(const double* points,
+                                                          const Index* const q[4],
+                                                          const Index* ids, int pos[4][4],
+                                                          __m256d rb[4], __m256d rc[4]) {
+  const __m256d half = _mm256_set1_pd(0.5), two = _mm256_set1_pd(2.0),
+                zero = _mm256_setzero_pd(),
+                inf = _mm256_set1_pd(std::numeric_limits<double>::infinity());
+  const __m256i xyz = _mm256_set_epi64x(0, -1, -1, -1);  // the first three of four doubles
+  positions_by_number_x4(q, ids, pos);
+  // P[j][m]: coordinate m of the j-th vertex by number, lane l for q[l]:
+  // each point's (x, y, z) in one masked load (nothing read past z), the
+  // four lanes' transposed in registers (a copy through an array, scalar
+  // stores read back as vectors, took 0.68 s against 0.58 s on one thread
+  // for heaviest_faces on the 1M sphere's 6.2M tetrahedra)
+  __m256d P[4][3];
+  for (int j = 0; j < 4; ++j) {
+    __m256d r[4];
+    for (int l = 0; l < 4; ++l)
+      r[l] = _mm256_maskload_pd(points + 3 * std::size_t(q[l][pos[l][j]]), xyz);
+    const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]);  // x0 x1 z0 z1
+    const __m256d t1 = _mm256_unpackhi_pd(r[0], r[1]);  // y0 y1 -  -
+    const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]);  // x2 x3 z2 z3
+    const __m256d t3 = _mm256_unpackhi_pd(r[2], r[3]);  // y2 y3 -  -
+    P[j][0] = _mm256_permute2f128_pd(t0, t2, 0x20);
+    P[j][1] = _mm256_permute2f128_pd(t1, t3, 0x20);
+    P[j][2] = _mm256_permute2f128_pd(t0, t2, 0x31);
+  }
+  __m256d E[4][4];
+  for (int x = 0; x < 4; ++x)
+    for (int y = x + 1; y < 4; ++y) E[x][y] = sqdist_avx(P[x], P[y]);
+  // face j: without the j-th vertex, the others (a, b, c) in their order
+  static constexpr int kFace[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
+  for (int j = 0; j < 4; ++j) {
+    const int a = kFace[j][0], b = kFace[j][1], c = kFace[j][2];
+    const __m256d eab = E[a][b], eac = E[a][c], ebc = E[b][c];
+    const __m256d uv = dot_from_avx(P[a], P[b], P[c]);
+    const __m256d m = _mm256_mul_pd(eab, eac);
+    const __m256d cross2 = _mm256_sub_pd(m, _mm256_mul_pd(uv, uv));
+    const __m256d longest = _mm256_max_pd(_mm256_max_pd(eab, eac), ebc);
+    const __m256d circum =
+        _mm256_mul_pd(_mm256_sqrt_pd(_mm256_div_pd(_mm256_mul_pd(m, ebc), cross2)), half);
+    rc[j] = select_avx(_mm256_cmp_pd(cross2, zero, _CMP_GT_OQ), circum, inf);
+    const __m256d on_edge = _mm256_or_pd(
+        _mm256_cmp_pd(_mm256_mul_pd(two, longest), _mm256_add_pd(_mm256_add_pd(eab, eac), ebc),
+                      _CMP_GE_OQ),
+        _mm256_cmp_pd(rc[j], inf, _CMP_NLT_UQ));  // !isfinite(rc), rc >= 0
+    rb[j] = select_avx(on_edge, _mm256_mul_pd(_mm256_sqrt_pd(longest), half), rc[j]);
+  }
+}
+
+// tet_entries of the tetrahedra listed in kept[first, last) ((i << 4) |
+// mask, as order_faces' count keeps them), four at a time by face_radii_avx,
+// into out (each tetrahedron's faces in increasing k, as tet_entries);
+// returns how many. The points of kept[j + kAheadTets] are asked for ahead
+// while j < size.
+__attribute__((target("avx"))) std::size_t listed_entries_avx(
+    const double* points, const Index* tets, const Index* ids, const std::uint64_t* kept,
+    std::size_t first, std::size_t last, std::size_t size, OrderEntry* out) {
+  std::size_t n = 0, j = first;
+  for (; j + 4 <= last; j += 4) {
+    for (std::size_t l = 0; l < 4; ++l)
+      if (j + l + kAheadTets < size)
+        prefetch_tet(points, tets, ids, std::size_t(kept[j + l + kAheadTets] >> 4));
+    const Index* q[4];
+    for (std::size_t l = 0; l < 4; ++l) q[l] = tets + 4 * (kept[j + l] >> 4);
+    int pos[4][4];
+    __m256d rb[4], rc[4];
+    face_radii_avx(points, q, ids, pos, rb, rc);
+    alignas(32) double RB[4][4], RC[4][4];
+    for (int f = 0; f < 4; ++f) {
+      _mm256_store_pd(RB[f], rb[f]);
+      _mm256_store_pd(RC[f], rc[f]);
+    }
+    for (std::size_t l = 0; l < 4; ++l) {
+      const std::uint64_t x = kept[j + l];
+      int face_at[4];  // the face opposite place k: the one without vertex pos^-1[k]
+      for (int f = 0; f < 4; ++f) face_at[pos[l][f]] = f;
+      const FaceCode code0 = FaceCode(4 * (x >> 4));
+      for (int k = 0; k < 4; ++k)
+        if (x >> k & 1)
+          out[n++] = make_entry(RB[face_at[k]][l], RC[face_at[k]][l], code0 + FaceCode(k));
+    }
+  }
+  for (; j < last; ++j) {
+    const std::size_t i = std::size_t(kept[j] >> 4);
+    n += tet_entries(points, tets + 4 * i, ids, unsigned(kept[j] & 15), FaceCode(4 * i), out + n);
+  }
+  return n;
+}
+#endif
+
+inline bool has_avx() {
+#ifdef LEXFILTER_AVX_KERNEL
+  static const bool avx = __builtin_cpu_supports("avx");
+  return avx;
+#else
+  return false;
+#endif
+}
+
+// listed_entries_avx where the processor has AVX, else tet_entries one by one
+std::size_t listed_entries(const double* points, const Index* tets, const Index* ids,
+                           const std::uint64_t* kept, std::size_t first, std::size_t last,
+                           std::size_t size, OrderEntry* out) {
+#ifdef LEXFILTER_AVX_KERNEL
+  if (has_avx()) return listed_entries_avx(points, tets, ids, kept, first, last, size, out);
+#endif
+  std::size_t n = 0;
+  for (std::size_t j = first; j < last; ++j) {
+    if (j + kAheadTets < size)
+      prefetch_tet(points, tets, ids, std::size_t(kept[j + kAheadTets] >> 4));
+    const std::size_t i = std::size_t(kept[j] >> 4);
+    n += tet_entries(points, tets + 4 * i, ids, unsigned(kept[j] & 15), FaceCode(4 * i), out + n);
+  }
   return n;
 }
 
@@ -636,7 +820,6 @@ std::vector<FaceCode> order_faces(const double* points, const Index* tets, const
   std::vector<ChunkLists> lists(chunks, ChunkLists(nb));
   // (computed a batch of tetrahedra at a time, then pushed: the arithmetic
   // and the pushes' memory accesses overlap better apart)
-  constexpr std::size_t kAheadTets = 16;  // prefetch the points of tetrahedra ahead
   constexpr std::size_t kBatch = 32;      // tetrahedra
   detail::for_each_index(threads, chunks, [&](std::size_t c) {
     ChunkLists& mine = lists[c];
@@ -649,24 +832,22 @@ std::vector<FaceCode> order_faces(const double* points, const Index* tets, const
     if (listing) {  // the tetrahedra kept by the count (or given)
       const std::vector<std::uint64_t>& kept = with_faces[c];
       for (std::size_t j0 = 0; j0 < kept.size(); j0 += kBatch) {
-        for (std::size_t j = j0; j < std::min(kept.size(), j0 + kBatch); ++j) {
-          if (j + kAheadTets < kept.size())
-            prefetch_tet(points, tets, ids, std::size_t(kept[j + kAheadTets] >> 4));
-          const std::size_t i = std::size_t(kept[j] >> 4);
-          n += tet_entries(points, tets + 4 * i, ids, unsigned(kept[j] & 15), FaceCode(4 * i),
-                           batch + n);
-        }
+        n = listed_entries(points, tets, ids, kept.data(), j0, std::min(kept.size(), j0 + kBatch),
+                           kept.size(), batch);
         flush();
       }
     } else {
       const std::size_t end = chunk_begin(c + 1);
+      std::uint64_t kept[kBatch];
       for (std::size_t i0 = chunk_begin(c); i0 < end; i0 += kBatch) {
+        std::size_t with = 0;
         for (std::size_t i = i0; i < std::min(end, i0 + kBatch); ++i) {
           if (i + kAheadTets < t) prefetch_tet(points, tets, ids, i + kAheadTets);
           unsigned mask = 0;
           for (int k = 0; k < 4; ++k) mask |= unsigned(listed(i, k)) << k;
-          n += tet_entries(points, tets + 4 * i, ids, mask, FaceCode(4 * i), batch + n);
+          if (mask) kept[with++] = std::uint64_t(i) << 4 | mask;
         }
+        n = listed_entries(points, tets, ids, kept, 0, with, 0, batch);
         flush();
       }
     }
@@ -742,8 +923,6 @@ inline std::int8_t largest_of(const double* rb, const double* rc) {
   return tied ? std::int8_t(-1) : std::int8_t(best);
 }
 
-constexpr std::size_t kAheadTets = 16;  // prefetch the points of tetrahedra ahead
-
 void heaviest_faces_scalar(const double* points, const Index* tets, const Index* ids,
                            std::size_t first, std::size_t last, std::size_t t,
                            std::int8_t* up) {
@@ -756,36 +935,10 @@ void heaviest_faces_scalar(const double* points, const Index* tets, const Index*
 }
 
 #ifdef LEXFILTER_AVX_KERNEL
-// sqdist and dot_from (above) in the four lanes, operation for operation
-// (lambdas would not take the function's target: helpers of their own)
-__attribute__((target("avx"))) inline __m256d sqdist_avx(const __m256d* x, const __m256d* y) {
-  const __m256d d0 = _mm256_sub_pd(x[0], y[0]), d1 = _mm256_sub_pd(x[1], y[1]),
-                d2 = _mm256_sub_pd(x[2], y[2]);
-  __m256d s = _mm256_mul_pd(d0, d0);
-  s = _mm256_add_pd(s, _mm256_mul_pd(d1, d1));
-  return _mm256_add_pd(s, _mm256_mul_pd(d2, d2));
-}
-
-__attribute__((target("avx"))) inline __m256d dot_from_avx(const __m256d* a, const __m256d* b,
-                                                           const __m256d* c) {
-  __m256d uv = _mm256_mul_pd(_mm256_sub_pd(b[0], a[0]), _mm256_sub_pd(c[0], a[0]));
-  uv = _mm256_add_pd(uv, _mm256_mul_pd(_mm256_sub_pd(b[1], a[1]), _mm256_sub_pd(c[1], a[1])));
-  return _mm256_add_pd(uv, _mm256_mul_pd(_mm256_sub_pd(b[2], a[2]), _mm256_sub_pd(c[2], a[2])));
-}
-
-// mask ? b : a in each lane, by bits. GCC 12 folds _mm256_blendv_pd into a
-// generic vector select, which in a function that only its target attribute
-// makes AVX it expands lane by lane, with a branch on each lane's sign (46
-// of them in this kernel, unpredictable). Bitwise, the same bits.
-__attribute__((target("avx"))) inline __m256d select_avx(__m256d mask, __m256d b, __m256d a) {
-  return _mm256_or_pd(_mm256_and_pd(mask, b), _mm256_andnot_pd(mask, a));
-}
-
-// heaviest_faces_scalar on four tetrahedra at a time, one in each lane: the
-// operations of tet_face_radii and radii_of in the same order (IEEE
-// add, mul, div and sqrt round the same in a lane; no FMA), so the same bits.
-// Without the scalar code's unpredictable branches (obtuse or not, which
-// face is largest; select_avx keeps the compiler from adding its own): on
+// heaviest_faces_scalar on four tetrahedra at a time, one in each lane
+// (face_radii_avx, the same bits), and the largest face also without the
+// scalar code's unpredictable branches (select_avx keeps the compiler from
+// adding its own): on
 // the 6.2M tetrahedra of the 1M sphere of bench_closed.py 0.23 s on one
 // thread, 0.15 s on two (the scalar code: 0.50 s on two). The scalar code
 // does the tail of each block, and everything where AVX is missing.
@@ -793,58 +946,16 @@ __attribute__((target("avx"))) void heaviest_faces_avx(const double* points, con
                                                        const Index* ids, std::size_t first,
                                                        std::size_t last, std::size_t t,
                                                        std::int8_t* up) {
-  const __m256d half = _mm256_set1_pd(0.5), two = _mm256_set1_pd(2.0),
-                zero = _mm256_setzero_pd(),
-                inf = _mm256_set1_pd(std::numeric_limits<double>::infinity());
-  const __m256i xyz = _mm256_set_epi64x(0, -1, -1, -1);  // the first three of four doubles
+  const __m256d inf = _mm256_set1_pd(std::numeric_limits<double>::infinity());
   std::size_t i = first;
   for (; i + 4 <= last; i += 4) {
     if (i + 4 + kAheadTets < t)
       for (int l = 0; l < 4; ++l) prefetch_tet(points, tets, ids, i + l + kAheadTets);
-    // pos[l][j]: the place in lane l's tetrahedron of its j-th vertex by number
+    const Index* q[4];
+    for (int l = 0; l < 4; ++l) q[l] = tets + 4 * (i + std::size_t(l));
     int pos[4][4];
-    for (int l = 0; l < 4; ++l) positions_by_number(tets + 4 * (i + std::size_t(l)), ids, pos[l]);
-    // P[j][m]: coordinate m of the j-th vertex by number, lane l for
-    // tetrahedron i + l: each point's (x, y, z) in one masked load (nothing
-    // read past z), the four lanes' transposed in registers (a copy through
-    // an array, scalar stores read back as vectors, took 0.68 s against
-    // 0.58 s on one thread for the 1M sphere's 6.2M tetrahedra)
-    __m256d P[4][3];
-    for (int j = 0; j < 4; ++j) {
-      __m256d r[4];
-      for (int l = 0; l < 4; ++l)
-        r[l] = _mm256_maskload_pd(
-            points + 3 * std::size_t(tets[4 * (i + std::size_t(l)) + std::size_t(pos[l][j])]), xyz);
-      const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]);  // x0 x1 z0 z1
-      const __m256d t1 = _mm256_unpackhi_pd(r[0], r[1]);  // y0 y1 -  -
-      const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]);  // x2 x3 z2 z3
-      const __m256d t3 = _mm256_unpackhi_pd(r[2], r[3]);  // y2 y3 -  -
-      P[j][0] = _mm256_permute2f128_pd(t0, t2, 0x20);
-      P[j][1] = _mm256_permute2f128_pd(t1, t3, 0x20);
-      P[j][2] = _mm256_permute2f128_pd(t0, t2, 0x31);
-    }
-    __m256d E[4][4];
-    for (int x = 0; x < 4; ++x)
-      for (int y = x + 1; y < 4; ++y) E[x][y] = sqdist_avx(P[x], P[y]);
-    // face j: without the j-th vertex, the others (a, b, c) in their order
-    static constexpr int kFace[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
     __m256d rb[4], rc[4];
-    for (int j = 0; j < 4; ++j) {
-      const int a = kFace[j][0], b = kFace[j][1], c = kFace[j][2];
-      const __m256d eab = E[a][b], eac = E[a][c], ebc = E[b][c];
-      const __m256d uv = dot_from_avx(P[a], P[b], P[c]);
-      const __m256d m = _mm256_mul_pd(eab, eac);
-      const __m256d cross2 = _mm256_sub_pd(m, _mm256_mul_pd(uv, uv));
-      const __m256d longest = _mm256_max_pd(_mm256_max_pd(eab, eac), ebc);
-      const __m256d circum =
-          _mm256_mul_pd(_mm256_sqrt_pd(_mm256_div_pd(_mm256_mul_pd(m, ebc), cross2)), half);
-      rc[j] = select_avx(_mm256_cmp_pd(cross2, zero, _CMP_GT_OQ), circum, inf);
-      const __m256d on_edge = _mm256_or_pd(
-          _mm256_cmp_pd(_mm256_mul_pd(two, longest), _mm256_add_pd(_mm256_add_pd(eab, eac), ebc),
-                        _CMP_GE_OQ),
-          _mm256_cmp_pd(rc[j], inf, _CMP_NLT_UQ));  // !isfinite(rc), rc >= 0
-      rb[j] = select_avx(on_edge, _mm256_mul_pd(_mm256_sqrt_pd(longest), half), rc[j]);
-    }
+    face_radii_avx(points, q, ids, pos, rb, rc);
     // the largest: R_B largest, then R_C smallest among those; bit j of
     // lane l in hits[l] when face j is it
     const __m256d top = _mm256_max_pd(_mm256_max_pd(rb[0], rb[1]), _mm256_max_pd(rb[2], rb[3]));
@@ -876,9 +987,7 @@ std::vector<std::int8_t> heaviest_faces(const double* points, const Index* tets,
                                         std::size_t t, int threads, const Index* ids) {
   std::vector<std::int8_t> up(t);
   constexpr std::size_t kBlock = 1 << 12;  // tetrahedra a task
-#ifdef LEXFILTER_AVX_KERNEL
-  static const bool avx = __builtin_cpu_supports("avx");
-#endif
+  [[maybe_unused]] const bool avx = has_avx();
   detail::for_each_index(threads, (t + kBlock - 1) / kBlock, [&](std::size_t b) {
     const std::size_t first = b * kBlock, last = std::min(t, first + kBlock);
 #ifdef LEXFILTER_AVX_KERNEL
