@@ -7,7 +7,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <exception>
 #include <string>
 #include <thread>
 #include <unordered_map>
@@ -19,7 +18,6 @@
 #include "lexfilter/dual.hpp"
 #include "lexfilter/errors.hpp"
 #include "lexfilter/order.hpp"
-#include "lexfilter/spatial.hpp"
 #include "lexfilter/threads.hpp"
 #include "lexfilter/topology.hpp"
 #include "bits.hpp"
@@ -411,6 +409,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
   std::vector<FaceCode> chosen_codes;  // Delaunay: the same as face codes
   FaceFilling filling;                 // Delaunay: the co-tree filling
   std::vector<std::uint32_t> spatial;  // Delaunay: the patch's faces in a spatial order
+  std::vector<std::int32_t> by_rank;   // and their rows in that order
   std::vector<std::int32_t> tri_storage;
   const std::int32_t* tri = nullptr;
   std::vector<std::int64_t> directed;
@@ -592,85 +591,49 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
     for (std::size_t i = 0; i < chosen.size(); ++i)
       for (int k = 0; k < 3; ++k) result.faces[3 * i + k] = tri[3 * std::size_t(chosen[i]) + k];
   } else {
-    // the patch's faces listed along the Morton curve of a vertex of each
-    // (for the orientation's locality; 10 bits per axis suffice), and where
+    // the patch's faces in the order of the chain bitmap (the tetrahedra in
+    // order: for the engine's own triangulation, canonical rows of Morton
+    // numbered points, which keeps the orientation's passes local), and where
     // each goes in the output (the triangle order): through each code's rank
-    // among the patch's codes (popcounts of the chain bitmap)
+    // among the patch's codes (popcounts of the bitmap). The orientation takes
+    // the rows in that order and writes them to their output rows.
     const std::vector<std::uint64_t>& bits = filling.chain;
     std::vector<std::uint32_t> before(bits.size() + 1, 0);
     for (std::size_t w = 0; w < bits.size(); ++w)
       before[w + 1] = before[w] + detail::popcount64(bits[w]);
     const std::size_t m = chosen_codes.size();
     const Index* tets = tets_in;
-    // the curve, on another thread when threads allow, while the rows and
-    // ranks are written: a vertex of each face by rank (the codes ascending,
-    // read off the bitmap: the tetrahedra in order) and their Morton order
-    std::vector<Index> along;
-    const auto curve = [&] {
-      std::vector<double> first(3 * m);
-      std::size_t p = 0;
-      for (std::size_t w = 0; w < bits.size(); ++w)
+    spatial.resize(m);  // rank -> output row
+    const int workers = std::max(threads, 1);
+    detail::for_each_index(workers, m, [&](std::size_t i) {
+      const FaceCode c = chosen_codes[i];
+      const std::uint64_t below = bits[c >> 6] & ((std::uint64_t{1} << (c & 63)) - 1);
+      spatial[before[c >> 6] + detail::popcount64(below)] = std::uint32_t(i);
+    });
+    by_rank.resize(3 * m);
+    constexpr std::size_t kWords = 1 << 10;  // words of the bitmap a task
+    detail::for_each_index(workers, (bits.size() + kWords - 1) / kWords, [&](std::size_t b) {
+      std::size_t p = before[b * kWords];
+      for (std::size_t w = b * kWords; w < std::min(bits.size(), (b + 1) * kWords); ++w)
         for (std::uint64_t x = bits[w]; x; x &= x - 1, ++p) {
           const FaceCode c = FaceCode(64 * w + std::size_t(__builtin_ctzll(x)));
-          const Index v0 = tets[4 * std::size_t(c >> 2) + ((c + 1) & 3)];
-          std::copy_n(local.data() + 3 * std::size_t(v0), 3, first.data() + 3 * p);
+          Index v[3];
+          face_vertices(tets, c, v);
+          for (int k = 0; k < 3; ++k) v[k] = row_of(v[k]);
+          if (v[0] > v[1]) std::swap(v[0], v[1]);
+          if (v[1] > v[2]) std::swap(v[1], v[2]);
+          if (v[0] > v[1]) std::swap(v[0], v[1]);
+          std::copy_n(v, 3, by_rank.data() + 3 * p);
         }
-      along = spatial_order(first.data(), m, 10);
-    };
-    std::exception_ptr curve_error;
-    std::thread curve_thread;
-    if (threads >= 2)
-      curve_thread = std::thread([&] {
-        try {
-          curve();
-        } catch (...) {
-          curve_error = std::current_exception();
-        }
-      });
-    // the output row of each rank, then the rows read off the bitmap (the
-    // tetrahedra in order, not at random as in the triangle order) and
-    // written at their output rows, ascending as dual_graph lists them
-    std::vector<std::uint32_t> at_rank(m);
-    try {
-      result.faces.resize(3 * m);
-      const int workers = std::max(threads - 1, 1);
-      detail::for_each_index(workers, m, [&](std::size_t i) {
-        const FaceCode c = chosen_codes[i];
-        const std::uint64_t below = bits[c >> 6] & ((std::uint64_t{1} << (c & 63)) - 1);
-        at_rank[before[c >> 6] + detail::popcount64(below)] = std::uint32_t(i);
-      });
-      constexpr std::size_t kWords = 1 << 10;  // words of the bitmap a task
-      detail::for_each_index(workers, (bits.size() + kWords - 1) / kWords, [&](std::size_t b) {
-        std::size_t p = before[b * kWords];
-        for (std::size_t w = b * kWords; w < std::min(bits.size(), (b + 1) * kWords); ++w)
-          for (std::uint64_t x = bits[w]; x; x &= x - 1, ++p) {
-            const FaceCode c = FaceCode(64 * w + std::size_t(__builtin_ctzll(x)));
-            Index v[3];
-            face_vertices(tets, c, v);
-            for (int k = 0; k < 3; ++k) v[k] = row_of(v[k]);
-            if (v[0] > v[1]) std::swap(v[0], v[1]);
-            if (v[1] > v[2]) std::swap(v[1], v[2]);
-            if (v[0] > v[1]) std::swap(v[0], v[1]);
-            std::copy_n(v, 3, result.faces.data() + 3 * std::size_t(at_rank[p]));
-          }
-      }, 1);
-    } catch (...) {
-      if (curve_thread.joinable()) curve_thread.join();
-      throw;
-    }
-    if (curve_thread.joinable()) {
-      curve_thread.join();
-      if (curve_error) std::rethrow_exception(curve_error);
-    } else {
-      curve();
-    }
-    spatial.resize(m);
-    for (std::size_t q = 0; q < m; ++q) spatial[q] = at_rank[std::size_t(along[q])];
+    }, 1);
+    result.faces.resize(3 * m);  // (written by the orientation)
   }
   const std::size_t n_faces = result.faces.size() / 3;
   orient_open_patch(result.faces.data(), n_faces, directed.data(), directed.size() / 2, n,
                     spatial.empty() ? nullptr : spatial.data(), threads,
-                    renumber ? prep.internal_ids.data() : nullptr);
+                    renumber ? prep.internal_ids.data() : nullptr,
+                    by_rank.empty() ? nullptr : by_rank.data());
+  std::vector<std::int32_t>().swap(by_rank);
   result.boundary_edges = std::move(directed);
 
   stages.start("topology");

@@ -428,8 +428,9 @@ std::vector<std::vector<std::int64_t>> order_boundary_vertices(const double* poi
 
 void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_t* directed,
                        std::size_t r, std::size_t n, const std::uint32_t* spatial, int threads,
-                       const std::int32_t* vertex_rank) {
+                       const std::int32_t* vertex_rank, const std::int32_t* spatial_rows) {
   if (f == 0) return;
+  if (spatial_rows && !spatial) throw InvalidInputError("`spatial_rows` needs `spatial`");
   // The work arrays list the faces at positions p in `spatial`'s order (the
   // faces' own without it): face perm[p] at position p. The result does not
   // depend on it: the traversal below visits the faces in their own order.
@@ -438,7 +439,9 @@ void orient_open_patch(std::int32_t* face_data, std::size_t f, const std::int64_
   detail::for_each_index(threads, f, [&](std::size_t p) {  // (perm is one to one)
     perm[p] = spatial ? spatial[p] : std::uint32_t(p);
     pos[perm[p]] = std::uint32_t(p);
-    std::copy_n(face_data + 3 * std::size_t(perm[p]), 3, faces.data() + 3 * p);
+    const std::int32_t* row =
+        spatial_rows ? spatial_rows + 3 * p : face_data + 3 * std::size_t(perm[p]);
+    std::copy_n(row, 3, faces.data() + 3 * p);
   });
   const std::size_t m = 3 * f;  // directed edges d = 3 p + k: faces[d] -> faces[3 p + (k + 1) % 3]
   auto head = [](std::size_t d) { return d % 3 == 2 ? d - 2 : d + 1; };

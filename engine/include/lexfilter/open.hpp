@@ -134,9 +134,14 @@ std::vector<std::vector<std::int64_t>> order_boundary_vertices(const double* poi
 // vertices numbered one to one so that nearby ones are near (the engine's
 // Morton numbering); the result is the same, without it the vertices are
 // numbered by first appearance along the faces, one pass that no thread shares.
+// `spatial_rows` (optional, with `spatial`; 3 f entries): the faces' rows
+// already in spatial's order (row p: face spatial[p]); `faces` is then only
+// written, not read (what the caller would scatter, and the orientation
+// gather back, is not moved twice).
 void orient_open_patch(std::int32_t* faces, std::size_t f, const std::int64_t* directed,
                        std::size_t r, std::size_t n, const std::uint32_t* spatial = nullptr,
-                       int threads = 1, const std::int32_t* vertex_rank = nullptr);
+                       int threads = 1, const std::int32_t* vertex_rank = nullptr,
+                       const std::int32_t* spatial_rows = nullptr);
 
 // The open patch. Stages (progress and timings): delaunay (or tetrahedra
 // when given: copied and checked), boundary (routing; with the order, as
