@@ -503,6 +503,57 @@ class ParitySets {
     if (cells_[x] >= 0) cells_[x] = (r << 1) | std::int32_t(par);
   }
 
+  // Makes p the parent of the root x, x's parity relative to it par, as a
+  // link would but without ranks: for a forest built edge by edge (each
+  // element given at most one parent, no cycle), on any number of threads
+  // (each call writes x's own cell). point_all_at_roots() then flattens it.
+  void set_parent(std::int32_t x, std::int32_t p, std::uint32_t par) {
+    cells_[x] = (p << 1) | std::int32_t(par);
+  }
+
+  // Points every element straight at its root with its parity relative to
+  // it: for each element, a walk up to the root, then a second walk that
+  // points every element on the way at it. Ranges of elements on the
+  // threads, in place: a walk soon meets an element already pointed at its
+  // root, so each element is walked past about once. A cell read while
+  // another thread writes it is its old or its new word, both an ancestor
+  // at its parity (atomic loads and stores, relaxed), and every element
+  // ends at its one root and parity: the same result on any number of
+  // threads. O(n) on a forest whose paths are walked once.
+  void point_all_at_roots(int threads) {
+    std::int32_t* c = cells_.data();
+    const auto load = [c](std::int32_t x) { return __atomic_load_n(c + x, __ATOMIC_RELAXED); };
+    detail::for_each_range(threads, std::size_t(std::max(1, threads)) * 4, cells_.size(),
+                           [&](std::size_t, std::size_t first, std::size_t last) {
+      for (std::size_t x = first; x < last; ++x) {
+        const std::int32_t cx = load(std::int32_t(x));
+        if (cx < 0) continue;
+        std::int32_t root = cx >> 1;
+        std::int32_t par = cx & 1;
+        for (std::int32_t cr = load(root); cr >= 0; cr = load(root)) {
+          par ^= cr & 1;
+          root = cr >> 1;
+        }
+        // x and its ancestors below root's children, at their parities
+        std::int32_t y = std::int32_t(x), cy = cx;
+        while ((cy >> 1) != root) {
+          __atomic_store_n(c + y, (root << 1) | par, __ATOMIC_RELAXED);
+          par ^= cy & 1;
+          y = cy >> 1;
+          cy = load(y);
+        }
+      }
+    });
+  }
+
+  // The root of x and x's parity relative to it when every element points
+  // at its root (after point_all_at_roots, before any link).
+  std::int32_t flat_root(std::int32_t x, std::uint32_t& par) const {
+    const std::int32_t c = cells_[x];
+    par = c < 0 ? 0u : std::uint32_t(c) & 1u;
+    return c < 0 ? x : c >> 1;
+  }
+
   // Unite two distinct roots whose labels differ by d (x_ra ⊕ x_rb = d), by rank.
   void link(std::int32_t ra, std::int32_t rb, std::uint32_t d) {
     std::int32_t* c = cells_.data();
@@ -916,56 +967,35 @@ FaceFilling cotree_filling_of_faces_contracted(
         cycle_edges, g0.data(), threads);
   std::vector<FaceCode>().swap(whole);
   const std::uint64_t* g0w = g0.data();
-  // the largest face of each tetrahedron is in T* (the cut property): united
-  // first, with the parity its Γ0 bit asks, as the pass would
-  // (on ranges of tetrahedra at once: these edges form a forest, so the
-  // parities between elements do not depend on the order of the unions)
+  // the largest face of each tetrahedron is in T* (the cut property), with
+  // the parity its Γ0 bit asks, as the pass would. These edges form a forest
+  // (along a path of them the faces grow: the only cycles are two
+  // tetrahedra whose largest face is the one they share, where the larger
+  // becomes the root), so each tetrahedron is simply given its parent, on
+  // the threads, and every element then pointed at its root: the parts and
+  // the parities between their elements are those of any order of unions.
   ParitySets sets(n_tets + 1);
-  struct Edge {
-    std::int32_t u, v;
-    std::uint32_t want;
-  };
-  const auto unite = [&sets](const Edge& e) -> std::int64_t {
-    std::uint32_t pu, pv;
-    const std::int32_t ru = sets.find(e.u, pu), rv = sets.find(e.v, pv);
-    if (ru == rv) return 0;  // the same face, the largest of its other tetrahedron too
-    sets.link(ru, rv, pu ^ pv ^ e.want);
-    return 1;
-  };
   const int ranges = std::max(1, threads);
-  std::vector<std::int64_t> united(std::size_t(ranges) + 1, 0);  // the last: across ranges
-  const auto contract = [&](std::size_t r, std::size_t first, std::size_t last,
-                            std::vector<Edge>& across) {
-    std::int64_t k_united = 0;  // (a counter of its own: no false sharing)
-    for (std::size_t i = first; i < std::min(last, n_tets); ++i) {
+  std::vector<std::int64_t> parents(std::size_t(ranges) * 4, 0);
+  detail::for_each_range(threads, parents.size(), n_tets,
+                         [&](std::size_t r, std::size_t first, std::size_t last) {
+    std::int64_t k = 0;  // (a counter of its own: no false sharing)
+    for (std::size_t i = first; i < last; ++i) {
       if (largest[i] < 0) continue;
-      const unsigned k = unsigned(largest[i]);
-      const Index nb = neighbors[4 * i + k];
+      const unsigned f = unsigned(largest[i]);
+      const Index nb = neighbors[4 * i + f];
       const std::size_t j = nb < 0 ? n_tets : std::size_t(nb);
-      const Edge e{std::int32_t(i), std::int32_t(j), code_bit(g0w, listed_code(neighbors, i, k))};
-      if (j >= first && j < last) k_united += unite(e);
-      else across.push_back(e);
+      if (j < i && largest[j] >= 0 && neighbors[4 * j + std::size_t(largest[j])] == Index(i))
+        continue;  // the pair's larger tetrahedron is its root
+      sets.set_parent(std::int32_t(i), std::int32_t(j),
+                      code_bit(g0w, listed_code(neighbors, i, f)));
+      ++k;
     }
-    united[r] = k_united;
-  };
-  detail::unite_in_ranges<Edge>(ranges, n_tets + 1, contract,
-                                [&](const Edge& e) { united[std::size_t(ranges)] += unite(e); });
-  std::int64_t n_tree = 0;
-  for (std::int64_t u : united) n_tree += u;
-  // each element's root and parity, then every element pointed at them
-  std::vector<std::int32_t> part(n_tets + 1);
-  std::vector<std::uint8_t> parity(n_tets + 1);
-  constexpr std::size_t kGrain = 1 << 14;  // tetrahedra; a multiple of 16: whole words of codes
-  detail::for_each_index(threads, n_tets + 1, [&](std::size_t x) {
-    std::uint32_t par;
-    part[x] = sets.root(std::int32_t(x), par);
-    parity[x] = std::uint8_t(par);
-  }, kGrain);
-  const std::size_t blocks = (n_tets + 1 + kGrain - 1) / kGrain;
-  detail::for_each_index(threads, blocks, [&](std::size_t b) {
-    for (std::size_t x = b * kGrain; x < std::min(n_tets + 1, (b + 1) * kGrain); ++x)
-      sets.point_at(std::int32_t(x), part[x], parity[x]);
-  }, 1);
+    parents[r] = k;
+  });
+  std::int64_t n_tree = 0;  // the tree edges so far: one per parent
+  for (std::int64_t k : parents) n_tree += k;
+  sets.point_all_at_roots(threads);
   // A face inside a part closes a cycle of T* edges (the part's): it is in
   // Γ iff its ends' parities differ from its Γ0 bit, whatever the order (a
   // tree edge never is). Those faces, and the faces between parts, are the
@@ -976,20 +1006,21 @@ FaceFilling cotree_filling_of_faces_contracted(
   detail::for_each_range(threads, chunks, n_tets,
                          [&](std::size_t b, std::size_t first, std::size_t last) {
     for (std::size_t i = first; i < last; ++i) {
+      std::uint32_t par_i;
+      const std::int32_t part_i = sets.flat_root(std::int32_t(i), par_i);
       unsigned mask = 0;
       for (unsigned k = 0; k < 4; ++k) {
         const Index j = neighbors[4 * i + k];
         if (j >= 0 && std::size_t(j) < i) continue;
         const std::size_t v = j < 0 ? n_tets : std::size_t(j);
-        const bool visited = part[i] != part[v] ||
-                             (parity[i] ^ parity[v]) != code_bit(g0w, FaceCode(4 * i + k));
+        std::uint32_t pv;
+        const bool visited = sets.flat_root(std::int32_t(v), pv) != part_i ||
+                             (par_i ^ pv) != code_bit(g0w, FaceCode(4 * i + k));
         mask |= unsigned(visited) << k;
       }
       if (mask) listed[b].push_back(std::uint64_t(i) << 4 | mask);
     }
   });
-  std::vector<std::uint8_t>().swap(parity);
-  std::vector<std::int32_t>().swap(part);
   const std::vector<FaceCode> order = order_of(&listed);
   ListedFaces().swap(listed);
   n_tree += parity_pass(sets, neighbors, n_tets, {order.data(), order.size()}, g0w, out.codes);
