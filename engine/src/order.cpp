@@ -455,12 +455,13 @@ __attribute__((target("avx"), always_inline)) inline void face_radii_avx(const d
 
 // tet_entries of the tetrahedra listed in kept[first, last) ((i << 4) |
 // mask, as order_faces' count keeps them), four at a time by face_radii_avx,
-// into out (each tetrahedron's faces in increasing k, as tet_entries);
-// returns how many. The points of kept[j + kAheadTets] are asked for ahead
+// into out (each tetrahedron's faces in increasing k, as tet_entries), as
+// far as whole groups of four go; returns how many entries, and in *done
+// where it stopped. The points of kept[j + kAheadTets] are asked for ahead
 // while j < size.
 __attribute__((target("avx"))) std::size_t listed_entries_avx(
     const double* points, const Index* tets, const Index* ids, const std::uint64_t* kept,
-    std::size_t first, std::size_t last, std::size_t size, OrderEntry* out) {
+    std::size_t first, std::size_t last, std::size_t size, OrderEntry* out, std::size_t* done) {
   std::size_t n = 0, j = first;
   for (; j + 4 <= last; j += 4) {
     for (std::size_t l = 0; l < 4; ++l)
@@ -486,10 +487,7 @@ __attribute__((target("avx"))) std::size_t listed_entries_avx(
           out[n++] = make_entry(RB[face_at[k]][l], RC[face_at[k]][l], code0 + FaceCode(k));
     }
   }
-  for (; j < last; ++j) {
-    const std::size_t i = std::size_t(kept[j] >> 4);
-    n += tet_entries(points, tets + 4 * i, ids, unsigned(kept[j] & 15), FaceCode(4 * i), out + n);
-  }
+  *done = j;
   return n;
 }
 #endif
@@ -503,14 +501,14 @@ inline bool has_avx() {
 #endif
 }
 
-// listed_entries_avx where the processor has AVX, else tet_entries one by one
+// listed_entries_avx where the processor has AVX, the rest tet_entries one by one
 std::size_t listed_entries(const double* points, const Index* tets, const Index* ids,
                            const std::uint64_t* kept, std::size_t first, std::size_t last,
                            std::size_t size, OrderEntry* out) {
-#ifdef LEXFILTER_AVX_KERNEL
-  if (has_avx()) return listed_entries_avx(points, tets, ids, kept, first, last, size, out);
-#endif
   std::size_t n = 0;
+#ifdef LEXFILTER_AVX_KERNEL
+  if (has_avx()) n = listed_entries_avx(points, tets, ids, kept, first, last, size, out, &first);
+#endif
   for (std::size_t j = first; j < last; ++j) {
     if (j + kAheadTets < size)
       prefetch_tet(points, tets, ids, std::size_t(kept[j + kAheadTets] >> 4));
