@@ -486,23 +486,6 @@ class ParitySets {
     return x;
   }
 
-  // The same without compressing the path: concurrent calls are safe.
-  std::int32_t root(std::int32_t x, std::uint32_t& par) const {
-    std::uint32_t q = 0;
-    while (cells_[x] >= 0) {
-      q ^= std::uint32_t(cells_[x]) & 1u;
-      x = cells_[x] >> 1;
-    }
-    par = q;
-    return x;
-  }
-
-  // Points x (not a root) straight at its root r, at parity par (root's
-  // answers, computed before): writes x's own cell only.
-  void point_at(std::int32_t x, std::int32_t r, std::uint32_t par) {
-    if (cells_[x] >= 0) cells_[x] = (r << 1) | std::int32_t(par);
-  }
-
   // Makes p the parent of the root x, x's parity relative to it par, as a
   // link would but without ranks: for a forest built edge by edge (each
   // element given at most one parent, no cycle), on any number of threads

@@ -936,10 +936,10 @@ void heaviest_faces_scalar(const double* points, const Index* tets, const Index*
 // heaviest_faces_scalar on four tetrahedra at a time, one in each lane
 // (face_radii_avx, the same bits), and the largest face also without the
 // scalar code's unpredictable branches (select_avx keeps the compiler from
-// adding its own): on
-// the 6.2M tetrahedra of the 1M sphere of bench_closed.py 0.23 s on one
-// thread, 0.15 s on two (the scalar code: 0.50 s on two). The scalar code
-// does the tail of each block, and everything where AVX is missing.
+// adding its own): on the 6.2M tetrahedra of the 1M sphere of
+// bench_closed.py 0.23 s on one thread, 0.15 s on two (the scalar code:
+// 0.50 s on two). The scalar code does the tail of each block, and
+// everything where AVX is missing.
 __attribute__((target("avx"))) void heaviest_faces_avx(const double* points, const Index* tets,
                                                        const Index* ids, std::size_t first,
                                                        std::size_t last, std::size_t t,
