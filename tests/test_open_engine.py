@@ -140,6 +140,20 @@ def test_engine_result_carries_the_log_line_and_timings():
                                   "topology"]
 
 
+@pytest.mark.parametrize("offset", [0.0, 1e6, -3.5e-7])
+@pytest.mark.parametrize("complex_", ["delaunay", "cech"])
+def test_open_result_centroid_is_numpys_mean(offset, complex_):
+    # info.translation is the engine's centroid, no longer pts.mean(axis=0): the same bits
+    p, rim_n, _ = hemisphere_with_clutter(900, rim_n=32, seed=2)
+    p = p * 1.7 + offset
+    loop = np.r_[np.arange(rim_n), 0].astype(np.int64)
+    radius = 0.4 if complex_ == "cech" else None
+    r = reconstruct_open(p, loop, complex=complex_, radius=radius)
+    t = r.info.translation
+    assert t.dtype == np.float64 and t.shape == (3,)
+    assert t.tobytes() == p.mean(axis=0).tobytes()
+
+
 def test_order_boundary_vertices_in_the_engine():
     t = np.linspace(0, 2 * np.pi, 12, endpoint=False)
     ring = np.c_[np.cos(t), np.sin(t), np.zeros(12)]

@@ -103,6 +103,7 @@ py::dict reconstruct_open(CArray<double> points, py::object boundary,
   d["points_dropped"] = r.points_dropped;
   const auto k = static_cast<py::ssize_t>(r.dropped_points.size());
   d["dropped_points"] = to_numpy(std::move(r.dropped_points), {k});
+  d["centroid"] = to_numpy(std::vector<double>(r.centroid, r.centroid + 3), {3});
   d["n_tetrahedra"] = r.n_tetrahedra;
   d["n_triangles"] = r.n_triangles;
   d["filling_fallback"] = r.filling_fallback;
@@ -188,7 +189,8 @@ void bind_open(py::module_& m) {
 `neighbors`: (t, 4) int32 in the input numbering, a triangulation computed
 elsewhere (else CGAL here). Returns a dict: faces (m, 3) int32 (oriented,
 in the triangle order), boundary_edges (r, 2) int64, routed_segments,
-points_used, points_dropped, dropped_points, n_tetrahedra, n_triangles,
+points_used, points_dropped, dropped_points, centroid (3,) float64 (the
+mean of the rows, subtracted before triangulating), n_tetrahedra, n_triangles,
 filling_fallback, topology (dict), message, chain (with keep_chain: (f,)
 uint8 over the dual graph's triangles), order (with keep_order: the triangle
 order as (f,) uint32 face codes, to give back as `order` with the same

@@ -355,6 +355,7 @@ OpenResult reconstruct_open(const OpenInput& input, const Progress& progress) {
       renumber ? prepare_points(input.points, n) : centred_points(input.points, n);
   const std::vector<double>& local = prep.local;
   const double scale = prep.scale;
+  std::copy_n(prep.centroid, 3, result.centroid);
   // input row <-> vertex of the triangulation
   const auto vertex_of = [&](std::int64_t row) {
     return renumber ? std::int64_t(prep.internal_ids[std::size_t(row)]) : row;

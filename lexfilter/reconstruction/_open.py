@@ -324,8 +324,9 @@ def reconstruct_open(points, boundary=None, *, boundary_vertices=None, boundary_
     check_memory(n, backend)
     r = _engine.reconstruct_open(pts, lines, vertices, edges, complex, radius, 0, None, None,
                                  False, progress)
+    # (the engine's centroid: that of pts.mean(axis=0), without another pass over the points)
     return _result(r, n, complex, "cgal", r["dropped_points"].astype(np.int64),
-                   pts.mean(axis=0), t_call)
+                   r["centroid"], t_call)
 
 
 def _open_on_region(points, region, **kwargs):

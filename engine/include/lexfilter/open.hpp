@@ -92,6 +92,9 @@ struct OpenResult {
   std::vector<std::int32_t> dropped_points;  // input rows that are not vertices, ascending
   std::int64_t n_tetrahedra = 0;     // finite Delaunay tetrahedra
   std::int64_t n_triangles = 0;      // triangles of the complex (Delaunay or Čech)
+  // the mean of the input rows (summed in row order, as NumPy's mean over
+  // axis 0), subtracted before triangulating
+  double centroid[3] = {0.0, 0.0, 0.0};
   Topology topology;
   bool filling_fallback = false;     // Delaunay: the co-tree peeling stalled (exact core)
   // with keep_chain: per triangle of the dual graph (dual.hpp's listing of
