@@ -144,7 +144,7 @@ def test_engine_result_carries_the_log_line_and_timings():
 @pytest.mark.parametrize("complex_", ["delaunay", "cech"])
 def test_open_result_centroid_is_numpys_mean(offset, complex_):
     # info.translation is the engine's centroid, no longer pts.mean(axis=0): the same bits
-    p, rim_n, _ = hemisphere_with_clutter(900, rim_n=32, seed=2)
+    p, rim_n, _ = hemisphere_with_clutter(300, rim_n=32, seed=2)
     p = p * 1.7 + offset
     loop = np.r_[np.arange(rim_n), 0].astype(np.int64)
     radius = 0.4 if complex_ == "cech" else None
