@@ -1,5 +1,6 @@
 """Open patch with an imposed boundary: disks, caps, real scan, Cech variant, bad input."""
 
+import functools
 import os
 
 import numpy as np
@@ -110,18 +111,28 @@ def test_delaunay_and_cech_agree_when_both_contain_the_answer(backend):
     assert {tuple(f) for f in np.sort(d.faces, axis=1)} == {tuple(f) for f in np.sort(c.faces, axis=1)}
 
 
-@pytest.mark.parametrize("seed", range(5))
-def test_cech_variant_equals_reference_alg43(seed, backend):
+def _cech_case(seed):
     p, rim_n, _ = hemisphere_with_clutter(300, rim_n=16, seed=seed, sigma=0.01)
-    loop = np.r_[np.arange(rim_n), 0]
-    radius = 0.35
-    c = reconstruct_open(p, loop, complex="cech", radius=radius, backend=backend)
+    return p, np.r_[np.arange(rim_n), 0], 0.35
+
+
+@functools.lru_cache(maxsize=None)
+def _cech_reference_faces(seed):
+    """Alg 4 + 3 (dense reduction, about 7 s a cloud): computed once for both backends."""
     from _open_reference import cech_complex
+    p, loop, radius = _cech_case(seed)
     tri, _ = cech_complex(p - p.mean(axis=0), radius)
     cycle = np.stack([loop[:-1], loop[1:]], axis=1)
     ref = lexicographic_minimal_filling(tri, triangle_order(p - p.mean(axis=0), tri), cycle,
                                         method="reference")
-    assert {tuple(f) for f in tri[ref]} == {tuple(f) for f in np.sort(c.faces, axis=1)}
+    return frozenset(tuple(f) for f in tri[ref])
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_cech_variant_equals_reference_alg43(seed, backend):
+    p, loop, radius = _cech_case(seed)
+    c = reconstruct_open(p, loop, complex="cech", radius=radius, backend=backend)
+    assert _cech_reference_faces(seed) == {tuple(f) for f in np.sort(c.faces, axis=1)}
 
 
 def test_unordered_vertex_set_is_ordered_into_the_rim(backend):
