@@ -52,7 +52,7 @@ def test_noisy_sphere_200k_is_watertight_genus0(fast_backend):
 
 
 def test_noise_free_sphere_normals_all_point_out(backend):
-    p = sphere(5000, sigma=0.0, seed=13)
+    p = sphere(2000, sigma=0.0, seed=13)  # qhull, cospherical: 0.9 s here, 6.8-13 s at 5000
     r = reconstruct_closed(p, inside=[0, 0, 0], backend=backend)
     assert r.topology.manifold and r.info.point_share == 1.0
     assert _outward_share(p, r.faces, 0) == 1.0
@@ -117,8 +117,9 @@ def test_two_spheres_one_seed_each(backend):
 
 
 def test_k_label_regions_give_a_surface_between_each_pair(backend):
-    inner = sphere(3000, sigma=0.0, radius=0.5, seed=4)
-    outer = sphere(6000, sigma=0.0, radius=1.0, seed=5)
+    # (qhull on these cospherical points: 0.8 s at 1000 + 2000, 19 s at 3000 + 6000)
+    inner = sphere(1000, sigma=0.0, radius=0.5, seed=4)
+    outer = sphere(2000, sigma=0.0, radius=1.0, seed=5)
     p = np.vstack([inner, outer])
     r = reconstruct_closed(p, regions=[[[0, 0, 0]], [[0.75, 0, 0], [-0.75, 0, 0]]],
                            backend=backend)
@@ -127,8 +128,8 @@ def test_k_label_regions_give_a_surface_between_each_pair(backend):
     # tetrahedron is outside (label 0 is the infinite vertex alone)
     assert set(np.unique(r.tet_labels)) == {1, 2}
     assert r.topology.components == 2 and r.topology.watertight
-    on_inner = np.all(r.faces < 3000, axis=1)
-    on_outer = np.all(r.faces >= 3000, axis=1)
+    on_inner = np.all(r.faces < 1000, axis=1)
+    on_outer = np.all(r.faces >= 1000, axis=1)
     assert on_inner.sum() + on_outer.sum() == r.faces.shape[0]
     # normals point from the higher label to the lower: region 2 (the shell) faces the
     # inner ball (label 1) inwards and the outside (label 0) outwards

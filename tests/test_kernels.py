@@ -14,13 +14,14 @@ _values = hnp.arrays(
                        st.integers(0, 3).map(float)))
 
 
-@settings(max_examples=300, deadline=None)
+# (generating these arrays is what costs: about 40 ms an example)
+@settings(max_examples=100, deadline=None)
 @given(_values)
 def test_equals_numpy_stable_argsort(x):
     assert np.array_equal(argsort_nonnegative(x), np.argsort(x + 0.0, kind="stable"))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(_values)
 def test_tie_runs_are_exactly_the_runs_of_equal_values(x):
     perm, ties = argsort_nonnegative(x, return_ties=True)

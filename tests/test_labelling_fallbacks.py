@@ -19,6 +19,7 @@ import _autolabel_reference as reference
 from _clouds import sample_vertices
 
 shapes = pytest.importorskip("benchmarks.shapes")
+DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
 
 
 def _unit_sphere(n, seed, upper_half=False):
@@ -166,7 +167,9 @@ def test_bad_min_persistence_is_refused_by_the_labelling_too():
 def test_sliver_voids_beyond_the_diagonal_do_not_overrule_the_labelling(name):
     """Voids born at circumradii far beyond the cloud's diagonal are flat slivers in an
     outside pocket, no cavity: the labelling is kept (it put them outside, rightly)."""
-    points = _cloud(name)
+    # benchmarks/shapes.py's make_shape(name).points (PyMeshLab 2025.7), frozen: building
+    # them took 11-13 s each, and at voxel_scale 1.5 or 2 their voids are no slivers
+    points = np.load(os.path.join(DATA, f"{name}.npz"))["points"]
     c = _engine.ClosedComplex(points)
     diagonal = np.linalg.norm(np.ptp(points, axis=0))
     births = [v[1] for v in c.voids(16) if v[3] >= 2.0]
