@@ -180,3 +180,29 @@ def test_the_neighbourhoods_searched_along_the_delaunay_graph_are_the_nearest(th
     thickness, outliers = _reference_spacing_stats(points)
     assert r["thickness"] == pytest.approx(thickness, rel=1e-9)
     assert r["outliers"] == outliers > 0
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_the_thickness_estimate_is_the_median_over_every_stride_th_vertex(threads):
+    # a mildly noisy cloud (a seed on each side of 0.3-0.9 of the points) is first
+    # estimated on every stride-th vertex, searched by walks around each vertex's
+    # tetrahedra; thin, it ends there (no full k-NN pass) with that estimate
+    from scipy.spatial import cKDTree
+
+    from lexfilter import _engine
+
+    rng = np.random.default_rng(3)
+    points = _perturbed(_sphere(50_000, rng), rng, 0.0012, 0.0)
+    tets, nbrs, *_ = _engine.delaunay_3d(points, threads=1)
+    r = _engine.auto_label(points, tets, nbrs, threads=threads)
+    assert 0.3 <= r["ball_two_sided_share"] < 0.9 and "noise_knn" not in r["timings"]
+    vertices = points[np.unique(tets)]
+    probes = vertices[::max(1, vertices.shape[0] // 20000)]
+    assert probes.shape[0] < vertices.shape[0]
+    _, idx = cKDTree(vertices).query(probes, 9)
+    hood = vertices[idx]  # (probes, k + 1, 3), the probe itself first
+    mean = hood.mean(axis=1)
+    cov = np.einsum("nki,nkj->nij", hood, hood) / 9 - np.einsum("ni,nj->nij", mean, mean)
+    ev = np.linalg.eigvalsh(cov)
+    thickness = np.where(ev[:, 1] > 0, np.sqrt(np.maximum(ev[:, 0], 0) / ev[:, 1]), 0.0)
+    assert 0 < r["thickness"] == pytest.approx(np.median(thickness), rel=1e-9)

@@ -118,6 +118,49 @@ DelaunayGraph delaunay_graph(const Index* tets, const VertexTetrahedra& around,
   return g;
 }
 
+// The neighbours of point v in the Delaunay graph (repeats allowed), by a
+// walk from a tetrahedron containing v (incident[v]) across its faces
+// through v: the tetrahedra around a vertex are connected that way (its
+// link is a sphere, or a disk on the hull), so this is delaunay_graph's
+// graph without the incidence lists, for a few queries. One per thread.
+class StarWalk {
+ public:
+  StarWalk(const Index* tets, const Index* nbrs, const Index* incident, std::size_t t)
+      : tets_(tets), nbrs_(nbrs), incident_(incident), stamp_(t, 0) {}
+  template <class F>
+  void operator()(Index v, const F& f) {
+    if (++generation_ == 0) {  // wrapped around: start the stamps afresh
+      std::fill(stamp_.begin(), stamp_.end(), 0u);
+      generation_ = 1;
+    }
+    const Index start = incident_[std::size_t(v)];
+    stamp_[std::size_t(start)] = generation_;
+    stack_.assign(1, start);
+    while (!stack_.empty()) {
+      const std::size_t i = std::size_t(stack_.back());
+      stack_.pop_back();
+      for (int c = 0; c < 4; ++c) {
+        const Index w = tets_[4 * i + std::size_t(c)];
+        if (w == v) continue;
+        f(w);
+        const Index j = nbrs_[4 * i + std::size_t(c)];  // across the face opposite w, through v
+        if (j >= 0 && stamp_[std::size_t(j)] != generation_) {
+          stamp_[std::size_t(j)] = generation_;
+          stack_.push_back(j);
+        }
+      }
+    }
+  }
+
+ private:
+  const Index* tets_;
+  const Index* nbrs_;
+  const Index* incident_;
+  std::vector<std::uint32_t> stamp_;  // per tetrahedron: seen in the walk `generation_`
+  std::uint32_t generation_ = 0;
+  std::vector<Index> stack_;
+};
+
 // A point found near a query: squared distance (as CGAL's kd-tree computes
 // it), point number, whether its neighbours were searched.
 struct Near {
@@ -212,11 +255,11 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
     t_step = now;
   };
   const Index inf = Index(t);
-  std::vector<std::uint8_t> is_vertex(n, 0);
-  for (std::size_t i = 0; i < 4 * t; ++i) is_vertex[tets[i]] = 1;
+  std::vector<Index> incident(n, -1);  // a tetrahedron containing each point, -1: none
+  for (std::size_t i = 0; i < 4 * t; ++i) incident[tets[i]] = Index(i / 4);
   std::vector<std::size_t> vertices;
   for (std::size_t p = 0; p < n; ++p)
-    if (is_vertex[p]) vertices.push_back(p);
+    if (incident[p] >= 0) vertices.push_back(p);
   if (vertices.size() <= std::size_t(opt.neighbours) + 1) return;
 
   // 1. k-NN spacing of every vertex, then the inliers' median around it
@@ -264,10 +307,11 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
   // kd-tree over the vertices finds, in its order, where no two of these
   // distances are equal (the tree's own order of ties is not reproduced):
   // those vertices, if any, ask the tree (built then). Same results, faster.
-  // The graph is built for the pass over every vertex (the thickness
-  // estimate below asks ~20k of the tree, cheaper than the graph there), its
-  // lists in the vertices' Morton order (coordinates copied so), which keeps
-  // each search near the last one in memory.
+  // The graph is built for the pass over every vertex, its lists in the
+  // vertices' Morton order (coordinates copied so), which keeps each search
+  // near the last one in memory. The thickness estimate below asks ~20k
+  // vertices before: they walk around their tetrahedra instead (StarWalk;
+  // building the graph or the tree for them took 0.3-0.5 s at 1M points).
   const int count = k + 2;
   const bool by_graph = count <= 16;
   std::vector<Index> morton, rank;  // local number -> place in `vertices`, and back
@@ -297,9 +341,37 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
   std::unique_ptr<PointTree> all;  // CGAL's kd-tree over the vertices, when asked
   // the neighbourhoods of vertices which(0), ..., which(m - 1), through the
   // graph when it is built
+  std::vector<Index> index_of;  // point -> place in `vertices`, for the walks
   auto neighbourhoods = [&](std::size_t m, const auto& which) {
     std::vector<std::size_t> left;  // the vertices the graph leaves to the tree
-    if (!morton.empty()) {
+    if (by_graph && morton.empty()) {
+      if (index_of.empty()) {
+        index_of.assign(n, -1);
+        for (std::size_t i = 0; i < vertices.size(); ++i) index_of[vertices[i]] = Index(i);
+      }
+      const int ranges = std::max(1, threads);
+      std::vector<std::vector<std::size_t>> left_in(static_cast<std::size_t>(ranges));
+      for_each_range(ranges, m, [&](std::size_t r, std::size_t first, std::size_t last) {
+        StarWalk walk(tets, nbrs, incident.data(), t);
+        const auto around = [&walk](Index v, const auto& f) { walk(v, f); };
+        std::vector<std::uint32_t> stamp(n, 0);
+        std::uint32_t generation = 0;
+        Near hits[16];
+        for (std::size_t e = first; e < last; ++e) {
+          const std::size_t i = which(e);
+          if (!graph_nearest(around, n, points, Index(vertices[i]), count, stamp.data(),
+                             &generation, hits)) {
+            left_in[r].push_back(i);
+            continue;
+          }
+          neighbourhood(i, [&](const auto& visit) {
+            for (int a = 0; a <= k; ++a)
+              visit(std::size_t(index_of[std::size_t(hits[a].p)]), std::sqrt(hits[a].d2));
+          });
+        }
+      });
+      for (const auto& l : left_in) left.insert(left.end(), l.begin(), l.end());
+    } else if (!morton.empty()) {
       const int ranges = std::max(1, threads);
       std::vector<std::vector<std::size_t>> left_in(static_cast<std::size_t>(ranges));
       for_each_range(ranges, m, [&](std::size_t r, std::size_t first, std::size_t last) {
