@@ -169,16 +169,19 @@ struct Near {
   bool expanded;
 };
 
-// The `count` (<= 16) nearest vertices of vertex q, q first, by increasing
-// distance, searched along the Delaunay graph: the j-th nearest is a
-// Delaunay neighbour of q or of one of the j - 1 nearer ones (shrink the
-// ball about q through it, keeping it tangent there, until it is empty: the
+// The `count` - 1 (< 16) nearest vertices of vertex q, q first, by
+// increasing distance, searched along the Delaunay graph, then in
+// out[count - 1] the nearest other vertex seen. The j-th nearest is a
+// Delaunay neighbour of q or of a vertex strictly nearer (shrink the ball
+// about q through it, keeping it tangent there, until it is empty: the
 // points left on its sphere span a Delaunay cell whose other vertices are
-// all nearer to q, and the triangulation joins it to one of them). So the
-// nearest candidates are expanded first until the `count` - 1 best are all
-// expanded (the `count`-th is then a neighbour of one of them, seen). False
-// when two of these distances are equal (a kd-tree orders ties its own way)
-// or there are fewer than `count` vertices in reach.
+// all strictly nearer to q, and the triangulation joins it to one of
+// them). So the nearest candidates are expanded first until the `count` - 2
+// best are all expanded: the (`count` - 1)-th and every vertex as far from
+// q are then seen, and out[count - 1] ties with the (`count` - 1)-th
+// exactly when a vertex does. False when two of these distances are equal
+// (a kd-tree orders ties its own way) or there are fewer than `count`
+// vertices in reach.
 // `stamp` (one per point) marks the points already seen, with `*generation`.
 // neighbours(v, f) calls f(w) on the neighbours w of v (repeats allowed);
 // `size` vertices are numbered.
@@ -197,7 +200,7 @@ bool graph_nearest(const Neighbours& neighbours, std::size_t size, const double*
   for (;;) {
     int s = 0;
     while (s < m && out[s].expanded) ++s;
-    if (s == m || (m == count && s >= count - 1)) break;
+    if (s == m || (m == count && s >= count - 2)) break;
     out[s].expanded = true;
     neighbours(out[s].p, [&](Index w) {
       if (stamp[w] == gen) return;
@@ -302,8 +305,8 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
     const Eigen::Vector3d ev = eig.eigenvalues();  // increasing
     thickness[i] = ev[1] > 0 ? std::sqrt(std::max(ev[0], 0.0) / ev[1]) : 0.0;
   };
-  // The neighbourhoods are searched along the Delaunay graph (the k + 2
-  // nearest, the last to see a tie at the end), which finds what CGAL's
+  // The neighbourhoods are searched along the Delaunay graph (the k + 1
+  // nearest, and one more to see a tie at the end), which finds what CGAL's
   // kd-tree over the vertices finds, in its order, where no two of these
   // distances are equal (the tree's own order of ties is not reproduced):
   // those vertices, if any, ask the tree (built then). Same results, faster.
