@@ -467,16 +467,23 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
   std::int64_t n_outliers = 0;
   for (auto o : outlier) n_outliers += o;
 
-  // 2. big balls and their components (the outside through the hull)
-  std::vector<double> centre(3 * t), radius(t);
-  for_each_index(threads, t, [&](std::size_t i) { ball(i, centre.data() + 3 * i, &radius[i]); });
+  // 2. big balls and their components (the outside through the hull): each
+  // tetrahedron's ball, local spacing and bigness in one pass, a ball in 32
+  // bytes (one read for a neighbour's)
+  struct alignas(32) Ball {
+    double centre[3];
+    double radius;
+  };
+  std::vector<Ball> balls(t);
   std::vector<double> local(t);
   std::vector<std::uint8_t> big(t + 1, 0);
   big[t] = 1;
   for_each_index(threads, t, [&](std::size_t i) {
+    Ball& b = balls[i];
+    ball(i, b.centre, &b.radius);
     const Index* q = tets + 4 * i;
     local[i] = median4(spacing[q[0]], spacing[q[1]], spacing[q[2]], spacing[q[3]]);
-    big[i] = std::isfinite(radius[i]) && radius[i] >= opt.big_ratio * local[i];
+    big[i] = std::isfinite(b.radius) && b.radius >= opt.big_ratio * local[i];
   });
   // (the components alone matter, not their roots: ranges of tetrahedra
   // united on the threads, then the triangles between them)
@@ -494,12 +501,13 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
         const Index j = nbrs[4 * i + f];
         if (j >= 0 && (std::size_t(j) < i || !big[j])) continue;
         if (j >= 0) {
-          const double* ci = centre.data() + 3 * i;
-          const double* cj = centre.data() + 3 * std::size_t(j);
+          const double* ci = balls[i].centre;
+          const double* cj = balls[std::size_t(j)].centre;
+          const double ri = balls[i].radius, rj = balls[std::size_t(j)].radius;
           const double d2 = (ci[0] - cj[0]) * (ci[0] - cj[0]) +
                             (ci[1] - cj[1]) * (ci[1] - cj[1]) + (ci[2] - cj[2]) * (ci[2] - cj[2]);
           // the balls meet at a positive angle: Power Crust's "same side"
-          if (!(radius[i] * radius[i] + radius[j] * radius[j] - d2 > 0)) continue;
+          if (!(ri * ri + rj * rj - d2 > 0)) continue;
         }
         const Index b = j >= 0 ? j : inf;
         if (std::size_t(b) < last) unite(Index(i), b);
@@ -542,9 +550,9 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
   std::vector<double> in_radii, out_radii;
   for (std::size_t i = 0; i < t; ++i) {
     if (!side[i]) continue;
-    const Point c(centre[3 * i], centre[3 * i + 1], centre[3 * i + 2]);
+    const Point c(balls[i].centre[0], balls[i].centre[1], balls[i].centre[2]);
     (side[i] == 2 ? in_centres : out_centres).push_back(c);
-    (side[i] == 2 ? in_radii : out_radii).push_back(radius[i]);
+    (side[i] == 2 ? in_radii : out_radii).push_back(balls[i].radius);
   }
   // noise wider than the sampling, seen in the points (a thick layer) or in
   // the ball labelling's failure (the enclosed big balls outside, few points
