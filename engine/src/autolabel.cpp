@@ -31,7 +31,6 @@
 #include "lexfilter/threads.hpp"
 #include "noise_labels.hpp"
 #include "parallel.hpp"
-#include "radix_sort.hpp"
 
 namespace lexfilter {
 
@@ -459,7 +458,7 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
   // consistent with them, which any order would have found, and it leaves
   // the same clusters and relative parities. A level that does contradict is
   // undone (a copy of the union-find taken before it), and it and all the
-  // weaker ones are sorted (a radix sort on the bucket) and taken one by one.
+  // weaker ones are sorted (a counting sort on the bucket) and taken one by one.
   // The first level is united while the constraints are read; when it
   // contradicts itself, everything is read again and sorted.
   constexpr int kBuckets = 1 << 16;
@@ -560,26 +559,25 @@ AutoLabels auto_label(const double* points, std::size_t n, const Index* tets,
     }
   }
   {
-    std::vector<std::uint64_t> key(pending.size());
-    std::vector<Index> order(pending.size());
-    for (std::size_t e = 0; e < order.size(); ++e) {
-      key[e] = std::uint64_t(kBuckets - 1 - pending[e].bucket);
-      order[e] = Index(e);
-    }
-    detail::radix_sort(key, order);  // stable: ties in constraint order
-    std::vector<std::uint64_t>().swap(key);
-    for (std::size_t e = 0; e < order.size(); ++e) {
-      if (e + 2 * kAhead < order.size()) prefetch(&pending[order[e + 2 * kAhead]]);
-      if (e + kAhead < order.size()) {
-        sets.prefetch(pending[order[e + kAhead]].u);
-        sets.prefetch(pending[order[e + kAhead]].v);
+    // strongest bucket first, ties in constraint order: a counting sort on
+    // the bucket (stable), the records themselves moved so that the pass
+    // below reads them in order
+    std::vector<std::size_t> start(kBuckets + 1, 0);
+    for (const Strong& c : pending) ++start[std::size_t(kBuckets - 1 - c.bucket) + 1];
+    for (std::size_t b = 0; b < std::size_t(kBuckets); ++b) start[b + 1] += start[b];
+    std::vector<Strong> sorted(pending.size());
+    for (const Strong& c : pending) sorted[start[std::size_t(kBuckets - 1 - c.bucket)]++] = c;
+    std::vector<Strong>().swap(pending);
+    for (std::size_t e = 0; e < sorted.size(); ++e) {
+      if (e + kAhead < sorted.size()) {
+        sets.prefetch(sorted[e + kAhead].u);
+        sets.prefetch(sorted[e + kAhead].v);
       }
-      const Strong& c = pending[order[e]];
+      const Strong& c = sorted[e];
       bool contradiction = false;
       sets.unite(c.u, c.v, c.opposite, &contradiction);
       out.conflicts += contradiction;
     }
-    std::vector<Strong>().swap(pending);
   }
   timer.lap("greedy");
   // each tetrahedron's cluster and parity in one word: (unknown + 1) << 1 |
