@@ -148,17 +148,22 @@ def test_the_switch_reads_the_frozen_ball_labelling():
     assert not np.array_equal(lab["labels"], data[f"{case['id']}/labels"])
 
 
+def _thickness(hood):
+    """sqrt(smallest / middle eigenvalue) of each neighbourhood's covariance, (n, m, 3)."""
+    mean = hood.mean(axis=1)
+    cov = (np.einsum("nki,nkj->nij", hood, hood) / hood.shape[1]
+           - np.einsum("ni,nj->nij", mean, mean))
+    ev = np.linalg.eigvalsh(cov)
+    return np.where(ev[:, 1] > 0, np.sqrt(np.maximum(ev[:, 0], 0) / ev[:, 1]), 0.0)
+
+
 def _reference_spacing_stats(points, k=8, outlier_ratio=3.0):
     """Thickness and outlier count of the check's k-NN pass, from SciPy's kd-tree."""
     from scipy.spatial import cKDTree
 
     d, idx = cKDTree(points).query(points, k + 1)
     knn = d[:, k]
-    hood = points[idx]  # (n, k + 1, 3), the point itself first
-    mean = hood.mean(axis=1)
-    cov = np.einsum("nki,nkj->nij", hood, hood) / (k + 1) - np.einsum("ni,nj->nij", mean, mean)
-    ev = np.linalg.eigvalsh(cov)
-    thickness = np.where(ev[:, 1] > 0, np.sqrt(np.maximum(ev[:, 0], 0) / ev[:, 1]), 0.0)
+    thickness = _thickness(points[idx])  # the point itself first
     inlier = knn <= outlier_ratio * np.median(knn)
     _, near = cKDTree(points[inlier]).query(points, k)
     spacing = np.median(knn[inlier][near], axis=1)
@@ -199,10 +204,5 @@ def test_the_thickness_estimate_is_the_median_over_every_stride_th_vertex(thread
     vertices = points[np.unique(tets)]
     probes = vertices[::max(1, vertices.shape[0] // 20000)]
     assert probes.shape[0] < vertices.shape[0]
-    _, idx = cKDTree(vertices).query(probes, 9)
-    hood = vertices[idx]  # (probes, k + 1, 3), the probe itself first
-    mean = hood.mean(axis=1)
-    cov = np.einsum("nki,nkj->nij", hood, hood) / 9 - np.einsum("ni,nj->nij", mean, mean)
-    ev = np.linalg.eigvalsh(cov)
-    thickness = np.where(ev[:, 1] > 0, np.sqrt(np.maximum(ev[:, 0], 0) / ev[:, 1]), 0.0)
-    assert 0 < r["thickness"] == pytest.approx(np.median(thickness), rel=1e-9)
+    _, idx = cKDTree(vertices).query(probes, 9)  # k + 1, the probe itself first
+    assert 0 < r["thickness"] == pytest.approx(np.median(_thickness(vertices[idx])), rel=1e-9)

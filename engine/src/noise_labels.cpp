@@ -342,9 +342,38 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
       f(graph.nbr[std::size_t(a)]);
   };
   std::unique_ptr<PointTree> all;  // CGAL's kd-tree over the vertices, when asked
-  // the neighbourhoods of vertices which(0), ..., which(m - 1), through the
-  // graph when it is built
+  // the neighbourhoods of vertices which(0), ..., which(m - 1) searched along
+  // the graph of make_around() (one per thread; its vertices numbered as
+  // the `size` rows of xyz: vertex i is number_of(i), number p vertex
+  // vertex_of(p)); the vertices with ties are appended to `left`
+  auto search_along = [&](std::size_t m, const auto& which, const auto& make_around,
+                          std::size_t size, const double* xyz, const auto& number_of,
+                          const auto& vertex_of, std::vector<std::size_t>& left) {
+    const int ranges = std::max(1, threads);
+    std::vector<std::vector<std::size_t>> left_in(static_cast<std::size_t>(ranges));
+    for_each_range(ranges, m, [&](std::size_t r, std::size_t first, std::size_t last) {
+      auto state = make_around();
+      const auto around = [&state](Index v, const auto& f) { state(v, f); };
+      std::vector<std::uint32_t> stamp(size, 0);
+      std::uint32_t generation = 0;
+      Near hits[16];
+      for (std::size_t e = first; e < last; ++e) {
+        const std::size_t i = which(e);
+        if (!graph_nearest(around, size, xyz, number_of(i), count, stamp.data(), &generation,
+                           hits)) {
+          left_in[r].push_back(i);
+          continue;
+        }
+        neighbourhood(i, [&](const auto& visit) {
+          for (int a = 0; a <= k; ++a) visit(vertex_of(hits[a].p), std::sqrt(hits[a].d2));
+        });
+      }
+    });
+    for (const auto& l : left_in) left.insert(left.end(), l.begin(), l.end());
+  };
   std::vector<Index> index_of;  // point -> place in `vertices`, for the walks
+  // the neighbourhoods of vertices which(0), ..., which(m - 1): along the
+  // graph's lists once built, else by walks; the tree answers the rest
   auto neighbourhoods = [&](std::size_t m, const auto& which) {
     std::vector<std::size_t> left;  // the vertices the graph leaves to the tree
     if (by_graph && morton.empty()) {
@@ -352,49 +381,15 @@ void apply_noise_labels(const double* points, std::size_t n, const Index* tets,
         index_of.assign(n, -1);
         for (std::size_t i = 0; i < vertices.size(); ++i) index_of[vertices[i]] = Index(i);
       }
-      const int ranges = std::max(1, threads);
-      std::vector<std::vector<std::size_t>> left_in(static_cast<std::size_t>(ranges));
-      for_each_range(ranges, m, [&](std::size_t r, std::size_t first, std::size_t last) {
-        StarWalk walk(tets, nbrs, incident.data(), t);
-        const auto around = [&walk](Index v, const auto& f) { walk(v, f); };
-        std::vector<std::uint32_t> stamp(n, 0);
-        std::uint32_t generation = 0;
-        Near hits[16];
-        for (std::size_t e = first; e < last; ++e) {
-          const std::size_t i = which(e);
-          if (!graph_nearest(around, n, points, Index(vertices[i]), count, stamp.data(),
-                             &generation, hits)) {
-            left_in[r].push_back(i);
-            continue;
-          }
-          neighbourhood(i, [&](const auto& visit) {
-            for (int a = 0; a <= k; ++a)
-              visit(std::size_t(index_of[std::size_t(hits[a].p)]), std::sqrt(hits[a].d2));
-          });
-        }
-      });
-      for (const auto& l : left_in) left.insert(left.end(), l.begin(), l.end());
+      search_along(
+          m, which, [&] { return StarWalk(tets, nbrs, incident.data(), t); }, n, points,
+          [&](std::size_t i) { return Index(vertices[i]); },
+          [&](Index p) { return std::size_t(index_of[std::size_t(p)]); }, left);
     } else if (!morton.empty()) {
-      const int ranges = std::max(1, threads);
-      std::vector<std::vector<std::size_t>> left_in(static_cast<std::size_t>(ranges));
-      for_each_range(ranges, m, [&](std::size_t r, std::size_t first, std::size_t last) {
-        std::vector<std::uint32_t> stamp(vertices.size(), 0);
-        std::uint32_t generation = 0;
-        Near hits[16];
-        for (std::size_t e = first; e < last; ++e) {
-          const std::size_t i = which(e);
-          if (!graph_nearest(in_graph, vertices.size(), local_xyz.data(), rank[i], count,
-                             stamp.data(), &generation, hits)) {
-            left_in[r].push_back(i);
-            continue;
-          }
-          neighbourhood(i, [&](const auto& visit) {
-            for (int a = 0; a <= k; ++a)
-              visit(std::size_t(morton[std::size_t(hits[a].p)]), std::sqrt(hits[a].d2));
-          });
-        }
-      });
-      for (const auto& l : left_in) left.insert(left.end(), l.begin(), l.end());
+      search_along(
+          m, which, [&] { return in_graph; }, vertices.size(), local_xyz.data(),
+          [&](std::size_t i) { return rank[i]; },
+          [&](Index p) { return std::size_t(morton[std::size_t(p)]); }, left);
     } else {
       for (std::size_t e = 0; e < m; ++e) left.push_back(which(e));
     }
