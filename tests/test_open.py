@@ -121,9 +121,10 @@ def _cech_reference_faces(seed):
     """Alg 4 + 3 (dense reduction, about 7 s a cloud): computed once for both backends."""
     from _open_reference import cech_complex
     p, loop, radius = _cech_case(seed)
-    tri, _ = cech_complex(p - p.mean(axis=0), radius)
+    centred = p - p.mean(axis=0)
+    tri, _ = cech_complex(centred, radius)
     cycle = np.stack([loop[:-1], loop[1:]], axis=1)
-    ref = lexicographic_minimal_filling(tri, triangle_order(p - p.mean(axis=0), tri), cycle,
+    ref = lexicographic_minimal_filling(tri, triangle_order(centred, tri), cycle,
                                         method="reference")
     return frozenset(tuple(f) for f in tri[ref])
 
