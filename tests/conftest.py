@@ -6,8 +6,20 @@ Run the tests from the repository root with ``python3 -m pytest tests``.
 from itertools import combinations
 from types import SimpleNamespace
 
+import os
+
 import numpy as np
 import pytest
+
+
+def pytest_collection_modifyitems(items):
+    """Under pytest-xdist (README: ``-n auto --dist loadgroup``), every test of the
+    MeshLab host modules runs on one worker: they (re)build the plugins in the one
+    ``build/plugin-<host>`` tree and start MeshLab, which keeps one settings file;
+    two workers doing that at once would race. Without xdist the mark does nothing."""
+    for item in items:
+        if os.path.basename(str(item.fspath)).startswith("test_meshlab_"):
+            item.add_marker(pytest.mark.xdist_group("meshlab_hosts"))
 
 
 @pytest.fixture
