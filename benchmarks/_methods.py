@@ -89,21 +89,6 @@ def auto_loop(points, sectors=36, q=0.85):
     return np.r_[loop, loop[0]].astype(np.int64)
 
 
-def lexfilter_warmup(open_patch=False):
-    """Load numba's cached kernels (first call in a process) on a small sphere;
-    done in the child before the timed call; its duration is recorded."""
-    import lexfilter
-    rng = np.random.default_rng(123)
-    q = rng.normal(size=(2000, 3))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    q *= 1 + 0.002 * rng.normal(size=(2000, 1))
-    if open_patch:
-        cap = q[q[:, 2] > 0.2]
-        lexfilter.reconstruct_open(cap, auto_loop(cap))
-    else:
-        lexfilter.reconstruct_closed(q)
-
-
 def _m_lexfilter(p, params, job):
     import lexfilter
     r = lexfilter.reconstruct_closed(p, **params)
@@ -252,13 +237,6 @@ def _child_main(job):
         importlib.import_module(mod)
     p = np.load(os.path.join(job, "input.npy"))
     res = {}
-    if METHODS[method][1] == "lexfilter" and spec.get("warmup", True):
-        t0 = time.perf_counter()
-        try:
-            lexfilter_warmup(open_patch=(method == "lexfilter_open"))
-        except Exception as exc:  # noqa: BLE001  (the timed call will show the problem)
-            res["warmup_error"] = repr(exc)
-        res["warmup_seconds"] = time.perf_counter() - t0
     res["baseline_rss_kb"] = _vm_hwm_kb()
     t0 = time.perf_counter()
     try:
@@ -281,7 +259,7 @@ def _child_main(job):
 
 # --------------------------------------------------------------------------- parent side
 
-def run_in_child(method, points, jobdir, params=None, timeout=300.0, warmup=True):
+def run_in_child(method, points, jobdir, params=None, timeout=300.0):
     """Run `method` on `points` in a fresh interpreter. Returns a dict with
     status, seconds (method only, measured in the child), wall (child lifetime,
     with interpreter start and imports), cpu (user+sys of the child),
@@ -295,7 +273,7 @@ def run_in_child(method, points, jobdir, params=None, timeout=300.0, warmup=True
             pass
     np.save(os.path.join(jobdir, "input.npy"), np.ascontiguousarray(points, dtype=np.float64))
     with open(os.path.join(jobdir, "job.json"), "w") as fh:
-        json.dump({"method": method, "params": params or {}, "warmup": warmup}, fh)
+        json.dump({"method": method, "params": params or {}}, fh)
     env = dict(os.environ)
     env["PYTHONPATH"] = ROOT + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     env.setdefault("PYTHONFAULTHANDLER", "1")
@@ -341,7 +319,6 @@ def run_in_child(method, points, jobdir, params=None, timeout=300.0, warmup=True
     if res.get("baseline_rss_kb"):
         r["baseline_rss_mb"] = res["baseline_rss_kb"] / 1024.0
     r["seconds"] = res.get("seconds")
-    r["warmup_seconds"] = res.get("warmup_seconds")
     r["stages"] = res.get("stages", {})
     r["notes"] = res.get("notes", {})
     if timed_out:

@@ -12,7 +12,7 @@ Usage::
     PYTHONPATH=. python3 benchmarks/report.py --quick    # < 10 min: 10k clouds, sizes <= 2e5
     PYTHONPATH=. python3 benchmarks/report.py --quick --out /tmp/r.md --figures /tmp/figs
 
-Needs numpy, scipy, numba, pymeshlab, matplotlib (``lexfilter[plots]``) and,
+Needs numpy, scipy, pymeshlab, matplotlib (``lexfilter[plots]``) and,
 for the CGAL rows, ``pip install cgal``.
 """
 
@@ -204,7 +204,7 @@ def run_main(args, log):
             r = best
             row = {"dataset": name, "method": mth, "n_points": int(pts.shape[0])}
             for k in ("status", "reason", "seconds", "wall", "cpu", "peak_rss_mb",
-                      "baseline_rss_mb", "stages", "notes", "load", "repeats", "warmup_seconds",
+                      "baseline_rss_mb", "stages", "notes", "load", "repeats",
                       "ru_maxrss_mb"):
                 row[k] = r.get(k)
             if r["status"] == "ok":
@@ -242,7 +242,7 @@ def _line(row):
 
 STAGE_GROUPS = {"delaunay": ("delaunay", "dual_graph"),
                 "order": ("order", "filtration_values"),
-                "seeds": ("voids_16", "seeds"),
+                "seeds": ("voids_16", "labelling", "pinches", "seeds"),
                 "cut": ("cut", "orientation"),
                 "output": ("output", "topology")}
 
@@ -479,7 +479,7 @@ def machine_info():
 def versions():
     v = {"python": platform.python_version()}
     from importlib.metadata import version
-    for mod in ("numpy", "scipy", "numba", "pymeshlab", "matplotlib", "cgal"):
+    for mod in ("numpy", "scipy", "pymeshlab", "matplotlib", "cgal"):
         try:
             v[mod] = version(mod)
         except Exception as exc:  # noqa: BLE001
@@ -490,6 +490,10 @@ def versions():
     except OSError:
         v["lexfilter"] = "?"
     return v
+
+
+# REPORT.md from this line on is not generated: write_report keeps it
+HAND_WRITTEN = "<!-- written by hand below: benchmarks/report.py keeps what follows -->"
 
 
 def write_report(path, figdir, rows, srows, dmeta, meta, figs):
@@ -508,7 +512,7 @@ def write_report(path, figdir, rows, srows, dmeta, meta, figs):
       f"at the start of runs: min {meta['load_min']:.2f}, median {meta['load_med']:.2f}, "
       f"max {meta['load_max']:.2f} (on {ncpu} cores). Wall times are therefore noisy and "
       "pessimistic. *CPU s* = user+sys of the whole child process (interpreter start, imports "
-      "and, for lexfilter, the warm-up included), so it can exceed the *time* column for short "
+      "included), so it can exceed the *time* column for short "
       "runs; for long runs it shows how much of the wall time the method actually computed.")
     A("- Versions: " + ", ".join(f"{k} {v}" for k, v in meta["versions"].items()))
     A(f"- Every method runs in a fresh child process (`benchmarks/_methods.py`), one at a time; "
@@ -521,9 +525,8 @@ def write_report(path, figdir, rows, srows, dmeta, meta, figs):
       "interpreter and the method's modules (baseline after imports: lexfilter ≈ "
       f"{meta['baseline'].get('lexfilter', 0):.0f} MB, PyMeshLab ≈ "
       f"{meta['baseline'].get('PyMeshLab', 0):.0f} MB, cgal ≈ {meta['baseline'].get('cgal', 0):.0f} MB).")
-    A(f"- lexfilter children first run a 2000-point warm-up (untimed) that loads numba's cached "
-      f"compiled kernels: median {meta.get('warmup_med', 0):.2f} s. A script that calls lexfilter once "
-      "in a fresh process pays that on top of the times below.")
+    A("- lexfilter runs without a warm-up: its engine is compiled ahead of time (no JIT), so "
+      "the timed call is the child's first, as in a script that calls lexfilter once.")
     A("- OpenMP children run with `OMP_WAIT_POLICY=PASSIVE`: with the default spin-wait, "
       "Screened Poisson (default `threads=2`) ran about 5× slower (27 s vs 6 s on 10k points) "
       "while the machine was oversubscribed.\n")
@@ -650,7 +653,8 @@ def write_report(path, figdir, rows, srows, dmeta, meta, figs):
       f"{meta['scaling_repeat']} at ≤ 1e5 points, time cap {meta['scaling_timeout']:.0f} s. "
       "lexfilter stages (exclusive timings from `info.timings`): *delaunay* = CGAL "
       "Delaunay + dual graph, *order* = triangle order + filtration values, *seeds* = "
-      "persistence voids + seed selection, *cut* = lexicographic min cut + orientation, "
+      "inside/outside labelling (seeds='auto'), persistence voids' check, pinches, seed "
+      "selection, *cut* = lexicographic min cut + orientation, "
       "*output* = faces + topology.\n")
     if "scaling" in figs:
         A(f"![scaling]({rel}/{os.path.basename(figs['scaling'])})\n")
@@ -683,8 +687,14 @@ def write_report(path, figdir, rows, srows, dmeta, meta, figs):
             A("lexfilter throughput: " + ", ".join(
                 f"{r['n']:,} points in {r['seconds']:.3g} s ({r['seconds'] / r['n'] * 1e6:.2f} µs/point, "
                 f"{r['peak_rss_mb'] / r['n'] * 1e3:.2f} KB/point peak)" for r in big) + ".\n")
+    tail = ""
+    if os.path.exists(path):  # the sections written by hand (issue 19's tables) stay
+        with open(path) as fh:
+            old = fh.read()
+        if HAND_WRITTEN in old:
+            tail = old[old.index(HAND_WRITTEN):]
     with open(path, "w") as fh:
-        fh.write("\n".join(L) + "\n")
+        fh.write("\n".join(L) + "\n" + tail)
 
 
 def _genus(t):
@@ -893,8 +903,6 @@ def main(argv=None):
         if r.get("baseline_rss_mb"):
             base.setdefault(METHODS[r["method"]][1], r["baseline_rss_mb"])
     meta["baseline"] = base
-    ws = [r["warmup_seconds"] for r in rows if r.get("warmup_seconds")]
-    meta["warmup_med"] = float(np.median(ws)) if ws else 0.0
     write_report(args.out, args.figures, rows, srows, dmeta, meta, figs)
     for f in figs.values():
         log(f"  {f}: {os.path.getsize(f) / 1024:.0f} KB")
