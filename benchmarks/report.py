@@ -242,12 +242,19 @@ def _line(row):
 
 STAGE_GROUPS = {"delaunay": ("delaunay", "dual_graph"),
                 "order": ("order", "filtration_values"),
-                "seeds": ("voids_16", "labelling", "pinches", "seeds"),
-                "cut": ("cut", "orientation"),
+                "seeds": ("voids_16", "seeds"),
+                "cut": ("cut", "orientation", "pinches"),
                 "output": ("output", "topology")}
+# the engine's closed pipeline times its stages inclusively: with the
+# labelling (seeds='auto'), "seeds" contains the labelling and its trust
+# check's stages, which ran inside it (found with ClosedComplex.reconstruct's
+# progress callback: start and end of each stage)
+NESTED_IN_SEEDS = ("labelling", "dual_graph", "filtration_values", "voids_16")
 
 
 def group_stages(st):
+    if "labelling" in st and "seeds" in st:  # exclusive: the nested ones inside "seeds"
+        st = {k: v for k, v in st.items() if k not in NESTED_IN_SEEDS}
     g = {k: sum(st.get(x, 0.0) for x in xs) for k, xs in STAGE_GROUPS.items()}
     known = {x for xs in STAGE_GROUPS.values() for x in xs}
     rest = sum(v for k, v in st.items() if k not in known and not k.startswith("voids"))
@@ -653,8 +660,9 @@ def write_report(path, figdir, rows, srows, dmeta, meta, figs):
       f"{meta['scaling_repeat']} at ≤ 1e5 points, time cap {meta['scaling_timeout']:.0f} s. "
       "lexfilter stages (exclusive timings from `info.timings`): *delaunay* = CGAL "
       "Delaunay + dual graph, *order* = triangle order + filtration values, *seeds* = "
-      "inside/outside labelling (seeds='auto'), persistence voids' check, pinches, seed "
-      "selection, *cut* = lexicographic min cut + orientation, "
+      "the seed stage (with seeds='auto' it contains the inside/outside labelling and its "
+      "trust check: dual graph, filtration values, persistence voids), *cut* = "
+      "lexicographic min cut + orientation + the re-cut at pinched seeds, "
       "*output* = faces + topology.\n")
     if "scaling" in figs:
         A(f"![scaling]({rel}/{os.path.basename(figs['scaling'])})\n")
