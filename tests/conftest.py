@@ -3,10 +3,9 @@
 Run the tests from the repository root with ``python3 -m pytest tests``.
 """
 
+import os
 from itertools import combinations
 from types import SimpleNamespace
-
-import os
 
 import numpy as np
 import pytest
