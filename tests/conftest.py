@@ -3,7 +3,6 @@
 Run the tests from the repository root with ``python3 -m pytest tests``.
 """
 
-import os
 from itertools import combinations
 from types import SimpleNamespace
 
@@ -17,7 +16,7 @@ def pytest_collection_modifyitems(items):
     ``build/plugin-<host>`` tree and start MeshLab, which keeps one settings file;
     two workers doing that at once would race. Without xdist the mark does nothing."""
     for item in items:
-        if os.path.basename(str(item.fspath)).startswith("test_meshlab_"):
+        if item.path.name.startswith("test_meshlab_"):
             item.add_marker(pytest.mark.xdist_group("meshlab_hosts"))
 
 
